@@ -1,0 +1,144 @@
+//! C types of the FMI 2.0 API (`fmi2TypesPlatform.h`, `fmi2FunctionTypes.h`).
+//!
+//! Values that arrive from C as enums (`fmi2Type`, `fmi2StatusKind`) are kept
+//! as plain `c_int` so that an out-of-range value from a buggy host is an
+//! error we can report, not undefined behaviour.
+#![allow(non_camel_case_types)]
+
+use std::os::raw::{c_char, c_int, c_void};
+
+pub type fmi2Component = *mut c_void;
+pub type fmi2ComponentEnvironment = *mut c_void;
+pub type fmi2FMUstate = *mut c_void;
+pub type fmi2ValueReference = u32;
+pub type fmi2Real = f64;
+pub type fmi2Integer = c_int;
+pub type fmi2Boolean = c_int;
+pub type fmi2Char = c_char;
+pub type fmi2String = *const fmi2Char;
+pub type fmi2Byte = c_char;
+
+pub const FMI2_TRUE: fmi2Boolean = 1;
+pub const FMI2_FALSE: fmi2Boolean = 0;
+
+/// `fmi2GetTypesPlatform()` answer.
+pub const TYPES_PLATFORM: &str = "default";
+/// `fmi2GetVersion()` answer.
+pub const VERSION: &str = "2.0";
+
+/// Status returned by every FMI 2.0 function.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum fmi2Status {
+    OK = 0,
+    Warning = 1,
+    Discard = 2,
+    Error = 3,
+    Fatal = 4,
+    Pending = 5,
+}
+
+impl fmi2Status {
+    /// The status from a raw C value (the importing side reads it from C).
+    pub fn from_raw(raw: c_int) -> Option<Self> {
+        Some(match raw {
+            0 => Self::OK,
+            1 => Self::Warning,
+            2 => Self::Discard,
+            3 => Self::Error,
+            4 => Self::Fatal,
+            5 => Self::Pending,
+            _ => return None,
+        })
+    }
+
+    /// The name the standard uses, e.g. `fmi2Error`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::OK => "fmi2OK",
+            Self::Warning => "fmi2Warning",
+            Self::Discard => "fmi2Discard",
+            Self::Error => "fmi2Error",
+            Self::Fatal => "fmi2Fatal",
+            Self::Pending => "fmi2Pending",
+        }
+    }
+}
+
+/// `fmi2Type` as a raw value: 0 = ModelExchange, 1 = CoSimulation.
+pub type fmi2Type = c_int;
+pub const FMI2_MODEL_EXCHANGE: fmi2Type = 0;
+pub const FMI2_CO_SIMULATION: fmi2Type = 1;
+
+/// `fmi2StatusKind` as a raw value.
+pub type fmi2StatusKind = c_int;
+pub const FMI2_DO_STEP_STATUS: fmi2StatusKind = 0;
+pub const FMI2_PENDING_STATUS: fmi2StatusKind = 1;
+pub const FMI2_LAST_SUCCESSFUL_TIME: fmi2StatusKind = 2;
+pub const FMI2_TERMINATED: fmi2StatusKind = 3;
+
+/// The logger is a C variadic function; we always pass a finished message
+/// (with `%` escaped) and no further arguments.
+pub type fmi2CallbackLogger = Option<
+    unsafe extern "C" fn(
+        component_environment: fmi2ComponentEnvironment,
+        instance_name: fmi2String,
+        status: fmi2Status,
+        category: fmi2String,
+        message: fmi2String,
+        ...
+    ),
+>;
+pub type fmi2CallbackAllocateMemory = Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>;
+pub type fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(*mut c_void)>;
+pub type fmi2StepFinished = Option<unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2Status)>;
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct fmi2CallbackFunctions {
+    pub logger: fmi2CallbackLogger,
+    pub allocate_memory: fmi2CallbackAllocateMemory,
+    pub free_memory: fmi2CallbackFreeMemory,
+    pub step_finished: fmi2StepFinished,
+    pub component_environment: fmi2ComponentEnvironment,
+}
+
+/// The 34 functions of FMI 2.0 common + co-simulation API, in the order of
+/// the standard (section 2.1 and 4.2). Both sides use the list: the export
+/// layer's tests check it, the master resolves it.
+pub const COSIMULATION_FUNCTIONS: [&str; 34] = [
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
