@@ -1,0 +1,147 @@
+//! FMU state: `fmi2GetFMUstate` and friends, as a serde snapshot.
+//!
+//! A state is the model value plus the layer's run bookkeeping, so that
+//! restoring it and stepping again gives bit-identical results. In memory
+//! it is a boxed [`StateBox`] that starts with a magic number and the
+//! GUID; serialized it is
+//!
+//! ```text
+//! "PNTSTATE" | format version u32 LE | GUID length u32 LE | GUID
+//!            | payload length u64 LE | postcard(snapshot)
+//! ```
+//!
+//! so a state from another FMU, another build (another GUID) or another
+//! format version is refused with a message, never misread.
+
+use fmi2::c_api::fmi2Status;
+use serde::{Deserialize, Serialize};
+
+use crate::instance::{Instance, RunState};
+use crate::model::Model;
+use crate::state_machine::allowed;
+
+const MAGIC: &[u8; 8] = b"PNTSTATE";
+const MAGIC_U64: u64 = u64::from_le_bytes(*MAGIC);
+/// Bump when the layout of the snapshot changes.
+pub const FORMAT_VERSION: u32 = 1;
+
+#[derive(Clone, Serialize, Deserialize)]
+#[serde(bound = "M: Model")]
+pub(crate) struct Snapshot<M: Model> {
+    run: RunState,
+    model: M,
+}
+
+/// What an `fmi2FMUstate` points to.
+#[repr(C)]
+pub struct StateBox<M: Model> {
+    magic: u64,
+    guid: &'static str,
+    snapshot: Snapshot<M>,
+}
+
+impl<M: Model> Instance<M> {
+    fn snapshot(&self) -> Snapshot<M> {
+        Snapshot { run: self.run.clone(), model: self.model.clone() }
+    }
+
+    /// `fmi2GetFMUstate`: into `existing` if the host hands one back,
+    /// else a new box.
+    pub fn get_fmu_state(&self, existing: Option<&mut StateBox<M>>) -> Result<Option<Box<StateBox<M>>>, fmi2Status> {
+        self.check("fmi2GetFMUstate", allowed::FMU_STATE)?;
+        match existing {
+            Some(b) => {
+                b.snapshot = self.snapshot();
+                Ok(None)
+            }
+            None => Ok(Some(Box::new(StateBox { magic: MAGIC_U64, guid: self.guid, snapshot: self.snapshot() }))),
+        }
+    }
+
+    /// Is this box one of ours, of this FMU?
+    pub(crate) fn check_box(&self, func: &str, b: &StateBox<M>) -> Result<(), fmi2Status> {
+        if b.magic != MAGIC_U64 {
+            return Err(self.fail(func, "the FMU state was not made by this FMU (or was freed)"));
+        }
+        if b.guid != self.guid {
+            return Err(self.fail(func, format!("the FMU state belongs to GUID {}, this FMU is {}", b.guid, self.guid)));
+        }
+        Ok(())
+    }
+
+    pub fn set_fmu_state(&mut self, b: &StateBox<M>) -> fmi2Status {
+        const F: &str = "fmi2SetFMUstate";
+        if let Err(s) = self.check(F, allowed::FMU_STATE).and_then(|_| self.check_box(F, b)) {
+            return s;
+        }
+        self.run = b.snapshot.run.clone();
+        self.model = b.snapshot.model.clone();
+        fmi2Status::OK
+    }
+
+    /// Free a box (ownership comes back from the host).
+    pub fn free_fmu_state(&self, b: Box<StateBox<M>>) -> fmi2Status {
+        const F: &str = "fmi2FreeFMUstate";
+        if let Err(s) = self.check(F, allowed::FMU_STATE).and_then(|_| self.check_box(F, &b)) {
+            // Not ours: leak it rather than free foreign memory.
+            std::mem::forget(b);
+            return s;
+        }
+        let mut b = b;
+        b.magic = 0;
+        drop(b);
+        fmi2Status::OK
+    }
+
+    pub fn serialize_fmu_state(&self, func: &str, b: &StateBox<M>) -> Result<Vec<u8>, fmi2Status> {
+        self.check(func, allowed::FMU_STATE)?;
+        self.check_box(func, b)?;
+        let payload = postcard::to_stdvec(&b.snapshot).map_err(|e| self.fail(func, format!("cannot serialize the state: {e}")))?;
+        let mut out = Vec::with_capacity(payload.len() + 64);
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        out.extend_from_slice(&(self.guid.len() as u32).to_le_bytes());
+        out.extend_from_slice(self.guid.as_bytes());
+        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        out.extend_from_slice(&payload);
+        Ok(out)
+    }
+
+    pub fn deserialize_fmu_state(&self, bytes: &[u8]) -> Result<Box<StateBox<M>>, fmi2Status> {
+        const F: &str = "fmi2DeSerializeFMUstate";
+        self.check(F, allowed::FMU_STATE)?;
+        let bad = |why: String| self.fail(F, format!("not a serialized state of this FMU: {why}"));
+        let mut rest = bytes;
+        let mut take = |n: usize, what: &str| -> Result<&[u8], fmi2Status> {
+            if rest.len() < n {
+                return Err(bad(format!("{} bytes end before the {what}", bytes.len())));
+            }
+            let (head, tail) = rest.split_at(n);
+            rest = tail;
+            Ok(head)
+        };
+        if take(8, "magic number")? != MAGIC {
+            return Err(bad("wrong magic number".into()));
+        }
+        let version = u32::from_le_bytes(take(4, "format version")?.try_into().unwrap());
+        if version != FORMAT_VERSION {
+            return Err(bad(format!("format version {version}, this build reads version {FORMAT_VERSION}")));
+        }
+        let guid_len = u32::from_le_bytes(take(4, "GUID length")?.try_into().unwrap()) as usize;
+        let guid = take(guid_len, "GUID")?;
+        if guid != self.guid.as_bytes() {
+            return Err(bad(format!(
+                "it belongs to GUID {}, this FMU is {}",
+                String::from_utf8_lossy(guid),
+                self.guid
+            )));
+        }
+        let len = u64::from_le_bytes(take(8, "payload length")?.try_into().unwrap()) as usize;
+        let payload = take(len, "payload")?;
+        if !rest.is_empty() {
+            return Err(bad(format!("{} bytes beyond the payload", rest.len())));
+        }
+        let snapshot: Snapshot<M> = postcard::from_bytes(payload).map_err(|e| bad(format!("payload does not decode: {e}")))?;
+        Ok(Box::new(StateBox { magic: MAGIC_U64, guid: self.guid, snapshot }))
+    }
+}

@@ -1,0 +1,518 @@
+//! One FMU instance: the semantics of every fmi2 function, in safe Rust.
+//!
+//! [`crate::ffi`] only turns C arguments into slices and calls these
+//! methods; everything they check is testable from Rust without a host.
+//!
+//! Policy for refused calls: a call in the wrong state, an unknown value
+//! reference or a bad value returns `fmi2Error`, logs why, and leaves the
+//! instance exactly as it was, so a host that shows the error to a user can
+//! go on. A failure of the model itself (a step or initialization that
+//! cannot be computed) moves the instance to the Error state, as the
+//! standard says; a panic moves it to Fatal.
+
+use fmi2::c_api::{self, fmi2Status};
+use serde::{Deserialize, Serialize};
+
+use crate::logger::Logger;
+use crate::model::{Model, StepContext, StepOutcome};
+use crate::state_machine::{allowed, Mask, State};
+use crate::variables::{Kind, VariableSpec};
+
+/// Marks a live instance; checked on every call so that a freed or foreign
+/// pointer is refused instead of used, as far as such a check can.
+pub(crate) const INSTANCE_MAGIC: u64 = 0x504e_5554_524f_4e49; // "PNUTRONI"
+
+/// The export layer's own, snapshot-able bookkeeping of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct RunState {
+    pub state: State,
+    pub time: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub tolerance: Option<f64>,
+    pub terminated: bool,
+    pub last_successful_time: f64,
+    /// Set by a value change in initialization mode: the model's
+    /// initial values must be recomputed before they are read.
+    pub values_dirty: bool,
+}
+
+impl RunState {
+    fn new() -> Self {
+        Self {
+            state: State::Instantiated,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            tolerance: None,
+            terminated: false,
+            last_successful_time: 0.0,
+            values_dirty: true,
+        }
+    }
+}
+
+#[repr(C)]
+pub struct Instance<M: Model> {
+    pub(crate) magic: u64,
+    pub(crate) guid: &'static str,
+    pub(crate) logger: Logger,
+    pub(crate) resource_location: Option<String>,
+    pub(crate) run: RunState,
+    pub(crate) model: M,
+}
+
+/// Relative slack when comparing communication points: the host computes
+/// `t0 + n*h`, we remember `t + h`; the two may differ by a few ulps.
+const TIME_SLACK: f64 = 1e3 * f64::EPSILON;
+
+fn same_time(a: f64, b: f64) -> bool {
+    (a - b).abs() <= TIME_SLACK * a.abs().max(b.abs()).max(1.0)
+}
+
+impl<M: Model> Instance<M> {
+    pub fn new(guid: &'static str, logger: Logger, resource_location: Option<String>) -> Self {
+        Self {
+            magic: INSTANCE_MAGIC,
+            guid,
+            logger,
+            resource_location,
+            run: RunState::new(),
+            model: M::start(),
+        }
+    }
+
+    /// The model, for Rust-side tests and tools.
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+
+    pub fn state(&self) -> State {
+        self.run.state
+    }
+
+    pub fn time(&self) -> f64 {
+        self.run.time
+    }
+
+    /// `file:` URI of the unzipped `resources/` folder, if the host gave one.
+    pub fn resource_location(&self) -> Option<&str> {
+        self.resource_location.as_deref()
+    }
+
+    /// Log an error for `func` and return `fmi2Error`.
+    pub(crate) fn fail(&self, func: &str, message: impl std::fmt::Display) -> fmi2Status {
+        self.logger.error(&format!("{func}: {message}"));
+        fmi2Status::Error
+    }
+
+    /// The state-machine check every function starts with.
+    pub(crate) fn check(&self, func: &str, mask: Mask) -> Result<(), fmi2Status> {
+        self.logger.trace(|| format!("{func} in state {:?}", self.run.state));
+        if mask.contains(self.run.state) {
+            Ok(())
+        } else {
+            let allowed = mask.describe();
+            Err(self.fail(
+                func,
+                format!(
+                    "illegal call sequence: called in state {:?}, allowed in: {}",
+                    self.run.state,
+                    if allowed.is_empty() { "none (this FMU never steps asynchronously)".into() } else { allowed }
+                ),
+            ))
+        }
+    }
+
+    fn tolerance(&self) -> f64 {
+        self.run.tolerance.or(M::DEFAULT_EXPERIMENT.tolerance).unwrap_or(1e-6)
+    }
+
+    // ---- logging -------------------------------------------------------
+
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> fmi2Status {
+        const F: &str = "fmi2SetDebugLogging";
+        if let Err(s) = self.check(F, allowed::SET_DEBUG_LOGGING) {
+            return s;
+        }
+        match self.logger.set_debug_logging(on, categories) {
+            Ok(()) => fmi2Status::OK,
+            Err(e) => self.fail(F, e),
+        }
+    }
+
+    // ---- life cycle ----------------------------------------------------
+
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start_time: f64, stop_time: Option<f64>) -> fmi2Status {
+        const F: &str = "fmi2SetupExperiment";
+        if let Err(s) = self.check(F, allowed::SETUP_EXPERIMENT) {
+            return s;
+        }
+        if !start_time.is_finite() {
+            return self.fail(F, format!("startTime = {start_time} is not finite"));
+        }
+        if let Some(tol) = tolerance {
+            if !(tol.is_finite() && tol > 0.0) {
+                return self.fail(F, format!("tolerance = {tol} must be a positive number"));
+            }
+        }
+        if let Some(stop) = stop_time {
+            if !(stop.is_finite() && stop >= start_time) {
+                return self.fail(F, format!("stopTime = {stop} must be finite and >= startTime = {start_time}"));
+            }
+        }
+        self.run.tolerance = tolerance;
+        self.run.start_time = start_time;
+        self.run.time = start_time;
+        self.run.stop_time = stop_time;
+        fmi2Status::OK
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> fmi2Status {
+        if let Err(s) = self.check("fmi2EnterInitializationMode", allowed::ENTER_INITIALIZATION_MODE) {
+            return s;
+        }
+        self.run.state = State::InitializationMode;
+        self.run.values_dirty = true;
+        fmi2Status::OK
+    }
+
+    /// Validate and compute the initial values if a value changed since.
+    fn refresh_initial_values(&mut self, func: &str) -> Result<(), fmi2Status> {
+        if !self.run.values_dirty {
+            return Ok(());
+        }
+        if let Err(e) = self.model.validate() {
+            return Err(self.fail(func, e));
+        }
+        let cx = StepContext::new(self.tolerance(), &self.logger);
+        if let Err(e) = self.model.initialize(&cx, self.run.start_time) {
+            return Err(self.fail(func, format!("initialization failed: {e}")));
+        }
+        self.run.values_dirty = false;
+        Ok(())
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> fmi2Status {
+        const F: &str = "fmi2ExitInitializationMode";
+        if let Err(s) = self.check(F, allowed::EXIT_INITIALIZATION_MODE) {
+            return s;
+        }
+        // Always recompute: the last word on the initial values is here.
+        self.run.values_dirty = true;
+        if let Err(s) = self.refresh_initial_values(F) {
+            return s;
+        }
+        self.run.state = State::StepComplete;
+        self.run.time = self.run.start_time;
+        self.run.last_successful_time = self.run.start_time;
+        fmi2Status::OK
+    }
+
+    pub fn terminate(&mut self) -> fmi2Status {
+        if let Err(s) = self.check("fmi2Terminate", allowed::TERMINATE) {
+            return s;
+        }
+        self.run.state = State::Terminated;
+        fmi2Status::OK
+    }
+
+    /// Back to the state after `fmi2Instantiate`, every variable at its
+    /// start value. The logging settings stay.
+    pub fn reset(&mut self) -> fmi2Status {
+        if let Err(s) = self.check("fmi2Reset", allowed::RESET) {
+            return s;
+        }
+        self.run = RunState::new();
+        self.model = M::start();
+        fmi2Status::OK
+    }
+
+    // ---- stepping ------------------------------------------------------
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> fmi2Status {
+        const F: &str = "fmi2DoStep";
+        if let Err(s) = self.check(F, allowed::DO_STEP) {
+            return s;
+        }
+        if !(h.is_finite() && h > 0.0) {
+            return self.fail(F, format!("communicationStepSize = {h} must be > 0"));
+        }
+        if !t.is_finite() || !same_time(t, self.run.time) {
+            return self.fail(
+                F,
+                format!(
+                    "currentCommunicationPoint = {t} is not the last communication point reached, {}",
+                    self.run.time
+                ),
+            );
+        }
+        if let Some(stop) = self.run.stop_time {
+            if t + h > stop && !same_time(t + h, stop) {
+                return self.fail(F, format!("the step to {} goes past stopTime = {stop}", t + h));
+            }
+        }
+        let cx = StepContext::new(self.tolerance(), &self.logger);
+        match self.model.do_step(&cx, t, h) {
+            Ok(StepOutcome::Completed) => {
+                self.run.time = t + h;
+                self.run.last_successful_time = t + h;
+                fmi2Status::OK
+            }
+            Ok(StepOutcome::Terminated { at, reason }) => {
+                let at = at.clamp(t, t + h);
+                self.run.time = at;
+                self.run.last_successful_time = at;
+                self.run.terminated = true;
+                self.run.state = State::StepFailed;
+                self.logger.discard(&format!("{F}: the model cannot go on past t = {at}: {reason}"));
+                fmi2Status::Discard
+            }
+            Err(e) => {
+                self.run.state = State::Error;
+                self.fail(F, format!("step from t = {t} with h = {h} failed: {e}"))
+            }
+        }
+    }
+
+    pub fn cancel_step(&mut self) -> fmi2Status {
+        match self.check("fmi2CancelStep", allowed::CANCEL_STEP) {
+            Err(s) => s,
+            Ok(()) => fmi2Status::OK,
+        }
+    }
+
+    // ---- status --------------------------------------------------------
+
+    fn status_kind_error(&self, func: &str, kind: c_api::fmi2StatusKind, what: &str) -> fmi2Status {
+        self.fail(func, format!("status kind {kind} is not available as {what} (fmi2LastSuccessfulTime is Real, fmi2Terminated is Boolean; this FMU never returns fmi2Pending)"))
+    }
+
+    pub fn get_status(&self, kind: c_api::fmi2StatusKind) -> Result<fmi2Status, fmi2Status> {
+        const F: &str = "fmi2GetStatus";
+        self.check(F, allowed::GET_STATUS)?;
+        Err(self.status_kind_error(F, kind, "fmi2Status"))
+    }
+
+    pub fn get_real_status(&self, kind: c_api::fmi2StatusKind) -> Result<f64, fmi2Status> {
+        const F: &str = "fmi2GetRealStatus";
+        self.check(F, allowed::GET_STATUS)?;
+        match kind {
+            c_api::FMI2_LAST_SUCCESSFUL_TIME => Ok(self.run.last_successful_time),
+            _ => Err(self.status_kind_error(F, kind, "Real")),
+        }
+    }
+
+    pub fn get_integer_status(&self, kind: c_api::fmi2StatusKind) -> Result<i32, fmi2Status> {
+        const F: &str = "fmi2GetIntegerStatus";
+        self.check(F, allowed::GET_STATUS)?;
+        Err(self.status_kind_error(F, kind, "Integer"))
+    }
+
+    pub fn get_boolean_status(&self, kind: c_api::fmi2StatusKind) -> Result<bool, fmi2Status> {
+        const F: &str = "fmi2GetBooleanStatus";
+        self.check(F, allowed::GET_STATUS)?;
+        match kind {
+            c_api::FMI2_TERMINATED => Ok(self.run.terminated),
+            _ => Err(self.status_kind_error(F, kind, "Boolean")),
+        }
+    }
+
+    pub fn get_string_status(&self, kind: c_api::fmi2StatusKind) -> Result<(), fmi2Status> {
+        const F: &str = "fmi2GetStringStatus";
+        self.check(F, allowed::GET_STATUS)?;
+        Err(self.status_kind_error(F, kind, "String"))
+    }
+
+    // ---- variables -----------------------------------------------------
+
+    fn spec(&self, func: &str, vr: u32, kind: Kind) -> Result<&'static VariableSpec, fmi2Status> {
+        match M::spec(vr) {
+            Some(s) if s.kind == kind => Ok(s),
+            Some(s) => Err(self.fail(
+                func,
+                format!("value reference {vr} is '{}', a {}, not a {}", s.name, s.kind.name(), kind.name()),
+            )),
+            None => Err(self.fail(
+                func,
+                format!("unknown value reference {vr} ({} has value references 0..{})", M::MODEL_IDENTIFIER, M::VARIABLES.len()),
+            )),
+        }
+    }
+
+    /// Before reading: state check, and initial values up to date.
+    fn prepare_get(&mut self, func: &str, n: usize) -> Result<(), fmi2Status> {
+        self.check(func, allowed::GET)?;
+        if n > 0 && self.run.state == State::InitializationMode {
+            self.refresh_initial_values(func)?;
+        }
+        Ok(())
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> fmi2Status {
+        const F: &str = "fmi2GetReal";
+        if let Err(s) = self.prepare_get(F, vrs.len()) {
+            return s;
+        }
+        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
+            match self.spec(F, *vr, Kind::Real) {
+                Ok(_) => *out = self.model.get_real(*vr).expect("table and dispatch agree"),
+                Err(s) => return s,
+            }
+        }
+        fmi2Status::OK
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> fmi2Status {
+        const F: &str = "fmi2GetInteger";
+        if let Err(s) = self.prepare_get(F, vrs.len()) {
+            return s;
+        }
+        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
+            match self.spec(F, *vr, Kind::Integer) {
+                Ok(_) => *out = self.model.get_integer(*vr).expect("table and dispatch agree"),
+                Err(s) => return s,
+            }
+        }
+        fmi2Status::OK
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> fmi2Status {
+        const F: &str = "fmi2GetBoolean";
+        if let Err(s) = self.prepare_get(F, vrs.len()) {
+            return s;
+        }
+        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
+            match self.spec(F, *vr, Kind::Boolean) {
+                Ok(_) => *out = self.model.get_boolean(*vr).expect("table and dispatch agree"),
+                Err(s) => return s,
+            }
+        }
+        fmi2Status::OK
+    }
+
+    /// This layer's models have no String variables: any value reference
+    /// is unknown.
+    pub fn get_or_set_string(&mut self, func: &str, vrs: &[u32]) -> fmi2Status {
+        let mask = if func == "fmi2GetString" { allowed::GET } else { allowed::SET };
+        if let Err(s) = self.check(func, mask) {
+            return s;
+        }
+        match vrs.first() {
+            None => fmi2Status::OK,
+            Some(vr) => self.fail(func, format!("unknown value reference {vr}: {} has no String variables", M::MODEL_IDENTIFIER)),
+        }
+    }
+
+    /// May `spec` be set now?
+    fn writable(&self, func: &str, spec: &VariableSpec) -> Result<(), fmi2Status> {
+        let ok = match self.run.state {
+            State::Instantiated | State::InitializationMode => spec.settable_before_init(),
+            _ => spec.settable_after_init(),
+        };
+        if ok {
+            return Ok(());
+        }
+        let when = match self.run.state {
+            State::Instantiated | State::InitializationMode => "",
+            _ => " after initialization",
+        };
+        Err(self.fail(func, format!("'{}' is a {} and cannot be set{when}", spec.name, spec.role())))
+    }
+
+    fn check_bounds(&self, func: &str, spec: &VariableSpec, v: f64) -> Result<(), fmi2Status> {
+        if !v.is_finite() {
+            return Err(self.fail(func, format!("'{}' = {v}: the value must be finite", spec.name)));
+        }
+        if let Some(min) = spec.min {
+            if v < min {
+                return Err(self.fail(func, format!("'{}' = {v} is below its min = {min}", spec.name)));
+            }
+        }
+        if let Some(max) = spec.max {
+            if v > max {
+                return Err(self.fail(func, format!("'{}' = {v} is above its max = {max}", spec.name)));
+            }
+        }
+        Ok(())
+    }
+
+    /// The shared part of the three setters: check everything first, then
+    /// write everything, then let the model refuse a tunable change.
+    fn set_values<T: Copy>(
+        &mut self,
+        func: &str,
+        kind: Kind,
+        vrs: &[u32],
+        values: &[T],
+        as_f64: impl Fn(T) -> Option<f64>,
+        get: impl Fn(&M, u32) -> Option<T>,
+        set: impl Fn(&mut M, u32, T) -> bool,
+    ) -> fmi2Status {
+        if let Err(s) = self.check(func, allowed::SET) {
+            return s;
+        }
+        for (vr, v) in vrs.iter().zip(values) {
+            let spec = match self.spec(func, *vr, kind) {
+                Ok(s) => s,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.writable(func, spec) {
+                return s;
+            }
+            if let Some(x) = as_f64(*v) {
+                if let Err(s) = self.check_bounds(func, spec, x) {
+                    return s;
+                }
+            }
+        }
+        let old: Vec<T> = vrs.iter().map(|vr| get(&self.model, *vr).expect("checked above")).collect();
+        for (vr, v) in vrs.iter().zip(values) {
+            set(&mut self.model, *vr, *v);
+        }
+        match self.run.state {
+            State::Instantiated | State::InitializationMode => self.run.values_dirty = true,
+            _ => {
+                if let Err(e) = self.model.validate() {
+                    for (vr, v) in vrs.iter().zip(old) {
+                        set(&mut self.model, *vr, v);
+                    }
+                    return self.fail(func, format!("{e} (value refused, the previous one is kept)"));
+                }
+            }
+        }
+        fmi2Status::OK
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
+        self.set_values("fmi2SetReal", Kind::Real, vrs, values, Some, |m, vr| m.get_real(vr), |m, vr, v| m.set_real(vr, v))
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> fmi2Status {
+        self.set_values(
+            "fmi2SetInteger",
+            Kind::Integer,
+            vrs,
+            values,
+            |v| Some(v as f64),
+            |m, vr| m.get_integer(vr),
+            |m, vr, v| m.set_integer(vr, v),
+        )
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> fmi2Status {
+        self.set_values("fmi2SetBoolean", Kind::Boolean, vrs, values, |_| None, |m, vr| m.get_boolean(vr), |m, vr, v| m.set_boolean(vr, v))
+    }
+
+    // ---- features this FMU does not offer --------------------------------
+
+    pub fn unsupported(&self, func: &str, mask: Mask, why: &str) -> fmi2Status {
+        if let Err(s) = self.check(func, mask) {
+            return s;
+        }
+        self.fail(func, format!("not supported: {why}"))
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,123 @@
+//! Logging through the host's `fmi2CallbackLogger`, with the categories of
+//! the description.
+//!
+//! Errors and warnings are always delivered; debug lines (category
+//! `logEvents`, `logAll`) only when the host turned logging on for them.
+
+use std::ffi::CString;
+
+use fmi2::c_api::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
+
+/// The categories this layer logs in, as `(name, description)`.
+pub const LOG_CATEGORIES: [(&str, &str); 6] = [
+    ("logEvents", "Events located during a step: state events, mode changes"),
+    ("logStatusWarning", "Calls that returned fmi2Warning"),
+    ("logStatusDiscard", "Calls that returned fmi2Discard"),
+    ("logStatusError", "Calls that returned fmi2Error"),
+    ("logStatusFatal", "Calls that returned fmi2Fatal"),
+    ("logAll", "Everything, including a trace of the fmi2 calls"),
+];
+
+/// Where one instance's messages go.
+#[derive(Debug, Clone)]
+pub struct Logger {
+    callback: fmi2CallbackLogger,
+    environment: fmi2ComponentEnvironment,
+    instance_name: CString,
+    debug_logging: bool,
+    /// Enabled categories, in the order of [`LOG_CATEGORIES`].
+    enabled: [bool; LOG_CATEGORIES.len()],
+}
+
+// The environment pointer is the host's; the host promises it may be used
+// from the thread that calls the instance, and instances never share it.
+unsafe impl Send for Logger {}
+
+fn category_index(name: &str) -> Option<usize> {
+    LOG_CATEGORIES.iter().position(|(n, _)| *n == name)
+}
+
+impl Logger {
+    pub fn new(callback: fmi2CallbackLogger, environment: fmi2ComponentEnvironment, instance_name: &str, logging_on: bool) -> Self {
+        Self {
+            callback,
+            environment,
+            instance_name: CString::new(instance_name.replace('\0', "")).unwrap_or_default(),
+            debug_logging: logging_on,
+            enabled: [true; LOG_CATEGORIES.len()],
+        }
+    }
+
+    /// A logger that drops everything (Rust-side tests of the layer).
+    pub fn silent() -> Self {
+        Self::new(None, std::ptr::null_mut(), "", false)
+    }
+
+    pub fn instance_name(&self) -> &str {
+        self.instance_name.to_str().unwrap_or("")
+    }
+
+    /// `fmi2SetDebugLogging`: an empty list means every category. An
+    /// unknown category is refused and nothing changes.
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
+        let mut enabled = [categories.is_empty(); LOG_CATEGORIES.len()];
+        for c in categories {
+            let i = category_index(c).ok_or_else(|| {
+                let known: Vec<_> = LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
+                format!("unknown log category '{c}' (known: {})", known.join(", "))
+            })?;
+            enabled[i] = true;
+        }
+        self.debug_logging = on;
+        self.enabled = enabled;
+        Ok(())
+    }
+
+    fn debug_enabled(&self, category: &str) -> bool {
+        let all = self.enabled[category_index("logAll").unwrap()];
+        self.debug_logging && (all || category_index(category).is_some_and(|i| self.enabled[i]))
+    }
+
+    /// Deliver one message. `%` is doubled because the host's logger is a
+    /// printf-style function.
+    pub fn log(&self, status: fmi2Status, category: &str, message: &str) {
+        let Some(callback) = self.callback else { return };
+        let category = CString::new(category).unwrap_or_default();
+        let message = CString::new(message.replace('%', "%%").replace('\0', " ")).unwrap_or_default();
+        // SAFETY: the callback comes from the host's fmi2CallbackFunctions
+        // and takes NUL-terminated strings that live for the call.
+        unsafe {
+            callback(self.environment, self.instance_name.as_ptr(), status, category.as_ptr(), message.as_ptr());
+        }
+    }
+
+    pub fn error(&self, message: &str) {
+        self.log(fmi2Status::Error, "logStatusError", message);
+    }
+
+    pub fn fatal(&self, message: &str) {
+        self.log(fmi2Status::Fatal, "logStatusFatal", message);
+    }
+
+    pub fn warning(&self, message: &str) {
+        self.log(fmi2Status::Warning, "logStatusWarning", message);
+    }
+
+    pub fn discard(&self, message: &str) {
+        self.log(fmi2Status::Discard, "logStatusDiscard", message);
+    }
+
+    /// A `logEvents` debug line, formatted only if wanted.
+    pub fn event(&self, message: impl FnOnce() -> String) {
+        if self.debug_enabled("logEvents") {
+            self.log(fmi2Status::OK, "logEvents", &message());
+        }
+    }
+
+    /// A `logAll` trace line, formatted only if wanted.
+    pub fn trace(&self, message: impl FnOnce() -> String) {
+        if self.debug_enabled("logAll") {
+            self.log(fmi2Status::OK, "logAll", &message());
+        }
+    }
+}

@@ -1,0 +1,86 @@
+//! What a model implements: its behaviour over a communication step.
+
+use serde::{de::DeserializeOwned, Serialize};
+
+use crate::logger::Logger;
+use crate::variables::ModelVariables;
+
+/// A failure of the model that the host should hear about: the call
+/// returns `fmi2Error` and the message goes to the logger.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelError(pub String);
+
+impl ModelError {
+    pub fn new(message: impl Into<String>) -> Self {
+        Self(message.into())
+    }
+
+    /// An error about a parameter, naming it and the value.
+    pub fn parameter(name: &str, value: impl std::fmt::Display, why: &str) -> Self {
+        Self(format!("parameter {name} = {value}: {why}"))
+    }
+}
+
+impl std::fmt::Display for ModelError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// How a step ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StepOutcome {
+    /// Reached `t + h`.
+    Completed,
+    /// The model cannot go on past `at` (`t <= at < t + h`): the step
+    /// returns `fmi2Discard`, `fmi2Terminated` becomes true and
+    /// `fmi2LastSuccessfulTime` is `at`.
+    Terminated { at: f64, reason: String },
+}
+
+/// What the export layer hands to the model during a step.
+pub struct StepContext<'a> {
+    /// Relative tolerance for error-controlled integration: the one of
+    /// `fmi2SetupExperiment` if defined, else the DefaultExperiment's, else
+    /// 1e-6.
+    pub tolerance: f64,
+    pub(crate) logger: &'a Logger,
+}
+
+impl<'a> StepContext<'a> {
+    pub fn new(tolerance: f64, logger: &'a Logger) -> Self {
+        Self { tolerance, logger }
+    }
+
+    /// Log a line in category `logEvents`; the closure runs only when the
+    /// host asked for that category, so a quiet run formats nothing.
+    pub fn log_event(&self, message: impl FnOnce() -> String) {
+        self.logger.event(message);
+    }
+
+    /// Log a warning (always delivered).
+    pub fn warn(&self, message: &str) {
+        self.logger.warning(message);
+    }
+}
+
+/// A model: its variables (derived), a snapshot-able value (serde), and its
+/// behaviour. Continuous models implement [`crate::ode::OdeModel`] too and
+/// call [`crate::ode::integrate`] from `do_step`.
+pub trait Model: ModelVariables + Clone + Serialize + DeserializeOwned + Send + 'static {
+    /// Check the parameters; the message names the one at fault. Called
+    /// when initialization ends and whenever a tunable parameter changes
+    /// (a refused change is rolled back).
+    fn validate(&self) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    /// Compute initial states and outputs from the parameters and inputs at
+    /// `t0`. Called in initialization mode, possibly more than once (when a
+    /// value is read there) and always when initialization ends.
+    fn initialize(&mut self, cx: &StepContext, t0: f64) -> Result<(), ModelError>;
+
+    /// Advance from `t` to `t + h` with the inputs held constant, and update
+    /// the outputs.
+    fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError>;
+}

@@ -1,0 +1,222 @@
+//! Continuous models: integrate across a communication step with a stiff,
+//! error-controlled solver (diffsol's BDF), locating state events.
+//!
+//! A model gives its states, derivatives and event indicators
+//! ([`OdeModel`]); [`integrate`] runs diffsol from `t` to `t + h` with the
+//! inputs held. When an indicator changes sign the solver stops at the
+//! root (diffsol's root finder, the method of SUNDIALS), the model handles
+//! the event (switches a mode, resets a state) and integration restarts
+//! from there, so no discontinuity is stepped over.
+//!
+//! Why a fresh solver per segment: the inputs jump at every communication
+//! point and the dynamics jump at every event, so multistep history from
+//! before the jump is worthless anyway. Restarting also keeps the whole
+//! integrator state in the model value (the last step size, see
+//! [`Integrator`]), which makes FMU-state snapshots exact.
+
+use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
+use serde::{Deserialize, Serialize};
+
+use crate::model::{ModelError, StepContext, StepOutcome};
+
+/// What a model does after an event.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EventAction {
+    /// Go on integrating (modes and states as the handler left them).
+    Continue,
+    /// The model cannot go on: the step ends here with `fmi2Discard`.
+    Terminate(String),
+}
+
+/// A system of ODEs `dx/dt = f(t, x)` whose right-hand side may also use
+/// the inputs, parameters and discrete modes held in `self`.
+pub trait OdeModel {
+    /// Number of continuous states.
+    fn n_states(&self) -> usize;
+
+    /// Number of event indicators.
+    fn n_events(&self) -> usize {
+        0
+    }
+
+    /// Copy the states out of the model.
+    fn states(&self, x: &mut [f64]);
+
+    /// Store states into the model (and update what follows from them).
+    fn set_states(&mut self, x: &[f64]);
+
+    /// The derivatives at `(t, x)`.
+    fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]);
+
+    /// Event indicators at `(t, x)`: an event happens where one changes
+    /// sign. Design them never to stay exactly at zero (e.g. switch the
+    /// indicator with the mode), or every step would be an event.
+    fn event_indicators(&self, _t: f64, _x: &[f64], _g: &mut [f64]) {}
+
+    /// Handle the event of indicator `index` at time `t`; `x` may be reset.
+    fn on_event(&mut self, _cx: &StepContext, _t: f64, _x: &mut [f64], _index: usize) -> EventAction {
+        EventAction::Continue
+    }
+
+    /// Typical magnitude of each state: absolute tolerance = rtol * nominal.
+    fn nominals(&self, nominal: &mut [f64]) {
+        nominal.fill(1.0);
+    }
+
+    /// The integrator's memory between steps, kept in the model value.
+    fn integrator(&mut self) -> &mut Integrator;
+}
+
+/// What the integrator remembers between communication steps. Part of the
+/// model value, so it is in every FMU-state snapshot.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Integrator {
+    /// Last internal step size, to start the next segment with.
+    pub last_step: Option<f64>,
+    /// Statistics, for logs and benchmarks.
+    pub steps: u64,
+    pub events: u64,
+}
+
+/// Events in one communication step beyond which the model is considered
+/// to chatter (Zeno behaviour) and the step fails.
+pub const MAX_EVENTS_PER_STEP: usize = 10_000;
+
+type M = NalgebraMat<f64>;
+type LS = NalgebraLU<f64>;
+
+/// How a segment of integration ended.
+enum Segment {
+    Reached { x: Vec<f64>, h_last: f64, steps: u64 },
+    Event { t: f64, x: Vec<f64>, index: usize, h_last: f64, steps: u64 },
+}
+
+/// Jacobian-vector product by a forward difference, `J v ≈ (f(x + σv) -
+/// f(x)) / σ`, with σ scaled to x and v as in SUNDIALS' difference
+/// quotients.
+fn jacobian_times<T: OdeModel + ?Sized>(m: &T, t: f64, x: &[f64], v: &[f64], jv: &mut [f64]) {
+    let vnorm = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+    if vnorm == 0.0 {
+        jv.fill(0.0);
+        return;
+    }
+    let xnorm = x.iter().map(|a| a * a).sum::<f64>().sqrt();
+    let sigma = f64::EPSILON.sqrt() * xnorm.max(1.0) / vnorm;
+    let xp: Vec<f64> = x.iter().zip(v).map(|(a, b)| a + sigma * b).collect();
+    let mut f0 = vec![0.0; x.len()];
+    m.derivatives(t, x, &mut f0);
+    m.derivatives(t, &xp, jv);
+    for (j, f) in jv.iter_mut().zip(&f0) {
+        *j = (*j - f) / sigma;
+    }
+}
+
+fn solver_error(t: f64, e: impl std::fmt::Display) -> ModelError {
+    ModelError::new(format!("ODE solver failed near t = {t}: {e}"))
+}
+
+/// Integrate from `t0`, state `x0`, until `t_end` or the first event.
+fn segment<T: OdeModel + ?Sized>(m: &T, rtol: f64, t0: f64, t_end: f64, x0: &[f64], h0: f64) -> Result<Segment, ModelError> {
+    let n = x0.len();
+    let n_roots = m.n_events();
+    let mut nominal = vec![1.0; n];
+    m.nominals(&mut nominal);
+    let atol: Vec<f64> = nominal.iter().map(|s| rtol * s.abs().max(f64::MIN_POSITIVE)).collect();
+    let x_init = x0.to_vec();
+    let problem = OdeBuilder::<M>::new()
+        .t0(t0)
+        .h0(h0)
+        .rtol(rtol)
+        .atol(atol)
+        .rhs_implicit(
+            |x: &[f64], _p: &[f64], t: f64, dx: &mut [f64]| m.derivatives(t, x, dx),
+            |x: &[f64], _p: &[f64], t: f64, v: &[f64], jv: &mut [f64]| jacobian_times(m, t, x, v, jv),
+        )
+        .init(move |_p: &[f64], _t: f64, x: &mut [f64]| x.copy_from_slice(&x_init), n)
+        // diffsol wants at least one root function; a constant one never fires.
+        .root(
+            |x: &[f64], _p: &[f64], t: f64, g: &mut [f64]| {
+                if n_roots == 0 {
+                    g[0] = 1.0;
+                } else {
+                    m.event_indicators(t, x, g);
+                }
+            },
+            n_roots.max(1),
+        )
+        .build()
+        .map_err(|e| solver_error(t0, e))?;
+    let mut solver = problem.bdf::<LS>().map_err(|e| solver_error(t0, e))?;
+    solver.set_stop_time(t_end).map_err(|e| solver_error(t0, e))?;
+    let mut steps = 0;
+    loop {
+        let reason = solver.step().map_err(|e| solver_error(solver.state().t, e))?;
+        steps += 1;
+        let h_last = solver.state().h.abs();
+        match reason {
+            OdeSolverStopReason::InternalTimestep => {}
+            OdeSolverStopReason::TstopReached => {
+                return Ok(Segment::Reached { x: solver.state().y.clone_as_vec(), h_last, steps });
+            }
+            OdeSolverStopReason::RootFound(t, index) => {
+                let x = solver.interpolate(t).map_err(|e| solver_error(t, e))?.clone_as_vec();
+                return Ok(Segment::Event { t, x, index, h_last, steps });
+            }
+        }
+    }
+}
+
+/// Advance a continuous model from `t0` to `t0 + h`, handling events on
+/// the way. Leaves the final states in the model.
+pub fn integrate<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f64, h: f64) -> Result<StepOutcome, ModelError> {
+    let t_end = t0 + h;
+    let n = m.n_states();
+    if n == 0 {
+        return Ok(StepOutcome::Completed);
+    }
+    let mut x = vec![0.0; n];
+    m.states(&mut x);
+    let mut t = t0;
+    let mut events = 0;
+    loop {
+        let remaining = t_end - t;
+        let h0 = m.integrator().last_step.unwrap_or(remaining * 1e-3).min(remaining).max(remaining * 1e-9);
+        match segment(m, cx.tolerance, t, t_end, &x, h0)? {
+            Segment::Reached { x: xe, h_last, steps } => {
+                let ig = m.integrator();
+                ig.last_step = Some(h_last);
+                ig.steps += steps;
+                m.set_states(&xe);
+                return Ok(StepOutcome::Completed);
+            }
+            Segment::Event { t: te, x: xe, index, h_last, steps } => {
+                events += 1;
+                {
+                    let ig = m.integrator();
+                    ig.last_step = Some(h_last);
+                    ig.steps += steps;
+                    ig.events += 1;
+                }
+                if events > MAX_EVENTS_PER_STEP {
+                    return Err(ModelError::new(format!(
+                        "more than {MAX_EVENTS_PER_STEP} events between t = {t0} and {t_end}: the model chatters (last: indicator {index} at t = {te})"
+                    )));
+                }
+                x = xe;
+                m.set_states(&x);
+                cx.log_event(|| format!("state event: indicator {index} crossed zero at t = {te}"));
+                match m.on_event(cx, te, &mut x, index) {
+                    EventAction::Continue => m.set_states(&x),
+                    EventAction::Terminate(reason) => return Ok(StepOutcome::Terminated { at: te, reason }),
+                }
+                t = te;
+                if t_end - t <= 1e3 * f64::EPSILON * t_end.abs().max(1.0) {
+                    return Ok(StepOutcome::Completed);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

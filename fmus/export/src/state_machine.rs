@@ -1,0 +1,103 @@
+//! The FMI 2.0 co-simulation state machine (standard, section 4.2.4).
+//!
+//! Each function has a mask of the states it may be called in; a call
+//! outside its mask is refused with `fmi2Error` and an "illegal call
+//! sequence" log line, and changes nothing.
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum State {
+    Instantiated,
+    InitializationMode,
+    /// `slaveInitialized` with no step pending: the stepping state.
+    StepComplete,
+    /// A step returned `fmi2Discard`.
+    StepFailed,
+    Terminated,
+    /// A call returned `fmi2Error` because the model failed.
+    Error,
+    /// A call returned `fmi2Fatal` (a panic in model code).
+    Fatal,
+}
+
+impl State {
+    const fn bit(self) -> u16 {
+        1 << (self as u16)
+    }
+}
+
+/// A set of states.
+#[derive(Debug, Clone, Copy)]
+pub struct Mask(u16);
+
+impl Mask {
+    pub const fn of(states: &[State]) -> Self {
+        let mut bits = 0;
+        let mut i = 0;
+        while i < states.len() {
+            bits |= states[i].bit();
+            i += 1;
+        }
+        Mask(bits)
+    }
+
+    pub fn contains(self, s: State) -> bool {
+        self.0 & s.bit() != 0
+    }
+
+    pub fn describe(self) -> String {
+        use State::*;
+        let names: Vec<String> = [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error, Fatal]
+            .into_iter()
+            .filter(|s| self.contains(*s))
+            .map(|s| format!("{s:?}"))
+            .collect();
+        names.join(", ")
+    }
+}
+
+use State::*;
+
+/// The masks, named after the functions. Where the standard is silent we
+/// are lenient only in harmless ways: `fmi2FreeInstance` is allowed after
+/// fmi2Fatal too, so a host can release the memory.
+pub mod allowed {
+    use super::*;
+    pub const SET_DEBUG_LOGGING: Mask = Mask::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+    pub const SETUP_EXPERIMENT: Mask = Mask::of(&[Instantiated]);
+    pub const ENTER_INITIALIZATION_MODE: Mask = Mask::of(&[Instantiated]);
+    pub const EXIT_INITIALIZATION_MODE: Mask = Mask::of(&[InitializationMode]);
+    pub const TERMINATE: Mask = Mask::of(&[StepComplete, StepFailed]);
+    pub const RESET: Mask = Mask::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+    pub const FREE_INSTANCE: Mask = Mask::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error, Fatal]);
+    pub const GET: Mask = Mask::of(&[InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+    pub const SET: Mask = Mask::of(&[Instantiated, InitializationMode, StepComplete]);
+    pub const FMU_STATE: Mask = Mask::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+    pub const DIRECTIONAL_DERIVATIVE: Mask = Mask::of(&[InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+    pub const SET_INPUT_DERIVATIVES: Mask = Mask::of(&[Instantiated, InitializationMode, StepComplete]);
+    pub const GET_OUTPUT_DERIVATIVES: Mask = Mask::of(&[StepComplete, StepFailed, Terminated, Error]);
+    pub const DO_STEP: Mask = Mask::of(&[StepComplete]);
+    /// Only in stepInProgress, which this synchronous FMU never enters.
+    pub const CANCEL_STEP: Mask = Mask::of(&[]);
+    pub const GET_STATUS: Mask = Mask::of(&[StepComplete, StepFailed, Terminated]);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn do_step_only_when_stepping() {
+        assert!(allowed::DO_STEP.contains(StepComplete));
+        for s in [Instantiated, InitializationMode, StepFailed, Terminated, Error, Fatal] {
+            assert!(!allowed::DO_STEP.contains(s), "{s:?}");
+        }
+    }
+
+    #[test]
+    fn describe_lists_states() {
+        assert_eq!(allowed::EXIT_INITIALIZATION_MODE.describe(), "InitializationMode");
+        assert_eq!(allowed::CANCEL_STEP.describe(), "");
+    }
+}

@@ -1,0 +1,178 @@
+//! `cargo xtask`: the project's automation, written in Rust so that it needs
+//! nothing beyond cargo and (for the Python tests) python3.
+//!
+//! ```text
+//! cargo xtask dist [--debug]                        build and package every FMU
+//! cargo xtask test [--python-only] [--debug] [-- PYTEST_ARGS...]
+//! cargo xtask venv                                  create/update tests/.venv
+//! ```
+//!
+//! Dependencies, and why each is worth its place:
+//! - `anyhow`: errors that carry context ("packaging the FMU of crate `valve`: ...")
+//!   all the way to the user, without a hand-written error type per module.
+//! - `serde` + `serde_json`: read `cargo metadata` into typed structs. Cheaper
+//!   than `cargo_metadata`, which pulls in `semver`, `camino` and more for
+//!   fields we never read; `serde` is already a workspace dependency.
+//! - `libloading`: load each freshly built FMU library and ask it for its own
+//!   modelDescription.xml, so the XML (and its GUID) comes from the binary
+//!   that ships and can never drift from it.
+//! - `zip` (no default features, only `deflate`): an FMU is a zip archive;
+//!   leaving out the other codecs, encryption and the clock keeps the build
+//!   small and the archive timestamps fixed (1980-01-01), so packaging the
+//!   same inputs gives the same bytes.
+//!
+//! Argument parsing is done by hand: three subcommands and three flags do
+//! not justify clap's compile time.
+
+mod archive;
+mod cmd;
+mod dist;
+mod fmu_lib;
+mod model_description;
+mod test;
+mod venv;
+mod workspace;
+
+use anyhow::{bail, Result};
+use std::ffi::OsString;
+use std::process::ExitCode;
+
+use crate::dist::Profile;
+
+const USAGE: &str = "\
+usage: cargo xtask <command>
+
+commands:
+  dist [--debug]      build every FMU crate (release unless --debug) and write
+                      dist/<id>.fmu, and <target>/test-fmus/<id>.fmu for the
+                      export layer's test models
+  test [--python-only] [--debug] [-- PYTEST_ARGS...]
+                      cargo test --workspace, then dist, then pytest on tests/
+                      with PNEUTRONIC_FMU_DIRS=dist:<target>/test-fmus
+                      (--python-only skips cargo test)
+  venv                create or update the Python venv tests/.venv
+  help                show this text";
+
+/// One parsed command line.
+#[derive(Debug, PartialEq)]
+enum Command {
+    Dist(Profile),
+    Test(test::Options),
+    Venv,
+    Help,
+}
+
+fn main() -> ExitCode {
+    match parse(std::env::args_os().skip(1).collect()).and_then(run) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            // The context chain, outermost first; not `{:?}`, which adds a
+            // backtrace whenever RUST_BACKTRACE is set: noise for a user error.
+            eprintln!("xtask: error: {err}");
+            for cause in err.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(command: Command) -> Result<()> {
+    match command {
+        Command::Dist(profile) => {
+            let ws = workspace::Workspace::load()?;
+            dist::run(&ws, profile)?;
+        }
+        Command::Test(options) => test::run(&options)?,
+        Command::Venv => {
+            let ws = workspace::Workspace::load()?;
+            venv::ensure(&ws.root)?;
+        }
+        Command::Help => println!("{USAGE}"),
+    }
+    Ok(())
+}
+
+fn parse(args: Vec<OsString>) -> Result<Command> {
+    let mut args = args.into_iter();
+    let Some(command) = args.next() else {
+        bail!("no command given\n\n{USAGE}");
+    };
+    let command = command.to_string_lossy().into_owned();
+    match command.as_str() {
+        "dist" => {
+            let mut profile = Profile::Release;
+            for arg in args {
+                match arg.to_str() {
+                    Some("--debug") => profile = Profile::Debug,
+                    _ => bail!("`dist` does not take {arg:?}\n\n{USAGE}"),
+                }
+            }
+            Ok(Command::Dist(profile))
+        }
+        "test" => {
+            let mut options = test::Options::default();
+            while let Some(arg) = args.next() {
+                match arg.to_str() {
+                    Some("--python-only") => options.python_only = true,
+                    Some("--debug") => options.profile = Profile::Debug,
+                    // Everything after `--` belongs to pytest, untouched.
+                    Some("--") => options.pytest_args.extend(args.by_ref()),
+                    _ => bail!(
+                        "`test` does not take {arg:?} (pytest arguments go after `--`)\n\n{USAGE}"
+                    ),
+                }
+            }
+            Ok(Command::Test(options))
+        }
+        "venv" => match args.next() {
+            None => Ok(Command::Venv),
+            Some(arg) => bail!("`venv` takes no arguments, got {arg:?}\n\n{USAGE}"),
+        },
+        "help" | "--help" | "-h" => Ok(Command::Help),
+        other => bail!("unknown command `{other}`\n\n{USAGE}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse_str(args: &[&str]) -> Result<Command> {
+        parse(args.iter().map(OsString::from).collect())
+    }
+
+    #[test]
+    fn dist_defaults_to_release() {
+        assert_eq!(
+            parse_str(&["dist"]).unwrap(),
+            Command::Dist(Profile::Release)
+        );
+        assert_eq!(
+            parse_str(&["dist", "--debug"]).unwrap(),
+            Command::Dist(Profile::Debug)
+        );
+    }
+
+    #[test]
+    fn test_passes_everything_after_double_dash_to_pytest() {
+        let Command::Test(options) =
+            parse_str(&["test", "--python-only", "--", "-k", "lag", "--debug"]).unwrap()
+        else {
+            panic!("not a test command");
+        };
+        assert!(options.python_only);
+        // `--debug` after `--` is pytest's, not ours.
+        assert_eq!(options.profile, Profile::Release);
+        assert_eq!(options.pytest_args, ["-k", "lag", "--debug"]);
+    }
+
+    #[test]
+    fn unknown_input_is_an_error_not_a_panic() {
+        assert!(parse_str(&[]).is_err());
+        assert!(parse_str(&["bogus"]).is_err());
+        assert!(parse_str(&["dist", "--release"]).is_err());
+        assert!(parse_str(&["test", "-k", "lag"]).is_err());
+        assert!(parse_str(&["venv", "extra"]).is_err());
+    }
+}

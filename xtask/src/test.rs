@@ -1,0 +1,85 @@
+//! `cargo xtask test`: the whole test suite, stopping at the first failure.
+//!
+//! 1. `cargo test --workspace` (skipped with `--python-only`)
+//! 2. `dist`: build and package every FMU
+//! 3. the venv `tests/.venv`, up to date with `tests/requirements.txt`
+//! 4. pytest on `tests/`, told where the FMUs are by `PNEUTRONIC_FMU_DIRS`
+
+use anyhow::{bail, Context, Result};
+use std::env;
+use std::ffi::OsString;
+use std::process::Command;
+
+use crate::dist::{self, Profile};
+use crate::workspace::{FmuKind, Workspace};
+use crate::{cmd, venv};
+
+/// The environment variable that tells the Python tests where to look for
+/// `.fmu` files: folders separated by `:`, like `PATH`.
+pub const FMU_DIRS_VAR: &str = "PNEUTRONIC_FMU_DIRS";
+
+/// pytest's exit code when it collected no tests.
+const PYTEST_NO_TESTS: i32 = 5;
+
+#[derive(Debug, Default, PartialEq)]
+pub struct Options {
+    /// Skip `cargo test --workspace`.
+    pub python_only: bool,
+    /// Profile the FMUs are built with.
+    pub profile: Profile,
+    /// Passed to pytest after its own arguments.
+    pub pytest_args: Vec<OsString>,
+}
+
+pub fn run(options: &Options) -> Result<()> {
+    // Read the workspace first, so a broken manifest fails in a second and
+    // not after the whole of `cargo test`.
+    let ws = Workspace::load()?;
+
+    if !options.python_only {
+        step("cargo test --workspace");
+        cmd::run(
+            cmd::cargo()
+                .args(["test", "--workspace"])
+                .current_dir(&ws.root),
+        )?;
+    }
+
+    step("dist");
+    dist::run(&ws, options.profile)?;
+
+    step("venv");
+    let python = venv::ensure(&ws.root)?;
+
+    step("pytest");
+    let fmu_dirs = env::join_paths([
+        dist::output_dir(&ws, FmuKind::Product),
+        dist::output_dir(&ws, FmuKind::Test),
+    ])
+    .with_context(|| format!("a folder name contains `:` and cannot go into {FMU_DIRS_VAR}"))?;
+    let mut pytest = Command::new(&python);
+    pytest
+        .args(["-m", "pytest", "tests", "-v"])
+        .args(&options.pytest_args)
+        .env(FMU_DIRS_VAR, &fmu_dirs)
+        .current_dir(&ws.root);
+    let status = cmd::status(&mut pytest)?;
+    match status.code() {
+        Some(0) => Ok(()),
+        Some(PYTEST_NO_TESTS) => bail!(
+            "pytest collected no tests (exit code {PYTEST_NO_TESTS}), which counts as a failure: \
+             check that tests/ holds test_*.py files and that the arguments after `--` \
+             (-k, paths) select something"
+        ),
+        _ => bail!(
+            "`{}` failed ({})",
+            cmd::describe(&pytest),
+            cmd::explain(status)
+        ),
+    }
+}
+
+/// A heading between the steps, so a failure is easy to place in the log.
+fn step(name: &str) {
+    eprintln!("\n==> xtask test: {name}");
+}
