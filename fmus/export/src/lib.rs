@@ -41,7 +41,7 @@ pub use description::{describe, Described};
 pub use fmi2;
 pub use fmu_export_derive::FmuModel;
 pub use instance::Instance;
-pub use logger::Logger;
+pub use logger::{LogLine, Logger};
 pub use model::{Model, ModelError, StepContext, StepOutcome};
 pub use variables::{DefaultExperiment, Kind, ModelVariables, Value, VariableSpec};
 

@@ -5,6 +5,7 @@
 //! `logEvents`, `logAll`) only when the host turned logging on for them.
 
 use std::ffi::CString;
+use std::sync::{Arc, Mutex};
 
 use fmi2::c_api::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
 
@@ -27,6 +28,16 @@ pub struct Logger {
     debug_logging: bool,
     /// Enabled categories, in the order of [`LOG_CATEGORIES`].
     enabled: [bool; LOG_CATEGORIES.len()],
+    /// Rust-side copy of every delivered message (tests, in-process hosts).
+    record: Option<Arc<Mutex<Vec<LogLine>>>>,
+}
+
+/// One delivered message, as recorded by [`Logger::recording`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogLine {
+    pub status: fmi2Status,
+    pub category: String,
+    pub message: String,
 }
 
 // The environment pointer is the host's; the host promises it may be used
@@ -45,7 +56,18 @@ impl Logger {
             instance_name: CString::new(instance_name.replace('\0', "")).unwrap_or_default(),
             debug_logging: logging_on,
             enabled: [true; LOG_CATEGORIES.len()],
+            record: None,
         }
+    }
+
+    /// A logger that keeps every delivered message in the returned list
+    /// (C variadic callbacks cannot be written in stable Rust, so Rust-side
+    /// tests listen here).
+    pub fn recording(logging_on: bool) -> (Self, Arc<Mutex<Vec<LogLine>>>) {
+        let lines = Arc::new(Mutex::new(Vec::new()));
+        let mut logger = Self::new(None, std::ptr::null_mut(), "test", logging_on);
+        logger.record = Some(lines.clone());
+        (logger, lines)
     }
 
     /// A logger that drops everything (Rust-side tests of the layer).
@@ -81,6 +103,11 @@ impl Logger {
     /// Deliver one message. `%` is doubled because the host's logger is a
     /// printf-style function.
     pub fn log(&self, status: fmi2Status, category: &str, message: &str) {
+        if let Some(record) = &self.record {
+            if let Ok(mut lines) = record.lock() {
+                lines.push(LogLine { status, category: category.to_string(), message: message.to_string() });
+            }
+        }
         let Some(callback) = self.callback else { return };
         let category = CString::new(category).unwrap_or_default();
         let message = CString::new(message.replace('%', "%%").replace('\0', " ")).unwrap_or_default();
