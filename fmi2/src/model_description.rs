@@ -124,9 +124,9 @@ pub struct BaseUnit {
     pub cd: Option<i32>,
     #[serde(rename = "@rad", default, skip_serializing_if = "Option::is_none")]
     pub rad: Option<i32>,
-    #[serde(rename = "@factor", default, skip_serializing_if = "Option::is_none")]
+    #[serde(rename = "@factor", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
     pub factor: Option<f64>,
-    #[serde(rename = "@offset", default, skip_serializing_if = "Option::is_none")]
+    #[serde(rename = "@offset", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
     pub offset: Option<f64>,
 }
 
@@ -146,13 +146,13 @@ pub struct Category {
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct DefaultExperiment {
-    #[serde(rename = "@startTime", default, skip_serializing_if = "Option::is_none")]
+    #[serde(rename = "@startTime", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
     pub start_time: Option<f64>,
-    #[serde(rename = "@stopTime", default, skip_serializing_if = "Option::is_none")]
+    #[serde(rename = "@stopTime", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
     pub stop_time: Option<f64>,
-    #[serde(rename = "@tolerance", default, skip_serializing_if = "Option::is_none")]
+    #[serde(rename = "@tolerance", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
     pub tolerance: Option<f64>,
-    #[serde(rename = "@stepSize", default, skip_serializing_if = "Option::is_none")]
+    #[serde(rename = "@stepSize", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
     pub step_size: Option<f64>,
 }
 
@@ -259,13 +259,13 @@ pub struct RealType {
     pub declared_type: Option<String>,
     #[serde(rename = "@unit", default, skip_serializing_if = "Option::is_none")]
     pub unit: Option<String>,
-    #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
+    #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
     pub min: Option<f64>,
-    #[serde(rename = "@max", default, skip_serializing_if = "Option::is_none")]
+    #[serde(rename = "@max", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
     pub max: Option<f64>,
-    #[serde(rename = "@nominal", default, skip_serializing_if = "Option::is_none")]
+    #[serde(rename = "@nominal", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
     pub nominal: Option<f64>,
-    #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
+    #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
     pub start: Option<f64>,
     #[serde(rename = "@derivative", default, skip_serializing_if = "Option::is_none")]
     pub derivative: Option<u32>,
@@ -347,6 +347,31 @@ impl Unknown {
                 .map(|s| s.parse().map_err(|_| format!("bad index '{s}' in dependencies")))
                 .collect()
         })
+    }
+}
+
+/// Reals in attributes: Rust's `Display` never uses an exponent, which
+/// turns 1e-9 into "0.000000001"; write the shortest exact form with an
+/// exponent when that is shorter. Both forms are valid xs:double and read
+/// back to the same bits.
+mod xml_f64 {
+    use serde::Serializer;
+
+    pub fn format(x: f64) -> String {
+        let plain = format!("{x}");
+        let sci = format!("{x:e}");
+        if sci.len() < plain.len() {
+            sci
+        } else {
+            plain
+        }
+    }
+
+    pub fn option<S: Serializer>(x: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+        match x {
+            Some(v) => s.serialize_str(&format(*v)),
+            None => s.serialize_none(),
+        }
     }
 }
 

@@ -102,3 +102,14 @@ fn writes_elements_in_schema_order_and_empty_dependencies() {
     assert!(xml.contains(r#"dependencies="""#), "{xml}");
     assert!(!xml.contains("VendorAnnotations"), "unknown parts are not carried over");
 }
+
+#[test]
+fn reals_are_written_short_and_exact() {
+    for x in [1e-9, 0.1, 2.5e5, 1e20, -3.25e-7, 0.0, 123.456] {
+        let f = xml_f64::format(x);
+        assert_eq!(f.parse::<f64>().unwrap().to_bits(), x.to_bits(), "{x} -> {f}");
+    }
+    assert_eq!(xml_f64::format(1e-9), "1e-9");
+    assert_eq!(xml_f64::format(0.1), "0.1");
+    assert_eq!(xml_f64::format(1e20), "1e20");
+}

@@ -1,0 +1,297 @@
+"""Checks every FMU must pass: FMI 2.0 co-simulation conformance as seen from FMPy."""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import shutil
+import subprocess
+
+import fmpy
+import pytest
+from fmpy.fmi2 import fmi2Error
+from fmpy.validation import validate_fmu
+
+from conftest import (
+    ExtractedFMU,
+    Slave,
+    assert_logged,
+    bits,
+    offset_value,
+    raises_status,
+    start_value,
+)
+
+FMI2_FUNCTIONS = frozenset({
+    # common
+    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging",
+    "fmi2Instantiate", "fmi2FreeInstance",
+    "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode",
+    "fmi2Terminate", "fmi2Reset",
+    "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString",
+    "fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString",
+    "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    # co-simulation
+    "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep", "fmi2CancelStep",
+    "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+})
+assert len(FMI2_FUNCTIONS) == 34
+
+WRONG_GUID = "{00000000-0000-0000-0000-000000000000}"
+STEPS = 20  # communication steps of the state / independence / reset runs
+
+
+def stimulus(fmu: ExtractedFMU) -> dict[str, float]:
+    """Values != start for every Real input; else for one tunable (or fixed) Real parameter."""
+    inputs = fmu.variables(causality="input", type="Real")
+    if inputs:
+        return {v.name: offset_value(v) for v in inputs}
+    for variability in ("tunable", "fixed"):
+        params = fmu.variables(causality="parameter", variability=variability, type="Real")
+        if params:
+            return {params[0].name: offset_value(params[0])}
+    return {}
+
+
+# --- static checks ---------------------------------------------------------
+
+
+def test_validate_fmu(fmu: ExtractedFMU):
+    problems = validate_fmu(str(fmu.path))
+    for problem in problems:
+        print("validation problem:", problem)
+    assert problems == []
+
+
+def test_is_fmi2_cosimulation(fmu: ExtractedFMU):
+    assert fmu.md.fmiVersion == "2.0"
+    assert fmu.md.coSimulation is not None, "no <CoSimulation> element"
+    assert fmu.library.is_file(), f"missing {fmu.library.relative_to(fmu.unzipdir)}"
+
+
+def test_exported_functions_resolve(fmu: ExtractedFMU):
+    lib = ctypes.CDLL(str(fmu.library))
+    try:
+        missing = sorted(name for name in FMI2_FUNCTIONS if not hasattr(lib, name))
+    finally:
+        fmpy.freeLibrary(lib._handle)
+    assert missing == []
+
+
+def test_exactly_the_fmi2_functions_are_exported(fmu: ExtractedFMU):
+    nm = shutil.which("nm")
+    if nm is None:
+        pytest.skip("nm not available")
+    listing = subprocess.run([nm, "-D", "--defined-only", str(fmu.library)],
+                             check=True, capture_output=True, text=True).stdout
+    symbols = {line.split()[-1].split("@")[0] for line in listing.splitlines() if line.strip()}
+    fmi2 = {s for s in symbols if s.startswith("fmi2")}
+    assert sorted(fmi2 - FMI2_FUNCTIONS) == [], "unexpected fmi2* symbols"
+    assert sorted(FMI2_FUNCTIONS - fmi2) == [], "missing fmi2* symbols"
+    assert len(fmi2) == 34
+
+
+def test_version_and_types_platform(fmu: ExtractedFMU, make_slave):
+    slave = make_slave(fmu)
+    assert slave.fmu.getVersion() == "2.0"
+    assert slave.fmu.getTypesPlatform() == "default"
+
+
+# --- simulation ------------------------------------------------------------
+
+
+def test_simulate_default_experiment(fmu: ExtractedFMU):
+    result = fmpy.simulate_fmu(str(fmu.path))
+    assert len(result) > 0
+    assert result["time"][0] == pytest.approx(fmu.start_time)
+    assert result["time"][-1] == pytest.approx(fmu.stop_time, rel=1e-9, abs=1e-12)
+    for name in result.dtype.names:
+        column = result[name]
+        if column.dtype.kind == "f":
+            assert all(math.isfinite(x) for x in column), f"{name} is not finite"
+
+
+# --- misuse: error status, an Error log message naming the problem --------
+
+
+def test_do_step_before_initialization(fmu: ExtractedFMU, make_slave):
+    slave = make_slave(fmu)
+    with raises_status(fmi2Error):
+        slave.step()
+    assert_logged(slave, fmi2Error, "illegal call sequence")
+
+
+def test_set_real_nan(fmu: ExtractedFMU, make_slave):
+    candidates = (fmu.variables(causality="input", type="Real")
+                  or fmu.variables(causality="parameter", variability="tunable", type="Real"))
+    if not candidates:
+        pytest.skip("no Real input nor tunable Real parameter")
+    var = candidates[0]
+    slave = make_slave(fmu)
+    slave.initialize()
+    with raises_status(fmi2Error):
+        slave.fmu.setReal([var.valueReference], [math.nan])
+    assert_logged(slave, fmi2Error, var.name)
+
+
+def test_set_real_unknown_value_reference(fmu: ExtractedFMU, make_slave):
+    vr = max(v.valueReference for v in fmu.md.modelVariables) + 1000
+    slave = make_slave(fmu)
+    slave.initialize()
+    with raises_status(fmi2Error):
+        slave.fmu.setReal([vr], [1.0])
+    assert_logged(slave, fmi2Error, str(vr))
+
+
+def test_set_fixed_parameter_after_initialization(fmu: ExtractedFMU, make_slave):
+    fixed = fmu.variables(causality="parameter", variability="fixed", type="Real")
+    if not fixed:
+        pytest.skip("no fixed Real parameter")
+    var = fixed[0]
+    slave = make_slave(fmu)
+    slave.initialize()
+    with raises_status(fmi2Error):
+        slave.fmu.setReal([var.valueReference], [start_value(var)])
+    assert_logged(slave, fmi2Error, var.name)
+
+
+def test_instantiate_with_wrong_guid(fmu: ExtractedFMU, make_slave):
+    slave = make_slave(fmu, guid=WRONG_GUID, instantiate=False)
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        slave.instantiate()
+    assert slave.fmu.component is None
+    assert_logged(slave, fmi2Error, "GUID")
+
+
+@pytest.mark.parametrize("factor", [0.0, -1.0], ids=["zero", "negative"])
+def test_do_step_non_positive_step_size(fmu: ExtractedFMU, make_slave, factor: float):
+    slave = make_slave(fmu)
+    slave.initialize()
+    with raises_status(fmi2Error):
+        slave.step(factor * fmu.step_size)
+    assert_logged(slave, fmi2Error, "step size")
+
+
+def test_do_step_at_wrong_communication_point(fmu: ExtractedFMU, make_slave):
+    slave = make_slave(fmu)
+    slave.initialize()
+    slave.step()
+    h = fmu.step_size
+    with raises_status(fmi2Error):
+        slave.fmu.doStep(slave.time + 5 * h, h)
+    assert_logged(slave, fmi2Error, "communication point")
+
+
+# --- FMU state -------------------------------------------------------------
+
+
+def stepped_slave(fmu: ExtractedFMU, make_slave) -> Slave:
+    """An initialized slave under :func:`stimulus`, three steps into the run."""
+    assert fmu.md.coSimulation.canGetAndSetFMUstate
+    slave = make_slave(fmu)
+    slave.set_all(stimulus(fmu))
+    slave.initialize()
+    slave.run(3)
+    return slave
+
+
+def test_get_set_fmu_state(fmu: ExtractedFMU, make_slave):
+    slave = stepped_slave(fmu, make_slave)
+    state, t_state = slave.fmu.getFMUstate(), slave.time
+    first = slave.run(STEPS)
+    slave.fmu.setFMUstate(state)
+    slave.time = t_state
+    second = slave.run(STEPS)
+    slave.fmu.freeFMUstate(state)
+    assert bits(second) == bits(first)
+
+
+def test_serialized_fmu_state(fmu: ExtractedFMU, make_slave):
+    assert fmu.md.coSimulation.canSerializeFMUstate
+    slave = stepped_slave(fmu, make_slave)
+    state, t_state = slave.fmu.getFMUstate(), slave.time
+    data = slave.fmu.serializeFMUstate(state)
+    slave.fmu.freeFMUstate(state)
+    assert isinstance(data, bytes) and len(data) > 0
+    first = slave.run(STEPS)
+
+    restored = slave.fmu.deSerializeFMUstate(data)
+    slave.fmu.setFMUstate(restored)
+    slave.fmu.freeFMUstate(restored)
+    slave.time = t_state
+    assert bits(slave.run(STEPS)) == bits(first)
+
+    # the bytes carry the whole state: another (fresh) instance continues identically
+    other = make_slave(fmu)
+    other.initialize()
+    restored = other.fmu.deSerializeFMUstate(data)
+    other.fmu.setFMUstate(restored)
+    other.fmu.freeFMUstate(restored)
+    other.time = t_state
+    assert bits(other.run(STEPS)) == bits(first)
+
+
+@pytest.mark.parametrize("kind", ["garbage", "truncated"])
+def test_deserialize_invalid_state(fmu: ExtractedFMU, make_slave, kind: str):
+    slave = stepped_slave(fmu, make_slave)
+    if kind == "garbage":
+        data = b"not a state".ljust(64, b"\xff")
+    else:
+        state = slave.fmu.getFMUstate()
+        data = slave.fmu.serializeFMUstate(state)[:-1]
+        slave.fmu.freeFMUstate(state)
+    with raises_status(fmi2Error):
+        slave.fmu.deSerializeFMUstate(data)
+    assert_logged(slave, fmi2Error)
+
+
+# --- instances -------------------------------------------------------------
+
+
+def test_two_instances_are_independent(fmu: ExtractedFMU, make_slave):
+    assert not fmu.md.coSimulation.canBeInstantiatedOnlyOncePerProcess
+    changed = stimulus(fmu)
+    if not changed:
+        pytest.skip("no Real input nor Real parameter to tell the instances apart")
+    configs = ({}, changed)
+
+    def alone(values):
+        slave = make_slave(fmu)
+        slave.set_all(values)
+        slave.initialize()
+        rows = slave.run(STEPS)
+        slave.free()
+        return rows
+
+    expected = [alone(values) for values in configs]
+    assert bits(expected[0]) != bits(expected[1]), f"outputs do not respond to {changed}"
+
+    a, b = make_slave(fmu), make_slave(fmu)
+    for slave, values in zip((a, b), configs):
+        slave.set_all(values)
+    a.initialize()
+    b.initialize()
+    rows_a, rows_b = [], []
+    for _ in range(STEPS):  # interleaved
+        rows_a += a.run(1)
+        rows_b += b.run(1)
+    assert bits(rows_a) == bits(expected[0])
+    assert bits(rows_b) == bits(expected[1])
+
+
+def test_reset(fmu: ExtractedFMU, make_slave):
+    slave = make_slave(fmu)
+    slave.set_all(stimulus(fmu))
+    slave.initialize()
+    slave.run(STEPS)
+    slave.fmu.reset()
+    slave.initialize()
+
+    fresh = make_slave(fmu)
+    fresh.initialize()
+    assert bits(slave.outputs()) == bits(fresh.outputs())
+    assert bits(slave.run(STEPS)) == bits(fresh.run(STEPS))
