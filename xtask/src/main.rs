@@ -2,7 +2,7 @@
 //! nothing beyond cargo and (for the Python tests) python3.
 //!
 //! ```text
-//! cargo xtask dist [--debug]                        build and package every FMU
+//! cargo xtask dist [--debug] [-p NAME]...            build and package every FMU (or those named)
 //! cargo xtask test [--python-only] [--debug] [-- PYTEST_ARGS...]
 //! cargo xtask venv                                  create/update tests/.venv
 //! ```
@@ -43,9 +43,11 @@ const USAGE: &str = "\
 usage: cargo xtask <command>
 
 commands:
-  dist [--debug]      build every FMU crate (release unless --debug) and write
+  dist [--debug] [-p NAME]...
+                      build every FMU crate (release unless --debug) and write
                       dist/<id>.fmu, and <target>/test-fmus/<id>.fmu for the
-                      export layer's test models
+                      export layer's test models; -p packages only the named
+                      crates (so one FMU can be iterated on alone)
   test [--python-only] [--debug] [-- PYTEST_ARGS...]
                       cargo test --workspace, then dist, then pytest on tests/
                       with PNEUTRONIC_FMU_DIRS=dist:<target>/test-fmus
@@ -56,7 +58,7 @@ commands:
 /// One parsed command line.
 #[derive(Debug, PartialEq)]
 enum Command {
-    Dist(Profile),
+    Dist(Profile, Vec<String>),
     Test(test::Options),
     Venv,
     Help,
@@ -79,8 +81,17 @@ fn main() -> ExitCode {
 
 fn run(command: Command) -> Result<()> {
     match command {
-        Command::Dist(profile) => {
-            let ws = workspace::Workspace::load()?;
+        Command::Dist(profile, packages) => {
+            let mut ws = workspace::Workspace::load()?;
+            if !packages.is_empty() {
+                for p in &packages {
+                    if !ws.fmus.iter().any(|f| &f.package == p) {
+                        let known: Vec<_> = ws.fmus.iter().map(|f| f.package.as_str()).collect();
+                        bail!("`-p {p}`: no FMU crate of that name (FMU crates: {})", known.join(", "));
+                    }
+                }
+                ws.fmus.retain(|f| packages.contains(&f.package));
+            }
             dist::run(&ws, profile)?;
         }
         Command::Test(options) => test::run(&options)?,
@@ -102,13 +113,18 @@ fn parse(args: Vec<OsString>) -> Result<Command> {
     match command.as_str() {
         "dist" => {
             let mut profile = Profile::Release;
-            for arg in args {
+            let mut packages = Vec::new();
+            while let Some(arg) = args.next() {
                 match arg.to_str() {
                     Some("--debug") => profile = Profile::Debug,
+                    Some("-p") | Some("--package") => match args.next() {
+                        Some(name) => packages.push(name.to_string_lossy().into_owned()),
+                        None => bail!("`-p` needs a crate name\n\n{USAGE}"),
+                    },
                     _ => bail!("`dist` does not take {arg:?}\n\n{USAGE}"),
                 }
             }
-            Ok(Command::Dist(profile))
+            Ok(Command::Dist(profile, packages))
         }
         "test" => {
             let mut options = test::Options::default();
@@ -146,12 +162,17 @@ mod tests {
     fn dist_defaults_to_release() {
         assert_eq!(
             parse_str(&["dist"]).unwrap(),
-            Command::Dist(Profile::Release)
+            Command::Dist(Profile::Release, vec![])
         );
         assert_eq!(
             parse_str(&["dist", "--debug"]).unwrap(),
-            Command::Dist(Profile::Debug)
+            Command::Dist(Profile::Debug, vec![])
         );
+        assert_eq!(
+            parse_str(&["dist", "-p", "valve", "--package", "lag"]).unwrap(),
+            Command::Dist(Profile::Release, vec!["valve".into(), "lag".into()])
+        );
+        assert!(parse_str(&["dist", "-p"]).is_err());
     }
 
     #[test]
