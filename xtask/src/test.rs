@@ -1,7 +1,8 @@
 //! `cargo xtask test`: the whole test suite, stopping at the first failure.
 //!
-//! 1. `cargo test --workspace` (skipped with `--python-only`)
-//! 2. `dist`: build and package every FMU
+//! 1. `dist`: build and package every FMU (first, so that Rust integration
+//!    tests of the master can load real FMUs)
+//! 2. `cargo test --workspace` (skipped with `--python-only`)
 //! 3. the venv `tests/.venv`, up to date with `tests/requirements.txt`
 //! 4. pytest on `tests/`, told where the FMUs are by `PNEUTRONIC_FMU_DIRS`
 
@@ -36,27 +37,28 @@ pub fn run(options: &Options) -> Result<()> {
     // not after the whole of `cargo test`.
     let ws = Workspace::load()?;
 
-    if !options.python_only {
-        step("cargo test --workspace");
-        cmd::run(
-            cmd::cargo()
-                .args(["test", "--workspace"])
-                .current_dir(&ws.root),
-        )?;
-    }
-
     step("dist");
     dist::run(&ws, options.profile)?;
-
-    step("venv");
-    let python = venv::ensure(&ws.root)?;
-
-    step("pytest");
     let fmu_dirs = env::join_paths([
         dist::output_dir(&ws, FmuKind::Product),
         dist::output_dir(&ws, FmuKind::Test),
     ])
     .with_context(|| format!("a folder name contains `:` and cannot go into {FMU_DIRS_VAR}"))?;
+
+    if !options.python_only {
+        step("cargo test --workspace");
+        cmd::run(
+            cmd::cargo()
+                .args(["test", "--workspace"])
+                .env(FMU_DIRS_VAR, &fmu_dirs)
+                .current_dir(&ws.root),
+        )?;
+    }
+
+    step("venv");
+    let python = venv::ensure(&ws.root)?;
+
+    step("pytest");
     let mut pytest = Command::new(&python);
     pytest
         .args(["-m", "pytest", "tests", "-v"])
