@@ -390,14 +390,10 @@ pub unsafe fn deserialize_fmu_state<M: Model>(c: fmi2Component, bytes: *const fm
         let Some(bytes) = slice(bytes as *const u8, size) else {
             return inst.fail(F, "serializedState is NULL");
         };
+        // Always a new state (standard, 2.1.8): whatever *state held before
+        // is not ours to read; it may be an uninitialised variable.
         match inst.deserialize_fmu_state(bytes) {
             Ok(new) => {
-                if !(*state).is_null() {
-                    if let Ok(old) = state_ref::<M>(inst, F, *state) {
-                        *old = *new;
-                        return fmi2Status::OK;
-                    }
-                }
                 *state = Box::into_raw(new) as fmi2FMUstate;
                 fmi2Status::OK
             }

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::logger::Logger;
 use crate::model::{Model, StepContext, StepOutcome};
 use crate::state_machine::{allowed, Mask, State};
-use crate::variables::{Kind, VariableSpec};
+use crate::variables::{Causality, Kind, VariableSpec};
 
 /// Marks a live instance; checked on every call so that a freed or foreign
 /// pointer is refused instead of used, as far as such a check can.
@@ -470,9 +470,12 @@ impl<M: Model> Instance<M> {
         for (vr, v) in vrs.iter().zip(values) {
             set(&mut self.model, *vr, *v);
         }
+        let parameter_changed = vrs.iter().any(|vr| M::VARIABLES[*vr as usize].causality == Causality::Parameter);
         match self.run.state {
             State::Instantiated | State::InitializationMode => self.run.values_dirty = true,
-            _ => {
+            // Inputs are bounded by min/max; only a tunable parameter change
+            // asks the model (and costs a validation) on the stepping path.
+            _ if parameter_changed => {
                 if let Err(e) = self.model.validate() {
                     for (vr, v) in vrs.iter().zip(old) {
                         set(&mut self.model, *vr, v);
@@ -480,6 +483,7 @@ impl<M: Model> Instance<M> {
                     return self.fail(func, format!("{e} (value refused, the previous one is kept)"));
                 }
             }
+            _ => {}
         }
         fmi2Status::OK
     }

@@ -44,6 +44,9 @@ pub struct LogLine {
 // from the thread that calls the instance, and instances never share it.
 unsafe impl Send for Logger {}
 
+/// Index of `logAll` in [`LOG_CATEGORIES`].
+const LOG_ALL: usize = 5;
+
 fn category_index(name: &str) -> Option<usize> {
     LOG_CATEGORIES.iter().position(|(n, _)| *n == name)
 }
@@ -95,9 +98,9 @@ impl Logger {
         Ok(())
     }
 
+    /// Checked on hot paths (every call traces): the cheap test first.
     fn debug_enabled(&self, category: &str) -> bool {
-        let all = self.enabled[category_index("logAll").unwrap()];
-        self.debug_logging && (all || category_index(category).is_some_and(|i| self.enabled[i]))
+        self.debug_logging && (self.enabled[LOG_ALL] || category_index(category).is_some_and(|i| self.enabled[i]))
     }
 
     /// Deliver one message. `%` is doubled because the host's logger is a
@@ -146,5 +149,31 @@ impl Logger {
         if self.debug_enabled("logAll") {
             self.log(fmi2Status::OK, "logAll", &message());
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_all_index_matches_the_table() {
+        assert_eq!(LOG_CATEGORIES[LOG_ALL].0, "logAll");
+    }
+
+    #[test]
+    fn errors_always_debug_lines_only_when_asked() {
+        let (mut l, lines) = Logger::recording(false);
+        l.error("e");
+        l.event(|| "quiet".into());
+        assert_eq!(lines.lock().unwrap().len(), 1);
+        l.set_debug_logging(true, &["logEvents"]).unwrap();
+        l.event(|| "loud".into());
+        l.trace(|| "trace is logAll, not enabled".into());
+        let got: Vec<_> = lines.lock().unwrap().iter().map(|x| x.message.clone()).collect();
+        assert_eq!(got, ["e", "loud"]);
+        assert!(l.set_debug_logging(true, &["bogus"]).is_err());
+        l.event(|| "still on after a refused call".into());
+        assert_eq!(lines.lock().unwrap().len(), 3);
     }
 }
