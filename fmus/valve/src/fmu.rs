@@ -1,0 +1,330 @@
+//! The FMU: variables (the single source of the modelDescription), parameter
+//! checks, and the hand-over to the physics in [`crate::physics`].
+
+use fmu_export::ode;
+use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
+use serde::{Deserialize, Serialize};
+
+use crate::physics::electromagnet::Electromagnet;
+use crate::physics::metering::Metering;
+use crate::physics::spool::{Layout, Spool};
+use crate::physics::valve::{Configuration, Valve as Physics, ValveParams};
+
+/// Solenoid directional valve (pneutronic DPa / DPf): electromagnet(s),
+/// spool and metering edges; outputs the flow sections the cylinder needs.
+#[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
+#[fmu(model_identifier = "valve", model_name = "Valve", stop_time = 0.1, step_size = 1e-4, tolerance = 1e-7)]
+pub struct Valve {
+    /// Voltage of coil 1 (5/3: supply to port 1 and port 2 to exhaust; 3/2: the only coil)
+    #[variable(causality = "input", start = 0.0, unit = "V", min = 0.0, max = 30.0)]
+    pub u1: f64,
+    /// Voltage of coil 2 (5/3: supply to port 2 and port 1 to exhaust; unused by the 3/2 valve)
+    #[variable(causality = "input", start = 0.0, unit = "V", min = 0.0, max = 30.0)]
+    pub u2: f64,
+
+    /// 0 = 5/3 pressure-centre double solenoid (DPa), 1 = 3/2 single solenoid spring return (DPf)
+    #[variable(causality = "parameter", variability = "fixed", start = 0, min = 0, max = 1)]
+    pub configuration: i32,
+    /// Nominal (port) diameter d_n (eq. 4, 9)
+    #[variable(causality = "parameter", variability = "fixed", start = 4.0e-3, unit = "m")]
+    pub d_n: f64,
+    /// Spool diameter d_s (eqs. 5, 6, 9)
+    #[variable(causality = "parameter", variability = "fixed", start = 6.0e-3, unit = "m")]
+    pub d_s: f64,
+    /// Land length l_s; exhaust edges open after the overlap (l_s + l_a)/2 (eq. 6)
+    #[variable(causality = "parameter", variability = "fixed", start = 1.0e-3, unit = "m")]
+    pub l_s: f64,
+    /// Port (annulus) length l_a of the overlap (l_s + l_a)/2 (eq. 6)
+    #[variable(causality = "parameter", variability = "fixed", start = 0.6e-3, unit = "m")]
+    pub l_a: f64,
+    /// Spool stroke z_max from the rest position to each end stop
+    #[variable(causality = "parameter", variability = "fixed", start = 1.6e-3, unit = "m")]
+    pub z_max: f64,
+    /// Coil resistance R (eq. 3)
+    #[variable(causality = "parameter", variability = "fixed", start = 116.0, unit = "Ohm")]
+    pub R: f64,
+    /// Number of turns N of each coil (eqs. 2, 3)
+    #[variable(causality = "parameter", variability = "fixed", start = 7350.0, unit = "1")]
+    pub N: f64,
+    /// Pole face area A (eqs. 1, 2)
+    #[variable(causality = "parameter", variability = "fixed", start = 5.0e-5, unit = "m2")]
+    pub A: f64,
+    /// Air gap d with the spool at rest (eq. 2); must exceed z_max
+    #[variable(causality = "parameter", variability = "fixed", start = 3.0e-3, unit = "m")]
+    pub d: f64,
+    /// Magnetic core length l_c (eq. 2)
+    #[variable(causality = "parameter", variability = "fixed", start = 50.0e-3, unit = "m")]
+    pub l_c: f64,
+    /// Relative permeability of the core below saturation mu_r (eq. 2, Fig. 8)
+    #[variable(causality = "parameter", variability = "fixed", start = 1000.0, unit = "1")]
+    pub mu_r: f64,
+    /// Relative permeability of the core in the saturation zone of Fig. 8 (1: saturated iron is like air)
+    #[variable(causality = "parameter", variability = "fixed", start = 1.0, unit = "1")]
+    pub mu_r_sat: f64,
+    /// Saturation flux density B_s referred to the pole area (Fig. 8)
+    #[variable(causality = "parameter", variability = "fixed", start = 0.7, unit = "T")]
+    pub B_s: f64,
+    /// Eddy-current coefficient alpha (eq. 3)
+    #[variable(causality = "parameter", variability = "fixed", start = 0.2, unit = "1")]
+    pub alpha: f64,
+    /// Mass of armature and spool m_r (eq. 1)
+    #[variable(causality = "parameter", variability = "fixed", start = 0.012, unit = "kg")]
+    pub m_r: f64,
+    /// Return (centring) spring preload F_0,arc (eq. 1)
+    #[variable(causality = "parameter", variability = "fixed", start = 1.7, unit = "N")]
+    pub F_0_arc: f64,
+    /// Return (centring) spring rate k_arc (eq. 1)
+    #[variable(causality = "parameter", variability = "fixed", start = 300.0, unit = "N/m")]
+    pub k_arc: f64,
+    /// Coulomb friction of the spool F_fe, also its static friction (eq. 1)
+    #[variable(causality = "parameter", variability = "fixed", start = 0.25, unit = "N")]
+    pub F_fe: f64,
+    /// Viscous friction coefficient of the spool
+    #[variable(causality = "parameter", variability = "fixed", start = 0.0, unit = "N.s/m")]
+    pub c_fe: f64,
+
+    /// Nominal opening z_n = d_n^2/(4 d_s) (eq. 9)
+    #[variable(causality = "calculatedParameter", variability = "fixed", unit = "m")]
+    pub z_n: f64,
+    /// Overlap (l_s + l_a)/2 before an exhaust edge opens (eq. 6)
+    #[variable(causality = "calculatedParameter", variability = "fixed", unit = "m")]
+    pub overlap: f64,
+    /// Nominal section pi d_n^2/4 (eq. 4): the largest value of every section
+    #[variable(causality = "calculatedParameter", variability = "fixed", unit = "m2")]
+    pub section_nominal: f64,
+    /// Pull-in flux phi_0 = sqrt(2 mu0 A (F_0,arc + F_fe)): the spool moves above it
+    #[variable(causality = "calculatedParameter", variability = "fixed", unit = "Wb")]
+    pub phi_0: f64,
+    /// Coil time constant 1/q at z = 0 (eq. 20)
+    #[variable(causality = "calculatedParameter", variability = "fixed", unit = "s")]
+    pub tau_coil: f64,
+
+    /// Flow section supply -> port 1 (3/2: supply -> port)
+    #[variable(causality = "output", unit = "m2")]
+    pub section_supply_1: f64,
+    /// Flow section port 1 -> exhaust (3/2: port -> exhaust)
+    #[variable(causality = "output", unit = "m2")]
+    pub section_1_exhaust: f64,
+    /// Flow section supply -> port 2 (3/2: 0)
+    #[variable(causality = "output", unit = "m2")]
+    pub section_supply_2: f64,
+    /// Flow section port 2 -> exhaust (3/2: 0)
+    #[variable(causality = "output", unit = "m2")]
+    pub section_2_exhaust: f64,
+    /// section_supply_1 / section_nominal (3/2: 1 = port pressurised)
+    #[variable(causality = "output", unit = "1")]
+    pub opening: f64,
+    /// Spool position (positive towards coil 1)
+    #[variable(causality = "output", unit = "m")]
+    pub z: f64,
+    /// Current of coil 1
+    #[variable(causality = "output", unit = "A")]
+    pub i1: f64,
+    /// Current of coil 2
+    #[variable(causality = "output", unit = "A")]
+    pub i2: f64,
+    /// Magnetic flux of coil 1
+    #[variable(causality = "output", unit = "Wb")]
+    pub phi1: f64,
+    /// Magnetic flux of coil 2
+    #[variable(causality = "output", unit = "Wb")]
+    pub phi2: f64,
+
+    /// Spool velocity
+    #[variable(causality = "local", unit = "m/s")]
+    pub v_spool: f64,
+    /// Net magnetic force on the spool (positive towards coil 1)
+    #[variable(causality = "local", unit = "N")]
+    pub F_magnetic: f64,
+
+    physics: Physics,
+}
+
+fn positive(name: &str, value: f64) -> Result<(), ModelError> {
+    if value > 0.0 && value.is_finite() {
+        Ok(())
+    } else {
+        Err(ModelError::parameter(name, value, "must be > 0"))
+    }
+}
+
+fn non_negative(name: &str, value: f64) -> Result<(), ModelError> {
+    if value >= 0.0 && value.is_finite() {
+        Ok(())
+    } else {
+        Err(ModelError::parameter(name, value, "must be >= 0"))
+    }
+}
+
+impl Valve {
+    fn params(&self) -> ValveParams {
+        let configuration = if self.configuration == 1 { Configuration::ThreeTwo } else { Configuration::FiveThree };
+        ValveParams {
+            configuration,
+            magnet: Electromagnet {
+                resistance: self.R,
+                turns: self.N,
+                pole_area: self.A,
+                air_gap: self.d,
+                core_length: self.l_c,
+                mu_r: self.mu_r,
+                mu_r_sat: self.mu_r_sat,
+                b_sat: self.B_s,
+                eddy: self.alpha,
+            },
+            spool: Spool {
+                layout: match configuration {
+                    Configuration::FiveThree => Layout::Centred,
+                    Configuration::ThreeTwo => Layout::SpringReturn,
+                },
+                mass: self.m_r,
+                preload: self.F_0_arc,
+                rate: self.k_arc,
+                friction: self.F_fe,
+                viscous: self.c_fe,
+                stroke: self.z_max,
+            },
+            metering: Metering { nominal_diameter: self.d_n, spool_diameter: self.d_s, land_length: self.l_s, port_length: self.l_a },
+        }
+    }
+
+    /// Outputs from the physics state.
+    fn publish(&mut self) {
+        let p = &self.physics;
+        let s = p.sections();
+        let [i1, i2] = p.currents();
+        self.section_supply_1 = s.supply_1;
+        self.section_1_exhaust = s.exhaust_1;
+        self.section_supply_2 = s.supply_2;
+        self.section_2_exhaust = s.exhaust_2;
+        self.opening = s.supply_1 / p.params.metering.nominal_section();
+        self.z = p.z;
+        self.v_spool = p.v;
+        self.i1 = i1;
+        self.i2 = i2;
+        self.phi1 = p.phi[0];
+        self.phi2 = p.phi[1];
+        self.F_magnetic = p.magnetic_force(p.phi);
+    }
+}
+
+impl Model for Valve {
+    fn validate(&self) -> Result<(), ModelError> {
+        if !(0..=1).contains(&self.configuration) {
+            return Err(ModelError::parameter("configuration", self.configuration, "must be 0 (5/3) or 1 (3/2)"));
+        }
+        for (name, value) in [
+            ("d_n", self.d_n),
+            ("d_s", self.d_s),
+            ("z_max", self.z_max),
+            ("R", self.R),
+            ("N", self.N),
+            ("A", self.A),
+            ("d", self.d),
+            ("mu_r", self.mu_r),
+            ("mu_r_sat", self.mu_r_sat),
+            ("B_s", self.B_s),
+            ("m_r", self.m_r),
+        ] {
+            positive(name, value)?;
+        }
+        for (name, value) in [
+            ("l_s", self.l_s),
+            ("l_a", self.l_a),
+            ("l_c", self.l_c),
+            ("alpha", self.alpha),
+            ("F_0_arc", self.F_0_arc),
+            ("k_arc", self.k_arc),
+            ("F_fe", self.F_fe),
+            ("c_fe", self.c_fe),
+        ] {
+            non_negative(name, value)?;
+        }
+        if self.mu_r_sat > self.mu_r {
+            return Err(ModelError::parameter("mu_r_sat", self.mu_r_sat, "the saturation zone cannot be steeper than the linear zone (mu_r)"));
+        }
+        if self.z_max >= self.d {
+            return Err(ModelError::parameter("z_max", self.z_max, &format!("the stroke must stay below the air gap d = {} m", self.d)));
+        }
+        let m = self.params().metering;
+        if m.overlap() >= self.z_max {
+            return Err(ModelError::parameter(
+                "l_s",
+                self.l_s,
+                &format!("the overlap (l_s + l_a)/2 = {} m is beyond the stroke z_max = {} m: the exhaust would never open", m.overlap(), self.z_max),
+            ));
+        }
+        if m.nominal_opening() > self.z_max {
+            return Err(ModelError::parameter(
+                "d_n",
+                self.d_n,
+                &format!("the nominal opening d_n^2/(4 d_s) = {} m exceeds the stroke z_max = {} m: the supply edge could not close", m.nominal_opening(), self.z_max),
+            ));
+        }
+        Ok(())
+    }
+
+    fn initialize(&mut self, _cx: &StepContext, _t0: f64) -> Result<(), ModelError> {
+        let params = self.params();
+        self.physics = Physics::new(params);
+        self.physics.u = [self.u1, self.u2];
+        self.z_n = params.metering.nominal_opening();
+        self.overlap = params.metering.overlap();
+        self.section_nominal = params.metering.nominal_section();
+        self.phi_0 = params.pull_in_flux();
+        self.tau_coil = 1.0 / params.magnet.q();
+        self.publish();
+        Ok(())
+    }
+
+    fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
+        self.physics.u = [self.u1, self.u2];
+        self.physics.make_consistent();
+        let outcome = ode::integrate(&mut self.physics, cx, t, h)?;
+        self.publish();
+        Ok(outcome)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmu_export::ModelVariables;
+
+    fn valve() -> Valve {
+        Valve::start()
+    }
+
+    #[test]
+    fn defaults_are_valid_and_match_the_physics_defaults() {
+        let v = valve();
+        v.validate().unwrap();
+        assert_eq!(v.params(), ValveParams::default());
+    }
+
+    #[test]
+    fn non_physical_parameters_are_refused_by_name() {
+        type Edit = fn(&mut Valve);
+        let cases: [(&str, Edit); 13] = [
+            ("R", |v| v.R = 0.0),
+            ("N", |v| v.N = -1.0),
+            ("A", |v| v.A = 0.0),
+            ("d", |v| v.d = -1e-3),
+            ("d_n", |v| v.d_n = 0.0),
+            ("d_s", |v| v.d_s = -6e-3),
+            ("z_max", |v| v.z_max = 0.0),
+            ("m_r", |v| v.m_r = 0.0),
+            ("F_fe", |v| v.F_fe = -0.1),
+            ("configuration", |v| v.configuration = 2),
+            ("z_max", |v| v.z_max = 3.5e-3),  // beyond the air gap d
+            ("l_s", |v| v.l_s = 3.0e-3),      // overlap (l_s + l_a)/2 beyond the stroke
+            ("d_n", |v| v.d_n = 8.0e-3),      // z_n beyond the stroke
+        ];
+        for (name, edit) in cases {
+            let mut v = valve();
+            edit(&mut v);
+            let e = v.validate().expect_err(name);
+            assert!(e.0.starts_with(&format!("parameter {name} = ")), "{name}: {e}");
+        }
+    }
+}

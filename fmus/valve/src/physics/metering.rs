@@ -1,0 +1,187 @@
+//! Flow sections of the metering edges as functions of the spool position
+//! z (eqs. 4-9, Fig. 6).
+//!
+//! The paper's valve has one edge that closes as the spool moves,
+//! S = π·d_s·(z_n - z) (eq. 5), and one that opens after the overlap
+//! (l_s + l_a)/2, S = π·d_s·(z - (l_s + l_a)/2) (eq. 6), with the nominal
+//! opening z_n = d_n²/(4·d_s) (eq. 9) at which the annular curtain π·d_s·z
+//! equals the port section π·d_n²/4 (eq. 4). Here every edge is
+//! `section = π·d_n²/4 · clamp(opening / z_n, 0, 1)`: the paper's linear law
+//! between closed and z_n, zero below (never negative), and the port
+//! section above (the port, not the curtain, limits the flow: never above
+//! the nominal section). The times t*, t_n of eqs. 7-8 are not needed: the
+//! spool position comes from the spool ODE, not from a time law.
+//!
+//! 5/3 pressure centre (DPa), z in [-z_max, z_max], positive z towards
+//! solenoid 1:
+//!
+//! | edge          | opening   | z = 0  | z = +z_max | z = -z_max |
+//! |---------------|-----------|--------|------------|------------|
+//! | supply -> 1   | z_n + z   | open   | open       | closed     |
+//! | 1 -> exhaust  | -z - ov   | closed | closed     | open       |
+//! | supply -> 2   | z_n - z   | open   | closed     | open       |
+//! | 2 -> exhaust  | z - ov    | closed | open       | closed     |
+//!
+//! 3/2 normally closed (DPf), z in [0, z_max]: port -> exhaust closes as
+//! eq. 5 (opening z_n - z), supply -> port opens after the overlap as
+//! eq. 6 (opening z - ov).
+
+use serde::{Deserialize, Serialize};
+
+/// Geometry of the metering edges.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Metering {
+    /// Nominal (port) diameter d_n [m].
+    pub nominal_diameter: f64,
+    /// Spool diameter d_s [m].
+    pub spool_diameter: f64,
+    /// Land length l_s of eq. 6 [m].
+    pub land_length: f64,
+    /// Port (annulus) length l_a of eq. 6 [m].
+    pub port_length: f64,
+}
+
+/// The four sections the cylinder needs [m2].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Sections {
+    pub supply_1: f64,
+    pub exhaust_1: f64,
+    pub supply_2: f64,
+    pub exhaust_2: f64,
+}
+
+impl Metering {
+    /// Nominal opening z_n = d_n²/(4 d_s) (eq. 9) [m].
+    pub fn nominal_opening(&self) -> f64 {
+        self.nominal_diameter * self.nominal_diameter / (4.0 * self.spool_diameter)
+    }
+
+    /// Overlap (l_s + l_a)/2 of eq. 6 [m]: travel before an exhaust edge opens.
+    pub fn overlap(&self) -> f64 {
+        0.5 * (self.land_length + self.port_length)
+    }
+
+    /// Nominal section π d_n²/4 (eq. 4) [m2].
+    pub fn nominal_section(&self) -> f64 {
+        std::f64::consts::PI * self.nominal_diameter * self.nominal_diameter / 4.0
+    }
+
+    /// Section of one edge opened by `opening` [m] (negative: closed, with
+    /// that much overlap left).
+    pub fn edge(&self, opening: f64) -> f64 {
+        self.nominal_section() * (opening / self.nominal_opening()).clamp(0.0, 1.0)
+    }
+
+    /// 5/3 pressure-centre valve at spool position `z`.
+    pub fn five_three(&self, z: f64) -> Sections {
+        let (zn, ov) = (self.nominal_opening(), self.overlap());
+        Sections {
+            supply_1: self.edge(zn + z),
+            exhaust_1: self.edge(-z - ov),
+            supply_2: self.edge(zn - z),
+            exhaust_2: self.edge(z - ov),
+        }
+    }
+
+    /// 3/2 valve at spool position `z`: supply -> port in `supply_1`,
+    /// port -> exhaust in `exhaust_1`, the others 0.
+    pub fn three_two(&self, z: f64) -> Sections {
+        let (zn, ov) = (self.nominal_opening(), self.overlap());
+        Sections { supply_1: self.edge(z - ov), exhaust_1: self.edge(zn - z), supply_2: 0.0, exhaust_2: 0.0 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::valve::ValveParams;
+
+    fn metering() -> Metering {
+        ValveParams::default().metering
+    }
+
+    fn all(s: &Sections) -> [f64; 4] {
+        [s.supply_1, s.exhaust_1, s.supply_2, s.exhaust_2]
+    }
+
+    #[test]
+    fn nominal_section_is_the_curtain_at_z_n() {
+        // Eq. 9 is the condition π d_s z_n = π d_n²/4.
+        let m = metering();
+        let curtain = std::f64::consts::PI * m.spool_diameter * m.nominal_opening();
+        assert!((curtain - m.nominal_section()).abs() < 1e-15);
+        assert!((m.nominal_section() - 12.566e-6).abs() < 1e-9, "d_n = 4 mm: {}", m.nominal_section());
+    }
+
+    #[test]
+    fn linear_part_is_eqs_5_and_6() {
+        let m = metering();
+        let (zn, ov) = (m.nominal_opening(), m.overlap());
+        let pi_ds = std::f64::consts::PI * m.spool_diameter;
+        let z = 0.3 * zn;
+        let s = m.five_three(z);
+        assert!((s.supply_2 - pi_ds * (zn - z)).abs() < 1e-15, "eq. 5");
+        let z = ov + 0.4 * zn;
+        let s = m.five_three(z);
+        assert!((s.exhaust_2 - pi_ds * (z - ov)).abs() < 1e-15, "eq. 6");
+    }
+
+    #[test]
+    fn sections_are_bounded_and_continuous() {
+        let m = metering();
+        let a_n = m.nominal_section();
+        let dz = 1e-9;
+        let z_max = 2.0e-3;
+        let n = 4000;
+        for k in 0..=n {
+            let z = -z_max + 2.0 * z_max * k as f64 / n as f64;
+            for (a, b) in [(m.five_three(z), m.five_three(z + dz)), (m.three_two(z.abs()), m.three_two(z.abs() + dz))] {
+                for (x, y) in all(&a).into_iter().zip(all(&b)) {
+                    assert!((0.0..=a_n).contains(&x), "section {x} at z = {z}");
+                    // Lipschitz with the curtain slope π d_s: no jumps.
+                    assert!((x - y).abs() <= std::f64::consts::PI * m.spool_diameter * dz * (1.0 + 1e-9));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn five_three_switching_positions() {
+        let m = metering();
+        let a_n = m.nominal_section();
+        let full = m.overlap() + m.nominal_opening();
+        let stroke = ValveParams::default().spool.stroke;
+        assert!(stroke > full, "the default stroke opens the exhaust fully");
+        assert_eq!(all(&m.five_three(0.0)), [a_n, 0.0, a_n, 0.0], "pressure centre");
+        assert_eq!(all(&m.five_three(stroke)), [a_n, 0.0, 0.0, a_n], "u1: supply->1, 2->exhaust");
+        assert_eq!(all(&m.five_three(-stroke)), [0.0, a_n, a_n, 0.0], "u2: supply->2, 1->exhaust");
+        // Positive overlap: supply->2 has closed before 2->exhaust opens.
+        let zn = m.nominal_opening();
+        assert!(m.overlap() > zn);
+        for k in 0..=100 {
+            let z = full * k as f64 / 100.0;
+            let s = m.five_three(z);
+            assert!(s.supply_2 == 0.0 || s.exhaust_2 == 0.0, "cross flow at z = {z}");
+        }
+    }
+
+    #[test]
+    fn five_three_is_mirror_symmetric() {
+        let m = metering();
+        for k in 0..=50 {
+            let z = 2.0e-3 * k as f64 / 50.0;
+            let (p, q) = (m.five_three(z), m.five_three(-z));
+            assert_eq!((p.supply_1, p.exhaust_1), (q.supply_2, q.exhaust_2));
+            assert_eq!((p.supply_2, p.exhaust_2), (q.supply_1, q.exhaust_1));
+        }
+    }
+
+    #[test]
+    fn three_two_opens_and_closes_its_port() {
+        let m = metering();
+        let a_n = m.nominal_section();
+        let stroke = ValveParams::default().spool.stroke;
+        assert_eq!(all(&m.three_two(0.0)), [0.0, a_n, 0.0, 0.0], "off: port to exhaust");
+        assert_eq!(all(&m.three_two(stroke)), [a_n, 0.0, 0.0, 0.0], "on: supply to port");
+    }
+}
