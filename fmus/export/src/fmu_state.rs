@@ -7,11 +7,13 @@
 //!
 //! ```text
 //! "PNTSTATE" | format version u32 LE | GUID length u32 LE | GUID
-//!            | payload length u64 LE | postcard(snapshot)
+//!            | build fingerprint u64 LE | payload length u64 LE | postcard(snapshot)
 //! ```
 //!
-//! so a state from another FMU, another build (another GUID) or another
-//! format version is refused with a message, never misread.
+//! so a state from another FMU (another GUID), another build of it (another
+//! fingerprint: the GUID only covers what a host sees, not the model's
+//! internal fields) or another format version is refused with a message,
+//! never misread.
 
 use fmi2::c_api::fmi2Status;
 use serde::{Deserialize, Serialize};
@@ -23,7 +25,21 @@ use crate::state_machine::allowed;
 const MAGIC: &[u8; 8] = b"PNTSTATE";
 const MAGIC_U64: u64 = u64::from_le_bytes(*MAGIC);
 /// Bump when the layout of the snapshot changes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
+
+/// Identifies the snapshot layout of this build: the model's type and the
+/// sizes of what is serialized, with the layer's version. FNV-1a, so that
+/// it is the same in every process of the same build.
+fn build_fingerprint<M: Model>() -> u64 {
+    let text = format!(
+        "{} {} {} {}",
+        std::any::type_name::<M>(),
+        std::mem::size_of::<Snapshot<M>>(),
+        std::mem::align_of::<Snapshot<M>>(),
+        env!("CARGO_PKG_VERSION")
+    );
+    text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+}
 
 #[derive(Clone, Serialize, Deserialize)]
 #[serde(bound = "M: Model")]
@@ -102,6 +118,7 @@ impl<M: Model> Instance<M> {
         out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
         out.extend_from_slice(&(self.guid.len() as u32).to_le_bytes());
         out.extend_from_slice(self.guid.as_bytes());
+        out.extend_from_slice(&build_fingerprint::<M>().to_le_bytes());
         out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
         out.extend_from_slice(&payload);
         Ok(out)
@@ -134,6 +151,13 @@ impl<M: Model> Instance<M> {
                 "it belongs to GUID {}, this FMU is {}",
                 String::from_utf8_lossy(guid),
                 self.guid
+            )));
+        }
+        let fingerprint = u64::from_le_bytes(take(8, "build fingerprint")?.try_into().unwrap());
+        if fingerprint != build_fingerprint::<M>() {
+            return Err(bad(format!(
+                "it was made by another build of this FMU (build fingerprint {fingerprint:016x}, this build {:016x})",
+                build_fingerprint::<M>()
             )));
         }
         let len = u64::from_le_bytes(take(8, "payload length")?.try_into().unwrap()) as usize;

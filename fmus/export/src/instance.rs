@@ -35,6 +35,9 @@ pub(crate) struct RunState {
     /// Set by a value change in initialization mode: the model's
     /// initial values must be recomputed before they are read.
     pub values_dirty: bool,
+    /// Set by an input change between steps: outputs with direct
+    /// feedthrough must be recomputed before they are read.
+    pub outputs_dirty: bool,
 }
 
 impl RunState {
@@ -48,6 +51,7 @@ impl RunState {
             terminated: false,
             last_successful_time: 0.0,
             values_dirty: true,
+            outputs_dirty: false,
         }
     }
 }
@@ -253,6 +257,7 @@ impl<M: Model> Instance<M> {
             }
         }
         let cx = StepContext::new(self.tolerance(), &self.logger);
+        self.run.outputs_dirty = false;
         match self.model.do_step(&cx, t, h) {
             Ok(StepOutcome::Completed) => {
                 self.run.time = t + h;
@@ -345,6 +350,10 @@ impl<M: Model> Instance<M> {
         self.check(func, allowed::GET)?;
         if n > 0 && self.run.state == State::InitializationMode {
             self.refresh_initial_values(func)?;
+        }
+        if self.run.outputs_dirty {
+            self.model.calculate_outputs();
+            self.run.outputs_dirty = false;
         }
         Ok(())
     }
@@ -473,17 +482,18 @@ impl<M: Model> Instance<M> {
         let parameter_changed = vrs.iter().any(|vr| M::VARIABLES[*vr as usize].causality == Causality::Parameter);
         match self.run.state {
             State::Instantiated | State::InitializationMode => self.run.values_dirty = true,
+            _ if !parameter_changed => self.run.outputs_dirty = true,
             // Inputs are bounded by min/max; only a tunable parameter change
             // asks the model (and costs a validation) on the stepping path.
-            _ if parameter_changed => {
+            _ => {
                 if let Err(e) = self.model.validate() {
                     for (vr, v) in vrs.iter().zip(old) {
                         set(&mut self.model, *vr, v);
                     }
                     return self.fail(func, format!("{e} (value refused, the previous one is kept)"));
                 }
+                self.run.outputs_dirty = true;
             }
-            _ => {}
         }
         fmi2Status::OK
     }

@@ -83,4 +83,10 @@ pub trait Model: ModelVariables + Clone + Serialize + DeserializeOwned + Send + 
     /// Advance from `t` to `t + h` with the inputs held constant, and update
     /// the outputs.
     fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError>;
+
+    /// Recompute the outputs that depend directly on inputs (those declared
+    /// with `depends_on`) after the host set an input between steps. Called
+    /// lazily, before the next read. Models without direct feedthrough
+    /// leave it empty.
+    fn calculate_outputs(&mut self) {}
 }

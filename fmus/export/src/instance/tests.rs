@@ -57,6 +57,10 @@ impl Model for Probe {
         self.direct = self.u;
         Ok(StepOutcome::Completed)
     }
+
+    fn calculate_outputs(&mut self) {
+        self.direct = self.u;
+    }
 }
 
 const OK: fmi2Status = fmi2Status::OK;
@@ -313,6 +317,12 @@ fn foreign_or_broken_serialized_states_are_refused() {
     assert!(i.deserialize_fmu_state(&bytes[..bytes.len() - 1]).is_err());
     assert!(last_error(&lines).contains("end before the payload"), "{}", last_error(&lines));
 
+    let mut other_build = bytes.clone();
+    let fingerprint_at = 16 + i.guid.len();
+    other_build[fingerprint_at] ^= 0xff;
+    assert!(i.deserialize_fmu_state(&other_build).is_err());
+    assert!(last_error(&lines).contains("another build of this FMU"), "{}", last_error(&lines));
+
     let mut other_version = bytes.clone();
     other_version[8] = 99;
     assert!(i.deserialize_fmu_state(&other_version).is_err());
@@ -366,4 +376,15 @@ impl Model for Imperial {
 fn a_unit_outside_the_si_table_is_reported() {
     let err = crate::describe::<Imperial>().err().unwrap();
     assert!(err.contains("unit 'furlong'"), "{err}");
+}
+
+#[test]
+fn direct_feedthrough_outputs_follow_inputs_between_steps() {
+    let (mut i, _) = started();
+    i.do_step(0.0, 0.1);
+    assert_eq!(i.set_real(&[vr("u")], &[0.75]), OK);
+    let mut v = [0.0];
+    assert_eq!(i.get_real(&[vr("direct")], &mut v), OK);
+    assert_eq!(v[0], 0.75, "recomputed on read, without a step");
+    assert_eq!(i.model().y, 20.0, "states are not touched");
 }

@@ -1,0 +1,326 @@
+//! The FMU glue: variables, parameter checks, and the hand-over of the
+//! SEP system (`physics::sep`) to the export layer's integrator.
+
+use fmu_export::ode::{self, Integrator, OdeModel};
+use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
+use serde::{Deserialize, Serialize};
+
+use crate::physics::amplifier::Amplifier;
+use crate::physics::hysteresis::{BoucWen, Kind, PrandtlIshlinskii};
+use crate::physics::sep::{Hysteresis, Sep, N_STATES};
+use crate::physics::stack::Stack;
+use crate::physics::stage::Stage;
+
+/// Piezoelectric compensator SEP (pneutronic): E-472 amplifier, P-287 lever-amplified stack with Bouc-Wen or Prandtl-Ishlinskii hysteresis, leaf-spring stage on the pneumatic slide (eqs. 16-18).
+#[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
+#[fmu(model_identifier = "piezo", model_name = "Piezo", stop_time = 0.05, step_size = 1e-4, tolerance = 1e-6)]
+pub struct Piezo {
+    // ---- inputs ----
+    /// Amplifier control voltage (0..10 V, 5 V nominal)
+    #[variable(causality = "input", start = 0.0, unit = "V", min = 0.0, max = 10.0)]
+    pub u: f64,
+    /// Position of the pneumatic slide the stage rides on
+    #[variable(causality = "input", start = 0.0, unit = "m")]
+    pub y_base: f64,
+    /// Acceleration of the pneumatic slide
+    #[variable(causality = "input", start = 0.0, unit = "m/s2")]
+    pub a_base: f64,
+
+    // ---- amplifier ----
+    /// Amplifier voltage gain (E-472: 100 V/V)
+    #[variable(causality = "parameter", start = 100.0, unit = "1")]
+    pub gain: f64,
+    /// Lower output rail of the amplifier
+    #[variable(causality = "parameter", start = 0.0, unit = "V")]
+    pub V_amp_min: f64,
+    /// Upper output rail of the amplifier
+    #[variable(causality = "parameter", start = 1000.0, unit = "V")]
+    pub V_amp_max: f64,
+    /// Small-signal bandwidth of the amplifier (first-order pole)
+    #[variable(causality = "parameter", start = 2000.0, unit = "Hz")]
+    pub bandwidth: f64,
+    /// Output current limit of the amplifier (slew rate I_max/C_s)
+    #[variable(causality = "parameter", start = 0.02, unit = "A")]
+    pub I_max: f64,
+
+    // ---- stack (eqs. 16-17) ----
+    /// Stack capacitance (catalogue, free actuator)
+    #[variable(causality = "parameter", start = 0.3e-6, unit = "F")]
+    pub C_s: f64,
+    /// Actuator stiffness beta of eq. 16 (0.13 N/um)
+    #[variable(causality = "parameter", start = 1.3e5, unit = "N/m")]
+    pub beta: f64,
+    /// Free stroke of the actuator at V_nominal, rising from rest (P-287: 700 um)
+    #[variable(causality = "parameter", start = 700e-6, unit = "m")]
+    pub stroke: f64,
+    /// Voltage of the nominal stroke (P-287: 1000 V)
+    #[variable(causality = "parameter", start = 1000.0, unit = "V")]
+    pub V_nominal: f64,
+    /// Hysteresis model: 0 Bouc-Wen, 1 Prandtl-Ishlinskii, 2 none (linear)
+    #[variable(causality = "parameter", start = 0, min = 0, max = 2)]
+    pub hysteresis: i32,
+    /// Bouc-Wen alpha (share of the hysteretic part)
+    #[variable(causality = "parameter", start = 0.35, unit = "1")]
+    pub bw_alpha: f64,
+    /// Bouc-Wen beta
+    #[variable(causality = "parameter", start = 0.002, unit = "1/V")]
+    pub bw_beta: f64,
+    /// Bouc-Wen gamma
+    #[variable(causality = "parameter", start = 0.002, unit = "1/V")]
+    pub bw_gamma: f64,
+    /// Number of Prandtl-Ishlinskii play operators (widths 0, step, 2 step, ...)
+    #[variable(causality = "parameter", start = 10, min = 1, max = 1000)]
+    pub pi_operators: i32,
+    /// Width step of the play operators
+    #[variable(causality = "parameter", start = 50.0, unit = "V")]
+    pub pi_threshold_step: f64,
+    /// Weight of each play operator of non-zero width relative to the linear one
+    #[variable(causality = "parameter", start = 0.1, unit = "1")]
+    pub pi_weight_ratio: f64,
+    /// Creep on (logarithmic, Kelvin-Voigt chain 0.1..100 s)
+    #[variable(causality = "parameter", start = false)]
+    pub creep: bool,
+    /// Creep per decade of time (PI: 0.01-0.02)
+    #[variable(causality = "parameter", start = 0.015, unit = "1")]
+    pub creep_per_decade: f64,
+
+    // ---- stage (eq. 18) ----
+    /// Moving mass of the stage (plate and carried part)
+    #[variable(causality = "parameter", start = 0.5, unit = "kg")]
+    pub m: f64,
+    /// Damping of the elastic guide and return spring
+    #[variable(causality = "parameter", start = 25.0, unit = "N.s/m")]
+    pub c: f64,
+    /// Stiffness of the leaf springs L1-L4 and return spring (keep below beta/10)
+    #[variable(causality = "parameter", start = 1300.0, unit = "N/m")]
+    pub k: f64,
+
+    // ---- calculated parameters ----
+    /// Bouc-Wen piezoelectric gain d calibrated to the stroke (0 unless hysteresis = 0)
+    #[variable(causality = "calculatedParameter", unit = "m/V")]
+    pub d_bw: f64,
+    /// Weight p_0 of the linear Prandtl-Ishlinskii operator calibrated to the stroke (0 unless hysteresis = 1)
+    #[variable(causality = "calculatedParameter", unit = "m/V")]
+    pub pi_p0: f64,
+    /// Static stage displacement at V_nominal: stroke*beta/(beta+k)
+    #[variable(causality = "calculatedParameter", unit = "m")]
+    pub x_static: f64,
+    /// Small-signal resonance sqrt((k+beta)/m)/(2 pi)
+    #[variable(causality = "calculatedParameter", unit = "Hz")]
+    pub f_stage: f64,
+
+    // ---- outputs ----
+    /// Stage displacement relative to the slide
+    #[variable(causality = "output", unit = "m")]
+    pub x: f64,
+    /// Load position y_base + x
+    #[variable(causality = "output", unit = "m", depends_on = "y_base")]
+    pub y_load: f64,
+    /// Amplifier output (stack) voltage
+    #[variable(causality = "output", unit = "V")]
+    pub V_amp: f64,
+    /// Stack current (eq. 17)
+    #[variable(causality = "output", unit = "A", depends_on = "u")]
+    pub i_stack: f64,
+    /// Actuator force on the stage (eq. 16)
+    #[variable(causality = "output", unit = "N")]
+    pub F_a: f64,
+
+    // ---- locals ----
+    /// Stage velocity relative to the slide
+    #[variable(causality = "local", unit = "m/s")]
+    pub x_dot: f64,
+    /// Free displacement of the actuator (hysteresis + creep)
+    #[variable(causality = "local", unit = "m")]
+    pub y_free: f64,
+
+    sep: Option<Sep>,
+    states: Vec<f64>,
+    /// Prandtl-Ishlinskii operator outputs at the last communication point.
+    memory: Vec<f64>,
+    integrator: Integrator,
+}
+
+fn positive(name: &str, v: f64) -> Result<(), ModelError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(ModelError::parameter(name, v, "must be > 0"))
+    }
+}
+
+fn non_negative(name: &str, v: f64) -> Result<(), ModelError> {
+    if v >= 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(ModelError::parameter(name, v, "must be >= 0"))
+    }
+}
+
+impl Piezo {
+    fn kind(&self) -> Result<Kind, ModelError> {
+        Kind::from_index(self.hysteresis).ok_or_else(|| {
+            ModelError::parameter("hysteresis", self.hysteresis, "must be 0 (Bouc-Wen), 1 (Prandtl-Ishlinskii) or 2 (none)")
+        })
+    }
+
+    /// The SEP system for the present parameters.
+    fn build(&self) -> Result<Sep, ModelError> {
+        let hysteresis = match self.kind()? {
+            Kind::BoucWen => {
+                let bw = BoucWen::calibrated(self.bw_alpha, self.bw_beta, self.bw_gamma, self.stroke, self.V_nominal);
+                if !(bw.d > 0.0 && bw.d.is_finite()) {
+                    return Err(ModelError::parameter(
+                        "bw_alpha",
+                        self.bw_alpha,
+                        "with this bw_beta/bw_gamma the Bouc-Wen loop leaves no stroke (calibrated d <= 0)",
+                    ));
+                }
+                Hysteresis::BoucWen(bw)
+            }
+            Kind::PrandtlIshlinskii => Hysteresis::PrandtlIshlinskii(PrandtlIshlinskii::calibrated(
+                self.pi_operators as usize,
+                self.pi_threshold_step,
+                self.pi_weight_ratio,
+                self.stroke,
+                self.V_nominal,
+            )),
+            Kind::None => Hysteresis::Linear { d: self.stroke / self.V_nominal },
+        };
+        Ok(Sep {
+            amplifier: Amplifier::new(self.gain, self.V_amp_min, self.V_amp_max, self.bandwidth, self.I_max, self.C_s),
+            stack: Stack::new(self.beta, self.stroke, self.V_nominal, self.C_s),
+            stage: Stage { m: self.m, c: self.c, k: self.k },
+            hysteresis,
+            creep: self.creep.then_some(self.creep_per_decade),
+        })
+    }
+
+    fn update_outputs(&mut self) {
+        let sep = self.sep.as_ref().expect("initialized");
+        let o = sep.outputs(&self.states, self.u, &self.memory);
+        self.x = o.x;
+        self.x_dot = o.x_dot;
+        self.y_load = self.y_base + o.x;
+        self.V_amp = o.v_amp;
+        self.i_stack = o.i_stack;
+        self.F_a = o.f_a;
+        self.y_free = o.y_free;
+    }
+}
+
+impl Model for Piezo {
+    // Negated comparisons on purpose: a NaN parameter must fail them.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    fn validate(&self) -> Result<(), ModelError> {
+        positive("gain", self.gain)?;
+        if !(self.V_amp_max > self.V_amp_min) {
+            return Err(ModelError::parameter("V_amp_max", self.V_amp_max, "must be above V_amp_min"));
+        }
+        positive("bandwidth", self.bandwidth)?;
+        positive("I_max", self.I_max)?;
+        positive("C_s", self.C_s)?;
+        positive("beta", self.beta)?;
+        positive("stroke", self.stroke)?;
+        positive("V_nominal", self.V_nominal)?;
+        let stack = Stack::new(self.beta, self.stroke, self.V_nominal, self.C_s);
+        if !(stack.blocked_capacitance() > 0.0) {
+            return Err(ModelError::parameter(
+                "C_s",
+                self.C_s,
+                &format!("must exceed the motional capacitance beta*(stroke/V_nominal)^2 = {:e} F (eq. 17)", self.C_s - stack.blocked_capacitance()),
+            ));
+        }
+        match self.kind()? {
+            Kind::BoucWen => {
+                if !(self.bw_alpha > 0.0 && self.bw_alpha < 1.0) {
+                    return Err(ModelError::parameter("bw_alpha", self.bw_alpha, "must be in (0, 1)"));
+                }
+                if !(self.bw_beta + self.bw_gamma > 0.0 && self.bw_beta.is_finite()) {
+                    return Err(ModelError::parameter("bw_beta", self.bw_beta, "bw_beta + bw_gamma must be > 0 (bounded loop)"));
+                }
+                if !(self.bw_gamma.abs() <= self.bw_beta) {
+                    return Err(ModelError::parameter("bw_gamma", self.bw_gamma, "|bw_gamma| must not exceed bw_beta (clockwise loop)"));
+                }
+            }
+            Kind::PrandtlIshlinskii => {
+                if !(1..=1000).contains(&self.pi_operators) {
+                    return Err(ModelError::parameter("pi_operators", self.pi_operators, "must be in 1..1000"));
+                }
+                positive("pi_threshold_step", self.pi_threshold_step)?;
+                non_negative("pi_weight_ratio", self.pi_weight_ratio)?;
+            }
+            Kind::None => {}
+        }
+        if !(self.creep_per_decade >= 0.0 && self.creep_per_decade < 1.0) {
+            return Err(ModelError::parameter("creep_per_decade", self.creep_per_decade, "must be in [0, 1)"));
+        }
+        positive("m", self.m)?;
+        non_negative("c", self.c)?;
+        non_negative("k", self.k)?;
+        self.build().map(|_| ())
+    }
+
+    fn initialize(&mut self, _cx: &StepContext, _t0: f64) -> Result<(), ModelError> {
+        let sep = self.build()?;
+        let (states, memory) = sep.initial(self.u, self.a_base);
+        // Informative only: 0 for the model not chosen.
+        (self.d_bw, self.pi_p0) = match &sep.hysteresis {
+            Hysteresis::BoucWen(bw) => (bw.d, 0.0),
+            Hysteresis::PrandtlIshlinskii(pi) => (0.0, pi.weights[0]),
+            Hysteresis::Linear { .. } => (0.0, 0.0),
+        };
+        self.x_static = sep.stage.static_displacement(self.beta, self.stroke, 0.0);
+        self.f_stage = sep.stage.natural_frequency(self.beta);
+        self.states = states;
+        self.memory = memory;
+        self.sep = Some(sep);
+        self.integrator = Integrator::default();
+        self.update_outputs();
+        Ok(())
+    }
+
+    /// y_load = y_base + x is direct feedthrough: a new slide position is
+    /// visible at once, without a step (and i_stack follows u).
+    fn calculate_outputs(&mut self) {
+        if self.sep.is_some() {
+            self.update_outputs();
+        }
+    }
+
+    fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
+        let outcome = ode::integrate(self, cx, t, h)?;
+        let sep = self.sep.as_ref().expect("initialized");
+        sep.commit(&self.states, &mut self.memory);
+        self.update_outputs();
+        Ok(outcome)
+    }
+}
+
+impl OdeModel for Piezo {
+    fn n_states(&self) -> usize {
+        N_STATES
+    }
+
+    fn states(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.states);
+    }
+
+    fn set_states(&mut self, x: &[f64]) {
+        self.states.copy_from_slice(x);
+    }
+
+    fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        let sep = self.sep.as_ref().expect("initialized");
+        sep.derivatives(x, self.u, self.a_base, &self.memory, dx);
+    }
+
+    fn nominals(&self, nominal: &mut [f64]) {
+        let sep = self.sep.as_ref().expect("initialized");
+        sep.nominals(self.stroke, self.V_nominal, nominal);
+    }
+
+    fn integrator(&mut self) -> &mut Integrator {
+        &mut self.integrator
+    }
+}
