@@ -1,0 +1,519 @@
+//! The BEC program: one call of [`Bec::sample`] per sample instant, with the
+//! transducer reading of that instant (paper, Figs. 3 and 4).
+//!
+//! ```text
+//!  Reference --rest--> AR --y >= y_f,k--> AL --rest--> S --measure ε_k-->
+//!     |                 ^                               |  |ε_k| <= ε_p and within the piezo range
+//!     | (start beyond   |                               |      -> Piezo --|ε| <= ε_piezo for t_settle--> Done
+//!     |  y_f: home)     |                               |  else: learn y_f,k+1 (eq. 32)
+//!     +--> RR --y <= y_r--> S --rest--> (next trial) ---+      -> RR
+//!  Piezo --saturated with |ε| > ε_piezo for a while--> learn, RR (another pneumatic trial)
+//!  any phase: overshoot past y_limit, stall, timeout, trials > max -> Failed
+//! ```
+//!
+//! The first trial starts from the movement origin (where the slide rests
+//! at power-up), the next ones from y_r (paper, section 2: the dynamics from
+//! the blind end differ, y_r gives almost the same kinetic energy at y_f).
+
+use serde::{Deserialize, Serialize};
+
+use super::braking_start;
+use super::learning::{Learning, LearningGains, Rule};
+use super::piezo_pi::{PiGains, PiezoPi};
+use super::quantiser;
+use super::signals::{table1, Phase, Signals};
+use super::standstill::{Direction, Progress, Standstill};
+
+/// The data of eq. 31 for a first guess of y_f.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CoastData {
+    pub m_r: f64,
+    pub c_eta: f64,
+    pub f_resist: f64,
+    pub v_f: f64,
+}
+
+/// Everything the program is configured with (SI units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    /// Sample period [s].
+    pub ts: f64,
+    /// Transducer resolution [m].
+    pub resolution: f64,
+    /// Target y_p [m].
+    pub y_p: f64,
+    /// Retract (reference) position y_r [m].
+    pub y_r: f64,
+    /// Initial braking start y_f,0 [m] (used when `eq31` is None).
+    pub y_f0: f64,
+    /// Compute y_f,0 from eq. 31 with these data instead.
+    pub eq31: Option<CoastData>,
+    /// Position the load must never pass (just short of the stroke end) [m].
+    pub y_limit: f64,
+    /// Pneumatic error band ε_p [m].
+    pub eps_p: f64,
+    /// Final error band ε_piezo [m].
+    pub eps_piezo: f64,
+    /// Largest error the piezo can correct from its nominal input [m].
+    pub piezo_range: f64,
+    pub learning: LearningGains,
+    pub pi: PiGains,
+    /// Coil voltage of the valve solenoids [V].
+    pub u_coil: f64,
+    /// Most trials (AR runs) before giving up.
+    pub max_trials: u32,
+    /// Rest = the count stays within `rest_band` for this long [s].
+    pub t_standstill: f64,
+    /// Spread of the count still taken as rest [m] (default one count: the
+    /// flicker of a position resting on a count edge; see [`Standstill`]).
+    pub rest_band: f64,
+    /// Shortest stay in S (brake engaging) [s].
+    pub t_brake: f64,
+    /// |ε| <= ε_piezo must hold this long for Done [s].
+    pub t_settle: f64,
+    /// Piezo saturated with |ε| > ε_piezo this long: back to pneumatics [s].
+    pub t_piezo_saturation: f64,
+    /// AR/RR without a new extreme of the position this long: stall [s].
+    pub t_stall: f64,
+    /// No phase lasts longer [s].
+    pub t_timeout: f64,
+    /// Switch AR -> AL at the sample nearest the crossing of y_f (see
+    /// [`Bec::crosses_y_f`]) instead of the first sample past it.
+    pub predictive_switch: bool,
+}
+
+impl Default for Settings {
+    /// The paper's experiment (section 4; `parameters.md`).
+    fn default() -> Self {
+        Self {
+            ts: 1e-3,
+            resolution: 0.025e-3,
+            y_p: 0.25,
+            y_r: 0.2,
+            y_f0: 0.22,
+            eq31: None,
+            y_limit: 0.49,
+            eps_p: 1e-3,
+            eps_piezo: 0.025e-3,
+            piezo_range: 0.35e-3,
+            learning: LearningGains::default(),
+            pi: PiGains::default(),
+            u_coil: 24.0,
+            max_trials: 10,
+            t_standstill: 0.03,
+            rest_band: 0.025e-3,
+            t_brake: 0.05,
+            t_settle: 0.1,
+            t_piezo_saturation: 0.1,
+            t_stall: 0.5,
+            t_timeout: 5.0,
+            predictive_switch: true,
+        }
+    }
+}
+
+/// A parameter refused by [`Settings::validate`]: (name, value, why), the
+/// name being the FMU variable's.
+pub type Refusal = (&'static str, f64, String);
+
+impl Settings {
+    /// The braking start of the first trial.
+    pub fn y_f_start(&self) -> f64 {
+        match self.eq31 {
+            None => self.y_f0,
+            Some(c) => braking_start::braking_start(self.y_p, c.m_r, c.c_eta, c.f_resist, c.v_f),
+        }
+    }
+
+    /// The rest band in whole counts.
+    pub fn rest_band_counts(&self) -> i64 {
+        (self.rest_band / self.resolution).round() as i64
+    }
+
+    /// Samples in a duration (at least one).
+    pub fn samples(&self, t: f64) -> u64 {
+        ((t / self.ts).round() as u64).max(1)
+    }
+
+    // `!(a < b)` on purpose: it refuses NaN too.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    pub fn validate(&self) -> Result<(), Refusal> {
+        let positive = |name: &'static str, v: f64| -> Result<(), Refusal> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err((name, v, "must be > 0".into()))
+            }
+        };
+        positive("T_s", self.ts)?;
+        positive("resolution", self.resolution)?;
+        positive("eps_p", self.eps_p)?;
+        positive("eps_piezo", self.eps_piezo)?;
+        positive("piezo_range", self.piezo_range)?;
+        positive("u_coil", self.u_coil)?;
+        for (name, t) in [
+            ("t_standstill", self.t_standstill),
+            ("t_brake", self.t_brake),
+            ("t_settle", self.t_settle),
+            ("t_piezo_saturation", self.t_piezo_saturation),
+            ("t_stall", self.t_stall),
+            ("t_timeout", self.t_timeout),
+        ] {
+            positive(name, t)?;
+            if t / self.ts > 1e9 {
+                return Err((name, t, format!("is more than 1e9 samples of T_s = {}", self.ts)));
+            }
+        }
+        if self.samples(self.t_standstill) < 2 {
+            return Err(("t_standstill", self.t_standstill, format!("must span at least 2 samples of T_s = {}", self.ts)));
+        }
+        if !(self.rest_band >= 0.0 && self.rest_band / self.resolution < 1e6) {
+            return Err(("rest_band", self.rest_band, "must be >= 0 (0: the count must not change at all)".into()));
+        }
+        if self.eps_piezo >= self.eps_p {
+            return Err(("eps_piezo", self.eps_piezo, format!("must be below eps_p = {}", self.eps_p)));
+        }
+        if !(self.y_r < self.y_p) {
+            return Err(("y_r", self.y_r, format!("the retract position must lie before the target y_p = {}", self.y_p)));
+        }
+        if !(self.y_p < self.y_limit) {
+            return Err(("y_limit", self.y_limit, format!("must lie beyond the target y_p = {}", self.y_p)));
+        }
+        if let Some(c) = self.eq31 {
+            positive("m_r", c.m_r)?;
+            if !(c.v_f.is_finite() && c.v_f > 0.0) {
+                return Err(("v_f", c.v_f, "must be > 0".into()));
+            }
+            if !(c.c_eta >= 0.0 && c.f_resist >= 0.0 && c.c_eta + c.f_resist > 0.0) {
+                return Err(("c_eta", c.c_eta, format!("c_eta and F_resist (= {}) must be >= 0 and not both 0", c.f_resist)));
+            }
+        }
+        let y_f = self.y_f_start();
+        if !(self.y_r < y_f && y_f < self.y_p) {
+            let (name, v) = match self.eq31 {
+                Some(c) => ("v_f", c.v_f),
+                None => ("y_f0", self.y_f0),
+            };
+            return Err((name, v, format!("the braking start y_f,0 = {y_f} must lie between y_r = {} and y_p = {}", self.y_r, self.y_p)));
+        }
+        let l = &self.learning;
+        for (name, v) in [("lambda0", l.lambda0), ("lambda_min", l.lambda_min), ("lambda_max", l.lambda_max), ("lambda_grow", l.grow), ("lambda_shrink", l.shrink)] {
+            positive(name, v)?;
+        }
+        if !(l.lambda_min <= l.lambda0 && l.lambda0 <= l.lambda_max) {
+            return Err(("lambda0", l.lambda0, format!("must lie in [lambda_min, lambda_max] = [{}, {}]", l.lambda_min, l.lambda_max)));
+        }
+        if l.grow < 1.0 {
+            return Err(("lambda_grow", l.grow, "λ must grow while the sign of ε stays: needs >= 1".into()));
+        }
+        if l.shrink > 1.0 {
+            return Err(("lambda_shrink", l.shrink, "λ must shrink when the sign of ε alternates: needs <= 1".into()));
+        }
+        let p = &self.pi;
+        if !(p.kp.is_finite() && p.kp >= 0.0) {
+            return Err(("kp_piezo", p.kp, "must be >= 0".into()));
+        }
+        positive("ki_piezo", p.ki)?;
+        if !(p.u_min < p.u_max) {
+            return Err(("u_a_max", p.u_max, format!("must exceed u_a_min = {}", p.u_min)));
+        }
+        if !(p.u_min <= p.u0 && p.u0 <= p.u_max) {
+            return Err(("u_a_nominal", p.u0, format!("must lie in [u_a_min, u_a_max] = [{}, {}]", p.u_min, p.u_max)));
+        }
+        if self.max_trials < 1 {
+            return Err(("max_trials", self.max_trials as f64, "must be >= 1".into()));
+        }
+        Ok(())
+    }
+}
+
+/// A line for the log.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Note {
+    /// A phase change or a decision (debug category logEvents).
+    Event(String),
+    /// Why the program gave up (always delivered).
+    Warning(String),
+}
+
+/// What the S phase leads to once the slide is at rest.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+enum AfterStop {
+    /// End of a trial: measure ε_k and decide.
+    #[default]
+    Measure,
+    /// Back at y_r: start the next trial.
+    NextTrial,
+}
+
+/// The program state.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Bec {
+    settings: Settings,
+    phase: Phase,
+    /// Trials (AR runs) started so far.
+    trial: u32,
+    /// Braking start of the current / next trial [m].
+    y_f: f64,
+    /// Gross error of the last trial ε_k = y_p - y_k [m].
+    epsilon: f64,
+    /// PI output, used in Piezo and held in Done [V].
+    u_a: f64,
+    /// Last transducer count.
+    count: i64,
+    /// The count of the sample before (speed estimate for the switch).
+    prev_count: i64,
+    learning: Learning,
+    pi: PiezoPi,
+    /// Samples taken in the current phase.
+    in_phase: u64,
+    rest: Standstill,
+    progress: Progress,
+    settle: u64,
+    saturated: u64,
+    after_stop: AfterStop,
+    failure: Option<String>,
+}
+
+impl Bec {
+    /// The program at power-up, in Reference; `settings` must be valid.
+    pub fn new(settings: Settings, y: f64) -> Self {
+        let mut b = Self {
+            y_f: settings.y_f_start(),
+            u_a: settings.pi.u0,
+            learning: Learning::new(&settings.learning),
+            count: quantiser::count(y, settings.resolution),
+            prev_count: quantiser::count(y, settings.resolution),
+            settings,
+            ..Self::default()
+        };
+        b.phase = Phase::Reference;
+        b
+    }
+
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+    pub fn trial(&self) -> u32 {
+        self.trial
+    }
+    pub fn y_f(&self) -> f64 {
+        self.y_f
+    }
+    pub fn epsilon(&self) -> f64 {
+        self.epsilon
+    }
+    pub fn lambda(&self) -> f64 {
+        self.learning.lambda
+    }
+    pub fn failure(&self) -> Option<&str> {
+        self.failure.as_deref()
+    }
+    /// The quantised position of the last sample [m].
+    pub fn y_q(&self) -> f64 {
+        quantiser::position(self.count, self.settings.resolution)
+    }
+
+    /// The commands of the current phase (Table 1).
+    pub fn signals(&self) -> Signals {
+        let u_a = match self.phase {
+            Phase::Piezo | Phase::Done => self.u_a,
+            _ => self.settings.pi.u0,
+        };
+        table1(self.phase, self.settings.u_coil, u_a)
+    }
+
+    /// One sample instant with the transducer input `y` [m].
+    pub fn sample(&mut self, y: f64) -> Vec<Note> {
+        let mut notes = Vec::new();
+        self.prev_count = self.count;
+        self.count = quantiser::count(y, self.settings.resolution);
+        if self.phase.is_terminal() {
+            return notes;
+        }
+        self.in_phase += 1;
+        let s = &self.settings;
+        let y_q = self.y_q();
+        if y_q > s.y_limit {
+            let why = format!("overshoot: the load reached y = {y_q} m, past y_limit = {} m (stroke end), in phase {:?}", s.y_limit, self.phase);
+            self.fail(&mut notes, why);
+            return notes;
+        }
+        if self.in_phase > s.samples(s.t_timeout) {
+            let why = format!("timeout: phase {:?} lasted longer than t_timeout = {} s (trial {}, y = {y_q} m)", self.phase, s.t_timeout, self.trial);
+            self.fail(&mut notes, why);
+            return notes;
+        }
+        let (n_rest, n_stall, band) = (s.samples(s.t_standstill), s.samples(s.t_stall), s.rest_band_counts());
+        match self.phase {
+            Phase::Reference => {
+                if self.rest.push(self.count, n_rest, band) {
+                    if y_q >= self.y_f {
+                        notes.push(Note::Event(format!(
+                            "start position y = {y_q} m is not before y_f = {} m: retracting to y_r first",
+                            self.y_f
+                        )));
+                        self.enter(Phase::Rr, &mut notes);
+                    } else {
+                        self.start_trial(&mut notes);
+                    }
+                }
+            }
+            Phase::Ar => {
+                if self.crosses_y_f() {
+                    self.enter(Phase::Al, &mut notes);
+                } else if self.progress.push(self.count, Direction::Forward) >= n_stall {
+                    let why = format!(
+                        "stall in AR: no advance for t_stall = {} s at y = {y_q} m, y_f = {} m never reached (trial {})",
+                        s.t_stall, self.y_f, self.trial
+                    );
+                    self.fail(&mut notes, why);
+                }
+            }
+            Phase::Al => {
+                if self.rest.push(self.count, n_rest, band) {
+                    self.after_stop = AfterStop::Measure;
+                    self.enter(Phase::S, &mut notes);
+                }
+            }
+            Phase::S => {
+                let at_rest = self.rest.push(self.count, n_rest, band);
+                if at_rest && self.in_phase >= s.samples(s.t_brake) {
+                    match self.after_stop {
+                        AfterStop::Measure => self.measure(&mut notes),
+                        AfterStop::NextTrial => self.start_trial(&mut notes),
+                    }
+                }
+            }
+            Phase::Rr => {
+                if y_q <= s.y_r {
+                    self.after_stop = AfterStop::NextTrial;
+                    self.enter(Phase::S, &mut notes);
+                } else if self.progress.push(self.count, Direction::Backward) >= n_stall {
+                    let why = format!("stall in RR: no retraction for t_stall = {} s at y = {y_q} m, y_r = {} m never reached", s.t_stall, s.y_r);
+                    self.fail(&mut notes, why);
+                }
+            }
+            Phase::Piezo => self.piezo_sample(&mut notes),
+            Phase::Done | Phase::Failed => unreachable!("terminal phases return early"),
+        }
+        notes
+    }
+
+    /// Is this the sample to start AL at?
+    ///
+    /// Fig. 4 switches when y >= y_f. Sampled, that is the first sample past
+    /// y_f: the switch lands anywhere in [y_f, y_f + v·T_s) (0.8 mm at
+    /// 0.8 m/s and 1 ms, as much as ε_p and more than the piezo's range), a
+    /// trial-to-trial scatter the learning cannot remove. With
+    /// `predictive_switch` the BEC switches at the sample *nearest* the
+    /// crossing: now, if the position predicted half a sample ahead from the
+    /// last count difference is past y_f. The scatter halves to ±v·T_s/2
+    /// and is centred on y_f. A slide at rest predicts nothing, so this
+    /// never switches earlier than half a sample of travel.
+    fn crosses_y_f(&self) -> bool {
+        let y_q = self.y_q();
+        if !self.settings.predictive_switch {
+            return y_q >= self.y_f;
+        }
+        let step = (self.count - self.prev_count).max(0) as f64 * self.settings.resolution;
+        y_q + 0.5 * step >= self.y_f
+    }
+
+    /// Comparisons of errors with bands tolerate float fuzz (errors are
+    /// whole counts off y_p).
+    fn within(&self, e: f64, band: f64) -> bool {
+        e.abs() <= band + 1e-6 * self.settings.resolution
+    }
+
+    fn enter(&mut self, phase: Phase, notes: &mut Vec<Note>) {
+        let y_q = self.y_q();
+        notes.push(Note::Event(format!("{:?} -> {phase:?} at y = {y_q} m (trial {}, y_f = {} m)", self.phase, self.trial, self.y_f)));
+        self.phase = phase;
+        self.in_phase = 0;
+        self.rest.reset();
+        self.progress.reset();
+        self.settle = 0;
+        self.saturated = 0;
+        if phase == Phase::Piezo {
+            self.pi = PiezoPi::default();
+            self.u_a = self.settings.pi.u0;
+        }
+    }
+
+    fn fail(&mut self, notes: &mut Vec<Note>, why: String) {
+        notes.push(Note::Warning(format!("positioning failed: {why}")));
+        self.failure = Some(why);
+        self.phase = Phase::Failed;
+        self.u_a = self.settings.pi.u0;
+    }
+
+    fn start_trial(&mut self, notes: &mut Vec<Note>) {
+        self.trial += 1;
+        self.enter(Phase::Ar, notes);
+    }
+
+    /// End of a trial, at rest with the brake clamped (Fig. 4).
+    fn measure(&mut self, notes: &mut Vec<Note>) {
+        let s = &self.settings;
+        let (y_q, eps) = (self.y_q(), s.y_p - self.y_q());
+        self.epsilon = eps;
+        notes.push(Note::Event(format!("trial {}: at rest at y = {y_q} m, ε = {eps} m", self.trial)));
+        if self.within(eps, s.eps_p) {
+            if self.within(eps, s.piezo_range) {
+                self.enter(Phase::Piezo, notes);
+                return;
+            }
+            notes.push(Note::Event(format!(
+                "|ε| <= eps_p = {} m but beyond the piezo's range piezo_range = {} m: another trial",
+                s.eps_p, s.piezo_range
+            )));
+        }
+        self.learn_and_retract(notes);
+    }
+
+    /// Learn y_f,k+1 from ε_k and retract for the next trial, unless the
+    /// trials are used up.
+    fn learn_and_retract(&mut self, notes: &mut Vec<Note>) {
+        let s = &self.settings;
+        if self.trial >= s.max_trials {
+            let why = format!("no convergence: |ε| = {} m after max_trials = {} trials (y_f = {} m)", self.epsilon.abs(), s.max_trials, self.y_f);
+            self.fail(notes, why);
+            return;
+        }
+        let (raw, rule) = self.learning.update(&s.learning, self.y_f, self.epsilon, s.resolution);
+        // The braking start stays between y_r (an AR must happen) and y_p
+        // (the AL coast always goes forward, braking past y_p cannot help).
+        let (lo, hi) = (s.y_r + s.resolution, s.y_p);
+        let next = raw.clamp(lo, hi);
+        let how = match rule {
+            Rule::Lambda => format!("λ = {}", self.learning.lambda),
+            Rule::Secant { slope } => format!("secant, slope {slope}"),
+        };
+        let clamp_note = if next != raw { format!(", clamped from {raw} m to [{lo}, {hi}]") } else { String::new() };
+        notes.push(Note::Event(format!("learning (eq. 32): y_f {} m -> {next} m ({how}{clamp_note})", self.y_f)));
+        self.y_f = next;
+        self.enter(Phase::Rr, notes);
+    }
+
+    fn piezo_sample(&mut self, notes: &mut Vec<Note>) {
+        let s = &self.settings;
+        let e = s.y_p - self.y_q();
+        let u = self.pi.step(&s.pi, e);
+        self.u_a = u;
+        let inside = self.within(e, s.eps_piezo);
+        self.settle = if inside { self.settle + 1 } else { 0 };
+        let stuck = !inside && self.pi.saturated();
+        self.saturated = if stuck { self.saturated + 1 } else { 0 };
+        if self.settle >= s.samples(s.t_settle) {
+            notes.push(Note::Event(format!("positioned: |ε| = {} m <= eps_piezo = {} m held {} s, u_a = {u} V", e.abs(), s.eps_piezo, s.t_settle)));
+            self.enter(Phase::Done, notes);
+        } else if self.saturated >= s.samples(s.t_piezo_saturation) {
+            notes.push(Note::Event(format!("piezo saturated at u_a = {u} V with ε = {e} m: beyond its range, back to a pneumatic trial")));
+            self.learn_and_retract(notes);
+        }
+    }
+}
