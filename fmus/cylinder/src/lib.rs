@@ -1,3 +1,14 @@
-//! Pneumatic linear motor MPL with brake DF: eqs. 10-15 of the paper.
+//! Pneumatic linear motor MPL with brake DF, as an FMI 2.0 co-simulation
+//! FMU (modelIdentifier `cylinder`): eqs. 10-15 of Avram et al. plus the
+//! friction their model lacked, the meter-out throttles, hard end stops and
+//! the spring-applied brake.
 //!
-//! Not built yet: see the cylinder issue.
+//! - [`physics`]: the laws, one module each, tested without FFI;
+//! - [`fmu`]: the variable table and the glue to the export layer.
+
+pub mod fmu;
+pub mod physics;
+
+pub use fmu::Cylinder;
+
+fmu_export::export_fmu!(Cylinder);

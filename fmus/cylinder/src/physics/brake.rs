@@ -1,0 +1,130 @@
+//! The brake DF: spring-applied, air-released.
+//!
+//! The brake valve DPf pressurises the brake chamber (`brake_opening` 1 =
+//! port pressurised). The chamber pressure, normalised to 0..1, follows
+//! the opening as a first-order lag; the brake releases when it rises
+//! above [`RELEASE_ABOVE`] (air force beats the springs) and engages when
+//! it falls below [`ENGAGE_BELOW`]. The gap between the two is the
+//! hysteresis of the real piston (seal friction), and it keeps the switch
+//! indicator from sitting at zero when the opening rests at a threshold.
+//!
+//! The time constant is set from the response time t_r (time from a full
+//! step of the opening to the switch): 0.45 is reached after
+//! t = τ·ln(1/0.45) both ways, so τ = t_r / ln(1/0.45).
+//!
+//! Engaged, the brake holds the slide against any net force up to the
+//! holding force (900 N, the Sitema KFPA 40-16 class); above it, or when
+//! it engages on a moving slide, it slides with the kinetic brake force.
+
+/// Normalised brake pressure above which the brake is released [1].
+pub const RELEASE_ABOVE: f64 = 0.55;
+/// Normalised brake pressure below which the brake is engaged [1].
+pub const ENGAGE_BELOW: f64 = 0.45;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Brake {
+    /// Static holding force [N].
+    pub holding: f64,
+    /// Kinetic force while the slide slides in the engaged brake [N] (<= holding).
+    pub sliding: f64,
+    /// Response time of engagement (opening 1 -> 0 until engaged) [s].
+    pub t_engage: f64,
+    /// Response time of release (opening 0 -> 1 until released) [s].
+    pub t_release: f64,
+}
+
+impl Brake {
+    /// d(brake pressure)/dt [1/s] for the valve `opening` at pressure `p`
+    /// (both normalised).
+    pub fn pressure_rate(&self, opening: f64, p: f64) -> f64 {
+        // Filling and venting have their own times; the rate is zero at
+        // p = opening from either side, so the switch between the two is
+        // continuous.
+        let t = if opening > p { self.t_release } else { self.t_engage };
+        (opening - p) * (1.0 / ENGAGE_BELOW).ln() / t
+    }
+
+    /// Event indicator of the brake's switch: crosses zero when the state
+    /// `engaged` must change; never zero otherwise.
+    pub fn switch_indicator(engaged: bool, p: f64) -> f64 {
+        if engaged {
+            p - RELEASE_ABOVE
+        } else {
+            ENGAGE_BELOW - p
+        }
+    }
+
+    /// The state after an event or at the start, from the pressure.
+    pub fn engaged_after(engaged: bool, p: f64) -> bool {
+        if engaged {
+            p < RELEASE_ABOVE
+        } else {
+            p <= ENGAGE_BELOW
+        }
+    }
+
+    /// Engaged state of a brake that has rested at pressure `p`: the middle
+    /// of the hysteresis decides.
+    pub fn engaged_at_rest(p: f64) -> bool {
+        p < 0.5 * (RELEASE_ABOVE + ENGAGE_BELOW)
+    }
+
+    /// Force it holds at rest [N].
+    pub fn static_limit(&self, engaged: bool) -> f64 {
+        if engaged {
+            self.holding
+        } else {
+            0.0
+        }
+    }
+
+    /// Force while sliding [N].
+    pub fn sliding_force(&self, engaged: bool) -> f64 {
+        if engaged {
+            self.sliding
+        } else {
+            0.0
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const B: Brake = Brake { holding: 900.0, sliding: 900.0, t_engage: 0.02, t_release: 0.03 };
+
+    /// Time until the switch after a full step of the opening, explicit Euler.
+    fn switch_time(engaged: bool, p0: f64, opening: f64) -> f64 {
+        let (mut p, mut t, dt) = (p0, 0.0, 1e-7);
+        while Brake::switch_indicator(engaged, p) < 0.0 {
+            p += dt * B.pressure_rate(opening, p);
+            t += dt;
+        }
+        t
+    }
+
+    #[test]
+    fn response_times_are_the_parameters() {
+        assert!((switch_time(false, 1.0, 0.0) - 0.02).abs() < 1e-5);
+        assert!((switch_time(true, 0.0, 1.0) - 0.03).abs() < 1e-5);
+    }
+
+    #[test]
+    fn switching_has_hysteresis() {
+        assert!(Brake::engaged_after(true, 0.5));
+        assert!(!Brake::engaged_after(false, 0.5));
+        assert!(!Brake::engaged_after(true, RELEASE_ABOVE));
+        assert!(Brake::engaged_after(false, ENGAGE_BELOW));
+        // the indicator of the state after a switch is not zero
+        assert!(Brake::switch_indicator(false, RELEASE_ABOVE) != 0.0);
+        assert!(Brake::switch_indicator(true, ENGAGE_BELOW) != 0.0);
+    }
+
+    #[test]
+    fn rate_is_continuous_where_filling_turns_to_venting() {
+        assert_eq!(B.pressure_rate(0.7, 0.7), 0.0);
+        assert!(B.pressure_rate(0.7, 0.7 - 1e-12).abs() < 1e-9);
+        assert!(B.pressure_rate(0.7, 0.7 + 1e-12).abs() < 1e-9);
+    }
+}

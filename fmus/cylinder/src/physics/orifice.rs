@@ -1,0 +1,233 @@
+//! Mass flow of air through one flow section: eqs. 10-12 of the paper, in
+//! both directions, with a linear (laminar) branch near pressure ratio 1.
+//!
+//! ```text
+//! qm = sign(p_a - p_b) · K·S/√T_a · max(p_a, p_b) · N(min/max)      (eqs. 10, 11)
+//! ```
+//!
+//! `N` (eq. 12) is 1 while the flow is choked (ratio x <= b) and falls to 0
+//! at x = 1. Two shapes are offered for the subsonic part:
+//! - [`Shape::SaintVenant`], the paper's eq. 12: the isentropic nozzle
+//!   `√(x^(2/χ) - x^((χ+1)/χ))`, divided by its value at `b` so that `N` is
+//!   continuous at `b`. (The printed factor 2.6143 leaves a jump at b = 0.528:
+//!   N(0.528+) = 0.68; the factor that closes it is 1/ψ(0.528) = 3.863.)
+//! - [`Shape::Iso6358`], the ellipse of ISO 6358 `√(1 - ((x-b)/(1-b))²)`,
+//!   valid for any b, e.g. the 0.2-0.37 measured on real 5/3 valves.
+//!
+//! Both have an infinite slope at x = 1, which makes the chamber equations
+//! infinitely stiff at equal pressures. Above `b_lam` (0.999) the curve is
+//! replaced by the straight line through `(b_lam, N(b_lam))` and `(1, 0)`:
+//! laminar flow, continuous in value at `b_lam` (ISO 6358-3 practice).
+
+use serde::{Deserialize, Serialize};
+
+/// The subsonic shape of the flow function N(x).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Shape {
+    /// Paper eq. 12 (isentropic nozzle), normalised to be continuous at b.
+    SaintVenant,
+    /// ISO 6358 ellipse.
+    Iso6358,
+}
+
+/// The orifice law with its constants. Build it with [`FlowLaw::new`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlowLaw {
+    shape: Shape,
+    /// Critical pressure ratio b [1].
+    b: f64,
+    /// Start of the laminar branch b_lam [1].
+    b_lam: f64,
+    /// Adiabatic exponent χ [1].
+    chi: f64,
+    /// K/√T_a [s/m]: eq. 11's constant over the root of the temperature.
+    k_over_sqrt_t: f64,
+    /// 1/ψ(b): normalises the Saint-Venant shape to 1 at b.
+    inv_psi_b: f64,
+    /// N(b_lam), the height of the laminar branch at its start.
+    n_lam: f64,
+}
+
+/// The critical pressure ratio of an isentropic nozzle, (2/(χ+1))^(χ/(χ-1)):
+/// 0.5283 for χ = 1.4. The Saint-Venant shape is monotone on [b, 1] only
+/// for b at or above it.
+pub fn critical_ratio(chi: f64) -> f64 {
+    (2.0 / (chi + 1.0)).powf(chi / (chi - 1.0))
+}
+
+impl FlowLaw {
+    /// `k` is eq. 11's K [√K·s/m] (0.04042 for air), `t_a` the air
+    /// temperature [K] (the paper assumes the same T_a along the whole path).
+    pub fn new(shape: Shape, k: f64, b: f64, b_lam: f64, chi: f64, t_a: f64) -> Self {
+        let mut law = Self { shape, b, b_lam, chi, k_over_sqrt_t: k / t_a.sqrt(), inv_psi_b: 1.0, n_lam: 1.0 };
+        law.inv_psi_b = 1.0 / law.psi(b);
+        law.n_lam = law.subsonic(b_lam);
+        law
+    }
+
+    /// Isentropic nozzle function ψ(x) = √(x^(2/χ) - x^((χ+1)/χ)).
+    fn psi(&self, x: f64) -> f64 {
+        let l = x.ln();
+        let d = (2.0 * l / self.chi).exp() - ((self.chi + 1.0) * l / self.chi).exp();
+        d.max(0.0).sqrt()
+    }
+
+    /// The subsonic curve, 1 at x = b.
+    fn subsonic(&self, x: f64) -> f64 {
+        match self.shape {
+            // min: for b a little below the critical ratio (0.528 < 0.5283)
+            // ψ rises by 2e-7 before it falls; capping keeps N monotone.
+            Shape::SaintVenant => (self.psi(x) * self.inv_psi_b).min(1.0),
+            Shape::Iso6358 => {
+                let r = (x - self.b) / (1.0 - self.b);
+                (1.0 - r * r).max(0.0).sqrt()
+            }
+        }
+    }
+
+    /// Flow function N(x) for the pressure ratio 0 <= x <= 1 (eq. 12).
+    pub fn n(&self, x: f64) -> f64 {
+        if x <= self.b {
+            1.0
+        } else if x <= self.b_lam {
+            self.subsonic(x)
+        } else {
+            // Laminar branch: linear in the pressure difference, so the
+            // flow's derivative stays finite at equal pressures.
+            self.n_lam * (1.0 - x) / (1.0 - self.b_lam)
+        }
+    }
+
+    /// Mass flow [kg/s] through the section `s` [m²] from the side at
+    /// `p_a` to the side at `p_b` [Pa]; negative when it goes from b to a.
+    pub fn mass_flow(&self, s: f64, p_a: f64, p_b: f64) -> f64 {
+        if s <= 0.0 || p_a == p_b {
+            return 0.0;
+        }
+        let (hi, lo, sign) = if p_a > p_b { (p_a, p_b, 1.0) } else { (p_b, p_a, -1.0) };
+        sign * self.k_over_sqrt_t * s * hi * self.n(lo / hi)
+    }
+
+    /// Choked mass flow [kg/s] of section `s` fed at `p_up`: the most a
+    /// section can pass (N = 1).
+    pub fn choked_flow(&self, s: f64, p_up: f64) -> f64 {
+        self.k_over_sqrt_t * s * p_up
+    }
+
+    pub fn b(&self) -> f64 {
+        self.b
+    }
+
+    pub fn b_lam(&self) -> f64 {
+        self.b_lam
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const K: f64 = 0.04042;
+
+    fn law(shape: Shape, b: f64) -> FlowLaw {
+        FlowLaw::new(shape, K, b, 0.999, 1.4, 293.0)
+    }
+
+    /// Continuity at x0: the change of f across x0 (from x0 - δ to x0 + δ)
+    /// is no larger than the change over the neighbouring interval of the
+    /// same width on either side, i.e. what the slope explains: a jump
+    /// would stand out by orders of magnitude.
+    fn assert_continuous(f: impl Fn(f64) -> f64, x0: f64, delta: f64, what: &str) {
+        let across = (f(x0 + delta) - f(x0 - delta)).abs();
+        let before = (f(x0 - delta) - f(x0 - 3.0 * delta)).abs();
+        let after = (f(x0 + 3.0 * delta) - f(x0 + delta)).abs();
+        let scale = f(x0).abs().max(f64::MIN_POSITIVE);
+        assert!(
+            across <= 1.01 * before.max(after) + 1e-13 * scale,
+            "{what}: change {across:e} across {x0}, {before:e} before, {after:e} after"
+        );
+    }
+
+    #[test]
+    fn flow_function_is_continuous_at_b_and_at_b_lam() {
+        for (shape, b) in [(Shape::SaintVenant, 0.528), (Shape::Iso6358, 0.528), (Shape::Iso6358, 0.3)] {
+            let l = law(shape, b);
+            // The left and right formulas agree at the joints themselves...
+            assert!((l.subsonic(b) - 1.0).abs() < 1e-12, "{shape:?}: N(b) from the subsonic side = {}", l.subsonic(b));
+            let lam_side = l.n_lam * (1.0 - 0.999) / (1.0 - 0.999);
+            assert!((l.subsonic(0.999) - lam_side).abs() < 1e-15);
+            // ...and N has no jump there (a step of 2e-9 in x moves N by
+            // no more than the slope allows).
+            for delta in [1e-4, 1e-7, 1e-10] {
+                assert_continuous(|x| l.n(x), b, delta, &format!("{shape:?} N at b = {b}"));
+                assert_continuous(|x| l.n(x), 0.999, delta, &format!("{shape:?} N at b_lam"));
+            }
+            assert_eq!(l.n(1.0), 0.0);
+        }
+    }
+
+    #[test]
+    fn mass_flow_is_continuous_in_the_downstream_pressure() {
+        // The same joints seen as the chamber pressure moves (what the
+        // solver sees): at p_b = b·p_a and p_b = b_lam·p_a.
+        let l = law(Shape::SaintVenant, 0.528);
+        let (s, pa) = (12.6e-6, 7e5);
+        for x0 in [0.528, 0.999] {
+            for delta in [100.0, 1.0, 1e-4] {
+                assert_continuous(|pb| l.mass_flow(s, pa, pb), x0 * pa, delta, &format!("qm at p_b = {x0} p_a"));
+            }
+        }
+    }
+
+    #[test]
+    fn unnormalised_paper_factor_would_jump_at_b() {
+        // Why eq. 12 is normalised here: with the printed 2.6143 the flow
+        // drops by a third when the ratio passes b.
+        let l = law(Shape::SaintVenant, 0.528);
+        let printed = 2.6143 * l.psi(0.528 + 1e-9);
+        assert!((printed - 0.677).abs() < 1e-3, "{printed}");
+        assert!((l.inv_psi_b - 3.863).abs() < 1e-3, "{}", l.inv_psi_b);
+    }
+
+    #[test]
+    fn choked_flow_matches_eq_11() {
+        let l = law(Shape::SaintVenant, 0.528);
+        let (s, pa) = (2e-6, 6e5);
+        let q = l.mass_flow(s, pa, 1.013e5);
+        let expected = K * s * pa / 293f64.sqrt();
+        assert!((q - expected).abs() < 1e-15, "{q} vs {expected}");
+        assert_eq!(l.choked_flow(s, pa), expected);
+    }
+
+    #[test]
+    fn flow_is_antisymmetric_zero_at_equal_pressures_and_monotone() {
+        for shape in [Shape::SaintVenant, Shape::Iso6358] {
+            let l = law(shape, 0.528);
+            let s = 5e-6;
+            assert_eq!(l.mass_flow(s, 4e5, 4e5), 0.0);
+            assert_eq!(l.mass_flow(0.0, 7e5, 1e5), 0.0);
+            let mut last = f64::INFINITY;
+            for i in 0..=2000 {
+                let pb = 1e5 + 6e5 * i as f64 / 2000.0;
+                let q = l.mass_flow(s, 7e5, pb);
+                assert_eq!(q, -l.mass_flow(s, pb, 7e5));
+                assert!(q <= last + 1e-18, "{shape:?}: flow rises with the downstream pressure at {pb}");
+                last = q;
+            }
+        }
+    }
+
+    #[test]
+    fn laminar_branch_is_linear_in_the_pressure_difference() {
+        let l = law(Shape::SaintVenant, 0.528);
+        let (s, pa) = (12.6e-6, 5e5);
+        let q1 = l.mass_flow(s, pa, pa - 10.0);
+        let q2 = l.mass_flow(s, pa, pa - 20.0);
+        assert!((q2 / q1 - 2.0).abs() < 1e-9, "{}", q2 / q1);
+    }
+
+    #[test]
+    fn critical_ratio_of_air() {
+        assert!((critical_ratio(1.4) - 0.5283).abs() < 1e-4);
+    }
+}

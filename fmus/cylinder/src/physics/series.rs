@@ -1,0 +1,205 @@
+//! Two flow sections in series with no volume between them: the valve's
+//! exhaust section and the meter-out throttle behind it.
+//!
+//! Both pass the same mass flow, so the pressure between them, p_m, solves
+//!
+//! ```text
+//! qm(s_1, p_1 -> p_m) = qm(s_2, p_m -> p_2)
+//! ```
+//!
+//! The left side falls and the right side rises with p_m, so there is
+//! exactly one root between p_1 and p_2; it is found per evaluation by
+//! the Illinois variant of regula falsi, to a few ulps.
+//!
+//! Why not an effective section (`1/S² = 1/S_1² + 1/S_2²`, or the
+//! `1/S³` rule of catalogues): they are fits. For the default pair (2 mm²
+//! throttle behind the 12.6 mm² edge) they are within 0.7 % of the exact
+//! solution, but for comparable sections, which occur every time the spool
+//! opens or closes (the edge passes through 2 mm²) or with the throttle
+//! opened up, they are off by 5 % (1/S³) to 12 % (1/S²); see the test
+//! `lumped_rules_vs_exact`. The exact solution costs about 20 evaluations
+//! of the orifice law, microseconds per right-hand side, and is smooth to
+//! rounding, which the solver's finite-difference Jacobian needs.
+
+use super::orifice::FlowLaw;
+
+/// The flow through a series pair and the pressure between the sections.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeriesFlow {
+    /// Mass flow [kg/s] from the `p_1` side to the `p_2` side.
+    pub mass_flow: f64,
+    /// Pressure between the two sections [Pa].
+    pub p_mid: f64,
+}
+
+/// Iterations after which the root search stops even if not converged
+/// (never reached in the tests: convergence takes 10-30).
+const MAX_ITERATIONS: usize = 200;
+
+/// Flow through section `s_1` (on the side at `p_1`) then section `s_2`
+/// (on the side at `p_2`).
+pub fn series_flow(law: &FlowLaw, s_1: f64, s_2: f64, p_1: f64, p_2: f64) -> SeriesFlow {
+    if s_1 <= 0.0 || s_2 <= 0.0 || p_1 == p_2 {
+        // A closed section stops the flow; the middle takes the pressure of
+        // the side it is still open to (irrelevant for the flow).
+        let p_mid = if s_1 <= 0.0 { p_2 } else { p_1 };
+        return SeriesFlow { mass_flow: 0.0, p_mid };
+    }
+    // g(p_m) = flow in through s_1 minus flow out through s_2: decreasing.
+    let g = |pm: f64| law.mass_flow(s_1, p_1, pm) - law.mass_flow(s_2, pm, p_2);
+    // Bracket: at p_m = p_2, g > 0 if p_1 > p_2 (nothing leaves through s_2).
+    let (mut a, mut b) = (p_2, p_1);
+    let (mut fa, mut fb) = (g(a), g(b));
+    for _ in 0..MAX_ITERATIONS {
+        if fb == 0.0 {
+            a = b;
+            break;
+        }
+        if fa == 0.0 {
+            b = a;
+            break;
+        }
+        let c = b - fb * (b - a) / (fb - fa);
+        // Regula falsi stays inside the bracket in exact arithmetic; guard
+        // against rounding at convergence.
+        let c = if (c - a) * (c - b) > 0.0 { 0.5 * (a + b) } else { c };
+        let fc = g(c);
+        if fc * fb < 0.0 {
+            a = b;
+            fa = fb;
+        } else {
+            // Illinois: halve the retained end's value so it moves too.
+            fa *= 0.5;
+        }
+        b = c;
+        fb = fc;
+        if (b - a).abs() <= 4.0 * f64::EPSILON * a.abs().max(b.abs()) {
+            break;
+        }
+    }
+    let p_mid = if fa.abs() < fb.abs() { a } else { b };
+    // Report the flow of the section whose ratio is further from 1: the
+    // less steep one, least sensitive to the last ulp of p_mid.
+    let ratio = |x: f64, y: f64| x.min(y) / x.max(y);
+    let mass_flow = if ratio(p_1, p_mid) < ratio(p_mid, p_2) {
+        law.mass_flow(s_1, p_1, p_mid)
+    } else {
+        law.mass_flow(s_2, p_mid, p_2)
+    };
+    SeriesFlow { mass_flow, p_mid }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::orifice::Shape;
+
+    fn law() -> FlowLaw {
+        FlowLaw::new(Shape::SaintVenant, 0.04042, 0.528, 0.999, 1.4, 293.0)
+    }
+
+    const P0: f64 = 1.013e5;
+
+    #[test]
+    fn both_sections_pass_the_same_flow() {
+        let l = law();
+        for (s1, s2) in [(12.6e-6, 2e-6), (2e-6, 12.6e-6), (5e-6, 5e-6), (50e-6, 2e-6), (0.3e-6, 2e-6)] {
+            for p1 in [1.02e5, 1.1e5, 2e5, 4e5, 7e5, 1.2e6] {
+                let r = series_flow(&l, s1, s2, p1, P0);
+                let q1 = l.mass_flow(s1, p1, r.p_mid);
+                let q2 = l.mass_flow(s2, r.p_mid, P0);
+                assert!(r.p_mid > P0 && r.p_mid < p1, "p_mid {} outside ({P0}, {p1})", r.p_mid);
+                assert!((q1 - q2).abs() <= 1e-9 * q1.abs(), "s = {s1}, {s2}, p1 = {p1}: {q1} vs {q2}");
+                assert!((r.mass_flow - q1).abs() <= 1e-9 * q1.abs());
+            }
+        }
+    }
+
+    #[test]
+    fn a_choked_throttle_behind_a_wide_valve_sets_the_flow() {
+        // 2 mm² throttle behind 12.6 mm²: the throttle chokes, the valve
+        // edge sees a ratio near 1; the flow is within a per cent of the
+        // throttle's choked flow at the chamber pressure.
+        let l = law();
+        let p1 = 5e5;
+        let r = series_flow(&l, 12.6e-6, 2e-6, p1, P0);
+        let choked = l.choked_flow(2e-6, r.p_mid);
+        assert!((r.mass_flow - choked).abs() < 1e-12 * choked, "the throttle is choked: {} vs {choked}", r.mass_flow);
+        assert!(r.p_mid / p1 > 0.99, "valve edge ratio {}", r.p_mid / p1);
+        let alone = l.choked_flow(2e-6, p1);
+        assert!(r.mass_flow < alone && r.mass_flow > 0.99 * alone);
+    }
+
+    #[test]
+    fn a_huge_second_section_leaves_the_first_alone() {
+        let l = law();
+        for p1 in [1.2e5, 3e5, 7e5] {
+            let r = series_flow(&l, 5e-6, 1.0, p1, P0);
+            let single = l.mass_flow(5e-6, p1, P0);
+            assert!((r.mass_flow - single).abs() < 1e-6 * single, "p1 = {p1}: {} vs {single}", r.mass_flow);
+        }
+    }
+
+    #[test]
+    fn reversing_the_chain_reverses_the_flow() {
+        let l = law();
+        let a = series_flow(&l, 12.6e-6, 2e-6, 6e5, P0);
+        let b = series_flow(&l, 2e-6, 12.6e-6, P0, 6e5);
+        assert!((a.mass_flow + b.mass_flow).abs() < 1e-12 * a.mass_flow);
+        assert!((a.p_mid - b.p_mid).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_closed_section_stops_the_flow() {
+        let l = law();
+        assert_eq!(series_flow(&l, 0.0, 2e-6, 7e5, P0).mass_flow, 0.0);
+        assert_eq!(series_flow(&l, 12.6e-6, 0.0, 7e5, P0).mass_flow, 0.0);
+        assert_eq!(series_flow(&l, 12.6e-6, 2e-6, P0, P0).mass_flow, 0.0);
+    }
+
+    #[test]
+    fn series_flow_is_smooth_enough_for_finite_differences() {
+        // The solver differentiates the right-hand side numerically with
+        // relative steps ~1e-7: the result must be smooth at that scale.
+        let l = law();
+        let p1 = 4e5;
+        let h = 0.04;
+        let q = |p: f64| series_flow(&l, 12.6e-6, 2e-6, p, P0).mass_flow;
+        let d1 = (q(p1 + h) - q(p1)) / h;
+        let d2 = (q(p1) - q(p1 - h)) / h;
+        assert!((d1 - d2).abs() < 1e-4 * d1.abs(), "{d1} vs {d2}");
+    }
+}
+
+#[cfg(test)]
+mod effective_section {
+    use super::*;
+    use crate::physics::orifice::Shape;
+
+    /// How far the usual lumped rules are from the exact series solution
+    /// (the reason this module solves for p_mid): close for a small
+    /// throttle behind a wide edge, several per cent off for comparable
+    /// sections.
+    #[test]
+    fn lumped_rules_vs_exact() {
+        let l = FlowLaw::new(Shape::SaintVenant, 0.04042, 0.528, 0.999, 1.4, 293.0);
+        let mut worst: [f64; 2] = [0.0; 2];
+        let mut worst_default: [f64; 2] = [0.0; 2];
+        for (s1, s2) in [(12.6e-6, 2e-6), (5e-6, 5e-6), (3e-6, 2e-6)] {
+            for p1 in [1.5e5, 2e5, 3e5, 5e5, 7e5] {
+                let exact = series_flow(&l, s1, s2, p1, 1.013e5).mass_flow;
+                let quad = 1.0 / (1.0 / (s1 * s1) + 1.0 / (s2 * s2)).sqrt();
+                let cube = 1.0 / (1.0 / (s1 * s1 * s1) + 1.0 / (s2 * s2 * s2)).cbrt();
+                let e = [quad, cube].map(|s| l.mass_flow(s, p1, 1.013e5) / exact - 1.0);
+                println!("S = {s1:e}, {s2:e}, p1 = {p1}: 1/S^2 rule {:+.4}, 1/S^3 rule {:+.4}", e[0], e[1]);
+                worst = [worst[0].max(e[0].abs()), worst[1].max(e[1].abs())];
+                if s1 == 12.6e-6 {
+                    worst_default = [worst_default[0].max(e[0].abs()), worst_default[1].max(e[1].abs())];
+                }
+            }
+        }
+        println!("worst: {worst:?}, default pair: {worst_default:?}");
+        assert!(worst_default[0] < 0.01 && worst_default[1] < 0.01);
+        assert!(worst[0] > 0.1 && worst[1] > 0.04);
+    }
+}
