@@ -92,16 +92,23 @@ enum Segment {
 }
 
 /// Jacobian-vector product by a forward difference, `J v ≈ (f(x + σv) -
-/// f(x)) / σ`, with σ scaled to x and v as in SUNDIALS' difference
-/// quotients.
-fn jacobian_times<T: OdeModel + ?Sized>(m: &T, t: f64, x: &[f64], v: &[f64], jv: &mut [f64]) {
-    let vnorm = v.iter().map(|a| a * a).sum::<f64>().sqrt();
-    if vnorm == 0.0 {
+/// f(x)) / σ`. σ is chosen per component scale `s_i = max(|x_i|,
+/// nominal_i)`: the perturbation of no component exceeds √ε·s_i, so a
+/// pressure of 7e5 Pa next to a position of 0.2 m does not push the
+/// position by centimetres. For the unit vectors diffsol uses to build a
+/// dense Jacobian this is the classic column-wise difference quotient.
+fn jacobian_times<T: OdeModel + ?Sized>(m: &T, t: f64, x: &[f64], v: &[f64], nominal: &[f64], jv: &mut [f64]) {
+    let reach = x
+        .iter()
+        .zip(v)
+        .zip(nominal)
+        .map(|((xi, vi), ni)| vi.abs() / xi.abs().max(ni.abs()).max(f64::MIN_POSITIVE))
+        .fold(0.0f64, f64::max);
+    if reach == 0.0 {
         jv.fill(0.0);
         return;
     }
-    let xnorm = x.iter().map(|a| a * a).sum::<f64>().sqrt();
-    let sigma = f64::EPSILON.sqrt() * xnorm.max(1.0) / vnorm;
+    let sigma = f64::EPSILON.sqrt() / reach;
     let xp: Vec<f64> = x.iter().zip(v).map(|(a, b)| a + sigma * b).collect();
     let mut f0 = vec![0.0; x.len()];
     m.derivatives(t, x, &mut f0);
@@ -122,6 +129,7 @@ fn segment<T: OdeModel + ?Sized>(m: &T, rtol: f64, t0: f64, t_end: f64, x0: &[f6
     let mut nominal = vec![1.0; n];
     m.nominals(&mut nominal);
     let atol: Vec<f64> = nominal.iter().map(|s| rtol * s.abs().max(f64::MIN_POSITIVE)).collect();
+    let nominal = &nominal;
     let x_init = x0.to_vec();
     let problem = OdeBuilder::<M>::new()
         .t0(t0)
@@ -130,7 +138,7 @@ fn segment<T: OdeModel + ?Sized>(m: &T, rtol: f64, t0: f64, t_end: f64, x0: &[f6
         .atol(atol)
         .rhs_implicit(
             |x: &[f64], _p: &[f64], t: f64, dx: &mut [f64]| m.derivatives(t, x, dx),
-            |x: &[f64], _p: &[f64], t: f64, v: &[f64], jv: &mut [f64]| jacobian_times(m, t, x, v, jv),
+            |x: &[f64], _p: &[f64], t: f64, v: &[f64], jv: &mut [f64]| jacobian_times(m, t, x, v, &nominal, jv),
         )
         .init(move |_p: &[f64], _t: f64, x: &mut [f64]| x.copy_from_slice(&x_init), n)
         // diffsol wants at least one root function; a constant one never fires.

@@ -155,8 +155,38 @@ fn events_are_found_whatever_the_communication_step() {
 fn finite_difference_jacobian_of_a_linear_system_is_exact_enough() {
     let m = Relax { a: 7.0, w: 0.0, ..Default::default() };
     let mut jv = [0.0];
-    jacobian_times(&m, 0.0, &[0.3], &[2.0], &mut jv);
+    jacobian_times(&m, 0.0, &[0.3], &[2.0], &[1.0], &mut jv);
     assert!((jv[0] + 14.0).abs() < 1e-6, "{}", jv[0]);
-    jacobian_times(&m, 0.0, &[0.3], &[0.0], &mut jv);
+    jacobian_times(&m, 0.0, &[0.3], &[0.0], &[1.0], &mut jv);
     assert_eq!(jv[0], 0.0);
+}
+
+/// dx0 = x1 - x0 with x1 ~ 1e6 and x0 ~ 1e-3: a perturbation scaled to the
+/// whole vector would swamp x0.
+struct Scales;
+
+impl OdeModel for Scales {
+    fn n_states(&self) -> usize {
+        2
+    }
+    fn states(&self, _x: &mut [f64]) {}
+    fn set_states(&mut self, _x: &[f64]) {}
+    fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        dx[0] = (x[0] * 1e3).sin();
+        dx[1] = 0.0;
+    }
+    fn integrator(&mut self) -> &mut Integrator {
+        unreachable!()
+    }
+}
+
+#[test]
+fn difference_quotients_respect_each_component_scale() {
+    let x = [1e-3, 1e6];
+    let nominal = [1e-3, 1e5];
+    let mut jv = [0.0; 2];
+    // Column 0 of the Jacobian: d(sin(1e3 x0))/dx0 = 1e3 cos(1).
+    jacobian_times(&Scales, 0.0, &x, &[1.0, 0.0], &nominal, &mut jv);
+    let exact = 1e3 * 1.0f64.cos();
+    assert!((jv[0] - exact).abs() < 1e-4 * exact, "{} vs {exact}", jv[0]);
 }
