@@ -104,11 +104,11 @@ pub struct Controller {
     pub secant: bool,
 
     // ---- parameters: piezo PI ------------------------------------------
-    /// Proportional gain of the piezo PI (loop gain 0.35 with the 70 um/V stage)
-    #[variable(causality = "parameter", start = 5000.0, unit = "V/m")]
+    /// Proportional gain of the piezo PI (loop gain 0.35 at the stage resonance: 70 um/V times Q = 10)
+    #[variable(causality = "parameter", start = 500.0, unit = "V/m")]
     pub kp_piezo: f64,
-    /// Integral gain of the piezo PI (closed-loop time constant ~39 ms)
-    #[variable(causality = "parameter", start = 5e5, unit = "V/(m.s)")]
+    /// Integral gain of the piezo PI (crossover 2.2 Hz, closed-loop time constant ~74 ms)
+    #[variable(causality = "parameter", start = 2e5, unit = "V/(m.s)")]
     pub ki_piezo: f64,
     /// Nominal amplifier input, mid-travel of the piezo (paper, Table 1)
     #[variable(causality = "parameter", start = 5.0, unit = "V")]

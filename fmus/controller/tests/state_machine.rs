@@ -31,6 +31,7 @@ fn table_1_signals_in_every_phase() {
     assert_eq!(r.last().phase, Done);
     let mut seen = [false; 8];
     let mut u_a_piezo_last = None;
+    let mut u_a_done = None;
     for row in &r.rows {
         let s = row.signals;
         seen[row.phase.code() as usize] = true;
@@ -47,14 +48,19 @@ fn table_1_signals_in_every_phase() {
             }
             Done => {
                 assert_eq!(valves, (0.0, 0.0, 0.0));
-                assert_eq!(Some(s.u_a), u_a_piezo_last, "Done holds the last u_a of the PI");
+                // The sample that decides Done is the PI's last: its output
+                // is held from then on, unchanged.
+                let held = *u_a_done.get_or_insert(s.u_a);
+                assert_eq!(s.u_a, held, "Done holds the last u_a of the PI");
+                let last_step = (s.u_a - u_a_piezo_last.unwrap()).abs();
+                assert!(last_step < 0.05, "the PI's last step is small: {last_step} V");
             }
             Failed => unreachable!(),
         }
     }
     assert_eq!(seen, [true, true, true, true, true, true, true, false]);
     // 5 ± Δu_a: the PI lowered u_a by ~0.2 mm / 70 µm/V ≈ 2.9 V.
-    let du = u_a_piezo_last.unwrap() - 5.0;
+    let du = u_a_done.unwrap() - 5.0;
     assert!((du + 0.2e-3 / 70e-6).abs() < 0.5, "Δu_a = {du}");
 }
 

@@ -16,18 +16,23 @@
 //! takes no unwinding time.
 //!
 //! Gain choice (defaults): the plant seen by the loop is the static stage
-//! gain G ≈ 700 µm / 10 V = 70 µm/V behind the amplifier and the stage
-//! (a lag of about a millisecond) and one sample of delay.
-//! - K_p = 5000 V/m: loop gain K_p·G = 0.35 < 1, so the proportional part
-//!   alone cannot go unstable with the one-sample delay, and one count of
-//!   error (25 µm) moves the stage by 9 µm, less than a count: no
-//!   proportional limit cycle on the quantiser.
-//! - K_i = 5e5 V/(m·s): the closed loop (static plant) has the time
-//!   constant (1 + K_p·G)/(K_i·G) ≈ 39 ms, 40 samples and far slower than
-//!   the amplifier/stage lag (large phase margin); a 0.35 mm error (the
-//!   piezo's half range) is inside one count after ~2.6 time constants
-//!   (~0.1 s). The integral stops when the quantised error is zero, so the
-//!   loop rests with |true error| <= half a count.
+//! gain G ≈ 700 µm / 10 V = 70 µm/V behind the amplifier (slew-limited) and
+//! the leaf-spring stage, a lightly damped resonator (piezo FMU defaults:
+//! 81.6 Hz, ζ ≈ 0.05, so a resonant gain Q ≈ 10), and one sample of delay.
+//! The loop must therefore stay well below 1 at the resonance, not only at
+//! DC:
+//! - K_p = 500 V/m: K_p·G·Q = 0.35 at the resonance. (A first choice of
+//!   5000 V/m, tuned on a static plant, made the whole system limit-cycle
+//!   at the stage resonance, u_a swinging rail to rail.) One count of
+//!   error (25 µm) moves the stage by under a micrometre proportionally:
+//!   no proportional limit cycle on the quantiser.
+//! - K_i = 2e5 V/(m·s): crossover ω_c ≈ K_i·G = 14 rad/s (2.2 Hz), a
+//!   factor 36 below the resonance (512 rad/s), where the integral path's
+//!   gain is ω_c/ω_r·Q ≈ 0.27. The closed loop (static plant) has the time
+//!   constant (1 + K_p·G)/(K_i·G) ≈ 74 ms; a 0.35 mm error (the piezo's
+//!   half range) is inside one count after ~2.6 time constants (~0.2 s).
+//!   The integral stops when the quantised error is zero, so the loop
+//!   rests with |true error| <= half a count.
 
 use serde::{Deserialize, Serialize};
 
@@ -48,7 +53,7 @@ pub struct PiGains {
 
 impl Default for PiGains {
     fn default() -> Self {
-        Self { kp: 5000.0, ki: 5e5, ts: 1e-3, u0: 5.0, u_min: 0.0, u_max: 10.0 }
+        Self { kp: 500.0, ki: 2e5, ts: 1e-3, u0: 5.0, u_min: 0.0, u_max: 10.0 }
     }
 }
 
