@@ -3,11 +3,11 @@
 //! gains measures the master's own cost per doStep (the benchmark), and
 //! its output is known in closed form (the tests).
 //!
-//! Why no direct feedthrough: the export layer computes outputs in
-//! `do_step` (and at initialization), not when an input is set, so `y` at
-//! `t + h` is `k·u` with the `u` held over the step; the description says
-//! so (`dependencies=""`), and a chain of gains is a chain of unit delays
-//! under Jacobi and a pass-through under Gauss-Seidel.
+//! Why no direct feedthrough: `y` at `t + h` is `k·u` with the `u` held
+//! over the step (a sample-and-hold), declared as such
+//! (`dependencies=""`). That makes a chain of gains a chain of unit
+//! delays under Jacobi and a pass-through under Gauss-Seidel, so the two
+//! algorithms give visibly different results in the master's tests.
 
 use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};

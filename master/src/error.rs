@@ -1,0 +1,103 @@
+//! The master's error type. Every message names what is at fault: the
+//! file, the instance, the variable, the time or the FMI function.
+
+use std::path::{Path, PathBuf};
+
+use crate::import::LogLine;
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// An FMU file that cannot be used: missing, corrupt, unreadable
+    /// description, missing binary or symbol, wrong type or capabilities.
+    #[error("{}: {message}", path.display())]
+    Fmu { path: PathBuf, message: String },
+
+    /// A system description that cannot be run: unknown instance or
+    /// variable, type or causality mismatch, algebraic loop, bad `--set`.
+    #[error("{0}")]
+    System(String),
+
+    /// An FMI call that failed (status Error or Fatal, or Discard during a
+    /// step), with the lines that instance logged (the last ones).
+    #[error("{}", format_call(.instance, .function, .status, *.time, .detail, .log))]
+    Call {
+        instance: String,
+        function: &'static str,
+        status: &'static str,
+        /// Communication point of the call, if past initialization.
+        time: Option<f64>,
+        detail: String,
+        log: Vec<LogLine>,
+    },
+
+    /// Reading or writing a file of the master (results, system).
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+impl Error {
+    pub fn fmu(path: &Path, message: impl Into<String>) -> Self {
+        Self::Fmu {
+            path: path.to_path_buf(),
+            message: message.into(),
+        }
+    }
+
+    pub fn system(message: impl Into<String>) -> Self {
+        Self::System(message.into())
+    }
+
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
+        Self::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    /// Say what the master was doing when an FMI call failed.
+    pub fn with_detail(mut self, what: String) -> Self {
+        if let Self::Call { detail, .. } = &mut self {
+            *detail = if detail.is_empty() {
+                what
+            } else {
+                format!("{what}: {detail}")
+            };
+        }
+        self
+    }
+}
+
+/// How many of the failing instance's own log lines an error carries.
+pub const LOG_LINES_IN_ERROR: usize = 20;
+
+fn format_call(
+    instance: &str,
+    function: &str,
+    status: &str,
+    time: Option<f64>,
+    detail: &str,
+    log: &[LogLine],
+) -> String {
+    let mut s = format!("instance {instance}: {function} returned {status}");
+    if let Some(t) = time {
+        s += &format!(" at t = {t}");
+    }
+    if !detail.is_empty() {
+        s += ": ";
+        s += detail;
+    }
+    if log.is_empty() {
+        s += " (the FMU logged nothing)";
+    } else {
+        s += &format!("\n  last {} line(s) logged by {instance}:", log.len());
+        for line in log {
+            s += &format!("\n    {line}");
+        }
+    }
+    s
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;

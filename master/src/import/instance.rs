@@ -1,0 +1,487 @@
+//! One instance of an FMU: a safe wrapper over `fmi2Component` that checks
+//! every status, knows where the instance is in the FMI 2.0 state machine,
+//! and cleans up on drop the way the standard allows.
+
+use std::collections::HashSet;
+use std::ffi::{CStr, CString};
+use std::os::raw::{c_int, c_void};
+use std::sync::{Arc, Mutex};
+
+use fmi2::c_api::{
+    fmi2CallbackFunctions, fmi2Component, fmi2Status, fmi2String, FMI2_CO_SIMULATION, FMI2_FALSE,
+    FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED, FMI2_TRUE,
+};
+
+use super::log::{pneutronic_fmi2_logger, InstanceLog};
+use super::Fmu;
+use crate::error::LOG_LINES_IN_ERROR;
+use crate::Error;
+
+extern "C" {
+    fn calloc(n: usize, size: usize) -> *mut c_void;
+    fn free(p: *mut c_void);
+}
+
+/// Where the instance is (FMI 2.0 co-simulation state machine, 4.2.4), as
+/// far as the master needs to know it for the calls it may still make.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    Instantiated,
+    InitializationMode,
+    StepMode,
+    Terminated,
+    /// A call returned fmi2Error: only fmi2FreeInstance (or fmi2Reset and
+    /// getters for debugging) may follow; fmi2Terminate may not.
+    Error,
+    /// A call returned fmi2Fatal: "it is not possible to call any other
+    /// function for any of the FMU instances" (2.1.3), not even
+    /// fmi2FreeInstance.
+    Fatal,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct InstanceOptions {
+    /// `loggingOn` of fmi2Instantiate, and fmi2SetDebugLogging(all
+    /// categories) when set.
+    pub debug_logging: bool,
+    /// Echo OK-status log lines to stderr.
+    pub echo_debug: bool,
+}
+
+/// GUIDs of live instances of FMUs that may be instantiated only once per
+/// process (`canBeInstantiatedOnlyOncePerProcess`).
+static ONCE_PER_PROCESS: Mutex<Option<HashSet<String>>> = Mutex::new(None);
+
+pub struct Instance {
+    name: String,
+    c_name: CString,
+    component: fmi2Component,
+    phase: Phase,
+    /// Last communication point reached (None before initialization ends).
+    time: Option<f64>,
+    once_key: Option<String>,
+    // Boxed: the FMU keeps both pointers until fmi2FreeInstance.
+    _callbacks: Box<fmi2CallbackFunctions>,
+    log: Box<InstanceLog>,
+    // Last: dropped after the instance is freed.
+    fmu: Arc<Fmu>,
+}
+
+impl std::fmt::Debug for Instance {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Instance")
+            .field("name", &self.name)
+            .field("phase", &self.phase)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Instance {
+    /// fmi2Instantiate (co-simulation, visible = false) with the FMU's GUID.
+    pub fn new(fmu: Arc<Fmu>, name: &str, options: &InstanceOptions) -> Result<Self, Error> {
+        let c_name = CString::new(name)
+            .map_err(|_| Error::system(format!("instance name {name:?} contains NUL")))?;
+        let once_key = if fmu.co_simulation.can_be_instantiated_only_once_per_process {
+            let key = fmu.description.guid.clone();
+            let mut live = ONCE_PER_PROCESS.lock().unwrap_or_else(|p| p.into_inner());
+            if !live.get_or_insert_with(HashSet::new).insert(key.clone()) {
+                return Err(Error::fmu(
+                    &fmu.path,
+                    format!(
+                        "cannot create instance {name}: the FMU declares canBeInstantiatedOnlyOncePerProcess \
+                         and an instance of it exists already"
+                    ),
+                ));
+            }
+            Some(key)
+        } else {
+            None
+        };
+        let log = Box::new(InstanceLog::new(name, options.echo_debug));
+        let callbacks = Box::new(fmi2CallbackFunctions {
+            logger: Some(pneutronic_fmi2_logger),
+            allocate_memory: Some(calloc),
+            free_memory: Some(free),
+            step_finished: None,
+            component_environment: &*log as *const InstanceLog as *mut c_void,
+        });
+        let mut instance = Self {
+            name: name.to_string(),
+            c_name,
+            component: std::ptr::null_mut(),
+            phase: Phase::Instantiated,
+            time: None,
+            once_key,
+            _callbacks: callbacks,
+            log,
+            fmu,
+        };
+        let guid = CString::new(instance.fmu.description.guid.as_str()).unwrap_or_default();
+        let uri = CString::new(instance.fmu.resource_uri.as_str()).unwrap_or_default();
+        let logging_on = if options.debug_logging {
+            FMI2_TRUE
+        } else {
+            FMI2_FALSE
+        };
+        // SAFETY: every pointer lives for the call; callbacks and log live
+        // until fmi2FreeInstance (Drop).
+        instance.component = unsafe {
+            (instance.fmu.functions().instantiate)(
+                instance.c_name.as_ptr(),
+                FMI2_CO_SIMULATION,
+                guid.as_ptr(),
+                uri.as_ptr(),
+                &*instance._callbacks,
+                FMI2_FALSE,
+                logging_on,
+            )
+        };
+        if instance.component.is_null() {
+            return Err(Error::Call {
+                instance: name.to_string(),
+                function: "fmi2Instantiate",
+                status: "NULL",
+                time: None,
+                detail: format!(
+                    "{} refused to instantiate (GUID {})",
+                    instance.fmu.path.display(),
+                    instance.fmu.description.guid
+                ),
+                log: instance.log.tail(LOG_LINES_IN_ERROR),
+            });
+        }
+        if options.debug_logging {
+            let status = unsafe {
+                (instance.fmu.functions().set_debug_logging)(
+                    instance.component,
+                    FMI2_TRUE,
+                    0,
+                    std::ptr::null(),
+                )
+            };
+            instance.check("fmi2SetDebugLogging", status)?;
+        }
+        Ok(instance)
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    pub fn fmu(&self) -> &Arc<Fmu> {
+        &self.fmu
+    }
+
+    /// The raw `fmi2Component`, for callers that drive the FMU's
+    /// functions ([`Fmu::functions`]) directly (the benchmark's baseline).
+    pub fn component(&self) -> fmi2Component {
+        self.component
+    }
+
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    pub fn log(&self) -> &InstanceLog {
+        &self.log
+    }
+
+    /// A status other than OK/Warning becomes an error (and moves the
+    /// instance to the Error or Fatal phase).
+    #[inline]
+    fn check(&mut self, function: &'static str, raw: c_int) -> Result<(), Error> {
+        if raw == fmi2Status::OK as c_int || raw == fmi2Status::Warning as c_int {
+            return Ok(());
+        }
+        Err(self.failure(function, raw, String::new()))
+    }
+
+    #[cold]
+    fn failure(&mut self, function: &'static str, raw: c_int, detail: String) -> Error {
+        let status = fmi2Status::from_raw(raw);
+        self.phase = match status {
+            Some(fmi2Status::Fatal) | None => Phase::Fatal,
+            Some(fmi2Status::Discard) if function == "fmi2DoStep" => self.phase,
+            _ => Phase::Error,
+        };
+        Error::Call {
+            instance: self.name.clone(),
+            function,
+            status: status.map_or("an invalid status", |s| s.name()),
+            time: self.time,
+            detail: if status.is_none() {
+                format!("status value {raw} is not an fmi2Status{detail}")
+            } else {
+                detail
+            },
+            log: self.log.tail(LOG_LINES_IN_ERROR),
+        }
+    }
+
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Result<(), Error> {
+        let f = self.fmu.functions().setup_experiment;
+        let s = unsafe {
+            f(
+                self.component,
+                tolerance.is_some() as c_int,
+                tolerance.unwrap_or(0.0),
+                start,
+                stop.is_some() as c_int,
+                stop.unwrap_or(0.0),
+            )
+        };
+        self.check("fmi2SetupExperiment", s)
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Result<(), Error> {
+        let s = unsafe { (self.fmu.functions().enter_initialization_mode)(self.component) };
+        self.check("fmi2EnterInitializationMode", s)?;
+        self.phase = Phase::InitializationMode;
+        Ok(())
+    }
+
+    /// Leaves initialization; the instance is then at `start`.
+    pub fn exit_initialization_mode(&mut self, start: f64) -> Result<(), Error> {
+        let s = unsafe { (self.fmu.functions().exit_initialization_mode)(self.component) };
+        self.check("fmi2ExitInitializationMode", s)?;
+        self.phase = Phase::StepMode;
+        self.time = Some(start);
+        Ok(())
+    }
+
+    /// fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true: the
+    /// master never rolls back). Discard is an error too: the master has
+    /// no way to retry a step, and FMUs that discard usually cannot go on;
+    /// its message says whether the FMU reports fmi2Terminated.
+    #[inline]
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
+        let s = unsafe { (self.fmu.functions().do_step)(self.component, t, h, FMI2_TRUE) };
+        if s == fmi2Status::OK as c_int || s == fmi2Status::Warning as c_int {
+            self.time = Some(t + h);
+            return Ok(());
+        }
+        Err(self.step_failure(t, h, s))
+    }
+
+    #[cold]
+    fn step_failure(&mut self, t: f64, h: f64, raw: c_int) -> Error {
+        self.time = Some(t);
+        let mut detail = format!("step from t = {t} to {}", t + h);
+        if raw == fmi2Status::Discard as c_int {
+            let f = self.fmu.functions();
+            let mut terminated: c_int = 0;
+            let mut last = f64::NAN;
+            unsafe {
+                if (f.get_boolean_status)(self.component, FMI2_TERMINATED, &mut terminated) == 0
+                    && terminated != 0
+                {
+                    detail += ": the FMU cannot go on (fmi2Terminated = true)";
+                }
+                if (f.get_real_status)(self.component, FMI2_LAST_SUCCESSFUL_TIME, &mut last) == 0 {
+                    detail += &format!(", fmi2LastSuccessfulTime = {last}");
+                }
+            }
+        } else if raw == fmi2Status::Pending as c_int {
+            detail += ": fmi2Pending, but the master never asks for asynchronous steps";
+        }
+        self.failure("fmi2DoStep", raw, detail)
+    }
+
+    #[inline]
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Error> {
+        debug_assert_eq!(vrs.len(), values.len());
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let s = unsafe {
+            (self.fmu.functions().set_real)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+            )
+        };
+        self.check("fmi2SetReal", s)
+    }
+
+    #[inline]
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), Error> {
+        debug_assert_eq!(vrs.len(), values.len());
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let s = unsafe {
+            (self.fmu.functions().get_real)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetReal", s)
+    }
+
+    /// Integer and Enumeration variables (both `fmi2Integer` in C).
+    #[inline]
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), Error> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let s = unsafe {
+            (self.fmu.functions().set_integer)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+            )
+        };
+        self.check("fmi2SetInteger", s)
+    }
+
+    #[inline]
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), Error> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let s = unsafe {
+            (self.fmu.functions().get_integer)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetInteger", s)
+    }
+
+    /// Booleans as `fmi2Boolean` (0 / 1).
+    #[inline]
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[c_int]) -> Result<(), Error> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let s = unsafe {
+            (self.fmu.functions().set_boolean)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+            )
+        };
+        self.check("fmi2SetBoolean", s)
+    }
+
+    #[inline]
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [c_int]) -> Result<(), Error> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        let s = unsafe {
+            (self.fmu.functions().get_boolean)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetBoolean", s)
+    }
+
+    pub fn set_string(&mut self, vrs: &[u32], values: &[String]) -> Result<(), Error> {
+        let owned: Vec<CString> = values
+            .iter()
+            .map(|v| CString::new(v.replace('\0', " ")).unwrap_or_default())
+            .collect();
+        let ptrs: Vec<fmi2String> = owned.iter().map(|c| c.as_ptr()).collect();
+        let s = unsafe {
+            (self.fmu.functions().set_string)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                ptrs.as_ptr(),
+            )
+        };
+        self.check("fmi2SetString", s)
+    }
+
+    pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, Error> {
+        let mut ptrs: Vec<fmi2String> = vec![std::ptr::null(); vrs.len()];
+        let s = unsafe {
+            (self.fmu.functions().get_string)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                ptrs.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetString", s)?;
+        Ok(ptrs
+            .iter()
+            .map(|&p| {
+                if p.is_null() {
+                    String::new()
+                } else {
+                    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+                }
+            })
+            .collect())
+    }
+
+    /// fmi2Terminate, for an instance that reached step mode.
+    pub fn terminate(&mut self) -> Result<(), Error> {
+        let s = unsafe { (self.fmu.functions().terminate)(self.component) };
+        self.check("fmi2Terminate", s)?;
+        self.phase = Phase::Terminated;
+        Ok(())
+    }
+
+    /// What [`Drop`] will do, for reports: the calls the standard still
+    /// allows in the current phase.
+    pub fn cleanup_plan(&self) -> &'static str {
+        match self.phase {
+            Phase::StepMode => "terminated and freed",
+            // fmi2Terminate is allowed only once initialized (4.2.4).
+            Phase::Instantiated | Phase::InitializationMode | Phase::Terminated | Phase::Error => {
+                "freed"
+            }
+            Phase::Fatal => "abandoned without further calls (fmi2Fatal)",
+        }
+    }
+}
+
+impl Drop for Instance {
+    /// Clean up as the standard allows: fmi2Terminate if the instance is
+    /// initialized (step mode), then fmi2FreeInstance, except after
+    /// fmi2Fatal, when no call at all is allowed (the memory is lost).
+    fn drop(&mut self) {
+        if !self.component.is_null() {
+            let f = self.fmu.functions();
+            match self.phase {
+                Phase::Fatal => {}
+                Phase::Instantiated
+                | Phase::InitializationMode
+                | Phase::Terminated
+                | Phase::Error => unsafe { (f.free_instance)(self.component) },
+                Phase::StepMode => unsafe {
+                    (f.terminate)(self.component);
+                    (f.free_instance)(self.component);
+                },
+            }
+            self.component = std::ptr::null_mut();
+        }
+        if let Some(key) = self.once_key.take() {
+            if let Some(live) = ONCE_PER_PROCESS
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .as_mut()
+            {
+                live.remove(&key);
+            }
+        }
+    }
+}

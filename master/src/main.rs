@@ -1,0 +1,306 @@
+//! The `pneutronic` command line: run a system, inspect an FMU, export the
+//! paper's system as an `.ssp`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use pneutronic::import::{InstanceOptions, SYMBOLS};
+use pneutronic::system::{write::write_ssp, POSITIONING_SSD};
+use pneutronic::{Algorithm, Error, Fmu, RunOptions, Simulation, SystemDescription};
+
+#[derive(Parser)]
+#[command(
+    name = "pneutronic",
+    version,
+    about = "Co-simulation master for FMI 2.0 co-simulation FMUs"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a system (an SSP .ssd or .ssp; default: the paper's positioning system)
+    Run(RunArgs),
+    /// List an FMU's variables and capabilities
+    Inspect {
+        /// The .fmu file
+        fmu: PathBuf,
+    },
+    /// Write the paper's system with its FMUs as an .ssp archive
+    ExportSsp {
+        /// Folder holding controller.fmu, valve.fmu, cylinder.fmu, piezo.fmu
+        #[arg(long, default_value = "dist")]
+        fmu_dir: PathBuf,
+        /// The archive to write
+        #[arg(short, long, default_value = "systems/positioning.ssp")]
+        output: PathBuf,
+    },
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// System description (.ssd or .ssp); default: the embedded positioning system
+    system: Option<PathBuf>,
+    /// Stop time [s] (default: the system's DefaultExperiment)
+    #[arg(long)]
+    stop_time: Option<f64>,
+    /// Start time [s]
+    #[arg(long)]
+    start_time: Option<f64>,
+    /// Communication step [s]
+    #[arg(long)]
+    step: Option<f64>,
+    /// Time between result rows [s], a multiple of the step (default: every step)
+    #[arg(long)]
+    output_interval: Option<f64>,
+    /// Relative tolerance passed to fmi2SetupExperiment
+    #[arg(long)]
+    tolerance: Option<f64>,
+    #[arg(long, value_enum)]
+    algorithm: Option<Algorithm>,
+    /// instance.variable=value, set before initialization (repeatable)
+    #[arg(long = "set", value_name = "INSTANCE.VARIABLE=VALUE")]
+    sets: Vec<String>,
+    /// instance=N: the instance steps every N communication steps (repeatable)
+    #[arg(long = "step-multiple", value_name = "INSTANCE=N")]
+    step_multiples: Vec<String>,
+    /// Record only these variables (instance.variable, repeatable or comma-separated); default: every output
+    #[arg(long, value_delimiter = ',')]
+    record: Vec<String>,
+    /// Where FMU sources not found next to the system are looked up
+    #[arg(long, default_value = "dist")]
+    fmu_dir: PathBuf,
+    /// Where results.csv and summary.json are written
+    #[arg(long, default_value = "out")]
+    output_dir: PathBuf,
+    /// Turn on the FMUs' debug logging (all categories) and show it
+    #[arg(long)]
+    debug_logging: bool,
+    /// No progress bar
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn split_pair<'a>(text: &'a str, what: &str) -> Result<(&'a str, &'a str), Error> {
+    text.split_once('=')
+        .ok_or_else(|| Error::system(format!("{what} {text}: expected NAME=VALUE")))
+}
+
+fn run(args: RunArgs) -> Result<bool, Error> {
+    let system = match &args.system {
+        Some(path) => SystemDescription::open(path)?,
+        None => SystemDescription::positioning(&args.fmu_dir)?,
+    };
+    let sets = args
+        .sets
+        .iter()
+        .map(|s| split_pair(s, "--set").map(|(a, b)| (a.to_string(), b.to_string())))
+        .collect::<Result<_, _>>()?;
+    let step_multiples = args
+        .step_multiples
+        .iter()
+        .map(|s| {
+            let (name, n) = split_pair(s, "--step-multiple")?;
+            let n = n.parse().map_err(|_| {
+                Error::system(format!("--step-multiple {s}: '{n}' is not a whole number"))
+            })?;
+            Ok((name.to_string(), n))
+        })
+        .collect::<Result<_, Error>>()?;
+    let options = RunOptions {
+        start_time: args.start_time,
+        stop_time: args.stop_time,
+        step_size: args.step,
+        output_interval: args.output_interval,
+        tolerance: args.tolerance,
+        algorithm: args.algorithm,
+        sets,
+        step_multiples,
+        record: (!args.record.is_empty()).then_some(args.record),
+        fmu_dir: Some(args.fmu_dir),
+        output_dir: Some(args.output_dir.clone()),
+        instance: InstanceOptions {
+            debug_logging: args.debug_logging,
+            echo_debug: args.debug_logging,
+        },
+        progress: !args.quiet,
+    };
+    let sim = Simulation::new(&system, options)?;
+    let outcome = sim.run();
+    let s = &outcome.summary;
+    match &outcome.error {
+        None => {
+            eprintln!(
+                "{}: t = {} s reached in {} steps ({}), wall {:.3} s ({:.1}x real time); results in {}",
+                s.system,
+                s.time_reached,
+                s.steps,
+                s.algorithm,
+                s.wall_time_s,
+                s.real_time_factor,
+                args.output_dir.display()
+            );
+            Ok(true)
+        }
+        Some(e) => {
+            eprintln!("pneutronic: error: {e}");
+            eprintln!(
+                "the run stopped at t = {} after {} steps; every instance was ended ({}); the {} result rows so far are in {}",
+                s.time_reached,
+                s.steps,
+                s.instances.iter().map(|i| format!("{}: {}", i.name, i.cleanup)).collect::<Vec<_>>().join(", "),
+                s.rows,
+                args.output_dir.display()
+            );
+            Ok(false)
+        }
+    }
+}
+
+fn or_dash<T: std::fmt::Display>(x: Option<T>) -> String {
+    x.map_or("-".into(), |v| v.to_string())
+}
+
+fn real_or_dash(x: Option<f64>) -> String {
+    x.map_or("-".into(), |v| {
+        let mut s = String::new();
+        pneutronic::results::format_real(v, &mut s);
+        s
+    })
+}
+
+fn inspect(path: &Path) -> Result<(), Error> {
+    let fmu = Fmu::open(path)?;
+    let md = &fmu.description;
+    let cs = &fmu.co_simulation;
+    println!("{}", path.display());
+    println!("  model name         {}", md.model_name);
+    println!("  FMI version        {}", md.fmi_version);
+    println!("  GUID               {}", md.guid);
+    println!(
+        "  generation tool    {}",
+        or_dash(md.generation_tool.as_ref())
+    );
+    println!(
+        "  modelIdentifier    {} ({} of {} functions resolved)",
+        cs.model_identifier,
+        SYMBOLS.len(),
+        fmi2::c_api::COSIMULATION_FUNCTIONS.len()
+    );
+    if let Some(de) = &md.default_experiment {
+        println!(
+            "  default experiment start {} stop {} step {} tolerance {}",
+            real_or_dash(de.start_time),
+            real_or_dash(de.stop_time),
+            real_or_dash(de.step_size),
+            real_or_dash(de.tolerance)
+        );
+    }
+    println!("  capabilities");
+    for (name, on) in [
+        (
+            "canHandleVariableCommunicationStepSize",
+            cs.can_handle_variable_communication_step_size,
+        ),
+        ("canInterpolateInputs", cs.can_interpolate_inputs),
+        (
+            "canBeInstantiatedOnlyOncePerProcess",
+            cs.can_be_instantiated_only_once_per_process,
+        ),
+        ("canGetAndSetFMUstate", cs.can_get_and_set_fmu_state),
+        ("canSerializeFMUstate", cs.can_serialize_fmu_state),
+        (
+            "providesDirectionalDerivative",
+            cs.provides_directional_derivative,
+        ),
+        ("needsExecutionTool", cs.needs_execution_tool),
+    ] {
+        println!("    {name:<40} {on}");
+    }
+    println!(
+        "    {:<40} {}",
+        "maxOutputDerivativeOrder", cs.max_output_derivative_order
+    );
+    println!("  variables");
+    println!(
+        "    {:<24} {:<20} {:<11} {:<12} {:<8} {:>14}  depends on",
+        "name", "causality", "variability", "type", "unit", "start"
+    );
+    for (i, v) in fmu.variables().iter().enumerate() {
+        let (ty, unit, start) = if let Some(r) = &v.real {
+            (
+                "Real",
+                r.unit.clone(),
+                r.start.map(|x| real_or_dash(Some(x))),
+            )
+        } else if let Some(r) = &v.integer {
+            ("Integer", None, r.start.map(|x| x.to_string()))
+        } else if let Some(r) = &v.boolean {
+            ("Boolean", None, r.start.map(|x| x.to_string()))
+        } else if let Some(r) = &v.string {
+            ("String", None, r.start.clone())
+        } else if let Some(r) = &v.enumeration {
+            ("Enumeration", None, r.start.map(|x| x.to_string()))
+        } else {
+            ("?", None, None)
+        };
+        let deps = match fmu.direct_dependencies(i) {
+            None => String::new(),
+            Some([]) => "(none)".into(),
+            Some(d) => d
+                .iter()
+                .map(|&k| fmu.variables()[k].name.clone())
+                .collect::<Vec<_>>()
+                .join(" "),
+        };
+        println!(
+            "    {:<24} {:<20} {:<11} {:<12} {:<8} {:>14}  {deps}",
+            v.name,
+            format!("{:?}", v.causality).to_lowercase(),
+            format!("{:?}", v.variability).to_lowercase(),
+            ty,
+            unit.unwrap_or_else(|| "-".into()),
+            start.unwrap_or_else(|| "-".into()),
+        );
+    }
+    Ok(())
+}
+
+fn export_ssp(fmu_dir: &Path, output: &Path) -> Result<(), Error> {
+    let system = SystemDescription::positioning(fmu_dir)?;
+    let mut files: Vec<(String, PathBuf)> = Vec::new();
+    for c in &system.components {
+        if files.iter().any(|(name, _)| *name == c.source) {
+            continue;
+        }
+        files.push((c.source.clone(), system.resolve_source(c, Some(fmu_dir))?));
+    }
+    let refs: Vec<(String, &Path)> = files
+        .iter()
+        .map(|(n, p)| (n.clone(), p.as_path()))
+        .collect();
+    write_ssp(output, POSITIONING_SSD, &refs)?;
+    eprintln!("wrote {} ({} FMUs)", output.display(), files.len());
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(args) => run(args),
+        Command::Inspect { fmu } => inspect(&fmu).map(|_| true),
+        Command::ExportSsp { fmu_dir, output } => export_ssp(&fmu_dir, &output).map(|_| true),
+    };
+    match result {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
+        Err(e) => {
+            eprintln!("pneutronic: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,176 @@
+//! What to simulate: instances of FMUs, connections between their
+//! variables, parameter values and the default experiment. Read from SSP
+//! 1.0 files ([`ssd`]), written back to them ([`write`]); the paper's
+//! system is embedded ([`positioning`]).
+
+pub mod ssd;
+pub mod write;
+
+use std::path::{Path, PathBuf};
+
+use crate::Error;
+
+/// The paper's positioning system, `systems/positioning.ssd`: the single
+/// source of the default system of `pneutronic run` (sources are resolved
+/// in `--fmu-dir`).
+pub const POSITIONING_SSD: &str = include_str!("../../../systems/positioning.ssd");
+
+/// A system, as read from an `.ssd`, an `.ssp` or the embedded default.
+#[derive(Debug, Default)]
+pub struct SystemDescription {
+    pub name: String,
+    pub components: Vec<Component>,
+    pub connections: Vec<Connection>,
+    /// Parameter values bound at system level, named `instance.variable`.
+    pub parameters: Vec<ParameterValue>,
+    pub experiment: Experiment,
+    /// Folder relative to which component sources are resolved.
+    pub base_dir: PathBuf,
+    /// Where an `.ssp` was unzipped; removed with the description.
+    pub(crate) _unpacked: Option<tempfile::TempDir>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Component {
+    pub name: String,
+    /// The FMU, as written in the description (`resources/lag.fmu`).
+    pub source: String,
+    /// Declared connectors (optional in our reading; checked against the
+    /// FMU when present).
+    pub connectors: Vec<Connector>,
+    /// Parameter values bound to this component, named by variable.
+    pub parameters: Vec<ParameterValue>,
+    /// Steps once every `step_multiple` communication steps (multi-rate).
+    pub step_multiple: u32,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Connector {
+    pub name: String,
+    /// SSP kind: input, output, parameter, calculatedParameter, ...
+    pub kind: String,
+    /// Declared type: Real, Integer, Boolean, String, Enumeration.
+    pub type_name: Option<String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Connection {
+    pub start_element: String,
+    pub start_connector: String,
+    pub end_element: String,
+    pub end_connector: String,
+}
+
+impl std::fmt::Display for Connection {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{}.{} -> {}.{}",
+            self.start_element, self.start_connector, self.end_element, self.end_connector
+        )
+    }
+}
+
+/// A value, typed when it comes from an `.ssv`, text when from `--set`
+/// (then parsed against the variable's type).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    Real(f64),
+    Integer(i64),
+    Boolean(bool),
+    String(String),
+    Text(String),
+}
+
+impl std::fmt::Display for Value {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Value::Real(x) => write!(f, "{x}"),
+            Value::Integer(i) => write!(f, "{i}"),
+            Value::Boolean(b) => write!(f, "{b}"),
+            Value::String(s) | Value::Text(s) => write!(f, "{s}"),
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParameterValue {
+    pub name: String,
+    pub value: Value,
+    /// Where the value comes from, for messages (`positioning.ssd`,
+    /// `resources/lag1.ssv`, `--set`).
+    pub origin: String,
+}
+
+/// `DefaultExperiment` plus the master settings of our annotation.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Experiment {
+    pub start_time: Option<f64>,
+    pub stop_time: Option<f64>,
+    pub step_size: Option<f64>,
+    pub output_interval: Option<f64>,
+    pub algorithm: Option<String>,
+}
+
+impl SystemDescription {
+    /// Read an `.ssd` file or an `.ssp` archive (by extension; anything
+    /// else is tried as an `.ssd`).
+    pub fn open(path: &Path) -> Result<Self, Error> {
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("ssp"))
+        {
+            ssd::read_ssp(path)
+        } else {
+            let xml = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+            let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+            ssd::read_ssd(&xml, &base, &path.display().to_string())
+        }
+    }
+
+    /// The embedded paper system, its FMUs looked up in `fmu_dir`.
+    pub fn positioning(fmu_dir: &Path) -> Result<Self, Error> {
+        ssd::read_ssd(
+            POSITIONING_SSD,
+            fmu_dir,
+            "the embedded positioning system (systems/positioning.ssd)",
+        )
+    }
+
+    pub fn component(&self, name: &str) -> Option<&Component> {
+        self.components.iter().find(|c| c.name == name)
+    }
+
+    /// Where the FMU of `component` is: its source relative to the
+    /// description's folder, else a file of the same name in `fmu_dir`.
+    pub fn resolve_source(
+        &self,
+        component: &Component,
+        fmu_dir: Option<&Path>,
+    ) -> Result<PathBuf, Error> {
+        let source = component
+            .source
+            .strip_prefix("file:")
+            .unwrap_or(&component.source);
+        let direct = self.base_dir.join(source);
+        if direct.is_file() {
+            return Ok(direct);
+        }
+        let mut looked = vec![direct.display().to_string()];
+        if let (Some(dir), Some(file_name)) = (fmu_dir, Path::new(source).file_name()) {
+            let in_dir = dir.join(file_name);
+            if in_dir.is_file() {
+                return Ok(in_dir);
+            }
+            looked.push(in_dir.display().to_string());
+        }
+        Err(Error::fmu(
+            Path::new(source),
+            format!(
+                "FMU of instance {} not found (looked for {}); build the FMUs with `cargo xtask dist` or pass --fmu-dir",
+                component.name,
+                looked.join(" and ")
+            ),
+        ))
+    }
+}

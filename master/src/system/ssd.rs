@@ -1,0 +1,457 @@
+//! Reading SSP 1.0: `SystemStructure.ssd`, parameter values (`.ssv`, inline
+//! or external) and `.ssp` archives.
+//!
+//! Lenient like our modelDescription reader: quick-xml's serde matches
+//! local names, so any namespace prefix (or none) is accepted, and unknown
+//! elements and attributes are skipped. Only one level of system is
+//! supported (components directly in the top system); the master settings
+//! that SSP 1.0 has no attribute for (step size, algorithm, output
+//! interval, step multiples) live in annotations of type
+//! [`ANNOTATION_TYPE`].
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::{
+    Component, Connection, Connector, Experiment, ParameterValue, SystemDescription, Value,
+};
+use crate::Error;
+
+/// The `type` of our `<ssc:Annotation>` elements.
+pub const ANNOTATION_TYPE: &str = "org.pneutronic.master";
+
+#[derive(Debug, Deserialize)]
+struct Ssd {
+    #[serde(rename = "@name", default)]
+    name: String,
+    #[serde(rename = "@version", default)]
+    version: String,
+    #[serde(rename = "System")]
+    system: System,
+    #[serde(rename = "DefaultExperiment", default)]
+    default_experiment: Option<DefaultExperiment>,
+}
+
+#[derive(Debug, Deserialize)]
+struct System {
+    #[serde(rename = "@name", default)]
+    name: String,
+    #[serde(rename = "Elements", default)]
+    elements: Option<Elements>,
+    #[serde(rename = "Connections", default)]
+    connections: Option<Connections>,
+    #[serde(rename = "ParameterBindings", default)]
+    parameter_bindings: Option<ParameterBindings>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+struct Elements {
+    #[serde(rename = "Component", default)]
+    components: Vec<SsdComponent>,
+    #[serde(rename = "System", default)]
+    systems: Vec<serde::de::IgnoredAny>,
+    #[serde(rename = "SignalDictionaryReference", default)]
+    dictionaries: Vec<serde::de::IgnoredAny>,
+}
+
+#[derive(Debug, Deserialize)]
+struct SsdComponent {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@source")]
+    source: String,
+    #[serde(rename = "@type", default)]
+    type_: Option<String>,
+    #[serde(rename = "Connectors", default)]
+    connectors: Option<Connectors>,
+    #[serde(rename = "ParameterBindings", default)]
+    parameter_bindings: Option<ParameterBindings>,
+    #[serde(rename = "Annotations", default)]
+    annotations: Option<Annotations>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+struct Connectors {
+    #[serde(rename = "Connector", default)]
+    connectors: Vec<SsdConnector>,
+}
+
+#[derive(Debug, Deserialize)]
+struct SsdConnector {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "@kind", default)]
+    kind: String,
+    #[serde(rename = "Real", default)]
+    real: Option<serde::de::IgnoredAny>,
+    #[serde(rename = "Integer", default)]
+    integer: Option<serde::de::IgnoredAny>,
+    #[serde(rename = "Boolean", default)]
+    boolean: Option<serde::de::IgnoredAny>,
+    #[serde(rename = "String", default)]
+    string: Option<serde::de::IgnoredAny>,
+    #[serde(rename = "Enumeration", default)]
+    enumeration: Option<serde::de::IgnoredAny>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+struct Connections {
+    #[serde(rename = "Connection", default)]
+    connections: Vec<SsdConnection>,
+}
+
+#[derive(Debug, Deserialize)]
+struct SsdConnection {
+    #[serde(rename = "@startElement", default)]
+    start_element: Option<String>,
+    #[serde(rename = "@startConnector")]
+    start_connector: String,
+    #[serde(rename = "@endElement", default)]
+    end_element: Option<String>,
+    #[serde(rename = "@endConnector")]
+    end_connector: String,
+}
+
+#[derive(Debug, Deserialize, Default)]
+struct ParameterBindings {
+    #[serde(rename = "ParameterBinding", default)]
+    bindings: Vec<ParameterBinding>,
+}
+
+#[derive(Debug, Deserialize)]
+struct ParameterBinding {
+    #[serde(rename = "@source", default)]
+    source: Option<String>,
+    #[serde(rename = "@prefix", default)]
+    prefix: Option<String>,
+    #[serde(rename = "ParameterValues", default)]
+    values: Option<ParameterValues>,
+}
+
+#[derive(Debug, Deserialize)]
+struct ParameterValues {
+    #[serde(rename = "ParameterSet")]
+    set: ParameterSet,
+}
+
+/// The root of an `.ssv` file, also found inline.
+#[derive(Debug, Deserialize)]
+struct ParameterSet {
+    #[serde(rename = "Parameters", default)]
+    parameters: Option<Parameters>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+struct Parameters {
+    #[serde(rename = "Parameter", default)]
+    parameters: Vec<Parameter>,
+}
+
+#[derive(Debug, Deserialize)]
+struct Parameter {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "Real", default)]
+    real: Option<Valued<f64>>,
+    #[serde(rename = "Integer", default)]
+    integer: Option<Valued<i64>>,
+    #[serde(rename = "Boolean", default)]
+    boolean: Option<Valued<String>>,
+    #[serde(rename = "String", default)]
+    string: Option<Valued<String>>,
+    #[serde(rename = "Enumeration", default)]
+    enumeration: Option<Valued<String>>,
+}
+
+#[derive(Debug, Deserialize)]
+struct Valued<T> {
+    #[serde(rename = "@value")]
+    value: T,
+}
+
+#[derive(Debug, Deserialize)]
+struct DefaultExperiment {
+    #[serde(rename = "@startTime", default)]
+    start_time: Option<f64>,
+    #[serde(rename = "@stopTime", default)]
+    stop_time: Option<f64>,
+    #[serde(rename = "Annotations", default)]
+    annotations: Option<Annotations>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+struct Annotations {
+    #[serde(rename = "Annotation", default)]
+    annotations: Vec<Annotation>,
+}
+
+/// An `<ssc:Annotation>`; only ours is read, and of it the two elements
+/// we write.
+#[derive(Debug, Deserialize)]
+struct Annotation {
+    #[serde(rename = "@type", default)]
+    type_: String,
+    #[serde(rename = "Master", default)]
+    master: Option<MasterSettings>,
+    #[serde(rename = "Component", default)]
+    component: Option<ComponentSettings>,
+}
+
+#[derive(Debug, Deserialize)]
+struct MasterSettings {
+    #[serde(rename = "@stepSize", default)]
+    step_size: Option<f64>,
+    #[serde(rename = "@outputInterval", default)]
+    output_interval: Option<f64>,
+    #[serde(rename = "@algorithm", default)]
+    algorithm: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+struct ComponentSettings {
+    #[serde(rename = "@stepMultiple", default)]
+    step_multiple: Option<u32>,
+}
+
+fn ours(annotations: &Option<Annotations>) -> impl Iterator<Item = &Annotation> {
+    annotations
+        .iter()
+        .flat_map(|a| &a.annotations)
+        .filter(|a| a.type_ == ANNOTATION_TYPE)
+}
+
+/// Read an `.ssd` document. `base` is the folder that component sources
+/// and `.ssv` files are relative to; `origin` names the file in messages.
+pub fn read_ssd(xml: &str, base: &Path, origin: &str) -> Result<SystemDescription, Error> {
+    let ssd: Ssd = quick_xml::de::from_str(xml).map_err(|e| {
+        Error::system(format!(
+            "{origin}: not a readable SSP system structure description: {e}"
+        ))
+    })?;
+    if !ssd.version.is_empty() && !ssd.version.starts_with("1.") {
+        return Err(Error::system(format!(
+            "{origin}: SSP version '{}' is not supported (only 1.x)",
+            ssd.version
+        )));
+    }
+    let elements = ssd.system.elements.unwrap_or_default();
+    if !elements.systems.is_empty() {
+        return Err(Error::system(format!("{origin}: nested systems are not supported (put the components directly in the top system)")));
+    }
+    if !elements.dictionaries.is_empty() {
+        return Err(Error::system(format!(
+            "{origin}: signal dictionaries are not supported"
+        )));
+    }
+
+    let mut components = Vec::new();
+    for c in elements.components {
+        if let Some(t) = &c.type_ {
+            if t != "application/x-fmu-sharedlibrary" {
+                return Err(Error::system(format!("{origin}: component {}: type '{t}' is not an FMU (application/x-fmu-sharedlibrary)", c.name)));
+            }
+        }
+        if components.iter().any(|k: &Component| k.name == c.name) {
+            return Err(Error::system(format!(
+                "{origin}: two components are called {}",
+                c.name
+            )));
+        }
+        let connectors = c
+            .connectors
+            .unwrap_or_default()
+            .connectors
+            .into_iter()
+            .map(|k| {
+                let type_name = [
+                    (k.real.is_some(), "Real"),
+                    (k.integer.is_some(), "Integer"),
+                    (k.boolean.is_some(), "Boolean"),
+                    (k.string.is_some(), "String"),
+                    (k.enumeration.is_some(), "Enumeration"),
+                ]
+                .into_iter()
+                .find(|(present, _)| *present)
+                .map(|(_, n)| n.to_string());
+                Connector {
+                    name: k.name,
+                    kind: k.kind,
+                    type_name,
+                }
+            })
+            .collect();
+        let parameters = read_bindings(c.parameter_bindings, base, origin)?;
+        let step_multiple = ours(&c.annotations)
+            .filter_map(|a| a.component.as_ref())
+            .find_map(|s| s.step_multiple)
+            .unwrap_or(1);
+        if step_multiple == 0 {
+            return Err(Error::system(format!(
+                "{origin}: component {}: stepMultiple must be >= 1",
+                c.name
+            )));
+        }
+        components.push(Component {
+            name: c.name,
+            source: c.source,
+            connectors,
+            parameters,
+            step_multiple,
+        });
+    }
+
+    let mut connections = Vec::new();
+    for k in ssd.system.connections.unwrap_or_default().connections {
+        let (Some(start_element), Some(end_element)) = (k.start_element, k.end_element) else {
+            return Err(Error::system(format!(
+                "{origin}: connection {} -> {}: connections to the system's own connectors are not supported",
+                k.start_connector, k.end_connector
+            )));
+        };
+        connections.push(Connection {
+            start_element,
+            start_connector: k.start_connector,
+            end_element,
+            end_connector: k.end_connector,
+        });
+    }
+
+    let parameters = read_bindings(ssd.system.parameter_bindings, base, origin)?;
+
+    let mut experiment = Experiment::default();
+    if let Some(de) = &ssd.default_experiment {
+        experiment.start_time = de.start_time;
+        experiment.stop_time = de.stop_time;
+        if let Some(m) = ours(&de.annotations).find_map(|a| a.master.as_ref()) {
+            experiment.step_size = m.step_size;
+            experiment.output_interval = m.output_interval;
+            experiment.algorithm = m.algorithm.clone();
+        }
+    }
+    let name = if ssd.system.name.is_empty() {
+        ssd.name
+    } else {
+        ssd.system.name
+    };
+    Ok(SystemDescription {
+        name,
+        components,
+        connections,
+        parameters,
+        experiment,
+        base_dir: base.to_path_buf(),
+        _unpacked: None,
+    })
+}
+
+/// Parameter values of a list of bindings, inline and from `.ssv` files,
+/// in document order (a later value of the same name wins when applied).
+fn read_bindings(
+    bindings: Option<ParameterBindings>,
+    base: &Path,
+    origin: &str,
+) -> Result<Vec<ParameterValue>, Error> {
+    let mut out = Vec::new();
+    for b in bindings.unwrap_or_default().bindings {
+        let (set, from) = match (b.values, b.source) {
+            (Some(v), _) => (v.set, origin.to_string()),
+            (None, Some(source)) => {
+                let path = base.join(&source);
+                let xml = std::fs::read_to_string(&path).map_err(|e| {
+                    Error::system(format!(
+                        "{origin}: parameter values {source}: {} ({e})",
+                        path.display()
+                    ))
+                })?;
+                let set: ParameterSet = quick_xml::de::from_str(&xml).map_err(|e| {
+                    Error::system(format!(
+                        "{}: not a readable SSP parameter set: {e}",
+                        path.display()
+                    ))
+                })?;
+                (set, source)
+            }
+            (None, None) => {
+                return Err(Error::system(format!(
+                    "{origin}: a ParameterBinding has neither a source nor inline ParameterValues"
+                )))
+            }
+        };
+        for p in set.parameters.unwrap_or_default().parameters {
+            let name = match &b.prefix {
+                Some(prefix) => p
+                    .name
+                    .strip_prefix(prefix.as_str())
+                    .unwrap_or(&p.name)
+                    .to_string(),
+                None => p.name.clone(),
+            };
+            let value = if let Some(v) = p.real {
+                Value::Real(v.value)
+            } else if let Some(v) = p.integer {
+                Value::Integer(v.value)
+            } else if let Some(v) = p.boolean {
+                match v.value.trim() {
+                    "true" | "1" => Value::Boolean(true),
+                    "false" | "0" => Value::Boolean(false),
+                    other => {
+                        return Err(Error::system(format!(
+                            "{from}: parameter {}: '{other}' is not a Boolean",
+                            p.name
+                        )))
+                    }
+                }
+            } else if let Some(v) = p.string {
+                Value::String(v.value)
+            } else if let Some(v) = p.enumeration {
+                Value::Text(v.value)
+            } else {
+                return Err(Error::system(format!(
+                    "{from}: parameter {} has no value element (Real, Integer, Boolean, String)",
+                    p.name
+                )));
+            };
+            out.push(ParameterValue {
+                name,
+                value,
+                origin: from.clone(),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Read an `.ssp`: unzip it to a temporary folder (kept as long as the
+/// description) and read its `SystemStructure.ssd`.
+pub fn read_ssp(path: &Path) -> Result<SystemDescription, Error> {
+    let file = File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut archive = zip::ZipArchive::new(file).map_err(|e| {
+        Error::system(format!(
+            "{}: not a valid SSP archive (zip): {e}",
+            path.display()
+        ))
+    })?;
+    let dir = tempfile::Builder::new()
+        .prefix("pneutronic-ssp-")
+        .tempdir()
+        .map_err(|e| Error::io(path, e))?;
+    archive
+        .extract(dir.path())
+        .map_err(|e| Error::system(format!("{}: cannot unzip: {e}", path.display())))?;
+    let ssd_path: PathBuf = dir.path().join("SystemStructure.ssd");
+    let xml = std::fs::read_to_string(&ssd_path).map_err(|e| {
+        Error::system(format!(
+            "{}: no SystemStructure.ssd at the root of the archive ({e})",
+            path.display()
+        ))
+    })?;
+    let mut system = read_ssd(
+        &xml,
+        dir.path(),
+        &format!("{}!SystemStructure.ssd", path.display()),
+    )?;
+    system._unpacked = Some(dir);
+    Ok(system)
+}

@@ -1,0 +1,143 @@
+//! The `pneutronic` binary: exit codes and what it prints.
+
+mod common;
+
+use common::*;
+use std::process::Command;
+
+fn pneutronic() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_pneutronic"))
+}
+
+#[test]
+fn run_writes_results_and_exits_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    let (lag, gain) = (fmu("lag"), fmu("gain"));
+    let system = write(
+        dir.path(),
+        "s.ssd",
+        &ssd(
+            &[("src", &gain, &[("offset", 1.0)]), ("lag1", &lag, &[])],
+            &[("src.y", "lag1.u")],
+            0.2,
+            0.01,
+        ),
+    );
+    let out = dir.path().join("out");
+    let done = pneutronic()
+        .args(["run"])
+        .arg(&system)
+        .args(["--algorithm", "jacobi", "--set", "lag1.k=2", "--output-dir"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert!(done.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("warning: input src.u is not connected"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("t = 0.2 s reached in 20 steps (jacobi)"),
+        "{stderr}"
+    );
+    assert!(out.join("results.csv").is_file() && out.join("summary.json").is_file());
+}
+
+#[test]
+fn an_fmu_failure_exits_non_zero_with_the_fmus_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let lag = fmu("lag");
+    let system = write(
+        dir.path(),
+        "s.ssd",
+        &ssd(&[("lag1", &lag, &[])], &[], 1.0, 0.01),
+    );
+    let out = dir.path().join("out");
+    let done = pneutronic()
+        .args(["run"])
+        .arg(&system)
+        .args(["--set", "lag1.panic_at=0.25", "--output-dir"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert_eq!(done.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(
+            "pneutronic: error: instance lag1: fmi2DoStep returned fmi2Fatal at t = 0.24"
+        ),
+        "{stderr}"
+    );
+    assert!(stderr.contains("last 1 line(s) logged by lag1"), "{stderr}");
+    assert!(
+        stderr.contains("the 25 result rows so far are in"),
+        "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("results.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        26
+    );
+}
+
+#[test]
+fn a_system_error_exits_non_zero_before_running() {
+    let dir = tempfile::tempdir().unwrap();
+    let done = pneutronic()
+        .args(["run", "--fmu-dir"])
+        .arg(dir.path())
+        .arg("--output-dir")
+        .arg(dir.path().join("out"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert_eq!(done.status.code(), Some(1));
+    assert!(
+        stderr.contains("FMU of instance bec not found") && stderr.contains("cargo xtask dist"),
+        "{stderr}"
+    );
+    assert!(
+        !dir.path().join("out").exists(),
+        "nothing written for a system that cannot run"
+    );
+    let done = pneutronic()
+        .args(["run", "x.ssd", "--set", "novalue"])
+        .output()
+        .unwrap();
+    assert_eq!(done.status.code(), Some(1));
+}
+
+#[test]
+fn inspect_lists_variables_and_capabilities() {
+    let done = pneutronic()
+        .arg("inspect")
+        .arg(fmu("lag"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&done.stdout);
+    assert!(done.status.success());
+    assert!(
+        stdout.contains("lag (34 of 34 functions resolved)"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("canHandleVariableCommunicationStepSize   true"),
+        "{stdout}"
+    );
+    let tau = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("tau "))
+        .expect("tau listed");
+    for word in ["parameter", "fixed", "Real", "s", "0.1"] {
+        assert!(tau.split_whitespace().any(|w| w == word), "{tau}");
+    }
+    let done = pneutronic()
+        .args(["inspect", "/nonexistent.fmu"])
+        .output()
+        .unwrap();
+    assert_eq!(done.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&done.stderr).contains("/nonexistent.fmu: cannot open the FMU"));
+}

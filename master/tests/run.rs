@@ -1,0 +1,337 @@
+//! Running real FMUs: results, summary, failures mid-run, SSP archives.
+
+mod common;
+
+use common::*;
+use pneutronic::import::InstanceOptions;
+use pneutronic::system::write::{to_ssd, write_ssp};
+use pneutronic::{Algorithm, Error, RunOptions, Simulation, SystemDescription};
+
+fn chain(dir: &std::path::Path) -> SystemDescription {
+    let (lag, gain) = (fmu("lag"), fmu("gain"));
+    let text = ssd(
+        &[
+            ("src", &gain, &[("offset", 1.0)]),
+            ("lag1", &lag, &[("tau", 0.05)]),
+            ("lag2", &lag, &[]),
+        ],
+        &[("src.y", "lag1.u"), ("lag1.y", "lag2.u")],
+        1.0,
+        0.01,
+    );
+    SystemDescription::open(&write(dir, "chain.ssd", &text)).unwrap()
+}
+
+fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    (
+        header,
+        lines
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect(),
+    )
+}
+
+#[test]
+fn a_chain_runs_to_the_stop_time_with_results_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let options = RunOptions {
+        output_dir: Some(out.clone()),
+        sets: vec![("lag2.tau".into(), "0.2".into())],
+        ..Default::default()
+    };
+    let outcome = Simulation::new(&chain(dir.path()), options).unwrap().run();
+    assert!(outcome.error.is_none(), "{:?}", outcome.error);
+    let (header, rows) = read_csv(&out.join("results.csv"));
+    assert_eq!(header[..3], ["time", "src.y", "lag1.y"]);
+    assert_eq!(rows.len(), 101);
+    // Time is t0 + n·h exactly, not a sum of steps.
+    for (n, r) in rows.iter().enumerate() {
+        assert_eq!(r[0], n as f64 * 0.01);
+    }
+    // Gauss-Seidel: lag1 sees src.y = 1 from t = 0; closed form of the lag
+    // with the inline tau = 0.05.
+    let y1 = header.iter().position(|h| h == "lag1.y").unwrap();
+    for r in &rows {
+        assert!(
+            (r[y1] - (1.0 - (-r[0] / 0.05f64).exp())).abs() < 1e-5,
+            "t = {}: {}",
+            r[0],
+            r[y1]
+        );
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "ok");
+    assert_eq!(summary["time_reached"], 1.0);
+    assert_eq!(summary["steps"], 100);
+    assert_eq!(summary["algorithm"], "gauss-seidel");
+    for i in summary["instances"].as_array().unwrap() {
+        assert_eq!(i["do_step_calls"], 100);
+        assert!(i["do_step_time_s"].as_f64().unwrap() > 0.0);
+        assert_eq!(i["cleanup"], "terminated and freed");
+    }
+}
+
+#[test]
+fn output_interval_and_selected_variables() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let options = RunOptions {
+        output_dir: Some(out.clone()),
+        output_interval: Some(0.1),
+        record: Some(vec!["lag2.y".into(), "lag1.crossings".into()]),
+        algorithm: Some(Algorithm::Jacobi),
+        ..Default::default()
+    };
+    let outcome = Simulation::new(&chain(dir.path()), options).unwrap().run();
+    assert!(outcome.error.is_none());
+    let (header, rows) = read_csv(&out.join("results.csv"));
+    assert_eq!(header, ["time", "lag2.y", "lag1.crossings"]);
+    assert_eq!(rows.len(), 11);
+    assert!((rows[10][0] - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn an_fmu_panic_mid_run_ends_the_run_cleanly_and_keeps_the_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let options = RunOptions {
+        output_dir: Some(out.clone()),
+        sets: vec![("lag1.panic_at".into(), "0.5".into())],
+        instance: InstanceOptions {
+            debug_logging: true,
+            echo_debug: false,
+        },
+        ..Default::default()
+    };
+    let outcome = Simulation::new(&chain(dir.path()), options).unwrap().run();
+    let Some(Error::Call {
+        instance,
+        function,
+        status,
+        time,
+        log,
+        ..
+    }) = &outcome.error
+    else {
+        panic!("expected an FMI call error, got {:?}", outcome.error)
+    };
+    assert_eq!(
+        (instance.as_str(), *function, *status),
+        ("lag1", "fmi2DoStep", "fmi2Fatal")
+    );
+    assert!((time.unwrap() - 0.49).abs() < 1e-12, "{time:?}");
+    assert!(
+        log.iter()
+            .any(|l| l.message.contains("deliberate panic: panic_at = 0.5")),
+        "{log:?}"
+    );
+    let message = outcome.error.as_ref().unwrap().to_string();
+    assert!(
+        message.contains("instance lag1: fmi2DoStep returned fmi2Fatal at t = 0.49"),
+        "{message}"
+    );
+    assert!(
+        message.contains("deliberate panic"),
+        "the FMU's own line is in the message: {message}"
+    );
+    // Rows up to the last good communication point are on disk.
+    let (_, rows) = read_csv(&out.join("results.csv"));
+    assert_eq!(rows.len(), 50);
+    assert!((rows.last().unwrap()[0] - 0.49).abs() < 1e-12);
+    let summary = &outcome.summary;
+    assert_eq!(summary.status, "error");
+    assert!((summary.time_reached - 0.49).abs() < 1e-12);
+    let cleanup: Vec<_> = summary
+        .instances
+        .iter()
+        .map(|i| (i.name.as_str(), i.cleanup.as_str()))
+        .collect();
+    assert_eq!(
+        cleanup,
+        [
+            ("src", "terminated and freed"),
+            ("lag1", "abandoned without further calls (fmi2Fatal)"),
+            ("lag2", "terminated and freed")
+        ]
+    );
+    // The healthy FMUs confirm it from their side (debug log of each call).
+    for (name, lines) in &outcome.logs {
+        if name != "lag1" {
+            assert!(
+                lines.iter().any(|l| l.message.contains("fmi2Terminate")),
+                "{name}: {lines:?}"
+            );
+        }
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(json["status"], "error");
+    assert!(json["error"].as_str().unwrap().contains("fmi2Fatal"));
+}
+
+#[test]
+fn a_discard_mid_run_names_the_time_and_terminated_status() {
+    let dir = tempfile::tempdir().unwrap();
+    let options = RunOptions {
+        sets: vec![("lag2.discard_at".into(), "0.305".into())],
+        ..Default::default()
+    };
+    let outcome = Simulation::new(&chain(dir.path()), options).unwrap().run();
+    let message = outcome.error.expect("discard ends the run").to_string();
+    assert!(
+        message.contains("instance lag2: fmi2DoStep returned fmi2Discard at t = 0.3"),
+        "{message}"
+    );
+    assert!(
+        message.contains("fmi2Terminated = true")
+            && message.contains("fmi2LastSuccessfulTime = 0.305"),
+        "{message}"
+    );
+    assert!(outcome
+        .summary
+        .instances
+        .iter()
+        .all(|i| i.cleanup == "terminated and freed"));
+}
+
+#[test]
+fn a_parameter_refused_by_the_fmu_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let options = RunOptions {
+        sets: vec![("lag1.tau".into(), "-1".into())],
+        ..Default::default()
+    };
+    let outcome = Simulation::new(&chain(dir.path()), options).unwrap().run();
+    let message = outcome.error.unwrap().to_string();
+    assert!(message.contains("instance lag1: fmi2SetReal returned fmi2Error: setting lag1.tau = -1 before initialization"), "{message}");
+    assert!(
+        message.contains("'tau' = -1 is below its min"),
+        "the FMU's line: {message}"
+    );
+    assert!(outcome
+        .summary
+        .instances
+        .iter()
+        .all(|i| i.cleanup == "freed"));
+}
+
+#[test]
+fn an_ssp_archive_with_ssv_files_runs_like_its_ssd() {
+    let dir = tempfile::tempdir().unwrap();
+    let (lag, gain) = (fmu("lag"), fmu("gain"));
+    let ssv = r#"<?xml version="1.0"?><ssv:ParameterSet version="1.0" name="l" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"><ssv:Parameters><ssv:Parameter name="tau"><ssv:Real value="0.05"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>"#;
+    let text = ssd(
+        &[("src", std::path::Path::new("resources/gain.fmu"), &[("offset", 1.0)]), ("lag1", std::path::Path::new("resources/lag.fmu"), &[])],
+        &[("src.y", "lag1.u")],
+        0.5,
+        0.01,
+    )
+    .replacen(
+        r#"source="resources/lag.fmu">"#,
+        r#"source="resources/lag.fmu"><ssd:ParameterBindings><ssd:ParameterBinding source="resources/lag1.ssv"/></ssd:ParameterBindings>"#,
+        1,
+    );
+    let ssv_path = write(dir.path(), "lag1.ssv", ssv);
+    let ssp = dir.path().join("chain.ssp");
+    write_ssp(
+        &ssp,
+        &text,
+        &[
+            ("resources/gain.fmu".into(), &gain),
+            ("resources/lag.fmu".into(), &lag),
+            ("resources/lag1.ssv".into(), &ssv_path),
+        ],
+    )
+    .unwrap();
+    let system = SystemDescription::open(&ssp).unwrap();
+    assert_eq!(system.component("lag1").unwrap().parameters[0].name, "tau");
+    let out = dir.path().join("out");
+    let outcome = Simulation::new(
+        &system,
+        RunOptions {
+            output_dir: Some(out.clone()),
+            ..Default::default()
+        },
+    )
+    .unwrap()
+    .run();
+    assert!(outcome.error.is_none(), "{:?}", outcome.error);
+    let (header, rows) = read_csv(&out.join("results.csv"));
+    let y = header.iter().position(|h| h == "lag1.y").unwrap();
+    let last = rows.last().unwrap();
+    assert!(
+        (last[y] - (1.0 - (-0.5f64 / 0.05).exp())).abs() < 1e-5,
+        "the .ssv tau = 0.05 was applied: {}",
+        last[y]
+    );
+}
+
+#[test]
+fn the_writer_and_reader_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut original = chain(dir.path());
+    original.components[1].step_multiple = 2;
+    original.experiment.algorithm = Some("jacobi".into());
+    original.components[2]
+        .connectors
+        .push(pneutronic::system::Connector {
+            name: "u".into(),
+            kind: "input".into(),
+            type_name: Some("Real".into()),
+        });
+    let text = to_ssd(&original);
+    let mut back = pneutronic::system::ssd::read_ssd(&text, dir.path(), "round trip").unwrap();
+    // Only where a value came from differs.
+    for c in back
+        .components
+        .iter_mut()
+        .chain(original.components.iter_mut())
+    {
+        c.parameters.iter_mut().for_each(|p| p.origin.clear());
+    }
+    assert_eq!(back.components, original.components);
+    assert_eq!(back.connections, original.connections);
+    assert_eq!(back.experiment, original.experiment);
+}
+
+#[test]
+fn the_embedded_paper_system_has_the_fixed_interface() {
+    let s = SystemDescription::positioning(std::path::Path::new("dist")).unwrap();
+    let names: Vec<_> = s.components.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["bec", "dpa", "dpf", "mpl", "sep"]);
+    let links: Vec<String> = s.connections.iter().map(|c| c.to_string()).collect();
+    for expected in [
+        "bec.u1 -> dpa.u1",
+        "bec.u2 -> dpa.u2",
+        "bec.u3 -> dpf.u1",
+        "bec.u_a -> sep.u",
+        "dpa.section_supply_1 -> mpl.section_supply_1",
+        "dpa.section_1_exhaust -> mpl.section_1_exhaust",
+        "dpa.section_supply_2 -> mpl.section_supply_2",
+        "dpa.section_2_exhaust -> mpl.section_2_exhaust",
+        "dpf.opening -> mpl.brake_opening",
+        "mpl.y -> sep.y_base",
+        "mpl.a -> sep.a_base",
+        "sep.y_load -> bec.y",
+    ] {
+        assert!(links.contains(&expected.to_string()), "missing {expected}");
+    }
+    assert_eq!(links.len(), 12);
+    let dpf = s.component("dpf").unwrap();
+    assert_eq!(dpf.parameters[0].name, "configuration");
+    assert_eq!(
+        dpf.parameters[0].value,
+        pneutronic::system::Value::Integer(1)
+    );
+    assert_eq!(
+        s.component("dpa").unwrap().source,
+        s.component("dpf").unwrap().source,
+        "two instances of one valve FMU"
+    );
+    assert_eq!(s.experiment.step_size, Some(1e-3));
+}

@@ -1,0 +1,368 @@
+"""An independent co-simulation master on FMPy's ``FMU2Slave``.
+
+It exists to check the Rust master (``pneutronic run``): written from the FMI
+2.0 standard (co-simulation, chapter 4) and SSP 1.0, not from the Rust code,
+it reads the same ``.ssd``, runs the same fixed-step algorithm and writes the
+same CSV layout (``time``, then ``instance.variable`` for every output), so
+the two results can be compared number for number.
+
+What a run does (FMI 2.0, 4.2.4 state machine):
+
+1. one ``FMU2Slave`` per component (``fmi2Instantiate`` with the GUID of the
+   model description), ``fmi2SetupExperiment(tolerance, start, stop)``;
+2. the parameter values of the SSP bindings and of ``--set`` (in that order),
+   set before ``fmi2EnterInitializationMode``;
+3. in initialization mode: read every connected output, then repeatedly set
+   the connected inputs and read the outputs, instance by instance in the
+   stepping order, until no value changes; ``fmi2ExitInitializationMode``;
+   read the outputs again; record the row at the start time;
+4. step ``n`` goes from ``t_n = t0 + n*h`` to ``t_(n+1)`` (never accumulated);
+   an instance with step multiple ``m`` steps only when ``n % m == 0``, by
+   ``m*h``, and its outputs are passed on (and recorded) at the point where
+   that step ends.  Gauss-Seidel: instance by instance, set its inputs from the
+   newest outputs, doStep, read its outputs.  Jacobi: all inputs from the
+   outputs at ``t_n``, then all doSteps, then all outputs read.
+5. The stepping order (Gauss-Seidel): an instance goes after the instances
+   that feed it; where a cycle leaves no such instance, the first (in
+   declaration order) whose inputs from the remaining instances have no
+   direct feedthrough (``ModelStructure/Outputs``: ``dependencies`` absent
+   means all inputs, ``""`` none) goes first.
+
+Usage: ``python fmpy_master.py SYSTEM.ssd --output results.csv [--stop-time T]
+[--step H] [--algorithm gauss-seidel|jacobi] [--set inst.var=value]...
+[--step-multiple inst=N]... [--tolerance TOL]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import shutil
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import fmpy
+from fmpy.fmi2 import FMU2Slave
+
+ANNOTATION = "org.pneutronic.master"
+
+
+def local(tag: str) -> str:
+    """An element name without its namespace."""
+    return tag.rsplit("}", 1)[-1]
+
+
+def children(element: ET.Element, name: str) -> list[ET.Element]:
+    return [c for c in element if local(c.tag) == name]
+
+
+def child(element: ET.Element, name: str) -> ET.Element | None:
+    found = children(element, name)
+    return found[0] if found else None
+
+
+# ---------------------------------------------------------------------------
+# SSP 1.0 reading
+# ---------------------------------------------------------------------------
+
+@dataclass
+class Component:
+    name: str
+    source: Path
+    parameters: list[tuple[str, str, str]] = field(default_factory=list)  # (name, type, value)
+    step_multiple: int = 1
+
+
+@dataclass
+class System:
+    components: list[Component]
+    connections: list[tuple[str, str, str, str]]  # start element, connector, end element, connector
+    parameters: list[tuple[str, str, str]]  # system level: ("inst.var", type, value)
+    start: float | None = None
+    stop: float | None = None
+    step: float | None = None
+    algorithm: str | None = None
+
+
+def parameter_set(root: ET.Element, prefix: str | None) -> list[tuple[str, str, str]]:
+    """(name, type, value) of an ssv:ParameterSet."""
+    out = []
+    params = child(root, "Parameters")
+    for p in children(params, "Parameter") if params is not None else []:
+        name = p.get("name")
+        if prefix and name.startswith(prefix):
+            name = name[len(prefix):]
+        for typed in p:
+            kind = local(typed.tag)
+            if kind in ("Real", "Integer", "Boolean", "String", "Enumeration"):
+                out.append((name, kind, typed.get("value")))
+    return out
+
+
+def bindings(element: ET.Element, base: Path) -> list[tuple[str, str, str]]:
+    out = []
+    pbs = child(element, "ParameterBindings")
+    for b in children(pbs, "ParameterBinding") if pbs is not None else []:
+        values = child(b, "ParameterValues")
+        if values is not None:
+            root = child(values, "ParameterSet")
+        else:
+            root = ET.parse(base / b.get("source")).getroot()
+        out += parameter_set(root, b.get("prefix"))
+    return out
+
+
+def our_annotation(element: ET.Element | None, name: str) -> ET.Element | None:
+    if element is None:
+        return None
+    annotations = child(element, "Annotations")
+    for a in children(annotations, "Annotation") if annotations is not None else []:
+        if a.get("type") == ANNOTATION:
+            return child(a, name)
+    return None
+
+
+def read_ssd(path: Path, base: Path | None = None) -> System:
+    base = path.parent if base is None else base
+    root = ET.parse(path).getroot()
+    system = child(root, "System")
+    components = []
+    for c in children(child(system, "Elements"), "Component"):
+        settings = our_annotation(c, "Component")
+        components.append(Component(
+            name=c.get("name"), source=base / c.get("source"), parameters=bindings(c, base),
+            step_multiple=int(settings.get("stepMultiple", "1")) if settings is not None else 1))
+    connections = []
+    conns = child(system, "Connections")
+    for k in children(conns, "Connection") if conns is not None else []:
+        connections.append((k.get("startElement"), k.get("startConnector"), k.get("endElement"), k.get("endConnector")))
+    s = System(components, connections, bindings(system, base))
+    de = child(root, "DefaultExperiment")
+    if de is not None:
+        s.start = float(de.get("startTime")) if de.get("startTime") else None
+        s.stop = float(de.get("stopTime")) if de.get("stopTime") else None
+        master = our_annotation(de, "Master")
+        if master is not None:
+            s.step = float(master.get("stepSize")) if master.get("stepSize") else None
+            s.algorithm = master.get("algorithm")
+    return s
+
+
+# ---------------------------------------------------------------------------
+# The master
+# ---------------------------------------------------------------------------
+
+def convert(kind: str, text: str):
+    if kind == "Real":
+        return float(text)
+    if kind in ("Integer", "Enumeration"):
+        return int(text)
+    if kind == "Boolean":
+        return text.strip() in ("true", "1")
+    return text
+
+
+class Node:
+    """One instance: an FMU2Slave and its model description."""
+
+    def __init__(self, component: Component, unzipdir: str, md) -> None:
+        self.name = component.name
+        self.md = md
+        self.multiple = component.step_multiple
+        self.vars = {v.name: v for v in md.modelVariables}
+        self.slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
+                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=component.name)
+
+    def get(self, v):
+        getter = {"Real": self.slave.getReal, "Integer": self.slave.getInteger, "Enumeration": self.slave.getInteger,
+                  "Boolean": self.slave.getBoolean, "String": self.slave.getString}[v.type]
+        return getter([v.valueReference])[0]
+
+    def set(self, v, value) -> None:
+        setter = {"Real": self.slave.setReal, "Integer": self.slave.setInteger, "Enumeration": self.slave.setInteger,
+                  "Boolean": self.slave.setBoolean, "String": self.slave.setString}[v.type]
+        setter([v.valueReference], [value])
+
+    def feedthrough_inputs(self) -> set[str]:
+        """Inputs some output depends on directly (ModelStructure/Outputs)."""
+        inputs = {v.name for v in self.md.modelVariables if v.causality == "input"}
+        found: set[str] = set()
+        for unknown in self.md.outputs:
+            if unknown.dependencies is None:
+                found |= inputs  # absent: all inputs
+            else:
+                found |= {d.name for d in unknown.dependencies if d.causality == "input"}
+        return found
+
+
+def stepping_order(nodes: list[Node], links) -> list[int]:
+    n = len(nodes)
+    placed = [False] * n
+    order: list[int] = []
+    feed = [node.feedthrough_inputs() for node in nodes]
+
+    def blocked(i: int, strict_only: bool) -> bool:
+        for (a, _, b, inp) in links:
+            if b == i and a != i and not placed[a] and (not strict_only or inp in feed[b]):
+                return True
+        return False
+
+    while len(order) < n:
+        free = [i for i in range(n) if not placed[i] and not blocked(i, False)]
+        if not free:
+            free = [i for i in range(n) if not placed[i] and not blocked(i, True)]
+        if not free:
+            free = [i for i in range(n) if not placed[i]]
+        placed[free[0]] = True
+        order.append(free[0])
+    return order
+
+
+def run(ssd: Path, output: Path, stop_time=None, step=None, algorithm=None, sets=(), step_multiples=(),
+        tolerance=None, start_time=None) -> int:
+    system = read_ssd(ssd)
+    for name, m in step_multiples:
+        next(c for c in system.components if c.name == name).step_multiple = int(m)
+    start = start_time if start_time is not None else (system.start if system.start is not None else 0.0)
+    stop = stop_time if stop_time is not None else system.stop
+    h = step if step is not None else system.step
+    algorithm = algorithm or system.algorithm or "gauss-seidel"
+    assert stop is not None and h is not None, "stop time and step are needed"
+    steps = round((stop - start) / h)
+
+    tmp = tempfile.mkdtemp(prefix="fmpy-master-")
+    unzipped: dict[Path, tuple[str, object]] = {}
+    nodes: list[Node] = []
+    try:
+        for c in system.components:
+            if c.source not in unzipped:
+                d = fmpy.extract(str(c.source), unzipdir=os.path.join(tmp, str(len(unzipped))))
+                unzipped[c.source] = (d, fmpy.read_model_description(str(c.source)))
+            d, md = unzipped[c.source]
+            nodes.append(Node(c, d, md))
+        index = {node.name: i for i, node in enumerate(nodes)}
+        links = [(index[a], ac, index[b], bc) for (a, ac, b, bc) in system.connections]
+        order = stepping_order(nodes, links)
+        # Connected outputs: value store keyed by (instance, output name).
+        sources = sorted({(a, ac) for (a, ac, _, _) in links})
+        values: dict[tuple[int, str], object] = {}
+
+        def read_outputs(i: int) -> None:
+            for (a, ac) in sources:
+                if a == i:
+                    values[(a, ac)] = nodes[a].get(nodes[a].vars[ac])
+
+        def write_inputs(i: int) -> None:
+            for (a, ac, b, bc) in links:
+                if b == i:
+                    nodes[b].set(nodes[b].vars[bc], values[(a, ac)])
+
+        for node in nodes:
+            node.slave.instantiate()
+            node.slave.setupExperiment(tolerance=tolerance, startTime=start, stopTime=stop)
+        settings = [(full, kind, value) for (full, kind, value) in system.parameters]
+        settings += [(f"{c.name}.{name}", kind, value) for c in system.components for (name, kind, value) in c.parameters]
+        settings += [(full, None, value) for (full, value) in sets]
+        for full, kind, value in settings:
+            inst, var = full.split(".", 1)
+            node = nodes[index[inst]]
+            v = node.vars[var]
+            node.set(v, convert(v.type, value))
+        for node in nodes:
+            node.slave.enterInitializationMode()
+        for i in order:
+            read_outputs(i)
+        for _ in range(len(nodes) + 2):
+            before = dict(values)
+            for i in order:
+                write_inputs(i)
+                read_outputs(i)
+            if values == before:
+                break
+        else:
+            raise RuntimeError("initialization did not settle")
+        for node in nodes:
+            node.slave.exitInitializationMode()
+        for i in order:
+            read_outputs(i)
+
+        columns = [(i, v) for i, node in enumerate(nodes) for v in node.md.modelVariables if v.causality == "output"]
+        with open(output, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["time"] + [f"{nodes[i].name}.{v.name}" for i, v in columns])
+
+            # Recorded values per column; an instance's are refreshed at the
+            # communication points where one of its own steps ends.
+            shown: list[object] = [None] * len(columns)
+
+            def refresh(done: int) -> None:
+                for k, (i, v) in enumerate(columns):
+                    if done % nodes[i].multiple == 0:
+                        shown[k] = nodes[i].get(v)
+
+            def row(t: float) -> None:
+                cells = [repr(t)]
+                for (i, v), x in zip(columns, shown):
+                    cells.append(str(int(x)) if v.type == "Boolean" else repr(x))
+                w.writerow(cells)
+
+            refresh(0)
+            row(start)
+            for n in range(steps):
+                t = start + n * h
+                # An instance of step multiple m starts a step of m*h when
+                # n % m == 0; its outputs are passed on where that step ends.
+                starting = [i for i in range(len(nodes)) if n % nodes[i].multiple == 0]
+                ending = [i for i in range(len(nodes)) if (n + 1) % nodes[i].multiple == 0]
+                if algorithm == "gauss-seidel":
+                    for i in order:
+                        if i in starting:
+                            write_inputs(i)
+                            nodes[i].slave.doStep(currentCommunicationPoint=t, communicationStepSize=nodes[i].multiple * h)
+                        if i in ending:
+                            read_outputs(i)
+                elif algorithm == "jacobi":
+                    for i in starting:
+                        write_inputs(i)
+                    for i in starting:
+                        nodes[i].slave.doStep(currentCommunicationPoint=t, communicationStepSize=nodes[i].multiple * h)
+                    for i in ending:
+                        read_outputs(i)
+                else:
+                    raise ValueError(f"unknown algorithm {algorithm}")
+                refresh(n + 1)
+                row(start + (n + 1) * h)
+        for node in nodes:
+            node.slave.terminate()
+    finally:
+        for node in nodes:
+            if node.slave.component is not None:
+                node.slave.freeInstance()
+        shutil.rmtree(tmp, ignore_errors=True)
+    return steps
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("system", type=Path)
+    p.add_argument("--output", type=Path, required=True)
+    p.add_argument("--stop-time", type=float)
+    p.add_argument("--start-time", type=float)
+    p.add_argument("--step", type=float)
+    p.add_argument("--tolerance", type=float)
+    p.add_argument("--algorithm", choices=["gauss-seidel", "jacobi"])
+    p.add_argument("--set", action="append", default=[], dest="sets")
+    p.add_argument("--step-multiple", action="append", default=[], dest="step_multiples")
+    a = p.parse_args(argv)
+    run(a.system, a.output, a.stop_time, a.step, a.algorithm, [tuple(s.split("=", 1)) for s in a.sets],
+        [tuple(s.split("=", 1)) for s in a.step_multiples], a.tolerance, a.start_time)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
