@@ -5,6 +5,7 @@
 //! cargo xtask dist [--debug] [-p NAME]...            build and package every FMU (or those named)
 //! cargo xtask test [--python-only] [--debug] [-- PYTEST_ARGS...]
 //! cargo xtask venv                                  create/update tests/.venv
+//! cargo xtask run [-- ARGS...]                      dist, then `pneutronic run ARGS` (the main job)
 //! ```
 //!
 //! Dependencies, and why each is worth its place:
@@ -29,6 +30,7 @@ mod cmd;
 mod dist;
 mod fmu_lib;
 mod model_description;
+mod run;
 mod test;
 mod venv;
 mod workspace;
@@ -53,6 +55,8 @@ commands:
                       with PNEUTRONIC_FMU_DIRS=dist:<target>/test-fmus
                       (--python-only skips cargo test)
   venv                create or update the Python venv tests/.venv
+  run [-- ARGS...]    the main job: dist, then `pneutronic run ARGS` (no ARGS:
+                      the paper's experiment, results in out/)
   help                show this text";
 
 /// One parsed command line.
@@ -61,6 +65,7 @@ enum Command {
     Dist(Profile, Vec<String>),
     Test(test::Options),
     Venv,
+    Run(Vec<OsString>),
     Help,
 }
 
@@ -87,7 +92,10 @@ fn run(command: Command) -> Result<()> {
                 for p in &packages {
                     if !ws.fmus.iter().any(|f| &f.package == p) {
                         let known: Vec<_> = ws.fmus.iter().map(|f| f.package.as_str()).collect();
-                        bail!("`-p {p}`: no FMU crate of that name (FMU crates: {})", known.join(", "));
+                        bail!(
+                            "`-p {p}`: no FMU crate of that name (FMU crates: {})",
+                            known.join(", ")
+                        );
                     }
                 }
                 ws.fmus.retain(|f| packages.contains(&f.package));
@@ -99,6 +107,7 @@ fn run(command: Command) -> Result<()> {
             let ws = workspace::Workspace::load()?;
             venv::ensure(&ws.root)?;
         }
+        Command::Run(args) => run::run(&args)?,
         Command::Help => println!("{USAGE}"),
     }
     Ok(())
@@ -145,6 +154,13 @@ fn parse(args: Vec<OsString>) -> Result<Command> {
             None => Ok(Command::Venv),
             Some(arg) => bail!("`venv` takes no arguments, got {arg:?}\n\n{USAGE}"),
         },
+        "run" => match args.next() {
+            None => Ok(Command::Run(Vec::new())),
+            Some(arg) if arg == "--" => Ok(Command::Run(args.collect())),
+            Some(arg) => bail!(
+                "`run` passes its arguments to `pneutronic run` after `--`, got {arg:?}\n\n{USAGE}"
+            ),
+        },
         "help" | "--help" | "-h" => Ok(Command::Help),
         other => bail!("unknown command `{other}`\n\n{USAGE}"),
     }
@@ -186,6 +202,16 @@ mod tests {
         // `--debug` after `--` is pytest's, not ours.
         assert_eq!(options.profile, Profile::Release);
         assert_eq!(options.pytest_args, ["-k", "lag", "--debug"]);
+    }
+
+    #[test]
+    fn run_passes_arguments_after_double_dash_to_the_master() {
+        assert_eq!(parse_str(&["run"]).unwrap(), Command::Run(vec![]));
+        assert_eq!(
+            parse_str(&["run", "--", "--scenario", "paper-simulation"]).unwrap(),
+            Command::Run(vec!["--scenario".into(), "paper-simulation".into()])
+        );
+        assert!(parse_str(&["run", "--scenario"]).is_err());
     }
 
     #[test]
