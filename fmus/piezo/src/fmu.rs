@@ -299,7 +299,7 @@ impl Model for Piezo {
 
 impl OdeModel for Piezo {
     fn n_states(&self) -> usize {
-        N_STATES
+        self.sep.as_ref().map_or(N_STATES, Sep::n_states)
     }
 
     fn states(&self, x: &mut [f64]) {

@@ -57,6 +57,17 @@ pub struct Outputs {
 }
 
 impl Sep {
+    /// Length of the state vector: the creep states exist only when creep
+    /// is on (dead states would still cost the stiff solver a larger
+    /// Jacobian and LU at every step).
+    pub fn n_states(&self) -> usize {
+        if self.creep.is_some() {
+            N_STATES
+        } else {
+            Z0
+        }
+    }
+
     /// Hysteresis output y_h [m] (free displacement without creep).
     pub fn hysteresis_output(&self, s: &[f64], memory: &[f64]) -> f64 {
         match &self.hysteresis {
@@ -82,9 +93,11 @@ impl Sep {
             Hysteresis::BoucWen(bw) => bw.rate(s[H], v_dot),
             _ => 0.0,
         };
-        let y_h = self.hysteresis_output(s, memory);
-        for (i, tau) in creep::TIME_CONSTANTS.iter().enumerate() {
-            ds[Z0 + i] = if self.creep.is_some() { creep::rate(s[Z0 + i], y_h, *tau) } else { 0.0 };
+        if self.creep.is_some() {
+            let y_h = self.hysteresis_output(s, memory);
+            for (i, tau) in creep::TIME_CONSTANTS.iter().enumerate() {
+                ds[Z0 + i] = creep::rate(s[Z0 + i], y_h, *tau);
+            }
         }
         let f_a = self.stack.force(self.free_displacement(s, memory), s[X]);
         ds[X] = s[XDOT];
@@ -96,7 +109,7 @@ impl Sep {
     /// the stage in static equilibrium under `a_base`.
     pub fn initial(&self, u: f64, a_base: f64) -> (Vec<f64>, Vec<f64>) {
         let v0 = self.amplifier.set_point(u);
-        let mut s = vec![0.0; N_STATES];
+        let mut s = vec![0.0; self.n_states()];
         s[V] = v0;
         let memory = match &self.hysteresis {
             Hysteresis::BoucWen(bw) => {
@@ -137,7 +150,7 @@ impl Sep {
         nominal[X] = stroke;
         // Stroke over a quarter period of the stage resonance.
         nominal[XDOT] = stroke * 2.0 * std::f64::consts::PI * self.stage.natural_frequency(self.stack.beta);
-        for z in &mut nominal[Z0..N_STATES] {
+        for z in &mut nominal[Z0..] {
             *z = stroke;
         }
     }
