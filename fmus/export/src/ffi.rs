@@ -8,7 +8,9 @@
 //! # Safety
 //! All functions here are `unsafe`: they trust the host to pass pointers
 //! that the FMI 2.0 standard allows (valid instance pointers from
-//! `fmi2Instantiate`, arrays of at least the given length).
+//! `fmi2Instantiate`, arrays of at least the given length). That one
+//! contract holds for every function, so it is said here once.
+#![allow(clippy::missing_safety_doc)]
 
 use std::any::Any;
 use std::ffi::{c_char, CStr};

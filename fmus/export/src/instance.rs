@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::logger::Logger;
 use crate::model::{Model, StepContext, StepOutcome};
 use crate::state_machine::{allowed, Mask, State};
-use crate::variables::{Causality, Kind, VariableSpec};
+use crate::variables::{Causality, Kind, ModelVariables, VariableSpec};
 
 /// Marks a live instance; checked on every call so that a freed or foreign
 /// pointer is refused instead of used, as far as such a check can.
@@ -448,36 +448,27 @@ impl<M: Model> Instance<M> {
 
     /// The shared part of the three setters: check everything first, then
     /// write everything, then let the model refuse a tunable change.
-    fn set_values<T: Copy>(
-        &mut self,
-        func: &str,
-        kind: Kind,
-        vrs: &[u32],
-        values: &[T],
-        as_f64: impl Fn(T) -> Option<f64>,
-        get: impl Fn(&M, u32) -> Option<T>,
-        set: impl Fn(&mut M, u32, T) -> bool,
-    ) -> fmi2Status {
+    fn set_values<T: Scalar>(&mut self, func: &str, vrs: &[u32], values: &[T]) -> fmi2Status {
         if let Err(s) = self.check(func, allowed::SET) {
             return s;
         }
         for (vr, v) in vrs.iter().zip(values) {
-            let spec = match self.spec(func, *vr, kind) {
+            let spec = match self.spec(func, *vr, T::KIND) {
                 Ok(s) => s,
                 Err(s) => return s,
             };
             if let Err(s) = self.writable(func, spec) {
                 return s;
             }
-            if let Some(x) = as_f64(*v) {
+            if let Some(x) = v.bounded() {
                 if let Err(s) = self.check_bounds(func, spec, x) {
                     return s;
                 }
             }
         }
-        let old: Vec<T> = vrs.iter().map(|vr| get(&self.model, *vr).expect("checked above")).collect();
+        let old: Vec<T> = vrs.iter().map(|vr| T::get(&self.model, *vr).expect("checked above")).collect();
         for (vr, v) in vrs.iter().zip(values) {
-            set(&mut self.model, *vr, *v);
+            T::set(&mut self.model, *vr, *v);
         }
         let parameter_changed = vrs.iter().any(|vr| M::VARIABLES[*vr as usize].causality == Causality::Parameter);
         match self.run.state {
@@ -488,7 +479,7 @@ impl<M: Model> Instance<M> {
             _ => {
                 if let Err(e) = self.model.validate() {
                     for (vr, v) in vrs.iter().zip(old) {
-                        set(&mut self.model, *vr, v);
+                        T::set(&mut self.model, *vr, v);
                     }
                     return self.fail(func, format!("{e} (value refused, the previous one is kept)"));
                 }
@@ -499,23 +490,15 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
-        self.set_values("fmi2SetReal", Kind::Real, vrs, values, Some, |m, vr| m.get_real(vr), |m, vr, v| m.set_real(vr, v))
+        self.set_values("fmi2SetReal", vrs, values)
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> fmi2Status {
-        self.set_values(
-            "fmi2SetInteger",
-            Kind::Integer,
-            vrs,
-            values,
-            |v| Some(v as f64),
-            |m, vr| m.get_integer(vr),
-            |m, vr, v| m.set_integer(vr, v),
-        )
+        self.set_values("fmi2SetInteger", vrs, values)
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> fmi2Status {
-        self.set_values("fmi2SetBoolean", Kind::Boolean, vrs, values, |_| None, |m, vr| m.get_boolean(vr), |m, vr, v| m.set_boolean(vr, v))
+        self.set_values("fmi2SetBoolean", vrs, values)
     }
 
     // ---- features this FMU does not offer --------------------------------
@@ -525,6 +508,54 @@ impl<M: Model> Instance<M> {
             return s;
         }
         self.fail(func, format!("not supported: {why}"))
+    }
+}
+
+/// What differs between the Real, Integer and Boolean setters.
+trait Scalar: Copy {
+    const KIND: Kind;
+    /// The value as f64 for the min/max check, if the type has bounds.
+    fn bounded(self) -> Option<f64>;
+    fn get<M: ModelVariables>(m: &M, vr: u32) -> Option<Self>;
+    fn set<M: ModelVariables>(m: &mut M, vr: u32, v: Self) -> bool;
+}
+
+impl Scalar for f64 {
+    const KIND: Kind = Kind::Real;
+    fn bounded(self) -> Option<f64> {
+        Some(self)
+    }
+    fn get<M: ModelVariables>(m: &M, vr: u32) -> Option<Self> {
+        m.get_real(vr)
+    }
+    fn set<M: ModelVariables>(m: &mut M, vr: u32, v: Self) -> bool {
+        m.set_real(vr, v)
+    }
+}
+
+impl Scalar for i32 {
+    const KIND: Kind = Kind::Integer;
+    fn bounded(self) -> Option<f64> {
+        Some(self as f64)
+    }
+    fn get<M: ModelVariables>(m: &M, vr: u32) -> Option<Self> {
+        m.get_integer(vr)
+    }
+    fn set<M: ModelVariables>(m: &mut M, vr: u32, v: Self) -> bool {
+        m.set_integer(vr, v)
+    }
+}
+
+impl Scalar for bool {
+    const KIND: Kind = Kind::Boolean;
+    fn bounded(self) -> Option<f64> {
+        None
+    }
+    fn get<M: ModelVariables>(m: &M, vr: u32) -> Option<Self> {
+        m.get_boolean(vr)
+    }
+    fn set<M: ModelVariables>(m: &mut M, vr: u32, v: Self) -> bool {
+        m.set_boolean(vr, v)
     }
 }
 

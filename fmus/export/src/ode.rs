@@ -138,7 +138,7 @@ fn segment<T: OdeModel + ?Sized>(m: &T, rtol: f64, t0: f64, t_end: f64, x0: &[f6
         .atol(atol)
         .rhs_implicit(
             |x: &[f64], _p: &[f64], t: f64, dx: &mut [f64]| m.derivatives(t, x, dx),
-            |x: &[f64], _p: &[f64], t: f64, v: &[f64], jv: &mut [f64]| jacobian_times(m, t, x, v, &nominal, jv),
+            |x: &[f64], _p: &[f64], t: f64, v: &[f64], jv: &mut [f64]| jacobian_times(m, t, x, v, nominal, jv),
         )
         .init(move |_p: &[f64], _t: f64, x: &mut [f64]| x.copy_from_slice(&x_init), n)
         // diffsol wants at least one root function; a constant one never fires.

@@ -69,7 +69,7 @@ impl OdeModel for Ball {
     fn on_event(&mut self, _cx: &StepContext, t: f64, x: &mut [f64], _index: usize) -> EventAction {
         self.bounces.push(t);
         x[0] = 0.0;
-        x[1] = -self.e * x[1];
+        x[1] *= -self.e;
         if self.bounces.len() == 3 {
             EventAction::Terminate("third bounce".into())
         } else {

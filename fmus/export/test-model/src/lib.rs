@@ -47,6 +47,8 @@ pub struct Lag {
 }
 
 impl Model for Lag {
+    // Negated on purpose: a NaN time constant must fail the test too.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     fn validate(&self) -> Result<(), ModelError> {
         if !(self.tau > 0.0) {
             return Err(ModelError::parameter("tau", self.tau, "the time constant must be > 0"));
