@@ -4,6 +4,7 @@
 #![allow(non_snake_case)] // variable names follow the paper and the system interface
 
 use fmu_export::ode::{self, EventAction, Integrator, OdeModel};
+use fmu_export::checks::{non_negative, positive};
 use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
@@ -199,21 +200,6 @@ pub struct Cylinder {
     integrator: Integrator,
 }
 
-fn positive(name: &str, value: f64) -> Result<(), ModelError> {
-    if value > 0.0 && value.is_finite() {
-        Ok(())
-    } else {
-        Err(ModelError::parameter(name, value, "must be > 0"))
-    }
-}
-
-fn non_negative(name: &str, value: f64) -> Result<(), ModelError> {
-    if value >= 0.0 && value.is_finite() {
-        Ok(())
-    } else {
-        Err(ModelError::parameter(name, value, "must be >= 0"))
-    }
-}
 
 impl Cylinder {
     pub fn params(&self) -> Params {

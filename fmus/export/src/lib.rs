@@ -16,7 +16,8 @@
 //! ```
 //!
 //! - [`variables`]: the variable table the derive generates;
-//! - [`model`]: the [`Model`] trait a model implements;
+//! - [`model`]: the [`Model`] trait a model implements; [`checks`]: the
+//!   parameter checks its `validate` uses;
 //! - [`ode`]: the stiff, event-locating integrator continuous models use;
 //! - [`instance`]: the semantics of each fmi2 function, in safe Rust;
 //! - [`state_machine`], [`logger`], [`fmu_state`], [`description`]: the
@@ -27,6 +28,7 @@
 // own tests too.
 extern crate self as fmu_export;
 
+pub mod checks;
 pub mod description;
 pub mod ffi;
 pub mod fmu_state;

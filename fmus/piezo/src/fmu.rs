@@ -2,6 +2,7 @@
 //! SEP system (`physics::sep`) to the export layer's integrator.
 
 use fmu_export::ode::{self, Integrator, OdeModel};
+use fmu_export::checks::{non_negative, positive};
 use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
@@ -141,21 +142,6 @@ pub struct Piezo {
     integrator: Integrator,
 }
 
-fn positive(name: &str, v: f64) -> Result<(), ModelError> {
-    if v > 0.0 && v.is_finite() {
-        Ok(())
-    } else {
-        Err(ModelError::parameter(name, v, "must be > 0"))
-    }
-}
-
-fn non_negative(name: &str, v: f64) -> Result<(), ModelError> {
-    if v >= 0.0 && v.is_finite() {
-        Ok(())
-    } else {
-        Err(ModelError::parameter(name, v, "must be >= 0"))
-    }
-}
 
 impl Piezo {
     fn kind(&self) -> Result<Kind, ModelError> {
@@ -194,6 +180,19 @@ impl Piezo {
             hysteresis,
             creep: self.creep.then_some(self.creep_per_decade),
         })
+    }
+
+    /// The SEP system built by `initialize` (None before): lets a host
+    /// couple the same equations without FMI (the monolithic reference of
+    /// `reference/`), with [`Self::memory`] and the states of `OdeModel`.
+    pub fn system(&self) -> Option<&Sep> {
+        self.sep.as_ref()
+    }
+
+    /// The Prandtl-Ishlinskii operator outputs committed at the last
+    /// communication point (empty for the other hysteresis models).
+    pub fn memory(&self) -> &[f64] {
+        &self.memory
     }
 
     fn update_outputs(&mut self) {

@@ -2,6 +2,7 @@
 //! checks, and the hand-over to the physics in [`crate::physics`].
 
 use fmu_export::ode;
+use fmu_export::checks::{non_negative, positive};
 use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
@@ -140,21 +141,6 @@ pub struct Valve {
     physics: Physics,
 }
 
-fn positive(name: &str, value: f64) -> Result<(), ModelError> {
-    if value > 0.0 && value.is_finite() {
-        Ok(())
-    } else {
-        Err(ModelError::parameter(name, value, "must be > 0"))
-    }
-}
-
-fn non_negative(name: &str, value: f64) -> Result<(), ModelError> {
-    if value >= 0.0 && value.is_finite() {
-        Ok(())
-    } else {
-        Err(ModelError::parameter(name, value, "must be >= 0"))
-    }
-}
 
 impl Valve {
     fn params(&self) -> ValveParams {
@@ -186,6 +172,13 @@ impl Valve {
             },
             metering: Metering { nominal_diameter: self.d_n, spool_diameter: self.d_s, land_length: self.l_s, port_length: self.l_a },
         }
+    }
+
+    /// The valve's physics (states, modes, parameters) as `initialize` and
+    /// `do_step` left it: lets a host couple the same equations without FMI
+    /// (the monolithic reference of `reference/`).
+    pub fn physics(&self) -> &Physics {
+        &self.physics
     }
 
     /// Outputs from the physics state.
