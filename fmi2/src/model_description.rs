@@ -354,18 +354,23 @@ impl Unknown {
 /// turns 1e-9 into "0.000000001"; write the shortest exact form with an
 /// exponent when that is shorter. Both forms are valid xs:double and read
 /// back to the same bits.
+/// The shortest text of `x` that reads back to the same bits, with an
+/// exponent when that is shorter (`1e-9`, not `0.000000001`). For any XML
+/// of the FMI family (SSP files too).
+pub fn format_real(x: f64) -> String {
+    let plain = format!("{x}");
+    let sci = format!("{x:e}");
+    if sci.len() < plain.len() {
+        sci
+    } else {
+        plain
+    }
+}
+
 mod xml_f64 {
     use serde::Serializer;
 
-    pub fn format(x: f64) -> String {
-        let plain = format!("{x}");
-        let sci = format!("{x:e}");
-        if sci.len() < plain.len() {
-            sci
-        } else {
-            plain
-        }
-    }
+    pub use super::format_real as format;
 
     pub fn option<S: Serializer>(x: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
         match x {

@@ -20,15 +20,7 @@ fn esc(s: &str) -> String {
 }
 
 /// Reals in the shortest form that reads back to the same bits.
-fn real(x: f64) -> String {
-    let plain = format!("{x}");
-    let sci = format!("{x:e}");
-    if sci.len() < plain.len() {
-        sci
-    } else {
-        plain
-    }
-}
+use fmi2::model_description::format_real as real;
 
 fn parameter_xml(out: &mut String, indent: &str, name: &str, value: &Value) {
     let (tag, text) = match value {
