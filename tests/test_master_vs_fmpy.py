@@ -17,6 +17,7 @@ import os
 import subprocess
 from pathlib import Path
 
+import fmpy
 import pytest
 
 from conftest import REPO, fmu_dirs
@@ -219,3 +220,36 @@ def test_master_matches_fmpy_on_the_paper_system(pneutronic, tmp_path, algorithm
     system.write_text(text)
     rust, py = run_both(pneutronic, system, tmp_path, algorithm, stop=0.5)
     assert_same(rust, py)
+
+
+def test_fmpy_reproduces_the_default_run(pneutronic, tmp_path):
+    """``pneutronic run`` with no arguments (the paper's experiment, 5 s) against
+    the FMPy master on the same system: systems/positioning.ssd with the
+    scenario bound the SSP way (a system-level ParameterBinding of
+    systems/paper-experiment.ssv), the tolerance the Rust master falls back to
+    (the smallest DefaultExperiment tolerance of the FMUs). The whole CSV,
+    every column and row, to a relative 1e-9."""
+    missing = [s for s in PAPER_FMUS if not any((d / f"{s}.fmu").is_file() for d in fmu_dirs())]
+    if missing:
+        pytest.skip(f"the paper's FMUs are not built yet ({', '.join(missing)}.fmu missing)")
+    fmu_dir = next(d for d in fmu_dirs() if (d / "valve.fmu").is_file())
+    out = tmp_path / "rust"
+    done = subprocess.run([str(pneutronic), "run", "--quiet", "--output-dir", str(out), "--fmu-dir", str(fmu_dir)],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+
+    (tmp_path / "paper-experiment.ssv").write_text((REPO / "systems" / "paper-experiment.ssv").read_text())
+    text = (REPO / "systems" / "positioning.ssd").read_text().replace('source="resources/', f'source="{fmu_dir}/')
+    text = text.replace("<ssd:Elements>", '<ssd:ParameterBindings><ssd:ParameterBinding source="paper-experiment.ssv"/>'
+                        "</ssd:ParameterBindings><ssd:Elements>", 1)
+    system = tmp_path / "positioning.ssd"
+    system.write_text(text)
+    experiments = [fmpy.read_model_description(str(fmu_dir / f"{s}.fmu")).defaultExperiment for s in PAPER_FMUS]
+    tolerance = min(float(e.tolerance) for e in experiments if e is not None and e.tolerance is not None)
+    py = tmp_path / "fmpy.csv"
+    fmpy_master.run(system, py, tolerance=tolerance)
+    assert_same(out / "results.csv", py)
+    header, rows = read_csv(py)
+    assert rows[-1][0] == 5.0 and len(rows) == 5001
+    # the run is the experiment that ends positioned (phase 6 = Done)
+    assert rows[-1][header.index("bec.phase")] == 6

@@ -18,6 +18,7 @@
 pub mod error;
 pub mod import;
 pub mod order;
+pub mod paper;
 pub mod results;
 pub mod run;
 pub mod system;
@@ -26,5 +27,5 @@ pub mod wiring;
 pub use error::Error;
 pub use fmi2;
 pub use import::{Fmu, Instance};
-pub use run::{Algorithm, Outcome, RunOptions, Simulation};
+pub use run::{Algorithm, Outcome, RunOptions, Simulation, Trace};
 pub use system::SystemDescription;

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use pneutronic::import::{InstanceOptions, SYMBOLS};
+use pneutronic::paper::{self, PaperSystem, RunInfo, Scenario};
 use pneutronic::system::{write::write_ssp, POSITIONING_SSD};
 use pneutronic::{Algorithm, Error, Fmu, RunOptions, Simulation, SystemDescription};
 
@@ -45,6 +46,10 @@ enum Command {
 struct RunArgs {
     /// System description (.ssd or .ssp); default: the embedded positioning system
     system: Option<PathBuf>,
+    /// Parameter set bound at system level (systems/<name>.ssv); default
+    /// for the embedded system: paper-experiment
+    #[arg(long, value_enum)]
+    scenario: Option<Scenario>,
     /// Stop time [s] (default: the system's DefaultExperiment)
     #[arg(long)]
     stop_time: Option<f64>,
@@ -91,11 +96,17 @@ fn split_pair<'a>(text: &'a str, what: &str) -> Result<(&'a str, &'a str), Error
 }
 
 fn run(args: RunArgs) -> Result<bool, Error> {
-    let system = match &args.system {
+    let mut system = match &args.system {
         Some(path) => SystemDescription::open(path)?,
         None => SystemDescription::positioning(&args.fmu_dir)?,
     };
-    let sets = args
+    let scenario = args
+        .scenario
+        .or(args.system.is_none().then_some(Scenario::PaperExperiment));
+    if let Some(s) = scenario {
+        s.apply(&mut system)?;
+    }
+    let sets: Vec<(String, String)> = args
         .sets
         .iter()
         .map(|s| split_pair(s, "--set").map(|(a, b)| (a.to_string(), b.to_string())))
@@ -118,7 +129,7 @@ fn run(args: RunArgs) -> Result<bool, Error> {
         output_interval: args.output_interval,
         tolerance: args.tolerance,
         algorithm: args.algorithm,
-        sets,
+        sets: sets.clone(),
         step_multiples,
         record: (!args.record.is_empty()).then_some(args.record),
         fmu_dir: Some(args.fmu_dir),
@@ -129,8 +140,49 @@ fn run(args: RunArgs) -> Result<bool, Error> {
         },
         progress: !args.quiet,
     };
-    let sim = Simulation::new(&system, options)?;
-    let outcome = sim.run();
+    let mut sim = Simulation::new(&system, options)?;
+    // The paper layer: only for a system with the controller.
+    let paper = PaperSystem::detect(&sim, &system, &sets);
+    if let Some(p) = &paper {
+        sim.trace(&p.trace_columns())?;
+    }
+    let mut outcome = sim.run();
+    let mut extras_failed = false;
+    if let Some(p) = &paper {
+        let info = RunInfo {
+            scenario,
+            system: args
+                .system
+                .as_ref()
+                .map_or("systems/positioning.ssd (embedded)".into(), |s| {
+                    s.display().to_string()
+                }),
+        };
+        match paper::finish(p, &mut outcome, Some(&args.output_dir), &info) {
+            Ok((pos, written)) => {
+                eprintln!(
+                    "positioning: {} after {} trial(s), gross error {} mm, final error {} mm (transducer {} mm), time to done {} s",
+                    if pos.done { "done" } else if pos.failed { "FAILED" } else { "not done" },
+                    pos.trials,
+                    pos.gross_error_m.map_or("-".into(), |e| format!("{:.4}", e * 1e3)),
+                    format_args!("{:.4}", pos.final_error_m * 1e3),
+                    format_args!("{:.4}", pos.final_error_measured_m * 1e3),
+                    pos.time_to_done_s.map_or("-".into(), |t| format!("{t:.3}")),
+                );
+                if let Some(r) = written.report {
+                    eprintln!(
+                        "report: {} ({} figures)",
+                        r.display(),
+                        written.figures.len()
+                    );
+                }
+            }
+            Err(e) => {
+                eprintln!("pneutronic: error: the paper's figures and report: {e}");
+                extras_failed = true;
+            }
+        }
+    }
     let s = &outcome.summary;
     match &outcome.error {
         None => {
@@ -144,7 +196,7 @@ fn run(args: RunArgs) -> Result<bool, Error> {
                 s.real_time_factor,
                 args.output_dir.display()
             );
-            Ok(true)
+            Ok(!extras_failed)
         }
         Some(e) => {
             eprintln!("pneutronic: error: {e}");

@@ -123,6 +123,10 @@ pub struct Summary {
     pub rows: u64,
     pub warnings: Vec<String>,
     pub instances: Vec<InstanceSummary>,
+    /// Further sections added by what runs on top of the master (e.g. the
+    /// paper layer's `positioning`), written at the top level.
+    #[serde(flatten)]
+    pub extra: serde_json::Map<String, serde_json::Value>,
 }
 
 #[derive(Debug, Clone, Serialize, Default)]

@@ -79,6 +79,31 @@ pub struct Outcome {
     pub error: Option<Error>,
     /// Every line each instance logged.
     pub logs: Vec<(String, Vec<LogLine>)>,
+    /// The variables asked for with [`Simulation::trace`], at every
+    /// communication point reached.
+    pub trace: Trace,
+}
+
+/// Variables kept in memory at every communication point (whatever the
+/// output interval and the recorded columns), for what is computed from a
+/// run after it: summaries, figures. Integers and Booleans as f64.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trace {
+    /// `instance.variable`.
+    pub columns: Vec<String>,
+    pub time: Vec<f64>,
+    /// One vector per column, as long as `time`.
+    pub values: Vec<Vec<f64>>,
+}
+
+impl Trace {
+    /// The values of column `name`.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.columns
+            .iter()
+            .position(|c| c == name)
+            .map(|k| self.values[k].as_slice())
+    }
 }
 
 /// Inputs and outputs one instance exchanges at each step.
@@ -170,6 +195,10 @@ pub struct Simulation {
     recorded: Vec<Recorded>,
     stats: Vec<Stats>,
     instances: Vec<Instance>,
+    /// What [`Self::trace`] asked for: per instance, and the column plan.
+    traced: Vec<Recorded>,
+    trace_plan: Vec<Column>,
+    trace: Trace,
 }
 
 fn close_to_integer(x: f64) -> Option<u64> {
@@ -404,7 +433,86 @@ impl Simulation {
             recorded,
             stats,
             instances: Vec::new(),
+            traced: Vec::new(),
+            trace_plan: Vec::new(),
+            trace: Trace::default(),
         })
+    }
+
+    /// Keep these variables (`instance.variable`, any causality but
+    /// String) in memory at every communication point; they come back in
+    /// [`Outcome::trace`]. Independent of the recorded CSV columns.
+    pub fn trace(&mut self, names: &[String]) -> Result<(), Error> {
+        if self.traced.is_empty() {
+            self.traced = self
+                .wiring
+                .nodes
+                .iter()
+                .map(|_| Recorded::default())
+                .collect();
+        }
+        for n in names {
+            if self.trace.columns.contains(n) {
+                continue;
+            }
+            let r = self.wiring.lookup(n, "traced variable")?;
+            let v = self.wiring.var(r);
+            let rec = &mut self.traced[r.instance];
+            self.trace_plan.push(match kind_of(v) {
+                VariableKind::Real => {
+                    rec.real_vr.push(v.value_reference);
+                    rec.real.push(0.0);
+                    Column::Real(r.instance, rec.real.len() - 1)
+                }
+                VariableKind::Integer | VariableKind::Enumeration => {
+                    rec.int_vr.push(v.value_reference);
+                    rec.int.push(0);
+                    Column::Int(r.instance, rec.int.len() - 1)
+                }
+                VariableKind::Boolean => {
+                    rec.bool_vr.push(v.value_reference);
+                    rec.boolean.push(0);
+                    Column::Bool(r.instance, rec.boolean.len() - 1)
+                }
+                VariableKind::String => {
+                    return Err(Error::system(format!(
+                        "traced variable {n}: String variables cannot be traced"
+                    )))
+                }
+            });
+            self.trace.columns.push(n.clone());
+            self.trace.values.push(Vec::new());
+        }
+        Ok(())
+    }
+
+    /// Append the traced values at communication point `completed` (an
+    /// instance of step multiple m is read where its steps end, held in
+    /// between, like the CSV).
+    fn capture_trace(&mut self, completed: u64, time: f64) -> Result<(), Error> {
+        if self.trace_plan.is_empty() {
+            return Ok(());
+        }
+        for (i, r) in self.traced.iter_mut().enumerate() {
+            if !completed.is_multiple_of(self.exchange[i].multiple) {
+                continue;
+            }
+            let inst = &mut self.instances[i];
+            inst.get_real(&r.real_vr, &mut r.real)?;
+            inst.get_integer(&r.int_vr, &mut r.int)?;
+            inst.get_boolean(&r.bool_vr, &mut r.boolean)?;
+        }
+        self.trace.time.push(time);
+        for (k, c) in self.trace_plan.iter().enumerate() {
+            let x = match *c {
+                Column::Real(i, j) => self.traced[i].real[j],
+                Column::Int(i, j) => self.traced[i].int[j] as f64,
+                Column::Bool(i, j) => self.traced[i].boolean[j] as f64,
+                Column::Str(..) => unreachable!("refused in trace()"),
+            };
+            self.trace.values[k].push(x);
+        }
+        Ok(())
     }
 
     /// The recorded columns, `time` left out.
@@ -430,6 +538,7 @@ impl Simulation {
             }
             self.instantiate()?;
             self.initialize()?;
+            self.capture_trace(0, self.start)?;
             if let Some(c) = csv.as_mut() {
                 self.read_recorded(0)?;
                 self.write_row(c, self.start)?;
@@ -442,6 +551,7 @@ impl Simulation {
                 self.step(n)?;
                 completed = n + 1;
                 reached = self.start + completed as f64 * self.step;
+                self.capture_trace(completed, reached)?;
                 if let Some(c) = csv.as_mut() {
                     let row = completed % self.output_every == 0 || completed == self.steps;
                     if row || multi_rate {
@@ -530,6 +640,7 @@ impl Simulation {
                     }
                 })
                 .collect(),
+            extra: Default::default(),
         };
         if let Some(dir) = &self.options.output_dir {
             if let Err(e) = summary.write(&dir.join("summary.json")) {
@@ -540,6 +651,7 @@ impl Simulation {
             summary,
             error,
             logs,
+            trace: std::mem::take(&mut self.trace),
         }
     }
 

@@ -379,48 +379,66 @@ fn read_bindings(
                 )))
             }
         };
-        for p in set.parameters.unwrap_or_default().parameters {
-            let name = match &b.prefix {
-                Some(prefix) => p
-                    .name
-                    .strip_prefix(prefix.as_str())
-                    .unwrap_or(&p.name)
-                    .to_string(),
-                None => p.name.clone(),
-            };
-            let value = if let Some(v) = p.real {
-                Value::Real(v.value)
-            } else if let Some(v) = p.integer {
-                Value::Integer(v.value)
-            } else if let Some(v) = p.boolean {
-                match v.value.trim() {
-                    "true" | "1" => Value::Boolean(true),
-                    "false" | "0" => Value::Boolean(false),
-                    other => {
-                        return Err(Error::system(format!(
-                            "{from}: parameter {}: '{other}' is not a Boolean",
-                            p.name
-                        )))
-                    }
-                }
-            } else if let Some(v) = p.string {
-                Value::String(v.value)
-            } else if let Some(v) = p.enumeration {
-                Value::Text(v.value)
-            } else {
-                return Err(Error::system(format!(
-                    "{from}: parameter {} has no value element (Real, Integer, Boolean, String)",
-                    p.name
-                )));
-            };
-            out.push(ParameterValue {
-                name,
-                value,
-                origin: from.clone(),
-            });
-        }
+        out.extend(parameter_values(set, b.prefix.as_deref(), &from)?);
     }
     Ok(out)
+}
+
+/// The values of one parameter set, names with `prefix` stripped.
+fn parameter_values(
+    set: ParameterSet,
+    prefix: Option<&str>,
+    from: &str,
+) -> Result<Vec<ParameterValue>, Error> {
+    let mut out = Vec::new();
+    for p in set.parameters.unwrap_or_default().parameters {
+        let name = match prefix {
+            Some(prefix) => p.name.strip_prefix(prefix).unwrap_or(&p.name).to_string(),
+            None => p.name.clone(),
+        };
+        let value = if let Some(v) = p.real {
+            Value::Real(v.value)
+        } else if let Some(v) = p.integer {
+            Value::Integer(v.value)
+        } else if let Some(v) = p.boolean {
+            match v.value.trim() {
+                "true" | "1" => Value::Boolean(true),
+                "false" | "0" => Value::Boolean(false),
+                other => {
+                    return Err(Error::system(format!(
+                        "{from}: parameter {}: '{other}' is not a Boolean",
+                        p.name
+                    )))
+                }
+            }
+        } else if let Some(v) = p.string {
+            Value::String(v.value)
+        } else if let Some(v) = p.enumeration {
+            Value::Text(v.value)
+        } else {
+            return Err(Error::system(format!(
+                "{from}: parameter {} has no value element (Real, Integer, Boolean, String)",
+                p.name
+            )));
+        };
+        out.push(ParameterValue {
+            name,
+            value,
+            origin: from.to_string(),
+        });
+    }
+    Ok(out)
+}
+
+/// Read a standalone SSP parameter set (an `.ssv` document) given as text;
+/// `origin` names it in messages and in [`ParameterValue::origin`]. Bound
+/// at system level, its names are `instance.variable` (SSP 1.0, 5.6.1:
+/// a binding without prefix at the top system addresses the connectors of
+/// the elements by their qualified names).
+pub fn read_ssv(xml: &str, origin: &str) -> Result<Vec<ParameterValue>, Error> {
+    let set: ParameterSet = quick_xml::de::from_str(xml)
+        .map_err(|e| Error::system(format!("{origin}: not a readable SSP parameter set: {e}")))?;
+    parameter_values(set, None, origin)
 }
 
 /// Read an `.ssp`: unzip it to a temporary folder (kept as long as the
@@ -454,4 +472,48 @@ pub fn read_ssp(path: &Path) -> Result<SystemDescription, Error> {
     )?;
     system._unpacked = Some(dir);
     Ok(system)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SET: &str = r#"<ssv:ParameterSet version="1.0" name="s" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"><ssv:Parameters>
+        <ssv:Parameter name="a.x"><ssv:Real value="2.5e-5"/></ssv:Parameter>
+        <ssv:Parameter name="a.on"><ssv:Boolean value="false"/></ssv:Parameter>
+        <ssv:Parameter name="b.n"><ssv:Integer value="3"/></ssv:Parameter>
+    </ssv:Parameters></ssv:ParameterSet>"#;
+
+    #[test]
+    fn a_standalone_parameter_set_reads_typed_values_in_order() {
+        let values = read_ssv(SET, "s.ssv").unwrap();
+        let got: Vec<_> = values
+            .iter()
+            .map(|p| (p.name.as_str(), p.value.clone()))
+            .collect();
+        assert_eq!(
+            got,
+            [
+                ("a.x", Value::Real(2.5e-5)),
+                ("a.on", Value::Boolean(false)),
+                ("b.n", Value::Integer(3))
+            ]
+        );
+        assert!(values.iter().all(|p| p.origin == "s.ssv"));
+    }
+
+    #[test]
+    fn a_broken_parameter_set_is_refused_naming_it() {
+        let bad = SET.replace(r#"Boolean value="false""#, r#"Boolean value="maybe""#);
+        let e = read_ssv(&bad, "s.ssv").unwrap_err().to_string();
+        assert!(
+            e.contains("s.ssv: parameter a.on: 'maybe' is not a Boolean"),
+            "{e}"
+        );
+        let e = read_ssv("<nope", "t.ssv").unwrap_err().to_string();
+        assert!(
+            e.starts_with("t.ssv: not a readable SSP parameter set"),
+            "{e}"
+        );
+    }
 }

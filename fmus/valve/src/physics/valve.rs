@@ -149,9 +149,16 @@ impl Valve {
 
     /// Flow sections at the current spool position.
     pub fn sections(&self) -> Sections {
+        self.sections_at(self.z)
+    }
+
+    /// Flow sections at spool position `z` (a pure function of the state,
+    /// for a host that integrates the valve inside a larger system and
+    /// needs the sections at the solver's trial states).
+    pub fn sections_at(&self, z: f64) -> Sections {
         match self.params.configuration {
-            Configuration::FiveThree => self.params.metering.five_three(self.z),
-            Configuration::ThreeTwo => self.params.metering.three_two(self.z),
+            Configuration::FiveThree => self.params.metering.five_three(z),
+            Configuration::ThreeTwo => self.params.metering.three_two(z),
         }
     }
 

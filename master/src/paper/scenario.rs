@@ -1,0 +1,101 @@
+//! The paper's two scenarios as SSP parameter sets: `systems/paper-
+//! experiment.ssv` (section 4) and `systems/paper-simulation.ssv` (section
+//! 3), embedded here so that the CLI and any other SSP tool read the very
+//! same file (one source of truth). They are bound at system level, as an
+//! SSP tool does with `<ssd:ParameterBinding source="paper-….ssv"/>` in
+//! the top system: parameter names are `instance.variable`.
+
+use crate::system::{ssd::read_ssv, SystemDescription};
+use crate::Error;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Scenario {
+    /// Section 4: y_p = 250 mm, y_r = 200 mm, y_f,0 = 220 mm, eps_p = 1 mm,
+    /// transducer 0.025 mm, friction on (the default of `pneutronic run`).
+    PaperExperiment,
+    /// Section 3: y_p = 250 mm, eps_p = 0.25 mm, eps_piezo = 0.1 mm, the
+    /// idealised cylinder without friction.
+    PaperSimulation,
+}
+
+impl Scenario {
+    /// The name, also the stem of its `.ssv` file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scenario::PaperExperiment => "paper-experiment",
+            Scenario::PaperSimulation => "paper-simulation",
+        }
+    }
+
+    /// The text of the scenario's `.ssv` file.
+    pub fn ssv(self) -> &'static str {
+        match self {
+            Scenario::PaperExperiment => include_str!("../../../systems/paper-experiment.ssv"),
+            Scenario::PaperSimulation => include_str!("../../../systems/paper-simulation.ssv"),
+        }
+    }
+
+    /// The file, as named in messages and in the report.
+    pub fn file(self) -> String {
+        format!("systems/{}.ssv", self.name())
+    }
+
+    /// Bind the scenario to `system` at system level, after the bindings
+    /// the system already has (so the scenario wins over them; `--set`
+    /// still wins over the scenario).
+    pub fn apply(self, system: &mut SystemDescription) -> Result<(), Error> {
+        system
+            .parameters
+            .extend(read_ssv(self.ssv(), &self.file())?);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::system::Value;
+
+    fn value(s: Scenario, name: &str) -> Value {
+        read_ssv(s.ssv(), "test")
+            .unwrap()
+            .into_iter()
+            .rev()
+            .find(|p| p.name == name)
+            .unwrap_or_else(|| panic!("{} has no {name}", s.name()))
+            .value
+    }
+
+    #[test]
+    fn the_experiment_is_section_4() {
+        let s = Scenario::PaperExperiment;
+        assert_eq!(value(s, "bec.y_p"), Value::Real(0.25));
+        assert_eq!(value(s, "bec.y_r"), Value::Real(0.2));
+        assert_eq!(value(s, "bec.y_f0"), Value::Real(0.22));
+        assert_eq!(value(s, "bec.eps_p"), Value::Real(1e-3));
+        assert_eq!(value(s, "bec.resolution"), Value::Real(0.025e-3));
+        assert_eq!(value(s, "mpl.friction_on"), Value::Boolean(true));
+    }
+
+    #[test]
+    fn the_simulation_is_section_3_without_friction() {
+        let s = Scenario::PaperSimulation;
+        assert_eq!(value(s, "bec.y_p"), Value::Real(0.25));
+        assert_eq!(value(s, "bec.eps_p"), Value::Real(0.25e-3));
+        assert_eq!(value(s, "bec.eps_piezo"), Value::Real(0.1e-3));
+        assert_eq!(value(s, "mpl.friction_on"), Value::Boolean(false));
+    }
+
+    #[test]
+    fn a_scenario_is_bound_at_system_level_after_the_systems_own_values() {
+        let mut system = SystemDescription::positioning(std::path::Path::new("dist")).unwrap();
+        let before = system.parameters.len();
+        Scenario::PaperSimulation.apply(&mut system).unwrap();
+        let added = &system.parameters[before..];
+        assert!(added
+            .iter()
+            .all(|p| p.origin == "systems/paper-simulation.ssv"));
+        assert!(added.iter().all(|p| p.name.split_once('.').is_some()));
+        assert!(added.iter().any(|p| p.name == "mpl.friction_on"));
+    }
+}

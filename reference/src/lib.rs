@@ -1,0 +1,50 @@
+//! The monolithic reference of the paper system (issue 8) and its
+//! comparison with the co-simulation.
+//!
+//! The same model crates' equations, without FMI in between: DPa and DPf
+//! (`valve`, configurations 0 and 1), the cylinder MPL with its brake
+//! (`cylinder`) and the piezo compensator SEP (`piezo`) in ONE state vector
+//! integrated by ONE stiff BDF with the events of all parts
+//! (`fmu_export::ode::integrate`), and the controller BEC (`controller`,
+//! plain Rust) sampled every T_s with its commands held in between.
+//!
+//! The way through the crate:
+//! - [`startup`]: the FMU structs at start values + the bindings of
+//!   `positioning.ssd`, initialized by their own `initialize` as the master
+//!   initializes the FMUs;
+//! - [`plant`]: the four plant models as one ODE, with the couplings
+//!   (sections, brake opening, y/a of the slide into the stage, y_load);
+//! - [`reference`]: the sampled loop controller <-> plant;
+//! - [`cosim`]: the same system through the `pneutronic` master;
+//! - [`trials`]: what both are judged by (final position, trials, y_f,k,
+//!   stop positions);
+//! - [`compare`]: the table and the JSON of the comparison.
+//!
+//! Linking note: every model crate exports the 34 `fmi2*` functions
+//! (`export_fmu!`), so four of them in one binary define each symbol four
+//! times; `build.rs` lets the linker keep one. Nothing here calls them.
+
+pub mod compare;
+pub mod cosim;
+pub mod plant;
+pub mod reference;
+pub mod startup;
+pub mod trials;
+
+/// An error with its explanation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Error(pub String);
+
+impl Error {
+    pub fn new(message: impl Into<String>) -> Self {
+        Self(message.into())
+    }
+}
+
+impl std::fmt::Display for Error {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Error {}
