@@ -38,9 +38,9 @@ pub struct CosimFigures {
 pub struct FirstTrial {
     /// Both switched AR -> AL at the same sample.
     pub same_switch_sample: bool,
-    /// Largest |Δ y_load| at the sample instants from t0 to the reference's
-    /// AR -> AL switch: the same commands drive both, so this is the
-    /// co-simulation's error on the continuous dynamics [m].
+    /// Largest |Δ y_load| at the sample instants from t0 to the earlier of
+    /// the two AR -> AL switches: until then the same commands drive both,
+    /// so this is the co-simulation's error on the continuous dynamics [m].
     pub trajectory_gap_m: f64,
     /// |Δ| of the true stop position of trial 1 [m].
     pub stop_gap_m: f64,
@@ -50,7 +50,8 @@ pub struct FirstTrial {
 pub fn first_trial(c: &Run, r: &Run, step: f64) -> Option<FirstTrial> {
     let (tc, tr) = (c.trials_detail.first()?, r.trials_detail.first()?);
     let mut gap = 0.0f64;
-    for &(t, y) in r.trace.iter().take_while(|(t, _)| *t <= tr.t_al_s + 1e-12) {
+    let same_commands_until = tc.t_al_s.min(tr.t_al_s);
+    for &(t, y) in r.trace.iter().take_while(|(t, _)| *t <= same_commands_until + 1e-12) {
         let i = (t / step).round() as usize;
         let &(ti, yc) = c.trace.get(i)?;
         if (ti - t).abs() > 1e-9 {

@@ -53,7 +53,7 @@ pub struct Start {
 pub fn start(config: &Config) -> Result<Start, Error> {
     let logger = Logger::silent();
     let cx = StepContext::new(config.tolerance, &logger);
-    let mut fmus = Fmus::paper();
+    let mut fmus = Fmus::paper()?;
     fmus.apply(&config.sets)?;
     fmus.initialize(&cx, 0.0)?;
     let plant = Plant::from_fmus(&fmus);

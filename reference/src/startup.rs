@@ -74,19 +74,29 @@ fn set_by_name<M: ModelVariables>(
 
 impl Fmus {
     /// Start values of every FMU, plus the parameter bindings of
-    /// `systems/positioning.ssd` (DPa configuration 0, DPf configuration 1).
-    pub fn paper() -> Self {
-        let mut dpa = Valve::start();
-        dpa.configuration = 0;
-        let mut dpf = Valve::start();
-        dpf.configuration = 1;
-        Self {
+    /// `systems/positioning.ssd`, read from the very description the master
+    /// embeds (so a binding added there reaches the reference too).
+    pub fn paper() -> Result<Self, Error> {
+        let mut fmus = Self {
             bec: Controller::start(),
-            dpa,
-            dpf,
+            dpa: Valve::start(),
+            dpf: Valve::start(),
             mpl: Cylinder::start(),
             sep: Piezo::start(),
+        };
+        let system = pneutronic::SystemDescription::positioning(std::path::Path::new("."))
+            .map_err(|e| Error::new(format!("the embedded positioning.ssd: {e}")))?;
+        let mut bindings: Vec<(String, String)> = Vec::new();
+        for c in &system.components {
+            for p in &c.parameters {
+                bindings.push((format!("{}.{}", c.name, p.name), p.value.to_string()));
+            }
         }
+        for p in &system.parameters {
+            bindings.push((p.name.clone(), p.value.to_string()));
+        }
+        fmus.apply(&bindings)?;
+        Ok(fmus)
     }
 
     /// Apply `instance.variable = value` settings (before initialization,
