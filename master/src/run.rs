@@ -160,6 +160,35 @@ struct Recorded {
     string: Vec<String>,
 }
 
+impl Recorded {
+    /// Add variable `vr` of `instance` to the values fetched at each
+    /// communication point; returns where its value will be found.
+    fn add(&mut self, instance: usize, kind: VariableKind, vr: u32) -> Column {
+        match kind {
+            VariableKind::Real => {
+                self.real_vr.push(vr);
+                self.real.push(0.0);
+                Column::Real(instance, self.real.len() - 1)
+            }
+            VariableKind::Integer | VariableKind::Enumeration => {
+                self.int_vr.push(vr);
+                self.int.push(0);
+                Column::Int(instance, self.int.len() - 1)
+            }
+            VariableKind::Boolean => {
+                self.bool_vr.push(vr);
+                self.boolean.push(0);
+                Column::Bool(instance, self.boolean.len() - 1)
+            }
+            VariableKind::String => {
+                self.string_vr.push(vr);
+                self.string.push(String::new());
+                Column::Str(instance, self.string.len() - 1)
+            }
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy)]
 enum Column {
     Real(usize, usize),
@@ -389,28 +418,7 @@ impl Simulation {
             let v = wiring.var(*r);
             let rec = &mut recorded[r.instance];
             columns.push(wiring.name(*r));
-            column_plan.push(match kind_of(v) {
-                VariableKind::Real => {
-                    rec.real_vr.push(v.value_reference);
-                    rec.real.push(0.0);
-                    Column::Real(r.instance, rec.real.len() - 1)
-                }
-                VariableKind::Integer | VariableKind::Enumeration => {
-                    rec.int_vr.push(v.value_reference);
-                    rec.int.push(0);
-                    Column::Int(r.instance, rec.int.len() - 1)
-                }
-                VariableKind::Boolean => {
-                    rec.bool_vr.push(v.value_reference);
-                    rec.boolean.push(0);
-                    Column::Bool(r.instance, rec.boolean.len() - 1)
-                }
-                VariableKind::String => {
-                    rec.string_vr.push(v.value_reference);
-                    rec.string.push(String::new());
-                    Column::Str(r.instance, rec.string.len() - 1)
-                }
-            });
+            column_plan.push(rec.add(r.instance, kind_of(v), v.value_reference));
         }
         let stats = vec![Stats::default(); wiring.nodes.len()];
         Ok(Self {
@@ -458,28 +466,12 @@ impl Simulation {
             let r = self.wiring.lookup(n, "traced variable")?;
             let v = self.wiring.var(r);
             let rec = &mut self.traced[r.instance];
-            self.trace_plan.push(match kind_of(v) {
-                VariableKind::Real => {
-                    rec.real_vr.push(v.value_reference);
-                    rec.real.push(0.0);
-                    Column::Real(r.instance, rec.real.len() - 1)
-                }
-                VariableKind::Integer | VariableKind::Enumeration => {
-                    rec.int_vr.push(v.value_reference);
-                    rec.int.push(0);
-                    Column::Int(r.instance, rec.int.len() - 1)
-                }
-                VariableKind::Boolean => {
-                    rec.bool_vr.push(v.value_reference);
-                    rec.boolean.push(0);
-                    Column::Bool(r.instance, rec.boolean.len() - 1)
-                }
-                VariableKind::String => {
-                    return Err(Error::system(format!(
-                        "traced variable {n}: String variables cannot be traced"
-                    )))
-                }
-            });
+            if kind_of(v) == VariableKind::String {
+                return Err(Error::system(format!(
+                    "traced variable {n}: String variables cannot be traced"
+                )));
+            }
+            self.trace_plan.push(rec.add(r.instance, kind_of(v), v.value_reference));
             self.trace.columns.push(n.clone());
             self.trace.values.push(Vec::new());
         }
