@@ -5,7 +5,7 @@
 //! cargo xtask dist [--debug] [-p NAME]...            build and package every FMU (or those named)
 //! cargo xtask test [--python-only] [--debug] [-- PYTEST_ARGS...]
 //! cargo xtask venv                                  create/update tests/.venv
-//! cargo xtask run [-- ARGS...]                      dist, then `pneutronic run ARGS` (the main job)
+//! cargo xtask run [-- ARGS...]                      dist, reference, `pneutronic run ARGS` (the main job)
 //! ```
 //!
 //! Dependencies, and why each is worth its place:
@@ -55,8 +55,9 @@ commands:
                       with PNEUTRONIC_FMU_DIRS=dist:<target>/test-fmus
                       (--python-only skips cargo test)
   venv                create or update the Python venv tests/.venv
-  run [-- ARGS...]    the main job: dist, then `pneutronic run ARGS` (no ARGS:
-                      the paper's experiment, results in out/)
+  run [-- ARGS...]    the main job: dist, the monolithic reference, then
+                      `pneutronic run ARGS` (no ARGS: the paper's experiment,
+                      results, figures and report.md in out/)
   help                show this text";
 
 /// One parsed command line.

@@ -125,7 +125,7 @@ fn real(t: Option<Typed>) -> Option<f64> {
 
 /// Parameters shown in the report besides the scenario's own, by role
 /// (the instance is found, the variable named).
-const REPORTED: [(Role, &str); 21] = [
+const REPORTED: [(Role, &str); 23] = [
     (Role::Controller, "y_p"),
     (Role::Controller, "y_r"),
     (Role::Controller, "y_f0"),
@@ -144,6 +144,8 @@ const REPORTED: [(Role, &str); 21] = [
     (Role::Slide, "c_eta"),
     (Role::Slide, "F_coulomb"),
     (Role::Slide, "F_static"),
+    (Role::Slide, "y_start"),
+    (Role::Slide, "section_throttle_1"),
     (Role::Slide, "section_throttle_2"),
     (Role::Piezo, "hysteresis"),
     (Role::Piezo, "gain"),

@@ -104,14 +104,11 @@ fn reference_table(path: &Path, out: &mut String) -> Result<(), Error> {
     Ok(())
 }
 
-/// Where `reference.json` is looked for: the output folder, then `out/`.
+/// `reference.json` of the output folder, if the reference was run into
+/// it (`cargo xtask run` does). Only there: a file elsewhere may belong to
+/// another run.
 pub fn reference_json(output_dir: &Path) -> Option<PathBuf> {
-    [
-        output_dir.join("reference.json"),
-        PathBuf::from("out/reference.json"),
-    ]
-    .into_iter()
-    .find(|p| p.is_file())
+    Some(output_dir.join("reference.json")).filter(|p| p.is_file())
 }
 
 pub fn render(
