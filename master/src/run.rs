@@ -471,7 +471,8 @@ impl Simulation {
                     "traced variable {n}: String variables cannot be traced"
                 )));
             }
-            self.trace_plan.push(rec.add(r.instance, kind_of(v), v.value_reference));
+            self.trace_plan
+                .push(rec.add(r.instance, kind_of(v), v.value_reference));
             self.trace.columns.push(n.clone());
             self.trace.values.push(Vec::new());
         }

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{failed, DrawResult, FONT, SIZE};
+use super::{failed, legend, DrawResult, FONT, SIZE};
 use crate::paper::standalone::{drive, Bench};
 use crate::paper::Unit;
 use crate::Error;
@@ -186,12 +186,7 @@ pub fn step_response(unit: &Unit, path: &Path) -> Result<(), Error> {
                 )))?;
             }
         }
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font((FONT, 14))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .draw()?;
+        legend(&mut c, SeriesLabelPosition::LowerRight, 14)?;
         root.present()?;
         Ok(())
     };

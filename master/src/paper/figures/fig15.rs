@@ -5,7 +5,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{failed, phase_color, range, DrawResult, FONT, SIZE};
+use super::{failed, legend, phase_color, range, DrawResult, FONT, SIZE};
 use crate::paper::positioning::{phase, segments, Positioning};
 use crate::paper::PaperSystem;
 use crate::run::Trace;
@@ -147,13 +147,7 @@ pub fn pneumatic(
             ))?
             .label("load y_load (slide + piezo stage)")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLUE.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font((FONT, 14))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .draw()?;
+        legend(&mut chart, SeriesLabelPosition::LowerRight, 14)?;
         root.present()?;
         Ok(())
     };
@@ -313,13 +307,7 @@ pub fn piezo(
                     RGBColor(117, 107, 177).stroke_width(2),
                 )
             });
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font((FONT, 14))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .draw()?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight, 14)?;
         root.present()?;
         Ok(())
     };

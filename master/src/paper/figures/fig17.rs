@@ -5,7 +5,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{failed, range, DrawResult, FONT, SIZE};
+use super::{failed, legend, range, DrawResult, FONT, SIZE};
 use crate::paper::positioning::Positioning;
 use crate::paper::PaperSystem;
 use crate::Error;
@@ -97,12 +97,7 @@ pub fn trials(paper: &PaperSystem, p: &Positioning, path: &Path) -> Result<(), E
                 (FONT, 14).into_font().color(&orange),
             )))?;
         }
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::MiddleRight)
-            .label_font((FONT, 14))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .draw()?;
+        legend(&mut c, SeriesLabelPosition::MiddleRight, 14)?;
 
         // |ε_k| on a log scale
         let errs: Vec<f64> = tr
@@ -177,12 +172,7 @@ pub fn trials(paper: &PaperSystem, p: &Positioning, path: &Path) -> Result<(), E
         }))?
         .label("|ε_k| (green: accepted)")
         .legend(|(x, y)| Circle::new((x + 9, y), 6, RGBColor(49, 163, 84).filled()));
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font((FONT, 14))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .draw()?;
+        legend(&mut c, SeriesLabelPosition::UpperRight, 14)?;
         root.present()?;
         Ok(())
     };

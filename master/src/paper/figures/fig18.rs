@@ -8,7 +8,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{failed, range, DrawResult, FONT, SIZE};
+use super::{failed, legend, range, DrawResult, FONT, SIZE};
 use crate::paper::standalone::{drive, triangle};
 use crate::paper::Unit;
 use crate::Error;
@@ -110,12 +110,7 @@ pub fn characteristic(unit: &Unit, path: &Path) -> Result<(), Error> {
             }
         }
         let _ = orange;
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .label_font((FONT, 16))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .draw()?;
+        legend(&mut c, SeriesLabelPosition::UpperLeft, 16)?;
         root.present()?;
         Ok(())
     };

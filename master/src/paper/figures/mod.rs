@@ -51,6 +51,28 @@ pub(crate) fn failed(path: &Path, e: impl std::fmt::Display) -> Error {
 
 pub(crate) type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
+/// The legend every figure draws: framed, on a light background.
+pub(crate) fn legend<'a, DB, CT>(
+    chart: &mut plotters::chart::ChartContext<'a, DB, CT>,
+    position: plotters::chart::SeriesLabelPosition,
+    font_size: u32,
+) -> DrawResult
+where
+    DB: plotters::prelude::DrawingBackend + 'a,
+    DB::ErrorType: 'static,
+    CT: plotters::coord::CoordTranslate,
+{
+    use plotters::style::{Color, BLACK, WHITE};
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font((FONT, font_size))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
 /// Colour of each controller phase (shaded bands).
 pub fn phase_color(p: i64) -> RGBColor {
     match p {
