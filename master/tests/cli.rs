@@ -12,17 +12,7 @@ fn pneutronic() -> Command {
 #[test]
 fn run_writes_results_and_exits_zero() {
     let dir = tempfile::tempdir().unwrap();
-    let (lag, gain) = (fmu("lag"), fmu("gain"));
-    let system = write(
-        dir.path(),
-        "s.ssd",
-        &ssd(
-            &[("src", &gain, &[("offset", 1.0)]), ("lag1", &lag, &[])],
-            &[("src.y", "lag1.u")],
-            0.2,
-            0.01,
-        ),
-    );
+    let system = gain_lag_system(dir.path(), 0.2);
     let out = dir.path().join("out");
     let done = pneutronic()
         .args(["run"])

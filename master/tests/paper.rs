@@ -174,17 +174,7 @@ fn positioning_does_not_need_the_recorded_columns() {
 #[test]
 fn the_paper_layer_is_off_for_a_system_without_the_controller() {
     let dir = tempfile::tempdir().unwrap();
-    let (lag, gain) = (fmu("lag"), fmu("gain"));
-    let system = write(
-        dir.path(),
-        "s.ssd",
-        &ssd(
-            &[("src", &gain, &[("offset", 1.0)]), ("lag1", &lag, &[])],
-            &[("src.y", "lag1.u")],
-            0.1,
-            0.01,
-        ),
-    );
+    let system = gain_lag_system(dir.path(), 0.1);
     let out = dir.path().join("out");
     let summary = run(&out, &[system.to_str().unwrap()]);
     assert_eq!(summary["status"], "ok");

@@ -147,6 +147,23 @@ pub fn ssd(
     s
 }
 
+/// `s.ssd` in `dir`: a gain FMU `src` (offset 1) driving a lag `lag1`,
+/// 0.01 s steps up to `stop` seconds: the smallest system with a
+/// connection, for tests of the CLI's plumbing.
+pub fn gain_lag_system(dir: &Path, stop: f64) -> PathBuf {
+    let (lag, gain) = (fmu("lag"), fmu("gain"));
+    write(
+        dir,
+        "s.ssd",
+        &ssd(
+            &[("src", &gain, &[("offset", 1.0)]), ("lag1", &lag, &[])],
+            &[("src.y", "lag1.u")],
+            stop,
+            0.01,
+        ),
+    )
+}
+
 pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
