@@ -48,13 +48,7 @@ pub fn trials(paper: &PaperSystem, p: &Positioning, path: &Path) -> Result<(), E
             .x_desc("trial k")
             .y_desc("position [mm]")
             .x_labels(tr.len() + 1)
-            .x_label_formatter(&|v| {
-                if (v - v.round()).abs() < 1e-9 && *v >= 1.0 {
-                    format!("{}", v.round())
-                } else {
-                    String::new()
-                }
-            })
+            .x_label_formatter(&trial_label)
             .label_style((FONT, 16))
             .axis_desc_style((FONT, 18))
             .draw()?;
@@ -120,13 +114,7 @@ pub fn trials(paper: &PaperSystem, p: &Positioning, path: &Path) -> Result<(), E
             .x_desc("trial k")
             .y_desc("|ε_k| = |y_p - y_k| [mm]")
             .x_labels(tr.len() + 1)
-            .x_label_formatter(&|v| {
-                if (v - v.round()).abs() < 1e-9 && *v >= 1.0 {
-                    format!("{}", v.round())
-                } else {
-                    String::new()
-                }
-            })
+            .x_label_formatter(&trial_label)
             .y_label_formatter(&|v| format!("{v}"))
             .label_style((FONT, 16))
             .axis_desc_style((FONT, 18))
@@ -177,4 +165,13 @@ pub fn trials(paper: &PaperSystem, p: &Positioning, path: &Path) -> Result<(), E
         Ok(())
     };
     draw().map_err(|e| failed(path, e))
+}
+
+/// Tick label of the trial axis: the whole trial numbers only.
+fn trial_label(v: &f64) -> String {
+    if (v - v.round()).abs() < 1e-9 && *v >= 1.0 {
+        format!("{}", v.round())
+    } else {
+        String::new()
+    }
 }
