@@ -1,10 +1,15 @@
 //! `cargo xtask test`: the whole test suite, stopping at the first failure.
 //!
-//! 1. `dist`: build and package every FMU (first, so that Rust integration
+//! 1. `cargo fmt --check` and `cargo clippy --workspace --all-targets -- -D
+//!    warnings` (skipped with `--python-only`): style and lints fail the
+//!    suite like a test does, so they never drift
+//! 2. `dist`: build and package every FMU (first, so that Rust integration
 //!    tests of the master can load real FMUs)
-//! 2. `cargo test --workspace` (skipped with `--python-only`)
-//! 3. the venv `tests/.venv`, up to date with `tests/requirements.txt`
-//! 4. pytest on `tests/`, told where the FMUs are by `PNEUTRONIC_FMU_DIRS`
+//! 3. `cargo test --workspace` (skipped with `--python-only`), with
+//!    `PNEUTRONIC_REQUIRE_FMUS=1`: a test that needs packaged FMUs fails
+//!    here instead of skipping, as it does under a bare `cargo test`
+//! 4. the venv `tests/.venv`, up to date with `tests/requirements.txt`
+//! 5. pytest on `tests/`, told where the FMUs are by `PNEUTRONIC_FMU_DIRS`
 
 use anyhow::{bail, Context, Result};
 use std::env;
@@ -18,6 +23,11 @@ use crate::{cmd, venv};
 /// The environment variable that tells the Python tests where to look for
 /// `.fmu` files: folders separated by `:`, like `PATH`.
 pub const FMU_DIRS_VAR: &str = "PNEUTRONIC_FMU_DIRS";
+
+/// Set for `cargo test`: tests that need packaged FMUs fail when they are
+/// missing, instead of printing the hint and skipping (a bare `cargo test`
+/// on a fresh clone, where nothing is packaged yet).
+pub const REQUIRE_FMUS_VAR: &str = "PNEUTRONIC_REQUIRE_FMUS";
 
 /// pytest's exit code when it collected no tests.
 const PYTEST_NO_TESTS: i32 = 5;
@@ -37,6 +47,21 @@ pub fn run(options: &Options) -> Result<()> {
     // not after the whole of `cargo test`.
     let ws = Workspace::load()?;
 
+    if !options.python_only {
+        step("cargo fmt --check");
+        cmd::run(
+            cmd::cargo()
+                .args(["fmt", "--all", "--check"])
+                .current_dir(&ws.root),
+        )?;
+        step("cargo clippy");
+        cmd::run(
+            cmd::cargo()
+                .args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"])
+                .current_dir(&ws.root),
+        )?;
+    }
+
     step("dist");
     dist::run(&ws, options.profile)?;
     let fmu_dirs = env::join_paths([
@@ -51,6 +76,7 @@ pub fn run(options: &Options) -> Result<()> {
             cmd::cargo()
                 .args(["test", "--workspace"])
                 .env(FMU_DIRS_VAR, &fmu_dirs)
+                .env(REQUIRE_FMUS_VAR, "1")
                 .current_dir(&ws.root),
         )?;
     }
