@@ -15,6 +15,7 @@
 //!   with step multiples, and a clean end whatever happens.
 //! - [`results`]: `results.csv` and `summary.json`.
 
+pub mod archive;
 pub mod error;
 pub mod import;
 pub mod order;

@@ -10,7 +10,6 @@ mod log;
 
 use std::collections::HashMap;
 use std::ffi::CStr;
-use std::fs::File;
 use std::os::raw::c_char;
 use std::path::{Path, PathBuf};
 
@@ -65,14 +64,8 @@ impl Fmu {
     /// Import the FMU at `path` (see the module docs). The error names the
     /// file and what is wrong with it.
     pub fn open(path: &Path) -> Result<Self, Error> {
-        let file =
-            File::open(path).map_err(|e| Error::fmu(path, format!("cannot open the FMU: {e}")))?;
-        let mut archive = zip::ZipArchive::new(file).map_err(|e| {
-            Error::fmu(
-                path,
-                format!("not a valid FMU: cannot read it as a zip archive ({e})"),
-            )
-        })?;
+        let file = std::fs::File::open(path)
+            .map_err(|e| Error::fmu(path, format!("cannot open the FMU: {e}")))?;
         let dir = tempfile::Builder::new()
             .prefix("pneutronic-fmu-")
             .tempdir()
@@ -82,9 +75,8 @@ impl Fmu {
                     format!("cannot create a temporary folder to unzip into: {e}"),
                 )
             })?;
-        archive
-            .extract(dir.path())
-            .map_err(|e| Error::fmu(path, format!("cannot unzip the FMU: {e}")))?;
+        crate::archive::unpack(file, dir.path(), &crate::archive::Limits::default())
+            .map_err(|e| Error::fmu(path, format!("not a valid FMU: {e}")))?;
 
         let md_path = dir.path().join("modelDescription.xml");
         let xml = std::fs::read_to_string(&md_path).map_err(|e| {

@@ -26,6 +26,10 @@ pub struct SystemDescription {
     pub experiment: Experiment,
     /// Folder relative to which component sources are resolved.
     pub base_dir: PathBuf,
+    /// Every source must stay inside `base_dir`: true for a description
+    /// read from an `.ssp` (an archive is untrusted input and must be self
+    /// contained), false for a local `.ssd`, whose paths are the user's.
+    pub confined: bool,
     /// Where an `.ssp` was unzipped; removed with the description.
     pub(crate) _unpacked: Option<tempfile::TempDir>,
 }
@@ -152,7 +156,16 @@ impl SystemDescription {
             .source
             .strip_prefix("file:")
             .unwrap_or(&component.source);
-        let direct = self.base_dir.join(source);
+        let direct = if self.confined {
+            crate::archive::resolve_inside(&self.base_dir, source).map_err(|e| {
+                Error::fmu(
+                    Path::new(source),
+                    format!("FMU of instance {}: {e}", component.name),
+                )
+            })?
+        } else {
+            self.base_dir.join(source)
+        };
         if direct.is_file() {
             return Ok(direct);
         }

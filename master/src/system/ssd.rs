@@ -9,7 +9,6 @@
 //! interval, step multiples) live in annotations of type
 //! [`ANNOTATION_TYPE`].
 
-use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
@@ -224,7 +223,20 @@ fn ours(annotations: &Option<Annotations>) -> impl Iterator<Item = &Annotation> 
 
 /// Read an `.ssd` document. `base` is the folder that component sources
 /// and `.ssv` files are relative to; `origin` names the file in messages.
+/// A local description may point anywhere on the user's disk (its FMUs in
+/// another folder, by absolute path); see [`read_ssp`] for archives.
 pub fn read_ssd(xml: &str, base: &Path, origin: &str) -> Result<SystemDescription, Error> {
+    read_ssd_in(xml, base, origin, false)
+}
+
+/// [`read_ssd`], with `confined`: every path in it must stay inside `base`
+/// (the description came out of an archive, which is untrusted input).
+fn read_ssd_in(
+    xml: &str,
+    base: &Path,
+    origin: &str,
+    confined: bool,
+) -> Result<SystemDescription, Error> {
     let ssd: Ssd = quick_xml::de::from_str(xml).map_err(|e| {
         Error::system(format!(
             "{origin}: not a readable SSP system structure description: {e}"
@@ -282,7 +294,7 @@ pub fn read_ssd(xml: &str, base: &Path, origin: &str) -> Result<SystemDescriptio
                 }
             })
             .collect();
-        let parameters = read_bindings(c.parameter_bindings, base, origin)?;
+        let parameters = read_bindings(c.parameter_bindings, base, origin, confined)?;
         let step_multiple = ours(&c.annotations)
             .filter_map(|a| a.component.as_ref())
             .find_map(|s| s.step_multiple)
@@ -318,7 +330,7 @@ pub fn read_ssd(xml: &str, base: &Path, origin: &str) -> Result<SystemDescriptio
         });
     }
 
-    let parameters = read_bindings(ssd.system.parameter_bindings, base, origin)?;
+    let parameters = read_bindings(ssd.system.parameter_bindings, base, origin, confined)?;
 
     let mut experiment = Experiment::default();
     if let Some(de) = &ssd.default_experiment {
@@ -342,6 +354,7 @@ pub fn read_ssd(xml: &str, base: &Path, origin: &str) -> Result<SystemDescriptio
         parameters,
         experiment,
         base_dir: base.to_path_buf(),
+        confined,
         _unpacked: None,
     })
 }
@@ -352,13 +365,15 @@ fn read_bindings(
     bindings: Option<ParameterBindings>,
     base: &Path,
     origin: &str,
+    confined: bool,
 ) -> Result<Vec<ParameterValue>, Error> {
     let mut out = Vec::new();
     for b in bindings.unwrap_or_default().bindings {
         let (set, from) = match (b.values, b.source) {
             (Some(v), _) => (v.set, origin.to_string()),
             (None, Some(source)) => {
-                let path = base.join(&source);
+                let path = crate::archive::resolve_inside(base, &source)
+                    .map_err(|e| Error::system(format!("{origin}: parameter values {e}")))?;
                 let xml = std::fs::read_to_string(&path).map_err(|e| {
                     Error::system(format!(
                         "{origin}: parameter values {source}: {} ({e})",
@@ -444,20 +459,12 @@ pub fn read_ssv(xml: &str, origin: &str) -> Result<Vec<ParameterValue>, Error> {
 /// Read an `.ssp`: unzip it to a temporary folder (kept as long as the
 /// description) and read its `SystemStructure.ssd`.
 pub fn read_ssp(path: &Path) -> Result<SystemDescription, Error> {
-    let file = File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut archive = zip::ZipArchive::new(file).map_err(|e| {
-        Error::system(format!(
-            "{}: not a valid SSP archive (zip): {e}",
-            path.display()
-        ))
-    })?;
     let dir = tempfile::Builder::new()
         .prefix("pneutronic-ssp-")
         .tempdir()
         .map_err(|e| Error::io(path, e))?;
-    archive
-        .extract(dir.path())
-        .map_err(|e| Error::system(format!("{}: cannot unzip: {e}", path.display())))?;
+    crate::archive::unpack_file(path, dir.path(), &crate::archive::Limits::default())
+        .map_err(|e| Error::system(format!("{}: not a valid SSP archive: {e}", path.display())))?;
     let ssd_path: PathBuf = dir.path().join("SystemStructure.ssd");
     let xml = std::fs::read_to_string(&ssd_path).map_err(|e| {
         Error::system(format!(
@@ -465,10 +472,11 @@ pub fn read_ssp(path: &Path) -> Result<SystemDescription, Error> {
             path.display()
         ))
     })?;
-    let mut system = read_ssd(
+    let mut system = read_ssd_in(
         &xml,
         dir.path(),
         &format!("{}!SystemStructure.ssd", path.display()),
+        true,
     )?;
     system._unpacked = Some(dir);
     Ok(system)
