@@ -372,8 +372,12 @@ fn read_bindings(
         let (set, from) = match (b.values, b.source) {
             (Some(v), _) => (v.set, origin.to_string()),
             (None, Some(source)) => {
-                let path = crate::archive::resolve_inside(base, &source)
-                    .map_err(|e| Error::system(format!("{origin}: parameter values {e}")))?;
+                let path = if confined {
+                    crate::archive::resolve_inside(base, &source)
+                        .map_err(|e| Error::system(format!("{origin}: parameter values {e}")))?
+                } else {
+                    base.join(&source)
+                };
                 let xml = std::fs::read_to_string(&path).map_err(|e| {
                     Error::system(format!(
                         "{origin}: parameter values {source}: {} ({e})",
