@@ -40,7 +40,7 @@ def pneutronic() -> Path:
     """The CLI binary: $PNEUTRONIC_BIN, else built (debug) with cargo."""
     if os.environ.get("PNEUTRONIC_BIN"):
         return Path(os.environ["PNEUTRONIC_BIN"])
-    subprocess.run(["cargo", "build", "-q", "-p", "pneutronic"], cwd=REPO, check=True)
+    subprocess.run(["cargo", "build", "-q", "-p", "pneutronic-cli"], cwd=REPO, check=True)
     return REPO / "target" / "debug" / "pneutronic"
 
 

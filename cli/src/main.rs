@@ -4,12 +4,13 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use clap::builder::TypedValueParser as _;
 use clap::{Parser, Subcommand};
 
 use pneutronic::import::{InstanceOptions, SYMBOLS};
-use pneutronic::paper::{self, PaperSystem, RunInfo, Scenario};
 use pneutronic::system::{write::write_ssp, POSITIONING_SSD};
 use pneutronic::{Algorithm, Error, Fmu, RunOptions, Simulation, SystemDescription};
+use pneutronic_paper::{self as paper, PaperSystem, RunInfo, Scenario};
 
 #[derive(Parser)]
 #[command(
@@ -48,7 +49,7 @@ struct RunArgs {
     system: Option<PathBuf>,
     /// Parameter set bound at system level (systems/<name>.ssv); default
     /// for the embedded system: paper-experiment
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = scenario_parser())]
     scenario: Option<Scenario>,
     /// Stop time [s] (default: the system's DefaultExperiment)
     #[arg(long)]
@@ -65,7 +66,8 @@ struct RunArgs {
     /// Relative tolerance passed to fmi2SetupExperiment
     #[arg(long)]
     tolerance: Option<f64>,
-    #[arg(long, value_enum)]
+    /// Coupling algorithm
+    #[arg(long, value_parser = algorithm_parser())]
     algorithm: Option<Algorithm>,
     /// instance.variable=value, set before initialization (repeatable)
     #[arg(long = "set", value_name = "INSTANCE.VARIABLE=VALUE")]
@@ -88,6 +90,19 @@ struct RunArgs {
     /// No progress bar
     #[arg(long)]
     quiet: bool,
+}
+
+/// `--scenario`: the names of [`Scenario::ALL`].
+fn scenario_parser() -> impl clap::builder::TypedValueParser<Value = Scenario> {
+    clap::builder::PossibleValuesParser::new(Scenario::ALL.map(Scenario::name))
+        .map(|s| Scenario::parse(&s).expect("one of the possible values"))
+}
+
+/// `--algorithm`: the master's own names, through [`Algorithm::parse`].
+fn algorithm_parser() -> impl clap::builder::TypedValueParser<Value = Algorithm> {
+    const NAMES: [&str; 2] = ["gauss-seidel", "jacobi"];
+    clap::builder::PossibleValuesParser::new(NAMES)
+        .map(|s| Algorithm::parse(&s).expect("one of the possible values"))
 }
 
 fn split_pair<'a>(text: &'a str, what: &str) -> Result<(&'a str, &'a str), Error> {
@@ -141,14 +156,17 @@ fn run(args: RunArgs) -> Result<bool, Error> {
         progress: !args.quiet,
     };
     let mut sim = Simulation::new(&system, options)?;
-    // The paper layer: only for a system with the controller.
-    let paper = PaperSystem::detect(&sim, &system, &sets);
+    // The paper layer: only for a system that opts in (its annotation).
+    let paper = PaperSystem::from_system(&sim, &system, &sets)?;
     if let Some(p) = &paper {
         sim.trace(&p.trace_columns())?;
     }
     let mut outcome = sim.run();
     let mut extras_failed = false;
-    if let Some(p) = &paper {
+    // A run that stopped before its first communication point has nothing
+    // to show; the master's error below says why.
+    let reached_start = !outcome.trace.time.is_empty();
+    if let Some(p) = paper.as_ref().filter(|_| reached_start) {
         let info = RunInfo {
             scenario,
             system: args

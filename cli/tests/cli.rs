@@ -1,5 +1,6 @@
 //! The `pneutronic` binary: exit codes and what it prints.
 
+#[path = "../../master/tests/common/mod.rs"]
 mod common;
 
 use common::*;
@@ -130,4 +131,73 @@ fn inspect_lists_variables_and_capabilities() {
         .unwrap();
     assert_eq!(done.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&done.stderr).contains("/nonexistent.fmu: cannot open the FMU"));
+}
+
+/// The paper system's FMUs (`cargo xtask dist`).
+fn paper_fmu_dir() -> std::path::PathBuf {
+    fmu("controller").parent().unwrap().to_path_buf()
+}
+
+/// Without a system: the embedded positioning system, which opts into the
+/// paper layer, under the paper's experiment.
+#[test]
+fn the_default_run_is_the_papers_experiment_with_its_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let done = pneutronic()
+        .args(["run", "--quiet", "--stop-time", "0.05", "--fmu-dir"])
+        .arg(paper_fmu_dir())
+        .arg("--output-dir")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert!(done.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("positioning: not done after 1 trial(s)"),
+        "{stderr}"
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("scenario `systems/paper-experiment.ssv`"),
+        "{report}"
+    );
+}
+
+/// A paper run that fails before its first communication point (a value
+/// an FMU refuses when it is set, or when initialization validates it):
+/// the master's own error, exit code 1, neither a panic in the figures
+/// (exit code 101) nor a report.
+#[test]
+fn a_paper_run_that_fails_at_its_start_prints_the_masters_error() {
+    for (set, why) in [
+        ("bec.T_s=2", "fmi2SetReal: 'T_s' = 2 is above its max = 1"),
+        ("dpa.d_n=0", "parameter d_n = 0: must be > 0"),
+        ("mpl.m_r=-1", "parameter m_r = -1: must be > 0"),
+        ("sep.gain=0", "parameter gain = 0: must be > 0"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let done = pneutronic()
+            .args(["run", "--quiet", "--set", set, "--fmu-dir"])
+            .arg(paper_fmu_dir())
+            .arg("--output-dir")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&done.stderr);
+        assert_eq!(done.status.code(), Some(1), "--set {set}: {stderr}");
+        let instance = set.split('.').next().unwrap();
+        assert!(
+            stderr.contains(&format!("pneutronic: error: instance {instance}: "))
+                && stderr.contains(why),
+            "--set {set}: {stderr}"
+        );
+        assert!(
+            stderr.contains("the run stopped at t = 0 after 0 steps"),
+            "{stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert!(!out.join("report.md").exists() && !out.join("fig15a_pneumatic.png").exists());
+    }
 }

@@ -18,7 +18,6 @@
 pub mod error;
 pub mod import;
 pub mod order;
-pub mod paper;
 pub mod results;
 pub mod run;
 pub mod system;

@@ -1,17 +1,16 @@
 //! The paper's experiment on top of the generic master: scenarios, the
 //! positioning result, the figures and the report of `pneutronic run`.
 //!
-//! This layer switches on only when the system has a controller instance,
-//! i.e. one whose FMU has the controller's variables ([`CONTROLLER_VARIABLES`]);
-//! every other system runs exactly as before. The other roles are found
-//! through the connections, not by instance name: the load position is
-//! whatever feeds the controller's `y`, the slide what feeds that
-//! instance's `y_base`, the valve the instance the controller's `u1`
-//! drives, the piezo the one its `u_a` drives.
+//! A system opts in with an `org.pneutronic.paper` annotation naming the
+//! instance of each role ([`roles`]); every other system runs exactly as
+//! the master runs it. The load position is whatever the wiring connects
+//! to the controller's `y`; the slide is the cylinder's `y`.
 //!
 //! One file per job:
+//! - [`roles`]: the annotation;
 //! - [`scenario`]: the two scenarios, the embedded `systems/paper-*.ssv`;
-//! - [`positioning`]: trials, gross and final errors from the signals;
+//! - [`positioning`]: trials, gross and final errors from the signals
+//!   (also the monolithic reference's, `pneutronic-reference`);
 //! - [`standalone`]: one FMU alone through the import layer (the piezo
 //!   triangle of Fig. 18, the valve step of Fig. 11);
 //! - [`figures`]: the PNG figures (plotters);
@@ -20,6 +19,7 @@
 pub mod figures;
 pub mod positioning;
 pub mod report;
+pub mod roles;
 pub mod scenario;
 pub mod standalone;
 
@@ -28,17 +28,16 @@ use std::sync::Arc;
 
 use fmi2::model_description::Causality;
 
-use crate::import::{kind_of, Fmu};
-use crate::run::{Outcome, Simulation, Trace};
-use crate::system::SystemDescription;
-use crate::wiring::{Typed, VarRef, Wiring};
-use crate::Error;
+use pneutronic::import::{kind_of, Fmu};
+use pneutronic::wiring::{Typed, VarRef, Wiring};
+use pneutronic::{Error, Outcome, Simulation, SystemDescription, Trace};
 
 pub use positioning::Positioning;
+pub use roles::Roles;
 pub use scenario::Scenario;
 
-/// Variables an instance's FMU must have to be taken for the controller
-/// (name, causality).
+/// Variables the controller's FMU must have for the paper layer (name,
+/// causality).
 pub const CONTROLLER_VARIABLES: [(&str, Causality); 11] = [
     ("y", Causality::Input),
     ("u1", Causality::Output),
@@ -159,21 +158,46 @@ enum Role {
 }
 
 impl PaperSystem {
-    /// The roles in `sim`'s system, if it has a controller (see the module
-    /// docs). `system` and `sets` only say where parameter values came from.
-    pub fn detect(
+    /// The paper's parts in `sim`'s system, as its annotation names them
+    /// (see [`roles`]); `None` for a system that does not opt in. `system`
+    /// is the one `sim` was made of; `sets` only say where parameter
+    /// values came from.
+    pub fn from_system(
         sim: &Simulation,
         system: &SystemDescription,
         sets: &[(String, String)],
-    ) -> Option<Self> {
-        let w = &sim.wiring;
-        let is_controller = |i: usize| {
-            let fmu = &w.nodes[i].fmu;
-            CONTROLLER_VARIABLES
-                .iter()
-                .all(|(n, c)| fmu.variable(n).is_some_and(|(_, v)| v.causality == *c))
+    ) -> Result<Option<Self>, Error> {
+        let Some(roles) = Roles::of(system)? else {
+            return Ok(None);
         };
-        let ci = (0..w.nodes.len()).find(|&i| is_controller(i))?;
+        Self::with_roles(&sim.wiring, &roles, system, sets).map(Some)
+    }
+
+    fn with_roles(
+        w: &Wiring,
+        roles: &Roles,
+        system: &SystemDescription,
+        sets: &[(String, String)],
+    ) -> Result<Self, Error> {
+        let context = format!("system {}: the paper layer", system.name);
+        let instance = |name: &str| {
+            w.instance(name)
+                .ok_or_else(|| Error::system(format!("{context}: no instance called '{name}'")))
+        };
+        let ci = instance(&roles.controller)?;
+        for (n, c) in CONTROLLER_VARIABLES {
+            if !w.nodes[ci]
+                .fmu
+                .variable(n)
+                .is_some_and(|(_, v)| v.causality == c)
+            {
+                return Err(Error::system(format!(
+                    "{context}: the controller {} has no {} '{n}'",
+                    roles.controller,
+                    format!("{c:?}").to_lowercase()
+                )));
+            }
+        }
         let var_of = |i: usize, name: &str| {
             w.nodes[i]
                 .fmu
@@ -181,13 +205,42 @@ impl PaperSystem {
                 .map(|(index, _)| VarRef { instance: i, index })
         };
         let feeding = |to: VarRef| w.links.iter().find(|l| l.to == to).map(|l| l.from);
-        let load = feeding(var_of(ci, "y")?)?;
-        let slide = var_of(load.instance, "y_base").and_then(feeding);
-        let driven = |output: &str| {
-            let from = var_of(ci, output)?;
-            let l = w.links.iter().find(|l| l.from == from)?;
-            let i = l.to.instance;
-            Some(Unit {
+        let controller_y = var_of(ci, "y").expect("checked above");
+        let load = feeding(controller_y).ok_or_else(|| {
+            Error::system(format!(
+                "{context}: {}.y (the load position) is not connected",
+                roles.controller
+            ))
+        })?;
+        let role = |name: &Option<String>| name.as_deref().map(instance).transpose();
+        let (valve, cylinder, piezo) = (
+            role(&roles.valve)?,
+            role(&roles.cylinder)?,
+            role(&roles.piezo)?,
+        );
+        let slide = match cylinder {
+            Some(i) => Some(var_of(i, "y").ok_or_else(|| {
+                Error::system(format!(
+                    "{context}: the cylinder {} has no variable 'y'",
+                    w.nodes[i].name
+                ))
+            })?),
+            None => None,
+        };
+        // The unit of instance `i`, driven through the controller's `output`.
+        let driven = |i: usize, output: &str| -> Result<Unit, Error> {
+            let from = var_of(ci, output).expect("checked above");
+            let l = w
+                .links
+                .iter()
+                .find(|l| l.from == from && l.to.instance == i)
+                .ok_or_else(|| {
+                    Error::system(format!(
+                        "{context}: {}.{output} drives no input of {}",
+                        roles.controller, w.nodes[i].name
+                    ))
+                })?;
+            Ok(Unit {
                 name: w.nodes[i].name.clone(),
                 fmu: w.nodes[i].fmu.clone(),
                 settings: w
@@ -221,8 +274,8 @@ impl PaperSystem {
         };
         let role_instance = |role: Role| match role {
             Role::Controller => Some(ci),
-            Role::Slide => slide.map(|s| s.instance),
-            Role::Piezo => Some(load.instance),
+            Role::Slide => cylinder,
+            Role::Piezo => piezo,
         };
         let mut names: Vec<String> = REPORTED
             .iter()
@@ -252,16 +305,23 @@ impl PaperSystem {
                 })
             })
             .collect();
-        Some(Self {
+        let needed = |name: &str| {
+            ctrl_real(name).ok_or_else(|| {
+                Error::system(format!(
+                    "{context}: the controller's {name} has no value (neither set nor a start value)"
+                ))
+            })
+        };
+        Ok(Self {
             controller: w.nodes[ci].name.clone(),
             load: w.name(load),
             slide: slide.map(|s| w.name(s)),
-            valve: driven("u1"),
-            piezo: driven("u_a"),
-            y_p: ctrl_real("y_p")?,
+            valve: valve.map(|i| driven(i, "u1")).transpose()?,
+            piezo: piezo.map(|i| driven(i, "u_a")).transpose()?,
+            y_p: needed("y_p")?,
             y_r: ctrl_real("y_r"),
-            eps_p: ctrl_real("eps_p")?,
-            eps_piezo: ctrl_real("eps_piezo")?,
+            eps_p: needed("eps_p")?,
+            eps_piezo: needed("eps_piezo")?,
             piezo_range: ctrl_real("piezo_range"),
             resolution: ctrl_real("resolution"),
             parameters,
@@ -340,6 +400,11 @@ pub fn finish(
     output_dir: Option<&Path>,
     info: &RunInfo,
 ) -> Result<(Positioning, Written), Error> {
+    if outcome.trace.time.is_empty() {
+        return Err(Error::system(
+            "positioning: the run stopped before its first communication point",
+        ));
+    }
     let p = paper.positioning(&outcome.trace)?;
     let json = serde_json::to_value(&p).map_err(|e| Error::system(format!("positioning: {e}")))?;
     outcome.summary.extra.insert("positioning".into(), json);

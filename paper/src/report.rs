@@ -7,10 +7,10 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::{PaperSystem, Param, Positioning, RunInfo, Scenario};
-use crate::run::Outcome;
-use crate::wiring::Typed;
-use crate::Error;
+use crate::{PaperSystem, Param, Positioning, RunInfo, Scenario};
+use pneutronic::wiring::Typed;
+use pneutronic::Error;
+use pneutronic::Outcome;
 
 /// The paper's value of a headline figure, as text, with where it is said.
 struct PaperValue {

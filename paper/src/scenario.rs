@@ -5,10 +5,11 @@
 //! SSP tool does with `<ssd:ParameterBinding source="paper-….ssv"/>` in
 //! the top system: parameter names are `instance.variable`.
 
-use crate::system::{ssd::read_ssv, SystemDescription};
-use crate::Error;
+use pneutronic::system::ssd::read_ssv;
+use pneutronic::Error;
+use pneutronic::SystemDescription;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Scenario {
     /// Section 4: y_p = 250 mm, y_r = 200 mm, y_f,0 = 220 mm, eps_p = 1 mm,
     /// transducer 0.025 mm, friction on (the default of `pneutronic run`).
@@ -19,6 +20,13 @@ pub enum Scenario {
 }
 
 impl Scenario {
+    pub const ALL: [Scenario; 2] = [Scenario::PaperExperiment, Scenario::PaperSimulation];
+
+    /// The scenario of a name (see [`Self::name`]).
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.name() == name)
+    }
+
     /// The name, also the stem of its `.ssv` file.
     pub fn name(self) -> &'static str {
         match self {
@@ -30,8 +38,8 @@ impl Scenario {
     /// The text of the scenario's `.ssv` file.
     pub fn ssv(self) -> &'static str {
         match self {
-            Scenario::PaperExperiment => include_str!("../../../systems/paper-experiment.ssv"),
-            Scenario::PaperSimulation => include_str!("../../../systems/paper-simulation.ssv"),
+            Scenario::PaperExperiment => include_str!("../../systems/paper-experiment.ssv"),
+            Scenario::PaperSimulation => include_str!("../../systems/paper-simulation.ssv"),
         }
     }
 
@@ -54,7 +62,7 @@ impl Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::system::Value;
+    use pneutronic::system::Value;
 
     fn value(s: Scenario, name: &str) -> Value {
         read_ssv(s.ssv(), "test")
@@ -64,6 +72,14 @@ mod tests {
             .find(|p| p.name == name)
             .unwrap_or_else(|| panic!("{} has no {name}", s.name()))
             .value
+    }
+
+    #[test]
+    fn names_parse_back_and_unknown_ones_do_not() {
+        for s in Scenario::ALL {
+            assert_eq!(Scenario::parse(s.name()), Some(s));
+        }
+        assert_eq!(Scenario::parse("paper"), None);
     }
 
     #[test]

@@ -7,11 +7,11 @@
 
 use std::os::raw::c_int;
 
-use crate::import::{Instance, InstanceOptions};
-use crate::wiring::Typed;
-use crate::Error;
+use pneutronic::import::{Instance, InstanceOptions};
+use pneutronic::wiring::Typed;
+use pneutronic::Error;
 
-use super::Unit;
+use crate::Unit;
 
 /// A run of one instance: time, the driven input, the asked outputs.
 #[derive(Debug, Clone, Default)]

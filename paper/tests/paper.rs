@@ -1,16 +1,17 @@
-//! The paper's experiment end to end through the `pneutronic` binary: the
-//! two scenarios reach issue 8's Done-when numbers, the figures and the
-//! report are written; the paper layer stays off for other systems; the
-//! scenario files work through a plain SSP system-level binding too.
+//! The paper's experiment end to end through the paper layer on the
+//! master library: the two scenarios reach the paper's numbers, the
+//! figures and the report are written; the layer stays off for a system
+//! that does not opt in; the scenario files work through a plain SSP
+//! system-level binding too.
 
+#[path = "../../master/tests/common/mod.rs"]
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use common::*;
-use pneutronic::paper::Scenario;
-use pneutronic::SystemDescription;
+use pneutronic::{RunOptions, Simulation, SystemDescription};
+use pneutronic_paper::{figures, finish, PaperSystem, RunInfo, Scenario};
 
 const FIGURES: [&str; 5] = [
     "fig15a_pneumatic.png",
@@ -24,21 +25,48 @@ fn fmu_dir() -> PathBuf {
     fmu("controller").parent().unwrap().to_path_buf()
 }
 
-/// `pneutronic run <args> --output-dir <out> --fmu-dir <dist>`; the summary.
-fn run(out: &Path, args: &[&str]) -> serde_json::Value {
-    let done = Command::new(env!("CARGO_BIN_EXE_pneutronic"))
-        .arg("run")
-        .args(args)
-        .args(["--quiet", "--output-dir"])
-        .arg(out)
-        .arg("--fmu-dir")
-        .arg(fmu_dir())
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&done.stderr);
-    assert!(done.status.success(), "{stderr}");
-    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+/// A run of `system` (default: the embedded positioning system) with
+/// `scenario`, into `out`, the paper layer on if the system opts in: what
+/// `pneutronic run` composes. The summary.json written, the paper layer.
+fn run(
+    out: &Path,
+    system: Option<&Path>,
+    scenario: Option<Scenario>,
+    options: RunOptions,
+) -> (serde_json::Value, Option<PaperSystem>) {
+    let mut system = match system {
+        Some(p) => SystemDescription::open(p).unwrap(),
+        None => SystemDescription::positioning(&fmu_dir()).unwrap(),
+    };
+    if let Some(s) = scenario {
+        s.apply(&mut system).unwrap();
+    }
+    let options = RunOptions {
+        fmu_dir: Some(fmu_dir()),
+        output_dir: Some(out.to_path_buf()),
+        ..options
+    };
+    let mut sim = Simulation::new(&system, options).unwrap();
+    let paper = PaperSystem::from_system(&sim, &system, &[]).unwrap();
+    if let Some(p) = &paper {
+        sim.trace(&p.trace_columns()).unwrap();
+    }
+    let mut outcome = sim.run();
+    assert!(outcome.error.is_none(), "{:?}", outcome.error);
+    if let Some(p) = &paper {
+        let info = RunInfo {
+            scenario,
+            system: "systems/positioning.ssd".into(),
+        };
+        finish(p, &mut outcome, Some(out), &info).unwrap();
+    }
+    let summary =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    (summary, paper)
 }
+
+/// The transducer resolution of both scenarios [m] (section 4: 0.025 mm).
+const RESOLUTION: f64 = 0.025e-3;
 
 /// Decode a PNG: (width, height, number of distinct colours).
 fn decode(path: &Path) -> (u32, u32, usize) {
@@ -98,10 +126,16 @@ fn num(p: &serde_json::Value, key: &str) -> f64 {
 }
 
 #[test]
-fn the_paper_experiment_is_the_default_and_meets_issue_8() {
+fn the_paper_experiment_meets_the_papers_numbers() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let summary = run(&out, &[]);
+    let (summary, paper) = run(
+        &out,
+        None,
+        Some(Scenario::PaperExperiment),
+        RunOptions::default(),
+    );
+    let paper = paper.expect("the positioning system opts in");
     assert_eq!(summary["status"], "ok");
     let p = positioning(&summary);
     assert_eq!(p["done"], true, "{p}");
@@ -111,20 +145,33 @@ fn the_paper_experiment_is_the_default_and_meets_issue_8() {
     assert!(num(p, "final_error_m") <= 0.05e-3, "{p}");
     assert!(num(p, "final_error_measured_m") <= 0.025e-3, "{p}");
     assert!(num(p, "time_to_done_s") > 0.0 && num(p, "time_to_done_s") < 5.0);
-    // one row per trial ended, k = 1.., the last accepted, its |ε| the gross error
+    // one row per trial ended, k = 1.., the last accepted
     let detail = p["trials_detail"].as_array().unwrap();
     assert_eq!(detail.len() as i64, trials);
     for (i, t) in detail.iter().enumerate() {
         assert_eq!(t["k"].as_i64().unwrap(), i as i64 + 1);
-        // ε_k = y_p - y_stop,k as the controller measured it
+        // The stop the controller measured is a whole transducer count ...
+        let counts = num(t, "y_stop_m") / RESOLUTION;
+        assert!((counts - counts.round()).abs() < 1e-6, "{t}");
+        // ... within a count of where the load (the piezo FMU's output,
+        // not the controller) really was: the brake holds the slide.
         assert!(
-            (num(t, "error_m") - (0.25 - num(t, "y_stop_m"))).abs() < 1e-12,
+            (num(t, "y_stop_m") - num(t, "y_stop_true_m")).abs() <= RESOLUTION,
             "{t}"
         );
     }
     let last = detail.last().unwrap();
     assert_eq!(last["accepted"], true);
-    assert_eq!(num(last, "error_m").abs(), num(p, "gross_error_m"));
+    // Fig. 4: the piezo takes over only where |ε_k| is inside the band
+    // ε_p and the piezo's range; every trial before was refused, so it
+    // ended outside one of them.
+    let band = paper
+        .eps_p
+        .min(paper.piezo_range.expect("the controller has one"));
+    assert!(num(last, "error_m").abs() <= band, "{last}");
+    for t in &detail[..detail.len() - 1] {
+        assert!(num(t, "error_m").abs() > band, "{t}");
+    }
     // the experiment's y_f,0 = 220 mm
     assert_eq!(num(&detail[0], "y_f_m"), 0.22);
     let report = assert_figures_and_report(
@@ -136,10 +183,15 @@ fn the_paper_experiment_is_the_default_and_meets_issue_8() {
 }
 
 #[test]
-fn the_paper_simulation_meets_issue_8() {
+fn the_paper_simulation_meets_the_papers_numbers() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let summary = run(&out, &["--scenario", "paper-simulation"]);
+    let (summary, _) = run(
+        &out,
+        None,
+        Some(Scenario::PaperSimulation),
+        RunOptions::default(),
+    );
     let p = positioning(&summary);
     assert_eq!(p["done"], true, "{p}");
     assert!(num(p, "gross_error_m") <= 0.25e-3, "{p}");
@@ -163,7 +215,12 @@ fn positioning_does_not_need_the_recorded_columns() {
     // only one column in the CSV; the positioning is computed all the same
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let summary = run(&out, &["--record", "dpa.z", "--output-interval", "0.01"]);
+    let options = RunOptions {
+        record: Some(vec!["dpa.z".into()]),
+        output_interval: Some(0.01),
+        ..RunOptions::default()
+    };
+    let (summary, _) = run(&out, None, Some(Scenario::PaperExperiment), options);
     let header = std::fs::read_to_string(out.join("results.csv")).unwrap();
     assert_eq!(header.lines().next().unwrap(), "time,dpa.z");
     let p = positioning(&summary);
@@ -172,11 +229,12 @@ fn positioning_does_not_need_the_recorded_columns() {
 }
 
 #[test]
-fn the_paper_layer_is_off_for_a_system_without_the_controller() {
+fn the_paper_layer_is_off_for_a_system_that_does_not_opt_in() {
     let dir = tempfile::tempdir().unwrap();
     let system = gain_lag_system(dir.path(), 0.1);
     let out = dir.path().join("out");
-    let summary = run(&out, &[system.to_str().unwrap()]);
+    let (summary, paper) = run(&out, Some(&system), None, RunOptions::default());
+    assert!(paper.is_none());
     assert_eq!(summary["status"], "ok");
     assert!(summary.get("positioning").is_none(), "{summary}");
     assert!(!out.join("report.md").exists() && !out.join("fig15a_pneumatic.png").exists());
@@ -209,4 +267,66 @@ fn a_scenario_file_bound_in_an_ssd_is_the_cli_scenario() {
         assert!(!bound.parameters.is_empty());
         assert_eq!(values(&bound), values(&cli), "{file}");
     }
+}
+
+/// The positioning system without its annotation: the very same FMUs,
+/// connections and controller, but no opt-in, so no paper layer.
+#[test]
+fn the_controller_alone_does_not_switch_the_paper_layer_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let xml = pneutronic::system::POSITIONING_SSD;
+    let start = xml
+        .find("<ssc:Annotations>\n      <ssc:Annotation type=\"org.pneutronic.paper\">")
+        .unwrap();
+    let end = start + xml[start..].find("</ssc:Annotations>").unwrap() + "</ssc:Annotations>".len();
+    let text = format!("{}{}", &xml[..start], &xml[end..]);
+    let system = SystemDescription::open(&write(dir.path(), "plain.ssd", &text)).unwrap();
+    let options = RunOptions {
+        fmu_dir: Some(fmu_dir()),
+        stop_time: Some(0.01),
+        ..RunOptions::default()
+    };
+    let sim = Simulation::new(&system, options).unwrap();
+    assert!(PaperSystem::from_system(&sim, &system, &[])
+        .unwrap()
+        .is_none());
+}
+
+/// A run that failed before its first communication point leaves an empty
+/// trace: the figures say so instead of indexing the first time.
+#[test]
+fn figures_of_an_empty_trace_are_an_error_not_a_panic() {
+    let paper = PaperSystem {
+        controller: "bec".into(),
+        load: "sep.y_load".into(),
+        slide: Some("mpl.y".into()),
+        valve: None,
+        piezo: None,
+        y_p: 0.25,
+        y_r: Some(0.2),
+        eps_p: 1e-3,
+        eps_piezo: 0.02e-3,
+        piezo_range: None,
+        resolution: Some(RESOLUTION),
+        parameters: Vec::new(),
+    };
+    let trace = pneutronic::Trace {
+        columns: paper.trace_columns(),
+        values: vec![Vec::new(); paper.trace_columns().len()],
+        time: Vec::new(),
+    };
+    let p = paper.positioning(&trace).unwrap();
+    assert!(!p.done && p.trials == 0 && p.trials_detail.is_empty());
+    let dir = tempfile::tempdir().unwrap();
+    let e = figures::draw_all(&paper, &trace, &p, dir.path()).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("the run reached 0 communication point(s), a time axis needs two"),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "no file written"
+    );
 }

@@ -41,7 +41,7 @@ pub fn run(master_args: &[OsString]) -> Result<()> {
     )?;
     cmd::run(
         cmd::cargo()
-            .args(["run", "--release", "--quiet", "-p", "pneutronic", "--", "run"])
+            .args(["run", "--release", "--quiet", "-p", "pneutronic-cli", "--", "run"])
             .args(master_args)
             .current_dir(&ws.root),
     )

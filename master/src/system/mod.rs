@@ -3,10 +3,13 @@
 //! 1.0 files ([`ssd`]), written back to them ([`write`]); the paper's
 //! system is embedded ([`positioning`]).
 
+pub mod annotation;
 pub mod ssd;
 pub mod write;
 
 use std::path::{Path, PathBuf};
+
+pub use annotation::Annotation;
 
 use crate::Error;
 
@@ -24,6 +27,8 @@ pub struct SystemDescription {
     /// Parameter values bound at system level, named `instance.variable`.
     pub parameters: Vec<ParameterValue>,
     pub experiment: Experiment,
+    /// The top system's annotations of every type, raw (see [`annotation`]).
+    pub annotations: Vec<Annotation>,
     /// Folder relative to which component sources are resolved.
     pub base_dir: PathBuf,
     /// Where an `.ssp` was unzipped; removed with the description.
@@ -135,6 +140,14 @@ impl SystemDescription {
             fmu_dir,
             "the embedded positioning system (systems/positioning.ssd)",
         )
+    }
+
+    /// The raw content of the top system's first annotation of `type_name`.
+    pub fn annotation(&self, type_name: &str) -> Option<&str> {
+        self.annotations
+            .iter()
+            .find(|a| a.type_name == type_name)
+            .map(|a| a.content.as_str())
     }
 
     pub fn component(&self, name: &str) -> Option<&Component> {

@@ -330,6 +330,8 @@ pub fn read_ssd(xml: &str, base: &Path, origin: &str) -> Result<SystemDescriptio
             experiment.algorithm = m.algorithm.clone();
         }
     }
+    let annotations = super::annotation::system_annotations(xml)
+        .map_err(|e| Error::system(format!("{origin}: annotations: {e}")))?;
     let name = if ssd.system.name.is_empty() {
         ssd.name
     } else {
@@ -341,6 +343,7 @@ pub fn read_ssd(xml: &str, base: &Path, origin: &str) -> Result<SystemDescriptio
         connections,
         parameters,
         experiment,
+        annotations,
         base_dir: base.to_path_buf(),
         _unpacked: None,
     })

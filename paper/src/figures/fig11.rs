@@ -8,9 +8,9 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::{failed, legend, DrawResult, FONT, SIZE};
-use crate::paper::standalone::{drive, Bench};
-use crate::paper::Unit;
-use crate::Error;
+use crate::standalone::{drive, Bench};
+use crate::Unit;
+use pneutronic::Error;
 
 /// Coil voltage of the step [V] (Table 1).
 pub const U_ON: f64 = 24.0;

@@ -6,10 +6,10 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::{failed, legend, phase_color, range, DrawResult, FONT, SIZE};
-use crate::paper::positioning::{phase, segments, Positioning};
-use crate::paper::PaperSystem;
-use crate::run::Trace;
-use crate::Error;
+use crate::positioning::{phase, segments, Positioning};
+use crate::PaperSystem;
+use pneutronic::Error;
+use pneutronic::Trace;
 
 fn col<'a>(trace: &'a Trace, name: &str, path: &Path) -> Result<&'a [f64], Error> {
     trace

@@ -6,9 +6,9 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::{failed, legend, range, DrawResult, FONT, SIZE};
-use crate::paper::positioning::Positioning;
-use crate::paper::PaperSystem;
-use crate::Error;
+use crate::positioning::Positioning;
+use crate::PaperSystem;
+use pneutronic::Error;
 
 /// Top: y_f,k and the stop position y_k per trial k [mm], the target.
 /// Bottom: |ε_k| [mm] per trial (log scale) against the band ε_p.

@@ -9,9 +9,9 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::{failed, legend, range, DrawResult, FONT, SIZE};
-use crate::paper::standalone::{drive, triangle};
-use crate::paper::Unit;
-use crate::Error;
+use crate::standalone::{drive, triangle};
+use crate::Unit;
+use pneutronic::Error;
 
 /// Peak control voltage [V] (the amplifier's 0-10 V input range).
 pub const U_PEAK: f64 = 10.0;

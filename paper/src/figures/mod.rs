@@ -19,10 +19,10 @@ use std::sync::Once;
 
 use plotters::style::{FontStyle, RGBColor};
 
-use super::positioning::{phase, Positioning};
-use super::PaperSystem;
-use crate::run::Trace;
-use crate::Error;
+use crate::positioning::{phase, Positioning};
+use crate::PaperSystem;
+use pneutronic::Error;
+use pneutronic::Trace;
 
 /// The family every text of the figures uses.
 pub const FONT: &str = "sans-serif";
@@ -110,6 +110,14 @@ pub fn draw_all(
     p: &Positioning,
     dir: &Path,
 ) -> Result<Vec<PathBuf>, Error> {
+    // A time axis needs two points: a run that failed at its start has
+    // none or one (the initial values), and nothing to draw.
+    if trace.time.len() < 2 {
+        return Err(Error::system(format!(
+            "figures: the run reached {} communication point(s), a time axis needs two",
+            trace.time.len()
+        )));
+    }
     register_font();
     let mut out = Vec::new();
     let a = dir.join("fig15a_pneumatic.png");
