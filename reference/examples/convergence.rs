@@ -10,7 +10,6 @@ use pneutronic_reference::reference::{run, Config};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = cosim::fmu_dir()?;
-    let work = std::env::temp_dir().join(format!("pneutronic-convergence-{}", std::process::id()));
     let config = Config {
         stop_time: 0.7,
         ..Config::default()
@@ -18,8 +17,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let r = run(&config)?;
     let t1 = &r.trials_detail[0];
     println!(
-        "reference: AR -> AL at {} s, trial 1 stops at {:.4} mm (true)",
-        t1.t_al_s,
+        "reference: AL from {} s, trial 1 stops at {:.4} mm (true)",
+        t1.t_brake_s,
         t1.y_stop_true_m * 1e3
     );
     println!(
@@ -27,7 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "h [ms]", "max |Δy| to AL [µm]", "|Δ stop| [µm]", "same switch"
     );
     for h in [1e-3, 5e-4, 2.5e-4, 1.25e-4, 1e-4, 5e-5, 2.5e-5] {
-        let c = cosim::run(&dir, h, config.stop_time, &[], &work)?;
+        let c = cosim::run(&dir, h, config.stop_time, &[])?;
         let f = first_trial(&c.run, &r, h).ok_or("no first trial")?;
         println!(
             "{:>10} {:>22.2} {:>16.2} {:>12}",
@@ -37,7 +36,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             f.same_switch_sample
         );
     }
-    let _ = std::fs::remove_dir_all(&work);
     println!("\nreference over the whole run, by solver tolerance:");
     for tolerance in [1e-7, 1e-8, 1e-9] {
         let r = run(&Config {

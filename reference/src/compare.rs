@@ -1,9 +1,9 @@
-//! The comparison of issue 8: the co-simulation at the default step and at
-//! half of it against the monolithic reference, as a table and as JSON.
+//! The comparison: the co-simulation at the default step and at half of
+//! it against the monolithic reference, as a table and as JSON.
 //!
-//! Done when (issue 8): the co-simulation's final load position is within
-//! 5 µm of the reference at the default step, and the gap shrinks when the
-//! step halves.
+//! The criterion: the co-simulation's final load position is within 5 µm
+//! of the reference at the default step, and the gap shrinks when the step
+//! halves.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -12,12 +12,12 @@ use serde::Serialize;
 
 use crate::cosim;
 use crate::reference::{self, Config};
-use crate::trials::Run;
+use crate::run::Run;
 use crate::Error;
 
 /// The default communication step of positioning.ssd [s].
 pub const DEFAULT_STEP: f64 = 1e-3;
-/// Issue 8's bound on the gap at the default step [m].
+/// The bound on the gap at the default step [m].
 pub const GAP_BOUND: f64 = 5e-6;
 
 #[derive(Debug, Clone, Serialize)]
@@ -26,7 +26,7 @@ pub struct CosimFigures {
     pub final_m: f64,
     /// |co-simulation - reference| of the final load position [m].
     pub gap_m: f64,
-    pub trials: u32,
+    pub trials: i64,
     /// The first trial, before any decision that depends on a transducer
     /// count edge can set the two runs apart (None if a run has no trial).
     pub first_trial: Option<FirstTrial>,
@@ -46,12 +46,28 @@ pub struct FirstTrial {
     pub stop_gap_m: f64,
 }
 
+/// The row of `trace` before time `t`: what the controller sampled when
+/// it computed the outputs that show at `t` (see [`crate::run`]).
+fn sampled_before(trace: &[(f64, f64)], t: f64) -> Option<(f64, f64)> {
+    let i = trace.iter().position(|(ti, _)| (ti - t).abs() < 1e-9)?;
+    trace.get(i.checked_sub(1)?).copied()
+}
+
 /// The first-trial figures of `c` against `r` (see [`FirstTrial`]).
 pub fn first_trial(c: &Run, r: &Run, step: f64) -> Option<FirstTrial> {
     let (tc, tr) = (c.trials_detail.first()?, r.trials_detail.first()?);
+    // The sample instants of the AR -> AL switch and of the stop.
+    let (switch_c, _) = sampled_before(&c.trace, tc.t_brake_s)?;
+    let (switch_r, _) = sampled_before(&r.trace, tr.t_brake_s)?;
+    let (_, stop_c) = sampled_before(&c.trace, tc.t_stop_s)?;
+    let (_, stop_r) = sampled_before(&r.trace, tr.t_stop_s)?;
     let mut gap = 0.0f64;
-    let same_commands_until = tc.t_al_s.min(tr.t_al_s);
-    for &(t, y) in r.trace.iter().take_while(|(t, _)| *t <= same_commands_until + 1e-12) {
+    let same_commands_until = switch_c.min(switch_r);
+    for &(t, y) in r
+        .trace
+        .iter()
+        .take_while(|(t, _)| *t <= same_commands_until + 1e-12)
+    {
         let i = (t / step).round() as usize;
         let &(ti, yc) = c.trace.get(i)?;
         if (ti - t).abs() > 1e-9 {
@@ -60,9 +76,9 @@ pub fn first_trial(c: &Run, r: &Run, step: f64) -> Option<FirstTrial> {
         gap = gap.max((yc - y).abs());
     }
     Some(FirstTrial {
-        same_switch_sample: (tc.t_al_s - tr.t_al_s).abs() < 1e-9,
+        same_switch_sample: (switch_c - switch_r).abs() < 1e-9,
         trajectory_gap_m: gap,
-        stop_gap_m: (tc.y_stop_true_m - tr.y_stop_true_m).abs(),
+        stop_gap_m: (stop_c - stop_r).abs(),
     })
 }
 
@@ -98,17 +114,12 @@ pub fn same_learning_path(a: &Run, b: &Run) -> bool {
 }
 
 /// Run the reference and the co-simulation at each of `steps`.
-pub fn compare(
-    config: &Config,
-    fmu_dir: &Path,
-    steps: &[f64],
-    work_dir: &Path,
-) -> Result<Comparison, Error> {
+pub fn compare(config: &Config, steps: &[f64]) -> Result<Comparison, Error> {
     let reference = reference::run(config)?;
+    let fmu_dir = config.fmu_dir()?;
     let mut cosim = Vec::new();
     for &h in steps {
-        let dir = work_dir.join(format!("cosim-h{h:e}"));
-        let c = cosim::run(fmu_dir, h, config.stop_time, &config.sets, &dir)?;
+        let c = cosim::run(&fmu_dir, h, config.stop_time, &config.sets)?;
         cosim.push(CosimFigures {
             step_s: h,
             final_m: c.run.final_m,
@@ -231,7 +242,7 @@ impl Comparison {
         let _ = writeln!(s);
         let _ = writeln!(
             s,
-            "issue 8: gap at h = {} ms <= {} µm: {}; gap shrinks when h halves: {}",
+            "criterion: gap at h = {} ms <= {} µm: {}; gap shrinks when h halves: {}",
             DEFAULT_STEP * 1e3,
             self.gap_bound_m * 1e6,
             v.within_bound_at_default_step,

@@ -1,5 +1,5 @@
-//! The monolithic reference of the paper system (issue 8) and its
-//! comparison with the co-simulation.
+//! The monolithic reference of the paper system and its comparison with
+//! the co-simulation.
 //!
 //! The same model crates' equations, without FMI in between: DPa and DPf
 //! (`valve`, configurations 0 and 1), the cylinder MPL with its brake
@@ -9,15 +9,16 @@
 //! plain Rust) sampled every T_s with its commands held in between.
 //!
 //! The way through the crate:
-//! - [`startup`]: the FMU structs at start values + the bindings of
-//!   `positioning.ssd`, initialized by their own `initialize` as the master
-//!   initializes the FMUs;
+//! - [`startup`]: `positioning.ssd` through the master's wiring, its
+//!   instances as the model crates' structs, given the wiring's values and
+//!   initialized by their own `initialize` in the master's order;
 //! - [`plant`]: the four plant models as one ODE, with the couplings
-//!   (sections, brake opening, y/a of the slide into the stage, y_load);
+//!   (sections, brake opening, y/a of the slide into the stage, y_load),
+//!   checked against the system's connections;
 //! - [`reference`]: the sampled loop controller <-> plant;
 //! - [`cosim`]: the same system through the `pneutronic` master;
-//! - [`trials`]: what both are judged by (final position, trials, y_f,k,
-//!   stop positions);
+//! - [`run`]: what both are judged by (final position, and the trials as
+//!   the paper crate extracts them);
 //! - [`compare`]: the table and the JSON of the comparison.
 //!
 //! Linking note: every model crate exports the 34 `fmi2*` functions
@@ -28,8 +29,8 @@ pub mod compare;
 pub mod cosim;
 pub mod plant;
 pub mod reference;
+pub mod run;
 pub mod startup;
-pub mod trials;
 
 /// An error with its explanation.
 #[derive(Debug, Clone, PartialEq)]

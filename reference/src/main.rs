@@ -7,7 +7,6 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use pneutronic_reference::compare::{compare, DEFAULT_STEP};
-use pneutronic_reference::cosim::fmu_dir;
 use pneutronic_reference::reference::Config;
 
 const USAGE: &str = "usage: pneutronic-reference [OUTPUT.json] [--set instance.variable=value]...
@@ -39,18 +38,10 @@ fn main() -> ExitCode {
             _ => output = PathBuf::from(a),
         }
     }
-    let result = fmu_dir().and_then(|dir| {
-        let work =
-            std::env::temp_dir().join(format!("pneutronic-reference-{}", std::process::id()));
-        let c = compare(
-            &config,
-            &dir,
-            &[DEFAULT_STEP, DEFAULT_STEP / 2.0, DEFAULT_STEP / 4.0],
-            &work,
-        );
-        let _ = std::fs::remove_dir_all(&work);
-        c
-    });
+    let result = compare(
+        &config,
+        &[DEFAULT_STEP, DEFAULT_STEP / 2.0, DEFAULT_STEP / 4.0],
+    );
     match result.and_then(|c| c.write_json(&output).map(|_| c)) {
         Ok(c) => {
             print!("{}", c.table());

@@ -27,7 +27,8 @@ use fmu_export::{ModelError, StepContext, StepOutcome};
 use piezo::physics::sep::{Sep, X as SEP_X};
 use valve::physics::valve::Valve;
 
-use crate::startup::Fmus;
+use crate::startup::{Fmus, System};
+use crate::Error;
 
 /// States and event indicators of one valve (`valve::physics::valve`).
 const VALVE_STATES: usize = 4;
@@ -43,6 +44,68 @@ const SEP: usize = MPL + CYL_STATES;
 const EV_DPF: usize = VALVE_EVENTS;
 const EV_MPL: usize = 2 * VALVE_EVENTS;
 const N_EVENTS: usize = EV_MPL + CYL_EVENTS;
+
+/// (role, variable) at one end of a connection.
+pub type End = (&'static str, &'static str);
+
+/// What the plant computes inside its one ODE, and where the controller's
+/// commands go, as connections between roles (the roles of the
+/// `org.pneutronic.paper` annotation): the system must be wired exactly
+/// so ([`check_couplings`]), or the reference would model another system.
+pub const COUPLINGS: [(End, End); 12] = [
+    (("controller", "u1"), ("valve", "u1")),
+    (("controller", "u2"), ("valve", "u2")),
+    (("controller", "u3"), ("brake", "u1")),
+    (("controller", "u_a"), ("piezo", "u")),
+    (
+        ("valve", "section_supply_1"),
+        ("cylinder", "section_supply_1"),
+    ),
+    (
+        ("valve", "section_1_exhaust"),
+        ("cylinder", "section_1_exhaust"),
+    ),
+    (
+        ("valve", "section_supply_2"),
+        ("cylinder", "section_supply_2"),
+    ),
+    (
+        ("valve", "section_2_exhaust"),
+        ("cylinder", "section_2_exhaust"),
+    ),
+    (("brake", "opening"), ("cylinder", "brake_opening")),
+    (("cylinder", "y"), ("piezo", "y_base")),
+    (("cylinder", "a"), ("piezo", "a_base")),
+    (("piezo", "y_load"), ("controller", "y")),
+];
+
+/// The connections of `system` are [`COUPLINGS`], no more, no fewer.
+pub fn check_couplings(system: &System) -> Result<(), Error> {
+    let w = &system.wiring;
+    let end = |(role, var): End| -> Result<String, Error> {
+        Ok(format!("{}.{var}", w.nodes[system.instance(role)?].name))
+    };
+    let expected: Vec<(String, String)> = COUPLINGS
+        .iter()
+        .map(|&(a, b)| Ok((end(a)?, end(b)?)))
+        .collect::<Result<_, Error>>()?;
+    let wired: Vec<(String, String)> = w
+        .links
+        .iter()
+        .map(|l| (system.name(l.from), system.name(l.to)))
+        .collect();
+    if let Some((a, b)) = expected.iter().find(|c| !wired.contains(c)) {
+        return Err(Error::new(format!(
+            "the system does not connect {a} -> {b}, a coupling of the monolithic plant"
+        )));
+    }
+    if let Some((a, b)) = wired.iter().find(|c| !expected.contains(c)) {
+        return Err(Error::new(format!(
+            "the system connects {a} -> {b}, which the monolithic plant does not model"
+        )));
+    }
+    Ok(())
+}
 
 /// The commands the controller holds over a sample period.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -185,8 +248,9 @@ impl Plant {
         c: Commands,
     ) -> Result<StepOutcome, ModelError> {
         self.dpa.u = [c.u1, c.u2];
-        // DPf's u2 is not connected in positioning.ssd: its start value 0.
-        self.dpf.u = [c.u3, 0.0];
+        // DPf's u2 is no coupling: it keeps the value it was initialized
+        // with (its start value, or a --set).
+        self.dpf.u[0] = c.u3;
         self.u_a = c.u_a;
         self.dpa.make_consistent();
         self.dpf.make_consistent();

@@ -9,14 +9,16 @@
 //! inside the plant are exact, only the controller is sampled, as in the
 //! real system.
 
+use std::path::PathBuf;
 use std::time::Instant;
 
 use controller::bec::Bec;
 use fmu_export::{Logger, StepContext, StepOutcome};
+use pneutronic_paper::positioning::extract;
 
 use crate::plant::Plant;
-use crate::startup::Fmus;
-use crate::trials::{Observation, Run, TrialLog};
+use crate::run::{Rows, Run};
+use crate::startup::{Fmus, System};
 use crate::Error;
 
 /// What a run is told.
@@ -30,6 +32,9 @@ pub struct Config {
     pub tolerance: f64,
     /// `instance.variable = value` settings, as the master's `--set`.
     pub sets: Vec<(String, String)>,
+    /// Where the FMUs are, whose descriptions the master's wiring reads
+    /// (None: [`crate::cosim::fmu_dir`]).
+    pub fmu_dir: Option<PathBuf>,
 }
 
 impl Default for Config {
@@ -38,6 +43,16 @@ impl Default for Config {
             stop_time: 5.0,
             tolerance: 1e-7,
             sets: Vec::new(),
+            fmu_dir: None,
+        }
+    }
+}
+
+impl Config {
+    pub fn fmu_dir(&self) -> Result<PathBuf, Error> {
+        match &self.fmu_dir {
+            Some(d) => Ok(d.clone()),
+            None => crate::cosim::fmu_dir(),
         }
     }
 }
@@ -49,13 +64,13 @@ pub struct Start {
     pub bec: Bec,
 }
 
-/// Start-up from the FMUs' own `initialize` (see [`Fmus::initialize`]).
+/// Start-up from the FMUs' own `initialize`, in the master's order, of
+/// the system as the master wires it (see [`Fmus::initialized`]).
 pub fn start(config: &Config) -> Result<Start, Error> {
     let logger = Logger::silent();
     let cx = StepContext::new(config.tolerance, &logger);
-    let mut fmus = Fmus::paper()?;
-    fmus.apply(&config.sets)?;
-    fmus.initialize(&cx, 0.0)?;
+    let system = System::positioning(&config.fmu_dir()?, &config.sets)?;
+    let fmus = Fmus::initialized(&system, &cx, 0.0)?;
     let plant = Plant::from_fmus(&fmus);
     // The same call as the controller FMU's `initialize`.
     let bec = Bec::new(fmus.bec.settings(), fmus.bec.y);
@@ -79,16 +94,14 @@ pub fn run(config: &Config) -> Result<Run, Error> {
             config.stop_time
         )));
     }
-    let mut log = TrialLog::default();
-    let mut trace = Vec::with_capacity(n as usize + 1);
+    // Rows as the master's trace has them: the outputs after the last
+    // sample, and the load, at each sample instant (see crate::run).
+    let mut rows = Rows::default();
+    rows.push(0.0, &bec, plant.y_load());
     for k in 0..n as u64 {
         // Times by multiplication, as the master's and the controller's.
         let t = k as f64 * ts;
-        let y = plant.y_load();
-        trace.push((t, y));
-        let before = Observation::of(&bec);
-        bec.sample(y);
-        log.observe(t, y, &before, &Observation::of(&bec));
+        bec.sample(plant.y_load());
         let t_next = (k + 1) as f64 * ts;
         match plant.advance(&cx, t, t_next - t, bec.signals().into()) {
             Ok(StepOutcome::Completed) => {}
@@ -99,16 +112,14 @@ pub fn run(config: &Config) -> Result<Run, Error> {
             }
             Err(e) => return Err(Error::new(format!("reference: t = {t}: {e}"))),
         }
+        rows.push(t_next, &bec, plant.y_load());
     }
-    trace.push((n * ts, plant.y_load()));
-    Ok(Run {
-        final_m: plant.y_load(),
-        final_phase: bec.phase().code(),
-        done: bec.phase() == controller::bec::Phase::Done,
-        trials: bec.trial(),
-        time_to_done_s: log.time_to_done,
-        trials_detail: log.trials,
-        wall_time_s: wall.elapsed().as_secs_f64(),
-        trace,
-    })
+    let p = extract(&rows.signals(), bec.settings().y_p);
+    Ok(Run::new(
+        p,
+        &rows.time,
+        &rows.phase,
+        &rows.y_load,
+        wall.elapsed().as_secs_f64(),
+    ))
 }

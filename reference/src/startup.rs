@@ -1,22 +1,34 @@
-//! The start-up: the five FMU structs of the paper system at their start
-//! values plus the bindings of `systems/positioning.ssd`, initialized the
-//! way the master initializes the FMUs (outputs propagated through the
-//! connections until nothing changes), but by calling each model's own
-//! `Model::initialize` directly, without FMI.
+//! The start-up: the paper system read through the master's wiring (the
+//! same `systems/positioning.ssd`, the same parameter values in the same
+//! order, the FMUs' own variable tables), its instances as the model
+//! crates' structs, initialized the way the master initializes the FMUs
+//! (outputs propagated through the connections in its Gauss-Seidel order
+//! until nothing changes), but by calling each model directly, without FMI.
 //!
 //! The monolithic plant ([`crate::plant::Plant`]) and the controller are
 //! then built from these initialized structs, so their initial states are
 //! by construction those of each FMU's `initialize`.
 
+use std::any::Any;
+use std::path::Path;
+
 use controller::Controller;
 use cylinder::Cylinder;
-use fmu_export::{Kind, Model, ModelVariables, StepContext};
+use fmu_export::{Kind, Model, ModelError, StepContext};
 use piezo::Piezo;
 use valve::Valve;
 
+use pneutronic::order::gauss_seidel_order;
+use pneutronic::wiring::{wire, Typed, VarRef, Wiring};
+use pneutronic::SystemDescription;
+use pneutronic_paper::Roles;
+
+use crate::plant;
 use crate::Error;
 
-/// The instances of the paper system, named as in `positioning.ssd`.
+/// The instances of the paper system, by role (named by the system's
+/// `org.pneutronic.paper` annotation; in `positioning.ssd` bec, dpa, dpf,
+/// mpl, sep).
 #[derive(Debug, Clone)]
 pub struct Fmus {
     /// Controller BEC.
@@ -31,155 +43,336 @@ pub struct Fmus {
     pub sep: Piezo,
 }
 
-/// Set `name` of a model from a text value, by its variable table (the
-/// same names and types as `--set instance.variable=value` of the master).
-fn set_by_name<M: ModelVariables>(
-    m: &mut M,
-    instance: &str,
-    name: &str,
-    value: &str,
-) -> Result<(), Error> {
-    let spec = M::spec_by_name(name)
-        .ok_or_else(|| Error::new(format!("{instance}.{name}: no such variable")))?;
-    let bad = || {
-        Error::new(format!(
-            "{instance}.{name} = {value}: not a {}",
-            spec.kind.name()
-        ))
-    };
-    let ok = match spec.kind {
-        Kind::Real => m.set_real(
-            spec.value_reference,
-            value.trim().parse().map_err(|_| bad())?,
-        ),
-        Kind::Integer => m.set_integer(
-            spec.value_reference,
-            value.trim().parse().map_err(|_| bad())?,
-        ),
-        Kind::Boolean => m.set_boolean(
-            spec.value_reference,
-            match value.trim() {
-                "true" | "1" => true,
-                "false" | "0" => false,
-                _ => return Err(bad()),
-            },
-        ),
-    };
-    if ok {
-        Ok(())
-    } else {
-        Err(Error::new(format!("{instance}.{name}: cannot be set")))
+/// One model behind the few calls the master's initialization makes.
+trait Part {
+    /// Set before initialization, with the checks an FMU makes (FMI 2.0
+    /// settable, finite, within min/max); the message names the variable.
+    fn set(&mut self, vr: u32, value: &Typed) -> Result<(), String>;
+    /// A Real, Integer or Boolean as the master pools it.
+    fn get(&self, vr: u32) -> Option<Typed>;
+    /// The name of value reference `vr` in the model's own table.
+    fn name(&self, vr: u32) -> Option<&'static str>;
+    fn validate(&self) -> Result<(), ModelError>;
+    fn initialize(&mut self, cx: &StepContext, t0: f64) -> Result<(), ModelError>;
+    fn into_any(self: Box<Self>) -> Box<dyn Any>;
+}
+
+impl<M: Model> Part for M {
+    fn set(&mut self, vr: u32, value: &Typed) -> Result<(), String> {
+        let spec = M::spec(vr).ok_or_else(|| format!("no value reference {vr}"))?;
+        if !spec.settable_before_init() {
+            return Err(format!(
+                "'{}' is a {} and cannot be set",
+                spec.name,
+                spec.role()
+            ));
+        }
+        let bounded = |x: f64| -> Result<f64, String> {
+            if !x.is_finite() {
+                return Err(format!("'{}' = {x}: the value must be finite", spec.name));
+            }
+            if let Some(min) = spec.min.filter(|m| x < *m) {
+                return Err(format!("'{}' = {x} is below its min = {min}", spec.name));
+            }
+            if let Some(max) = spec.max.filter(|m| x > *m) {
+                return Err(format!("'{}' = {x} is above its max = {max}", spec.name));
+            }
+            Ok(x)
+        };
+        let ok = match (spec.kind, value) {
+            (Kind::Real, Typed::Real(x)) => self.set_real(vr, bounded(*x)?),
+            (Kind::Integer, Typed::Integer(i)) => {
+                bounded(*i as f64)?;
+                self.set_integer(vr, *i)
+            }
+            (Kind::Boolean, Typed::Boolean(b)) => self.set_boolean(vr, *b),
+            (kind, v) => return Err(format!("'{}' is a {}, not {v}", spec.name, kind.name())),
+        };
+        ok.then_some(())
+            .ok_or_else(|| format!("'{}' cannot be set", spec.name))
+    }
+
+    fn get(&self, vr: u32) -> Option<Typed> {
+        match M::spec(vr)?.kind {
+            Kind::Real => self.get_real(vr).map(Typed::Real),
+            Kind::Integer => self.get_integer(vr).map(Typed::Integer),
+            Kind::Boolean => self.get_boolean(vr).map(Typed::Boolean),
+        }
+    }
+
+    fn name(&self, vr: u32) -> Option<&'static str> {
+        M::spec(vr).map(|s| s.name)
+    }
+
+    fn validate(&self) -> Result<(), ModelError> {
+        Model::validate(self)
+    }
+
+    fn initialize(&mut self, cx: &StepContext, t0: f64) -> Result<(), ModelError> {
+        Model::initialize(self, cx, t0)
+    }
+
+    fn into_any(self: Box<Self>) -> Box<dyn Any> {
+        self
     }
 }
 
-impl Fmus {
-    /// Start values of every FMU, plus the parameter bindings of
-    /// `systems/positioning.ssd`, read from the very description the master
-    /// embeds (so a binding added there reaches the reference too).
-    pub fn paper() -> Result<Self, Error> {
-        let mut fmus = Self {
-            bec: Controller::start(),
-            dpa: Valve::start(),
-            dpf: Valve::start(),
-            mpl: Cylinder::start(),
-            sep: Piezo::start(),
-        };
-        let system = pneutronic::SystemDescription::positioning(std::path::Path::new("."))
-            .map_err(|e| Error::new(format!("the embedded positioning.ssd: {e}")))?;
-        let mut bindings: Vec<(String, String)> = Vec::new();
-        for c in &system.components {
-            for p in &c.parameters {
-                bindings.push((format!("{}.{}", c.name, p.name), p.value.to_string()));
-            }
-        }
-        for p in &system.parameters {
-            bindings.push((p.name.clone(), p.value.to_string()));
-        }
-        fmus.apply(&bindings)?;
-        Ok(fmus)
+/// The model crate of an FMU, by its model identifier, at start values.
+fn part_of(model_identifier: &str) -> Option<Box<dyn Part>> {
+    use fmu_export::ModelVariables as _;
+    Some(match model_identifier {
+        id if id == Controller::MODEL_IDENTIFIER => Box::new(Controller::start()),
+        id if id == Valve::MODEL_IDENTIFIER => Box::new(Valve::start()),
+        id if id == Cylinder::MODEL_IDENTIFIER => Box::new(Cylinder::start()),
+        id if id == Piezo::MODEL_IDENTIFIER => Box::new(Piezo::start()),
+        _ => return None,
+    })
+}
+
+/// The paper system as the master wires it.
+pub struct System {
+    pub wiring: Wiring,
+    pub roles: Roles,
+    /// The Gauss-Seidel order of the master (instance indices).
+    pub order: Vec<usize>,
+}
+
+impl System {
+    /// `systems/positioning.ssd` (embedded in the master), its FMUs in
+    /// `fmu_dir`, with `sets` as the master's `--set`.
+    pub fn positioning(fmu_dir: &Path, sets: &[(String, String)]) -> Result<Self, Error> {
+        let system =
+            SystemDescription::positioning(fmu_dir).map_err(|e| Error::new(e.to_string()))?;
+        Self::of(&system, fmu_dir, sets)
     }
 
-    /// Apply `instance.variable = value` settings (before initialization,
-    /// as the master's `--set`).
-    pub fn apply(&mut self, sets: &[(String, String)]) -> Result<(), Error> {
-        for (target, value) in sets {
-            let (instance, name) = target
-                .split_once('.')
-                .ok_or_else(|| Error::new(format!("{target}: expected instance.variable")))?;
-            match instance {
-                "bec" => set_by_name(&mut self.bec, instance, name, value)?,
-                "dpa" => set_by_name(&mut self.dpa, instance, name, value)?,
-                "dpf" => set_by_name(&mut self.dpf, instance, name, value)?,
-                "mpl" => set_by_name(&mut self.mpl, instance, name, value)?,
-                "sep" => set_by_name(&mut self.sep, instance, name, value)?,
-                _ => {
-                    return Err(Error::new(format!(
-                        "{target}: no instance '{instance}' (bec, dpa, dpf, mpl, sep)"
-                    )))
-                }
-            }
+    /// Any system whose annotation names the five roles and whose
+    /// connections are the plant's couplings ([`plant::COUPLINGS`]).
+    pub fn of(
+        system: &SystemDescription,
+        fmu_dir: &Path,
+        sets: &[(String, String)],
+    ) -> Result<Self, Error> {
+        let roles = Roles::of(system)
+            .map_err(|e| Error::new(e.to_string()))?
+            .ok_or_else(|| {
+                Error::new(format!(
+                    "system {}: no org.pneutronic.paper annotation: the reference does not know which instance is which",
+                    system.name
+                ))
+            })?;
+        let wiring = wire(system, Some(fmu_dir), sets).map_err(|e| Error::new(e.to_string()))?;
+        let (order, _) = gauss_seidel_order(&wiring);
+        let s = Self {
+            wiring,
+            roles,
+            order,
+        };
+        plant::check_couplings(&s)?;
+        Ok(s)
+    }
+
+    /// The instance of `role` ("controller", "valve", "brake", "cylinder",
+    /// "piezo").
+    pub fn instance(&self, role: &str) -> Result<usize, Error> {
+        let name = self
+            .roles
+            .named()
+            .into_iter()
+            .find(|(r, _)| *r == role)
+            .map(|(_, n)| n)
+            .ok_or_else(|| {
+                Error::new(format!(
+                    "the org.pneutronic.paper annotation names no {role}"
+                ))
+            })?;
+        self.wiring
+            .instance(name)
+            .ok_or_else(|| Error::new(format!("{role}: no instance called '{name}'")))
+    }
+
+    /// `instance.variable` of a connection end.
+    pub fn name(&self, r: VarRef) -> String {
+        self.wiring.name(r)
+    }
+}
+
+/// The master's initialization (`Simulation::initialize`), with models in
+/// place of FMUs: every setting in the wiring's order, then in
+/// initialization mode the connected outputs read in the Gauss-Seidel
+/// order, then passes that set each instance's connected inputs and read
+/// its outputs until no output changes, then the last `initialize` of
+/// exiting initialization mode. As in an FMU, a read recomputes the
+/// initial values (validate, then initialize) only if a value was set
+/// since.
+fn initialize(
+    system: &System,
+    parts: &mut [Box<dyn Part>],
+    cx: &StepContext,
+    t0: f64,
+) -> Result<(), Error> {
+    let w = &system.wiring;
+    let n = w.nodes.len();
+    let fail = |i: usize, e: String| Error::new(format!("{}: {e}", w.nodes[i].name));
+    for s in &w.settings {
+        parts[s.var.instance]
+            .set(w.var(s.var).value_reference, &s.value)
+            .map_err(|e| fail(s.var.instance, e))?;
+    }
+    let refresh = |parts: &mut [Box<dyn Part>], i: usize| -> Result<(), Error> {
+        parts[i].validate().map_err(|e| fail(i, e.to_string()))?;
+        parts[i]
+            .initialize(cx, t0)
+            .map_err(|e| fail(i, format!("initialization failed: {e}")))
+    };
+    let has_outputs: Vec<bool> = (0..n)
+        .map(|i| w.links.iter().any(|l| l.from.instance == i))
+        .collect();
+    let read = |parts: &[Box<dyn Part>], r: VarRef| {
+        parts[r.instance]
+            .get(w.var(r).value_reference)
+            .ok_or_else(|| fail(r.instance, format!("cannot read {}", w.name(r))))
+    };
+    let mut dirty = vec![true; n];
+    let mut pool: Vec<Option<Typed>> = vec![None; w.links.len()];
+    // pool[k]: the value of links[k].from as last read
+    let read_outputs = |parts: &mut [Box<dyn Part>],
+                        dirty: &mut [bool],
+                        pool: &mut [Option<Typed>],
+                        i: usize|
+     -> Result<(), Error> {
+        if !has_outputs[i] {
+            return Ok(());
+        }
+        if dirty[i] {
+            refresh(parts, i)?;
+            dirty[i] = false;
+        }
+        for (k, l) in w
+            .links
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| l.from.instance == i)
+        {
+            pool[k] = Some(read(parts, l.from)?);
         }
         Ok(())
+    };
+    for &i in &system.order {
+        read_outputs(parts, &mut dirty, &mut pool, i)?;
     }
-
-    /// The connected outputs, in the order of the connections of
-    /// `positioning.ssd`: what must stop changing for the start-up to be
-    /// consistent.
-    fn connected_outputs(&self) -> [f64; 12] {
-        let (b, a, f, m, s) = (&self.bec, &self.dpa, &self.dpf, &self.mpl, &self.sep);
-        [
-            b.u1,
-            b.u2,
-            b.u3,
-            b.u_a,
-            a.section_supply_1,
-            a.section_1_exhaust,
-            a.section_supply_2,
-            a.section_2_exhaust,
-            f.opening,
-            m.y,
-            m.a,
-            s.y_load,
-        ]
-    }
-
-    /// Validate every model, then initialize them in the Gauss-Seidel order
-    /// of the master (bec, dpa, dpf, mpl, sep), each from the outputs of
-    /// the others, until the connected outputs no longer change (one pass
-    /// settles this acyclic start-up; the loop only proves it).
-    pub fn initialize(&mut self, cx: &StepContext, t0: f64) -> Result<(), Error> {
-        let check = |who: &str, r: Result<(), fmu_export::ModelError>| {
-            r.map_err(|e| Error::new(format!("{who}: {e}")))
-        };
-        check("bec", self.bec.validate())?;
-        check("dpa", self.dpa.validate())?;
-        check("dpf", self.dpf.validate())?;
-        check("mpl", self.mpl.validate())?;
-        check("sep", self.sep.validate())?;
-        let mut before = None;
-        for _ in 0..8 {
-            check("bec", self.bec.initialize(cx, t0))?;
-            (self.dpa.u1, self.dpa.u2) = (self.bec.u1, self.bec.u2);
-            check("dpa", self.dpa.initialize(cx, t0))?;
-            self.dpf.u1 = self.bec.u3;
-            check("dpf", self.dpf.initialize(cx, t0))?;
-            self.mpl.section_supply_1 = self.dpa.section_supply_1;
-            self.mpl.section_1_exhaust = self.dpa.section_1_exhaust;
-            self.mpl.section_supply_2 = self.dpa.section_supply_2;
-            self.mpl.section_2_exhaust = self.dpa.section_2_exhaust;
-            self.mpl.brake_opening = self.dpf.opening;
-            check("mpl", self.mpl.initialize(cx, t0))?;
-            (self.sep.u, self.sep.y_base, self.sep.a_base) = (self.bec.u_a, self.mpl.y, self.mpl.a);
-            check("sep", self.sep.initialize(cx, t0))?;
-            self.bec.y = self.sep.y_load;
-            let now = self.connected_outputs().map(f64::to_bits);
-            if before == Some(now) {
-                return Ok(());
+    let bits = |pool: &[Option<Typed>]| -> Vec<Option<u64>> {
+        pool.iter()
+            .map(|v| match v {
+                Some(Typed::Real(x)) => Some(x.to_bits()),
+                Some(Typed::Integer(i)) => Some(*i as u64),
+                Some(Typed::Boolean(b)) => Some(*b as u64),
+                _ => None,
+            })
+            .collect()
+    };
+    let passes = n + 2;
+    let mut settled = false;
+    for _ in 0..passes {
+        let before = bits(&pool);
+        for &i in &system.order {
+            let inputs: Vec<usize> = (0..w.links.len())
+                .filter(|&k| w.links[k].to.instance == i)
+                .collect();
+            if !inputs.is_empty() {
+                for k in inputs {
+                    let l = &w.links[k];
+                    let value = pool[k]
+                        .clone()
+                        .ok_or_else(|| fail(i, format!("{} has no value", l.label)))?;
+                    parts[i]
+                        .set(w.var(l.to).value_reference, &value)
+                        .map_err(|e| fail(i, e))?;
+                }
+                dirty[i] = true;
             }
-            before = Some(now);
+            read_outputs(parts, &mut dirty, &mut pool, i)?;
         }
-        Err(Error::new(
-            "start-up: the connected outputs still change after 8 passes",
-        ))
+        if bits(&pool) == before {
+            settled = true;
+            break;
+        }
+    }
+    if !settled {
+        return Err(Error::new(format!(
+            "initialization: the connected outputs still change after {passes} passes through the connections"
+        )));
+    }
+    for i in 0..n {
+        refresh(parts, i)?;
+    }
+    Ok(())
+}
+
+impl Fmus {
+    /// The instances of `system` at their start values, given the values
+    /// the wiring sets and initialized as the master initializes the FMUs
+    /// (tolerance and start time of `cx` and `t0`).
+    pub fn initialized(system: &System, cx: &StepContext, t0: f64) -> Result<Self, Error> {
+        let w = &system.wiring;
+        let mut parts: Vec<Box<dyn Part>> = Vec::new();
+        for node in &w.nodes {
+            let id = &node.fmu.co_simulation.model_identifier;
+            let part = part_of(id).ok_or_else(|| {
+                Error::new(format!(
+                    "{}: its FMU {id} is none of the model crates the reference links (controller, valve, cylinder, piezo)",
+                    node.name
+                ))
+            })?;
+            parts.push(part);
+        }
+        // The FMU's value references must name the same variables in the
+        // model crate linked here (else dist/ is from other sources).
+        let used = w
+            .settings
+            .iter()
+            .map(|s| s.var)
+            .chain(w.links.iter().flat_map(|l| [l.from, l.to]));
+        for r in used {
+            let v = w.var(r);
+            if parts[r.instance].name(v.value_reference) != Some(v.name.as_str()) {
+                return Err(Error::new(format!(
+                    "{}: value reference {} is '{}' in the FMU but {:?} in the model crate: rebuild the FMUs (cargo xtask dist)",
+                    w.nodes[r.instance].name,
+                    v.value_reference,
+                    v.name,
+                    parts[r.instance].name(v.value_reference)
+                )));
+            }
+        }
+        initialize(system, &mut parts, cx, t0)?;
+        let mut parts: Vec<Option<Box<dyn Part>>> = parts.into_iter().map(Some).collect();
+        let mut take = |role: &str| -> Result<Box<dyn Any>, Error> {
+            let i = system.instance(role)?;
+            parts[i].take().map(|p| p.into_any()).ok_or_else(|| {
+                Error::new(format!(
+                    "{role}: instance {} has two roles",
+                    w.nodes[i].name
+                ))
+            })
+        };
+        fn typed<T: 'static>(role: &str, b: Box<dyn Any>) -> Result<T, Error> {
+            b.downcast::<T>().map(|b| *b).map_err(|_| {
+                Error::new(format!(
+                    "the {role} is not a {} FMU",
+                    std::any::type_name::<T>()
+                        .rsplit("::")
+                        .next()
+                        .unwrap_or("?")
+                ))
+            })
+        }
+        Ok(Self {
+            bec: typed("controller", take("controller")?)?,
+            dpa: typed("valve", take("valve")?)?,
+            dpf: typed("brake", take("brake")?)?,
+            mpl: typed("cylinder", take("cylinder")?)?,
+            sep: typed("piezo", take("piezo")?)?,
+        })
     }
 }

@@ -1,77 +1,140 @@
-//! The monolithic reference against the co-simulation (issue 8).
+//! The monolithic reference against the co-simulation. Every test needs
+//! the packaged FMUs (`cargo xtask dist`; `PNEUTRONIC_FMU_DIRS`): the
+//! reference reads the system through the master's wiring of them.
 //!
-//! - `startup_is_each_fmus_initialize`: no FMUs needed, fast in debug too.
-//! - `cosim_converges_to_the_reference_over_the_first_trial`: needs the
-//!   packaged FMUs (`cargo xtask dist`; `PNEUTRONIC_FMU_DIRS`); runs 0.7 s
+//! - `the_reference_starts_where_the_fmus_start`: the start-up against
+//!   the FMUs' own initialization by the master.
+//! - `cosim_converges_to_the_reference_over_the_first_trial`: runs 0.7 s
 //!   of the experiment (≈ 3 s in a debug build, the FMUs are release
 //!   builds either way).
-//! - `done_when_of_issue_8`: the issue's criterion on the final load
-//!   position, exactly as written.
+//! - `the_final_position_meets_the_criterion`: within 5 µm at the default
+//!   step, and closer at half of it.
 
-use fmu_export::ode::OdeModel;
+use fmu_export::{Kind, ModelVariables};
+use pneutronic::{RunOptions, Simulation, SystemDescription};
 use pneutronic_reference::compare::{compare, first_trial, DEFAULT_STEP, GAP_BOUND};
 use pneutronic_reference::cosim;
 use pneutronic_reference::reference::{self, Config};
-
-fn work_dir(name: &str) -> std::path::PathBuf {
-    std::env::temp_dir().join(format!(
-        "pneutronic-reference-test-{}-{name}",
-        std::process::id()
-    ))
-}
+use pneutronic_reference::startup::System;
 
 fn fmu_dir() -> std::path::PathBuf {
     cosim::fmu_dir().unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// The plant and controller start exactly where each FMU's `initialize`
-/// put it, and the couplings the plant computes from its own states
-/// (sections, brake opening, acceleration, load position) are the values
-/// the FMUs published as outputs at t0.
-#[test]
-fn startup_is_each_fmus_initialize() {
-    let s = reference::start(&Config::default()).unwrap();
-    let (f, p) = (&s.fmus, &s.plant);
+/// The values at t0 of `names`, as the master initializes the real FMUs
+/// (their shared libraries, through FMI): the first row of its trace.
+fn master_at_t0(names: &[&str]) -> Vec<f64> {
+    let dir = fmu_dir();
+    let system = SystemDescription::positioning(&dir).unwrap();
+    let options = RunOptions {
+        fmu_dir: Some(dir),
+        stop_time: Some(DEFAULT_STEP),
+        ..RunOptions::default()
+    };
+    let mut sim = Simulation::new(&system, options).unwrap();
+    let names: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+    sim.trace(&names).unwrap();
+    let outcome = sim.run();
+    assert!(outcome.error.is_none(), "{:?}", outcome.error);
+    assert_eq!(outcome.trace.time[0], 0.0);
+    names
+        .iter()
+        .map(|n| outcome.trace.column(n).unwrap()[0])
+        .collect()
+}
 
-    // States: valves (φ1 φ2 z v), cylinder, piezo.
-    assert_eq!(
-        [p.dpa.phi[0], p.dpa.phi[1], p.dpa.z, p.dpa.v],
-        [f.dpa.phi1, f.dpa.phi2, f.dpa.z, f.dpa.v_spool]
-    );
-    assert_eq!(
-        [p.dpf.phi[0], p.dpf.phi[1], p.dpf.z, p.dpf.v],
-        [f.dpf.phi1, f.dpf.phi2, f.dpf.z, f.dpf.v_spool]
-    );
-    assert_eq!(p.mpl_state, f.mpl.state());
-    assert_eq!(p.mpl_modes, f.mpl.modes());
-    let mut sep = vec![0.0; f.sep.n_states()];
-    f.sep.states(&mut sep);
-    assert_eq!(p.sep_states, sep);
+/// Every variable of `m` (instance `instance`), Integers and Booleans as
+/// the master's trace holds them (f64, Booleans 0 / 1).
+fn variables<M: ModelVariables>(m: &M, instance: &str) -> Vec<(String, f64)> {
+    M::VARIABLES
+        .iter()
+        .map(|v| {
+            let vr = v.value_reference;
+            let x = match v.kind {
+                Kind::Real => m.get_real(vr).unwrap(),
+                Kind::Integer => m.get_integer(vr).unwrap() as f64,
+                Kind::Boolean => m.get_boolean(vr).unwrap() as u8 as f64,
+            };
+            (format!("{instance}.{}", v.name), x)
+        })
+        .collect()
+}
+
+/// The plant and the controller start where the master's initialization
+/// of the FMUs puts them: the couplings the plant computes from its own
+/// state vector (sections, brake opening, acceleration, load position)
+/// and the controller's commands are, bit for bit, the outputs the real
+/// FMUs publish at t0 under the master. (The start-up runs the models in
+/// this process from the wiring; the FMUs run their own shared libraries:
+/// a wrong value, order or initialization would set them apart.)
+#[test]
+fn the_reference_starts_where_the_fmus_start() {
+    let s = reference::start(&Config::default()).unwrap();
+    let p = &s.plant;
+    let fmus = master_at_t0(&[
+        "dpa.section_supply_1",
+        "dpa.section_supply_2",
+        "dpa.section_1_exhaust",
+        "dpa.section_2_exhaust",
+        "dpf.opening",
+        "mpl.y",
+        "mpl.a",
+        "sep.y_load",
+        "bec.u1",
+        "bec.u2",
+        "bec.u3",
+        "bec.u_a",
+        "bec.y_q",
+        "bec.y_f",
+    ]);
+    let u = p.cylinder_inputs_now();
+    let sig = s.bec.signals();
+    let ours = [
+        u.supply[0],
+        u.supply[1],
+        u.exhaust[0],
+        u.exhaust[1],
+        u.brake_opening,
+        p.mpl_state.y,
+        p.acceleration(),
+        p.y_load(),
+        sig.u1,
+        sig.u2,
+        sig.u3,
+        sig.u_a,
+        s.bec.y_q(),
+        s.bec.y_f(),
+    ];
+    for (k, (a, b)) in ours.iter().zip(&fmus).enumerate() {
+        assert_eq!(
+            a.to_bits(),
+            b.to_bits(),
+            "value {k}: reference {a}, FMUs {b}"
+        );
+    }
     assert_eq!(
         p.dpf.params.configuration,
         valve::physics::valve::Configuration::ThreeTwo
     );
-
-    // Couplings, computed by the plant from its state vector.
-    let u = p.cylinder_inputs_now();
-    assert_eq!(u.supply, [f.dpa.section_supply_1, f.dpa.section_supply_2]);
-    assert_eq!(
-        u.exhaust,
-        [f.dpa.section_1_exhaust, f.dpa.section_2_exhaust]
-    );
-    assert_eq!(u.brake_opening, f.dpf.opening);
-    assert_eq!(p.acceleration(), f.mpl.a);
-    assert_eq!(p.y_load(), f.sep.y_load);
-    assert_eq!(p.u_a, f.bec.u_a);
-
-    // The controller: the same program state as the FMU's.
-    let sig = s.bec.signals();
-    assert_eq!(
-        [sig.u1, sig.u2, sig.u3, sig.u_a],
-        [f.bec.u1, f.bec.u2, f.bec.u3, f.bec.u_a]
-    );
-    assert_eq!(s.bec.y_q(), f.bec.y_q);
-    assert_eq!(s.bec.y_f(), f.bec.y_f);
+    // And every variable of the five initialized structs (parameters as
+    // the system set them, inputs, states, outputs) is the FMU's.
+    let f = &s.fmus;
+    let all: Vec<(String, f64)> = [
+        variables(&f.bec, "bec"),
+        variables(&f.dpa, "dpa"),
+        variables(&f.dpf, "dpf"),
+        variables(&f.mpl, "mpl"),
+        variables(&f.sep, "sep"),
+    ]
+    .concat();
+    let names: Vec<&str> = all.iter().map(|(n, _)| n.as_str()).collect();
+    for ((name, ours), theirs) in all.iter().zip(master_at_t0(&names)) {
+        assert_eq!(
+            ours.to_bits(),
+            theirs.to_bits(),
+            "{name}: reference {ours}, FMU {theirs}"
+        );
+    }
 
     // Physical sense of that start: pressure centre (both supply edges
     // open, exhausts closed), brake valve vented, slide at rest where
@@ -80,11 +143,58 @@ fn startup_is_each_fmus_initialize() {
     assert!(u.supply.iter().all(|&s| s > 1e-5) && u.exhaust == [0.0, 0.0]);
     assert_eq!(u.brake_opening, 0.0);
     assert_eq!((p.mpl_state.y, p.mpl_state.v), (0.2, 0.0));
-    assert_eq!(f.mpl.y_start, f.bec.y_r, "trials start from y_r");
+    assert_eq!(s.fmus.mpl.y_start, s.fmus.bec.y_r, "trials start from y_r");
     assert!(
         (p.y_load() - 0.2 - 0.3e-3).abs() < 0.05e-3,
         "y_load(0) = {}",
         p.y_load()
+    );
+}
+
+/// The start-up takes the values the master's wiring sets, with the
+/// checks an FMU makes: a value above a variable's max is refused, naming
+/// it, as the controller FMU refuses it.
+#[test]
+fn the_reference_refuses_what_the_fmu_refuses() {
+    let config = Config {
+        sets: vec![("bec.T_s".into(), "2".into())],
+        ..Config::default()
+    };
+    let e = reference::start(&config)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("bec: 'T_s' = 2 is above its max = 1"), "{e}");
+    let config = Config {
+        sets: vec![("mpl.m_r".into(), "-1".into())],
+        ..Config::default()
+    };
+    let e = reference::start(&config)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(e.contains("mpl: parameter m_r = -1: must be > 0"), "{e}");
+}
+
+/// The plant models the paper system's twelve connections and no other
+/// wiring: a system without one of them is refused, not run.
+#[test]
+fn a_system_the_plant_does_not_model_is_refused() {
+    let connection = r#"<ssd:Connection startElement="mpl" startConnector="a" endElement="sep" endConnector="a_base"/>"#;
+    let xml = pneutronic::system::POSITIONING_SSD;
+    assert!(xml.contains(connection));
+    let dir = fmu_dir();
+    let system =
+        pneutronic::system::ssd::read_ssd(&xml.replace(connection, ""), &dir, "test").unwrap();
+    let e = System::of(&system, &dir, &[])
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains(
+            "the system does not connect mpl.a -> sep.a_base, a coupling of the monolithic plant"
+        ),
+        "{e}"
     );
 }
 
@@ -116,21 +226,13 @@ fn cosim_converges_to_the_reference_over_the_first_trial() {
     assert_eq!(t1.k, 1);
     assert_eq!(t1.y_f_m, 0.22);
 
-    let work = work_dir("first-trial");
     let mut previous: Option<(f64, f64, f64, bool)> = None;
     // Quartering steps from h/2: the trajectory error is first order
     // overall, but not smoothly so at every single halving (measured:
     // 304, 79, 64, 30, 24, 13, 6.9 µm at 1, 1/2, 1/4, 1/8, 1/10, 1/20,
     // 1/40 ms), so each quartering must at least halve it.
     for h in [DEFAULT_STEP / 2.0, DEFAULT_STEP / 8.0, DEFAULT_STEP / 32.0] {
-        let c = cosim::run(
-            &dir,
-            h,
-            config.stop_time,
-            &[],
-            &work.join(format!("h{h:e}")),
-        )
-        .unwrap();
+        let c = cosim::run(&dir, h, config.stop_time, &[]).unwrap();
         let f =
             first_trial(&c.run, &r, h).expect("both runs have a first trial on the same time grid");
         eprintln!(
@@ -141,8 +243,8 @@ fn cosim_converges_to_the_reference_over_the_first_trial() {
         {
             assert!(
                 f.same_switch_sample,
-                "h = {h}: AR -> AL at {} s, reference at {} s",
-                c.run.trials_detail[0].t_al_s, t1.t_al_s
+                "h = {h}: AL from {} s, reference from {} s",
+                c.run.trials_detail[0].t_brake_s, t1.t_brake_s
             );
         }
         if let Some((h0, traj0, stop0, same0)) = previous {
@@ -165,15 +267,15 @@ fn cosim_converges_to_the_reference_over_the_first_trial() {
             // Row i ends the step [t_{i-1}, t_i); the controller's outputs
             // may change there only if that step holds a sample instant.
             let ts = 1e-3;
-            let rows = &c.rows;
+            let (time, y_q) = (&c.trace.time, c.trace.column("bec.y_q").unwrap());
             let mut changes = 0;
-            for i in 1..rows.time.len() {
-                if rows.observations[i].y_q != rows.observations[i - 1].y_q {
-                    let k = rows.time[i - 1] / ts;
+            for i in 1..time.len() {
+                if y_q[i] != y_q[i - 1] {
+                    let k = time[i - 1] / ts;
                     assert!(
                         (k - k.round()).abs() < 1e-6,
                         "bec.y_q changed in the step from {} s, which holds no sample",
-                        rows.time[i - 1]
+                        time[i - 1]
                     );
                     changes += 1;
                 }
@@ -182,12 +284,11 @@ fn cosim_converges_to_the_reference_over_the_first_trial() {
             assert!(changes > 300, "only {changes} samples saw a new count");
         }
     }
-    let _ = std::fs::remove_dir_all(&work);
 }
 
-/// Issue 8, Done when: "The co-simulation's final load position is within
-/// 5 µm of the monolithic reference at the default step, and the gap
-/// shrinks when the step halves."
+/// The criterion: "The co-simulation's final load position is within 5 µm
+/// of the monolithic reference at the default step, and the gap shrinks
+/// when the step halves."
 ///
 /// Measured (positioning.ssd as committed): reference 250.0108 mm, Done
 /// after 4 trials; co-simulation 250.0103 mm at 1 ms (gap 0.53 µm) and
@@ -198,14 +299,8 @@ fn cosim_converges_to_the_reference_over_the_first_trial() {
 /// whatever the stops were. With the 2 mm2 throttles of the cylinder's own
 /// default the learning is clamped at y_r and the criterion fails by 1 mm.
 #[test]
-fn done_when_of_issue_8() {
-    let c = compare(
-        &Config::default(),
-        &fmu_dir(),
-        &[DEFAULT_STEP, DEFAULT_STEP / 2.0],
-        &work_dir("done-when"),
-    )
-    .unwrap();
+fn the_final_position_meets_the_criterion() {
+    let c = compare(&Config::default(), &[DEFAULT_STEP, DEFAULT_STEP / 2.0]).unwrap();
     eprintln!("{}", c.table());
     let (full, half) = (&c.cosim[0], &c.cosim[1]);
     assert!(
