@@ -1,5 +1,6 @@
-//! Shared helpers of the master's integration tests: finding the test FMUs,
-//! building broken FMUs and small systems on the fly.
+//! Shared helpers of the master's integration tests, and of the CLI's and
+//! the paper crate's (which include this file by `#[path]`): finding the
+//! test FMUs, building broken FMUs and small systems on the fly.
 #![allow(dead_code)]
 
 use std::io::{Read, Write};
