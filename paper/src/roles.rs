@@ -23,8 +23,10 @@ use pneutronic::{Error, SystemDescription};
 /// The annotation's `type`.
 pub const ANNOTATION_TYPE: &str = "org.pneutronic.paper";
 
-/// Instance names, by role.
+/// Instance names, by role. An unknown attribute is refused: a misspelt
+/// role would otherwise silently drop a figure.
 #[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Roles {
     /// The controller BEC (phases, trials, y_f, the commands).
     #[serde(rename = "@controller")]
