@@ -9,7 +9,6 @@ use pneutronic_reference::cosim;
 use pneutronic_reference::reference::{run, Config};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let dir = cosim::fmu_dir()?;
     let config = Config {
         stop_time: 0.7,
         ..Config::default()
@@ -26,7 +25,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "h [ms]", "max |Δy| to AL [µm]", "|Δ stop| [µm]", "same switch"
     );
     for h in [1e-3, 5e-4, 2.5e-4, 1.25e-4, 1e-4, 5e-5, 2.5e-5] {
-        let c = cosim::run(&dir, h, config.stop_time, &[])?;
+        let c = cosim::run(&config, h)?;
         let f = first_trial(&c.run, &r, h).ok_or("no first trial")?;
         println!(
             "{:>10} {:>22.2} {:>16.2} {:>12}",

@@ -116,10 +116,9 @@ pub fn same_learning_path(a: &Run, b: &Run) -> bool {
 /// Run the reference and the co-simulation at each of `steps`.
 pub fn compare(config: &Config, steps: &[f64]) -> Result<Comparison, Error> {
     let reference = reference::run(config)?;
-    let fmu_dir = config.fmu_dir()?;
     let mut cosim = Vec::new();
     for &h in steps {
-        let c = cosim::run(&fmu_dir, h, config.stop_time, &config.sets)?;
+        let c = cosim::run(config, h)?;
         cosim.push(CosimFigures {
             step_s: h,
             final_m: c.run.final_m,

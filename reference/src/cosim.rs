@@ -15,9 +15,10 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use pneutronic::{RunOptions, Simulation, SystemDescription, Trace};
+use pneutronic::{RunOptions, Simulation, Trace};
 use pneutronic_paper::PaperSystem;
 
+use crate::reference::Config;
 use crate::run::Run;
 use crate::Error;
 
@@ -56,22 +57,19 @@ pub struct Cosim {
     pub trace: Trace,
 }
 
-/// Run the paper system at communication step `step` [s] to `stop_time`,
-/// with `sets` as the master's `--set`. Nothing is written to disk.
-pub fn run(
-    fmu_dir: &Path,
-    step: f64,
-    stop_time: f64,
-    sets: &[(String, String)],
-) -> Result<Cosim, Error> {
+/// Run the system of `config` (its scenario, its `--set`s) at
+/// communication step `step` [s] to its stop time. Nothing is written to
+/// disk.
+pub fn run(config: &Config, step: f64) -> Result<Cosim, Error> {
     let wall = Instant::now();
     let err = |e: pneutronic::Error| Error::new(e.to_string());
-    let system = SystemDescription::positioning(fmu_dir).map_err(err)?;
+    let system = config.system()?;
+    let sets = &config.sets;
     let options = RunOptions {
         step_size: Some(step),
-        stop_time: Some(stop_time),
-        sets: sets.to_vec(),
-        fmu_dir: Some(fmu_dir.to_path_buf()),
+        stop_time: Some(config.stop_time),
+        sets: sets.clone(),
+        fmu_dir: Some(config.fmu_dir()?),
         progress: false,
         ..Default::default()
     };

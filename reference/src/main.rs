@@ -6,13 +6,16 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use pneutronic_paper::Scenario;
 use pneutronic_reference::compare::{compare, DEFAULT_STEP};
 use pneutronic_reference::reference::Config;
 
-const USAGE: &str = "usage: pneutronic-reference [OUTPUT.json] [--set instance.variable=value]...
+const USAGE: &str =
+    "usage: pneutronic-reference [OUTPUT.json] [--scenario NAME] [--set instance.variable=value]...
   runs the monolithic reference and the co-simulation (h = 1, 0.5, 0.25 ms) of the
   paper system, prints the comparison, writes it to OUTPUT.json (default
-  out/reference.json). FMUs: $PNEUTRONIC_FMU_DIRS (colon-separated) or dist/.";
+  out/reference.json). --scenario as `pneutronic run`'s: paper-experiment (the
+  default) or paper-simulation. FMUs: $PNEUTRONIC_FMU_DIRS (colon-separated) or dist/.";
 
 fn main() -> ExitCode {
     let mut output = PathBuf::from("out/reference.json");
@@ -24,6 +27,13 @@ fn main() -> ExitCode {
                 println!("{USAGE}");
                 return ExitCode::SUCCESS;
             }
+            "--scenario" => match args.next().as_deref().map(Scenario::parse) {
+                Some(Some(s)) => config.scenario = Some(s),
+                _ => {
+                    eprintln!("--scenario needs paper-experiment or paper-simulation\n{USAGE}");
+                    return ExitCode::FAILURE;
+                }
+            },
             "--set" => match args.next().as_deref().and_then(|s| s.split_once('=')) {
                 Some((k, v)) => config.sets.push((k.to_string(), v.to_string())),
                 None => {

@@ -14,7 +14,9 @@ use std::time::Instant;
 
 use controller::bec::Bec;
 use fmu_export::{Logger, StepContext, StepOutcome};
+use pneutronic::SystemDescription;
 use pneutronic_paper::positioning::extract;
+use pneutronic_paper::Scenario;
 
 use crate::plant::Plant;
 use crate::run::{Rows, Run};
@@ -30,6 +32,9 @@ pub struct Config {
     /// smallest DefaultExperiment tolerance of the FMUs, 1e-7 (valve and
     /// cylinder), which the master passes to every FMU.
     pub tolerance: f64,
+    /// The scenario bound to positioning.ssd, as `pneutronic run
+    /// --scenario` binds it (default: the paper's experiment, as there).
+    pub scenario: Option<Scenario>,
     /// `instance.variable = value` settings, as the master's `--set`.
     pub sets: Vec<(String, String)>,
     /// Where the FMUs are, whose descriptions the master's wiring reads
@@ -42,6 +47,7 @@ impl Default for Config {
         Self {
             stop_time: 5.0,
             tolerance: 1e-7,
+            scenario: Some(Scenario::PaperExperiment),
             sets: Vec::new(),
             fmu_dir: None,
         }
@@ -54,6 +60,17 @@ impl Config {
             Some(d) => Ok(d.clone()),
             None => crate::cosim::fmu_dir(),
         }
+    }
+
+    /// The system both runs are made of: the embedded positioning.ssd,
+    /// its FMUs in [`Self::fmu_dir`], the scenario bound at system level.
+    pub fn system(&self) -> Result<SystemDescription, Error> {
+        let err = |e: pneutronic::Error| Error::new(e.to_string());
+        let mut system = SystemDescription::positioning(&self.fmu_dir()?).map_err(err)?;
+        if let Some(s) = self.scenario {
+            s.apply(&mut system).map_err(err)?;
+        }
+        Ok(system)
     }
 }
 
@@ -69,7 +86,7 @@ pub struct Start {
 pub fn start(config: &Config) -> Result<Start, Error> {
     let logger = Logger::silent();
     let cx = StepContext::new(config.tolerance, &logger);
-    let system = System::positioning(&config.fmu_dir()?, &config.sets)?;
+    let system = System::of(&config.system()?, &config.fmu_dir()?, &config.sets)?;
     let fmus = Fmus::initialized(&system, &cx, 0.0)?;
     let plant = Plant::from_fmus(&fmus);
     // The same call as the controller FMU's `initialize`.

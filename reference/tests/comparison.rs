@@ -11,7 +11,8 @@
 //!   step, and closer at half of it.
 
 use fmu_export::{Kind, ModelVariables};
-use pneutronic::{RunOptions, Simulation, SystemDescription};
+use pneutronic::{RunOptions, Simulation};
+use pneutronic_paper::Scenario;
 use pneutronic_reference::compare::{compare, first_trial, DEFAULT_STEP, GAP_BOUND};
 use pneutronic_reference::cosim;
 use pneutronic_reference::reference::{self, Config};
@@ -21,13 +22,13 @@ fn fmu_dir() -> std::path::PathBuf {
     cosim::fmu_dir().unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// The values at t0 of `names`, as the master initializes the real FMUs
-/// (their shared libraries, through FMI): the first row of its trace.
-fn master_at_t0(names: &[&str]) -> Vec<f64> {
-    let dir = fmu_dir();
-    let system = SystemDescription::positioning(&dir).unwrap();
+/// The values at t0 of `names` in the system of `config`, as the master
+/// initializes the real FMUs (their shared libraries, through FMI): the
+/// first row of its trace.
+fn master_at_t0(config: &Config, names: &[&str]) -> Vec<f64> {
+    let system = config.system().unwrap();
     let options = RunOptions {
-        fmu_dir: Some(dir),
+        fmu_dir: Some(fmu_dir()),
         stop_time: Some(DEFAULT_STEP),
         ..RunOptions::default()
     };
@@ -69,24 +70,42 @@ fn variables<M: ModelVariables>(m: &M, instance: &str) -> Vec<(String, f64)> {
 /// a wrong value, order or initialization would set them apart.)
 #[test]
 fn the_reference_starts_where_the_fmus_start() {
-    let s = reference::start(&Config::default()).unwrap();
+    for scenario in Scenario::ALL {
+        starts_where_the_fmus_start(scenario);
+    }
+}
+
+fn starts_where_the_fmus_start(scenario: Scenario) {
+    let config = Config {
+        scenario: Some(scenario),
+        ..Config::default()
+    };
+    let s = reference::start(&config).unwrap();
+    // the scenario reached the models (only the simulation has no friction)
+    assert_eq!(
+        s.fmus.mpl.friction_on,
+        scenario == Scenario::PaperExperiment
+    );
     let p = &s.plant;
-    let fmus = master_at_t0(&[
-        "dpa.section_supply_1",
-        "dpa.section_supply_2",
-        "dpa.section_1_exhaust",
-        "dpa.section_2_exhaust",
-        "dpf.opening",
-        "mpl.y",
-        "mpl.a",
-        "sep.y_load",
-        "bec.u1",
-        "bec.u2",
-        "bec.u3",
-        "bec.u_a",
-        "bec.y_q",
-        "bec.y_f",
-    ]);
+    let fmus = master_at_t0(
+        &config,
+        &[
+            "dpa.section_supply_1",
+            "dpa.section_supply_2",
+            "dpa.section_1_exhaust",
+            "dpa.section_2_exhaust",
+            "dpf.opening",
+            "mpl.y",
+            "mpl.a",
+            "sep.y_load",
+            "bec.u1",
+            "bec.u2",
+            "bec.u3",
+            "bec.u_a",
+            "bec.y_q",
+            "bec.y_f",
+        ],
+    );
     let u = p.cylinder_inputs_now();
     let sig = s.bec.signals();
     let ours = [
@@ -128,7 +147,7 @@ fn the_reference_starts_where_the_fmus_start() {
     ]
     .concat();
     let names: Vec<&str> = all.iter().map(|(n, _)| n.as_str()).collect();
-    for ((name, ours), theirs) in all.iter().zip(master_at_t0(&names)) {
+    for ((name, ours), theirs) in all.iter().zip(master_at_t0(&config, &names)) {
         assert_eq!(
             ours.to_bits(),
             theirs.to_bits(),
@@ -213,7 +232,6 @@ fn a_system_the_plant_does_not_model_is_refused() {
 /// start at a sample instant, every other step.
 #[test]
 fn cosim_converges_to_the_reference_over_the_first_trial() {
-    let dir = fmu_dir();
     let config = Config {
         stop_time: 0.7,
         ..Config::default()
@@ -232,7 +250,7 @@ fn cosim_converges_to_the_reference_over_the_first_trial() {
     // 304, 79, 64, 30, 24, 13, 6.9 µm at 1, 1/2, 1/4, 1/8, 1/10, 1/20,
     // 1/40 ms), so each quartering must at least halve it.
     for h in [DEFAULT_STEP / 2.0, DEFAULT_STEP / 8.0, DEFAULT_STEP / 32.0] {
-        let c = cosim::run(&dir, h, config.stop_time, &[]).unwrap();
+        let c = cosim::run(&config, h).unwrap();
         let f =
             first_trial(&c.run, &r, h).expect("both runs have a first trial on the same time grid");
         eprintln!(

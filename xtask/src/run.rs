@@ -3,7 +3,9 @@
 //! comparison with the co-simulation (`pneutronic-reference`, writing
 //! `reference.json` into the output folder), then the paper's experiment
 //! with the master (`pneutronic run ARGS`; no ARGS: the default scenario,
-//! results in `out/`), whose report.md then includes that comparison.
+//! results in `out/`), whose report.md then includes that comparison. A
+//! `--scenario` among ARGS goes to the reference too, so that the report
+//! compares runs of the same parameter set.
 
 use anyhow::Result;
 use std::ffi::OsString;
@@ -13,19 +15,24 @@ use crate::cmd;
 use crate::dist::{self, Profile};
 use crate::workspace::Workspace;
 
-/// The folder `pneutronic run ARGS` writes to: its `--output-dir`, or `out`.
-fn output_dir(master_args: &[OsString]) -> PathBuf {
+/// The value of option `--name` among `pneutronic run ARGS`, if given
+/// (`--name VALUE` or `--name=VALUE`).
+fn option(master_args: &[OsString], name: &str) -> Option<OsString> {
     let mut args = master_args.iter();
+    let prefix = format!("{name}=");
     while let Some(a) = args.next() {
-        if a == "--output-dir" {
-            if let Some(dir) = args.next() {
-                return PathBuf::from(dir);
-            }
-        } else if let Some(dir) = a.to_str().and_then(|s| s.strip_prefix("--output-dir=")) {
-            return PathBuf::from(dir);
+        if a == name {
+            return args.next().cloned();
+        } else if let Some(value) = a.to_str().and_then(|s| s.strip_prefix(&prefix)) {
+            return Some(value.into());
         }
     }
-    PathBuf::from("out")
+    None
+}
+
+/// The folder `pneutronic run ARGS` writes to: its `--output-dir`, or `out`.
+fn output_dir(master_args: &[OsString]) -> PathBuf {
+    option(master_args, "--output-dir").map_or_else(|| PathBuf::from("out"), PathBuf::from)
 }
 
 pub fn run(master_args: &[OsString]) -> Result<()> {
@@ -33,12 +40,14 @@ pub fn run(master_args: &[OsString]) -> Result<()> {
     dist::run(&ws, Profile::Release)?;
     let out = ws.root.join(output_dir(master_args));
     std::fs::create_dir_all(&out)?;
-    cmd::run(
-        cmd::cargo()
-            .args(["run", "--release", "--quiet", "-p", "pneutronic-reference", "--"])
-            .arg(out.join("reference.json"))
-            .current_dir(&ws.root),
-    )?;
+    let mut reference = cmd::cargo();
+    reference
+        .args(["run", "--release", "--quiet", "-p", "pneutronic-reference", "--"])
+        .arg(out.join("reference.json"));
+    if let Some(s) = option(master_args, "--scenario") {
+        reference.arg("--scenario").arg(s);
+    }
+    cmd::run(reference.current_dir(&ws.root))?;
     cmd::run(
         cmd::cargo()
             .args(["run", "--release", "--quiet", "-p", "pneutronic-cli", "--", "run"])
@@ -60,5 +69,12 @@ mod tests {
         assert_eq!(output_dir(&args(&[])), PathBuf::from("out"));
         assert_eq!(output_dir(&args(&["--scenario", "paper-simulation", "--output-dir", "o2"])), PathBuf::from("o2"));
         assert_eq!(output_dir(&args(&["--output-dir=o3"])), PathBuf::from("o3"));
+    }
+
+    #[test]
+    fn the_scenario_is_found_in_either_spelling() {
+        assert_eq!(option(&args(&["--quiet"]), "--scenario"), None);
+        assert_eq!(option(&args(&["--scenario", "paper-simulation"]), "--scenario"), Some("paper-simulation".into()));
+        assert_eq!(option(&args(&["--scenario=paper-simulation"]), "--scenario"), Some("paper-simulation".into()));
     }
 }
