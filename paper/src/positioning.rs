@@ -84,15 +84,18 @@ pub struct Trial {
     pub k: i64,
     /// Braking start y_f,k [m] (AR -> AL switch).
     pub y_f_m: f64,
-    /// Time of the AR -> AL switch [s].
+    /// Time of the first AL row [s]: the communication point that ends
+    /// the step in which the controller switched AR -> AL.
     pub t_brake_s: f64,
     /// Stop position as the controller measured it (transducer) [m].
     pub y_stop_m: f64,
     /// ε_k = y_p - y_stop,k [m], signed (> 0: stopped short).
     pub error_m: f64,
-    /// True load position at that measurement [m].
+    /// True load position in the row where the measurement shows [m]
+    /// (one communication step after the load position the controller
+    /// sampled; the stage may have begun its correction in that step).
     pub y_stop_true_m: f64,
-    /// Time of the measurement (end of S) [s].
+    /// Time of the row where the measurement shows (end of S) [s].
     pub t_stop_s: f64,
     /// The trial was accepted for the piezo phase.
     pub accepted: bool,
