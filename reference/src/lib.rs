@@ -11,7 +11,8 @@
 //! The way through the crate:
 //! - [`startup`]: `positioning.ssd` through the master's wiring, its
 //!   instances as the model crates' structs, given the wiring's values and
-//!   initialized by their own `initialize` in the master's order;
+//!   initialized by their own `initialize` in the master's order
+//!   ([`part`]: the four model crates behind the calls that takes);
 //! - [`plant`]: the four plant models as one ODE, with the couplings
 //!   (sections, brake opening, y/a of the slide into the stage, y_load),
 //!   checked against the system's connections;
@@ -27,6 +28,7 @@
 
 pub mod compare;
 pub mod cosim;
+pub mod part;
 pub mod plant;
 pub mod reference;
 pub mod run;
