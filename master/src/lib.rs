@@ -19,7 +19,6 @@ pub mod archive;
 pub mod error;
 pub mod import;
 pub mod order;
-pub mod paper;
 pub mod results;
 pub mod run;
 pub mod system;

@@ -6,14 +6,16 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use pneutronic_paper::Scenario;
 use pneutronic_reference::compare::{compare, DEFAULT_STEP};
-use pneutronic_reference::cosim::fmu_dir;
 use pneutronic_reference::reference::Config;
 
-const USAGE: &str = "usage: pneutronic-reference [OUTPUT.json] [--set instance.variable=value]...
+const USAGE: &str =
+    "usage: pneutronic-reference [OUTPUT.json] [--scenario NAME] [--set instance.variable=value]...
   runs the monolithic reference and the co-simulation (h = 1, 0.5, 0.25 ms) of the
   paper system, prints the comparison, writes it to OUTPUT.json (default
-  out/reference.json). FMUs: $PNEUTRONIC_FMU_DIRS (colon-separated) or dist/.";
+  out/reference.json). --scenario as `pneutronic run`'s: paper-experiment (the
+  default) or paper-simulation. FMUs: $PNEUTRONIC_FMU_DIRS (colon-separated) or dist/.";
 
 fn main() -> ExitCode {
     let mut output = PathBuf::from("out/reference.json");
@@ -25,6 +27,13 @@ fn main() -> ExitCode {
                 println!("{USAGE}");
                 return ExitCode::SUCCESS;
             }
+            "--scenario" => match args.next().as_deref().map(Scenario::parse) {
+                Some(Some(s)) => config.scenario = Some(s),
+                _ => {
+                    eprintln!("--scenario needs paper-experiment or paper-simulation\n{USAGE}");
+                    return ExitCode::FAILURE;
+                }
+            },
             "--set" => match args.next().as_deref().and_then(|s| s.split_once('=')) {
                 Some((k, v)) => config.sets.push((k.to_string(), v.to_string())),
                 None => {
@@ -39,18 +48,10 @@ fn main() -> ExitCode {
             _ => output = PathBuf::from(a),
         }
     }
-    let result = fmu_dir().and_then(|dir| {
-        let work =
-            std::env::temp_dir().join(format!("pneutronic-reference-{}", std::process::id()));
-        let c = compare(
-            &config,
-            &dir,
-            &[DEFAULT_STEP, DEFAULT_STEP / 2.0, DEFAULT_STEP / 4.0],
-            &work,
-        );
-        let _ = std::fs::remove_dir_all(&work);
-        c
-    });
+    let result = compare(
+        &config,
+        &[DEFAULT_STEP, DEFAULT_STEP / 2.0, DEFAULT_STEP / 4.0],
+    );
     match result.and_then(|c| c.write_json(&output).map(|_| c)) {
         Ok(c) => {
             print!("{}", c.table());

@@ -342,6 +342,8 @@ fn read_ssd_in(
             experiment.algorithm = m.algorithm.clone();
         }
     }
+    let annotations = super::annotation::system_annotations(xml)
+        .map_err(|e| Error::system(format!("{origin}: annotations: {e}")))?;
     let name = if ssd.system.name.is_empty() {
         ssd.name
     } else {
@@ -353,6 +355,7 @@ fn read_ssd_in(
         connections,
         parameters,
         experiment,
+        annotations,
         base_dir: base.to_path_buf(),
         confined,
         _unpacked: None,
