@@ -11,16 +11,32 @@
 //!   and parameter checked (names, types, causalities).
 //! - [`order`]: the Gauss-Seidel order and the algebraic-loop check, from
 //!   the FMUs' declared direct dependencies.
-//! - [`run`]: instantiation, initialization, Gauss-Seidel / Jacobi steps
-//!   with step multiples, and a clean end whatever happens.
-//! - [`results`]: `results.csv` and `summary.json`.
+//! - [`graph`]: the connection graph by value reference, which is all an
+//!   execution needs to know of a system; [`experiment`]: start, stop,
+//!   step, tolerances.
+//! - [`simulator`]: what an algorithm may do with one instance (an FMU,
+//!   or an in-process stand-in for tests); [`exchange`]: the values that
+//!   travel along the connections.
+//! - [`algorithm`]: the coupling algorithms (Gauss-Seidel, Jacobi, with
+//!   step multiples), each one type implementing one trait.
+//! - [`execution`]: initialization, the run loop, a clean end whatever
+//!   happens; [`observer`]: results.csv, the trace, the summary.
+//! - [`run`]: the facade that does all of the above from a system
+//!   description; [`results`]: the CSV writer and `summary.json`.
 
+pub mod algorithm;
 pub mod error;
+pub mod exchange;
+pub mod execution;
+pub mod experiment;
+pub mod graph;
 pub mod import;
+pub mod observer;
 pub mod order;
 pub mod paper;
 pub mod results;
 pub mod run;
+pub mod simulator;
 pub mod system;
 pub mod wiring;
 
@@ -28,4 +44,5 @@ pub use error::Error;
 pub use fmi2;
 pub use import::{Fmu, Instance};
 pub use run::{Algorithm, Outcome, RunOptions, Simulation, Trace};
+pub use simulator::Simulator;
 pub use system::SystemDescription;

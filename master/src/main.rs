@@ -1,12 +1,16 @@
 //! The `pneutronic` command line: run a system, inspect an FMU, export the
 //! paper's system as an `.ssp`.
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::{Duration, Instant};
 
 use clap::{Parser, Subcommand};
 
-use pneutronic::import::{InstanceOptions, SYMBOLS};
+use pneutronic::execution::End;
+use pneutronic::import::{set_unrouted_sink, InstanceOptions, LogSink, SYMBOLS};
+use pneutronic::observer::{Observer, Point, RunStart, Values};
 use pneutronic::paper::{self, PaperSystem, RunInfo, Scenario};
 use pneutronic::system::{write::write_ssp, POSITIONING_SSD};
 use pneutronic::{Algorithm, Error, Fmu, RunOptions, Simulation, SystemDescription};
@@ -90,6 +94,63 @@ struct RunArgs {
     quiet: bool,
 }
 
+/// The progress bar of a run: shown only on a terminal, and only once the
+/// run has taken more than a second.
+#[derive(Default)]
+struct Progress {
+    enabled: bool,
+    started: Option<Instant>,
+    total: u64,
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl Observer for Progress {
+    fn started(&mut self, run: &RunStart<'_>) -> Result<(), Error> {
+        self.enabled = std::io::stderr().is_terminal();
+        self.started = Some(Instant::now());
+        self.total = run.steps;
+        Ok(())
+    }
+
+    #[inline]
+    fn communication_point(&mut self, p: Point, _values: &mut dyn Values) -> Result<(), Error> {
+        if !self.enabled || !p.completed.is_multiple_of(1024) {
+            return Ok(());
+        }
+        match &self.bar {
+            Some(bar) => bar.set_position(p.completed),
+            None if self
+                .started
+                .is_some_and(|s| s.elapsed() > Duration::from_secs(1)) =>
+            {
+                let bar = indicatif::ProgressBar::new(self.total);
+                bar.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "{elapsed_precise} [{bar:40}] {pos}/{len} steps, eta {eta}",
+                    )
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                );
+                bar.set_position(p.completed);
+                self.bar = Some(bar);
+            }
+            None => {}
+        }
+        Ok(())
+    }
+
+    fn finished(&mut self, _end: &End) -> Result<(), Error> {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
+        Ok(())
+    }
+}
+
+/// FMU log lines as they come, on stderr.
+fn stderr_sink() -> LogSink {
+    LogSink::new(|instance, line| eprintln!("{instance}: {line}"))
+}
+
 fn split_pair<'a>(text: &'a str, what: &str) -> Result<(&'a str, &'a str), Error> {
     text.split_once('=')
         .ok_or_else(|| Error::system(format!("{what} {text}: expected NAME=VALUE")))
@@ -137,10 +198,20 @@ fn run(args: RunArgs) -> Result<bool, Error> {
         instance: InstanceOptions {
             debug_logging: args.debug_logging,
             echo_debug: args.debug_logging,
+            sink: Some(stderr_sink()),
         },
         progress: !args.quiet,
+        ..Default::default()
     };
+    set_unrouted_sink(Some(stderr_sink()));
+    let progress = options.progress;
     let mut sim = Simulation::new(&system, options)?;
+    if progress {
+        sim.observe(Box::<Progress>::default());
+    }
+    for w in &sim.warnings {
+        eprintln!("warning: {w}");
+    }
     // The paper layer: only for a system with the controller.
     let paper = PaperSystem::detect(&sim, &system, &sets);
     if let Some(p) = &paper {

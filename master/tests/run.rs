@@ -104,7 +104,7 @@ fn an_fmu_panic_mid_run_ends_the_run_cleanly_and_keeps_the_rows() {
         sets: vec![("lag1.panic_at".into(), "0.5".into())],
         instance: InstanceOptions {
             debug_logging: true,
-            echo_debug: false,
+            ..Default::default()
         },
         ..Default::default()
     };

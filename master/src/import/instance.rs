@@ -8,13 +8,14 @@ use std::os::raw::{c_int, c_void};
 use std::sync::{Arc, Mutex};
 
 use fmi2::c_api::{
-    fmi2CallbackFunctions, fmi2Component, fmi2Status, fmi2String, FMI2_CO_SIMULATION, FMI2_FALSE,
-    FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED, FMI2_TRUE,
+    fmi2CallbackFunctions, fmi2Component, fmi2FMUstate, fmi2Status, fmi2String, FMI2_CO_SIMULATION,
+    FMI2_FALSE, FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED, FMI2_TRUE,
 };
 
-use super::log::{pneutronic_fmi2_logger, InstanceLog};
+use super::log::{pneutronic_fmi2_logger, InstanceLog, LogSink};
 use super::Fmu;
 use crate::error::LOG_LINES_IN_ERROR;
+use crate::simulator::{length_mismatch, SavedState};
 use crate::Error;
 
 extern "C" {
@@ -44,8 +45,12 @@ pub struct InstanceOptions {
     /// `loggingOn` of fmi2Instantiate, and fmi2SetDebugLogging(all
     /// categories) when set.
     pub debug_logging: bool,
-    /// Echo OK-status log lines to stderr.
+    /// Pass OK-status (debug) lines to `sink` too, not only warnings and
+    /// errors.
     pub echo_debug: bool,
+    /// Where log lines go as they come (they are kept in the instance's
+    /// log either way); `None`: nowhere, the library prints nothing.
+    pub sink: Option<LogSink>,
 }
 
 /// GUIDs of live instances of FMUs that may be instantiated only once per
@@ -60,6 +65,10 @@ pub struct Instance {
     /// Last communication point reached (None before initialization ends).
     time: Option<f64>,
     once_key: Option<String>,
+    /// Saved FMU states by slot (`SavedState` is the index); NULL once
+    /// freed.
+    states: Vec<fmi2FMUstate>,
+    live_states: usize,
     // Boxed: the FMU keeps both pointers until fmi2FreeInstance.
     _callbacks: Box<fmi2CallbackFunctions>,
     log: Box<InstanceLog>,
@@ -97,7 +106,8 @@ impl Instance {
         } else {
             None
         };
-        let log = Box::new(InstanceLog::new(name, options.echo_debug));
+        let mut log = Box::new(InstanceLog::new(name, options.echo_debug));
+        log.sink = options.sink.clone();
         let callbacks = Box::new(fmi2CallbackFunctions {
             logger: Some(pneutronic_fmi2_logger),
             allocate_memory: Some(calloc),
@@ -112,6 +122,8 @@ impl Instance {
             phase: Phase::Instantiated,
             time: None,
             once_key,
+            states: Vec::new(),
+            live_states: 0,
             _callbacks: callbacks,
             log,
             fmu,
@@ -151,6 +163,8 @@ impl Instance {
             });
         }
         if options.debug_logging {
+            // SAFETY: the component was just created and is not NULL;
+            // zero categories with a NULL array means all categories.
             let status = unsafe {
                 (instance.fmu.functions().set_debug_logging)(
                     instance.component,
@@ -225,6 +239,7 @@ impl Instance {
         stop: Option<f64>,
     ) -> Result<(), Error> {
         let f = self.fmu.functions().setup_experiment;
+        // SAFETY: the component is live (freed only in Drop).
         let s = unsafe {
             f(
                 self.component,
@@ -239,6 +254,7 @@ impl Instance {
     }
 
     pub fn enter_initialization_mode(&mut self) -> Result<(), Error> {
+        // SAFETY: the component is live (freed only in Drop).
         let s = unsafe { (self.fmu.functions().enter_initialization_mode)(self.component) };
         self.check("fmi2EnterInitializationMode", s)?;
         self.phase = Phase::InitializationMode;
@@ -247,6 +263,7 @@ impl Instance {
 
     /// Leaves initialization; the instance is then at `start`.
     pub fn exit_initialization_mode(&mut self, start: f64) -> Result<(), Error> {
+        // SAFETY: the component is live (freed only in Drop).
         let s = unsafe { (self.fmu.functions().exit_initialization_mode)(self.component) };
         self.check("fmi2ExitInitializationMode", s)?;
         self.phase = Phase::StepMode;
@@ -254,13 +271,19 @@ impl Instance {
         Ok(())
     }
 
-    /// fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true: the
-    /// master never rolls back). Discard is an error too: the master has
-    /// no way to retry a step, and FMUs that discard usually cannot go on;
+    /// fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true unless a
+    /// saved state is held, which the master may still go back to).
+    /// Discard is an error too: FMUs that discard usually cannot go on;
     /// its message says whether the FMU reports fmi2Terminated.
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
-        let s = unsafe { (self.fmu.functions().do_step)(self.component, t, h, FMI2_TRUE) };
+        let no_rollback = if self.live_states == 0 {
+            FMI2_TRUE
+        } else {
+            FMI2_FALSE
+        };
+        // SAFETY: the component is live (freed only in Drop).
+        let s = unsafe { (self.fmu.functions().do_step)(self.component, t, h, no_rollback) };
         if s == fmi2Status::OK as c_int || s == fmi2Status::Warning as c_int {
             self.time = Some(t + h);
             return Ok(());
@@ -276,6 +299,8 @@ impl Instance {
             let f = self.fmu.functions();
             let mut terminated: c_int = 0;
             let mut last = f64::NAN;
+            // SAFETY: the component is live; each status function writes
+            // one value to the local it is given.
             unsafe {
                 if (f.get_boolean_status)(self.component, FMI2_TERMINATED, &mut terminated) == 0
                     && terminated != 0
@@ -294,10 +319,19 @@ impl Instance {
 
     #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Error> {
-        debug_assert_eq!(vrs.len(), values.len());
+        if vrs.len() != values.len() {
+            return Err(length_mismatch(
+                &self.name,
+                "fmi2SetReal",
+                vrs.len(),
+                values.len(),
+            ));
+        }
         if vrs.is_empty() {
             return Ok(());
         }
+        // SAFETY: the component is live (freed only in Drop); both
+        // slices hold vrs.len() elements, as checked above.
         let s = unsafe {
             (self.fmu.functions().set_real)(
                 self.component,
@@ -311,10 +345,19 @@ impl Instance {
 
     #[inline]
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), Error> {
-        debug_assert_eq!(vrs.len(), values.len());
+        if vrs.len() != values.len() {
+            return Err(length_mismatch(
+                &self.name,
+                "fmi2GetReal",
+                vrs.len(),
+                values.len(),
+            ));
+        }
         if vrs.is_empty() {
             return Ok(());
         }
+        // SAFETY: the component is live (freed only in Drop); both
+        // slices hold vrs.len() elements, as checked above.
         let s = unsafe {
             (self.fmu.functions().get_real)(
                 self.component,
@@ -329,9 +372,19 @@ impl Instance {
     /// Integer and Enumeration variables (both `fmi2Integer` in C).
     #[inline]
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), Error> {
+        if vrs.len() != values.len() {
+            return Err(length_mismatch(
+                &self.name,
+                "fmi2SetInteger",
+                vrs.len(),
+                values.len(),
+            ));
+        }
         if vrs.is_empty() {
             return Ok(());
         }
+        // SAFETY: the component is live (freed only in Drop); both
+        // slices hold vrs.len() elements, as checked above.
         let s = unsafe {
             (self.fmu.functions().set_integer)(
                 self.component,
@@ -345,9 +398,19 @@ impl Instance {
 
     #[inline]
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), Error> {
+        if vrs.len() != values.len() {
+            return Err(length_mismatch(
+                &self.name,
+                "fmi2GetInteger",
+                vrs.len(),
+                values.len(),
+            ));
+        }
         if vrs.is_empty() {
             return Ok(());
         }
+        // SAFETY: the component is live (freed only in Drop); both
+        // slices hold vrs.len() elements, as checked above.
         let s = unsafe {
             (self.fmu.functions().get_integer)(
                 self.component,
@@ -362,9 +425,19 @@ impl Instance {
     /// Booleans as `fmi2Boolean` (0 / 1).
     #[inline]
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[c_int]) -> Result<(), Error> {
+        if vrs.len() != values.len() {
+            return Err(length_mismatch(
+                &self.name,
+                "fmi2SetBoolean",
+                vrs.len(),
+                values.len(),
+            ));
+        }
         if vrs.is_empty() {
             return Ok(());
         }
+        // SAFETY: the component is live (freed only in Drop); both
+        // slices hold vrs.len() elements, as checked above.
         let s = unsafe {
             (self.fmu.functions().set_boolean)(
                 self.component,
@@ -378,9 +451,19 @@ impl Instance {
 
     #[inline]
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [c_int]) -> Result<(), Error> {
+        if vrs.len() != values.len() {
+            return Err(length_mismatch(
+                &self.name,
+                "fmi2GetBoolean",
+                vrs.len(),
+                values.len(),
+            ));
+        }
         if vrs.is_empty() {
             return Ok(());
         }
+        // SAFETY: the component is live (freed only in Drop); both
+        // slices hold vrs.len() elements, as checked above.
         let s = unsafe {
             (self.fmu.functions().get_boolean)(
                 self.component,
@@ -393,11 +476,21 @@ impl Instance {
     }
 
     pub fn set_string(&mut self, vrs: &[u32], values: &[String]) -> Result<(), Error> {
+        if vrs.len() != values.len() {
+            return Err(length_mismatch(
+                &self.name,
+                "fmi2SetString",
+                vrs.len(),
+                values.len(),
+            ));
+        }
         let owned: Vec<CString> = values
             .iter()
             .map(|v| CString::new(v.replace('\0', " ")).unwrap_or_default())
             .collect();
         let ptrs: Vec<fmi2String> = owned.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: the component is live; `ptrs` has vrs.len() pointers to
+        // NUL-terminated strings that `owned` keeps alive for the call.
         let s = unsafe {
             (self.fmu.functions().set_string)(
                 self.component,
@@ -411,6 +504,8 @@ impl Instance {
 
     pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, Error> {
         let mut ptrs: Vec<fmi2String> = vec![std::ptr::null(); vrs.len()];
+        // SAFETY: the component is live; `ptrs` has room for vrs.len()
+        // pointers, which the FMU fills.
         let s = unsafe {
             (self.fmu.functions().get_string)(
                 self.component,
@@ -426,14 +521,78 @@ impl Instance {
                 if p.is_null() {
                     String::new()
                 } else {
+                    // SAFETY: a non-NULL fmi2String from fmi2GetString is
+                    // NUL-terminated and valid until the next call.
                     unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
                 }
             })
             .collect())
     }
 
+    fn require_states(&self, function: &'static str) -> Result<(), Error> {
+        if self.fmu.co_simulation.can_get_and_set_fmu_state {
+            return Ok(());
+        }
+        Err(Error::fmu(
+            &self.fmu.path,
+            format!(
+                "instance {}: {function} needs canGetAndSetFMUstate, which the FMU does not declare",
+                self.name
+            ),
+        ))
+    }
+
+    /// fmi2GetFMUstate: save the instance's state.
+    pub fn get_state(&mut self) -> Result<SavedState, Error> {
+        self.require_states("fmi2GetFMUstate")?;
+        let mut state: fmi2FMUstate = std::ptr::null_mut();
+        // SAFETY: the component is live; the FMU writes one pointer.
+        let s = unsafe { (self.fmu.functions().get_fmu_state)(self.component, &mut state) };
+        self.check("fmi2GetFMUstate", s)?;
+        if state.is_null() {
+            return Err(self.failure(
+                "fmi2GetFMUstate",
+                fmi2Status::Error as c_int,
+                "the FMU returned a NULL state".into(),
+            ));
+        }
+        self.states.push(state);
+        self.live_states += 1;
+        Ok(SavedState(self.states.len() - 1))
+    }
+
+    fn saved(&self, function: &'static str, state: &SavedState) -> Result<fmi2FMUstate, Error> {
+        match self.states.get(state.0) {
+            Some(p) if !p.is_null() => Ok(*p),
+            _ => Err(Error::system(format!(
+                "instance {}: {function}: state {} was freed or not saved by this instance",
+                self.name, state.0
+            ))),
+        }
+    }
+
+    /// fmi2SetFMUstate: go back to a saved state (it stays saved).
+    pub fn set_state(&mut self, state: &SavedState) -> Result<(), Error> {
+        let p = self.saved("fmi2SetFMUstate", state)?;
+        // SAFETY: the component is live; `p` came from its own
+        // fmi2GetFMUstate and was not freed.
+        let s = unsafe { (self.fmu.functions().set_fmu_state)(self.component, p) };
+        self.check("fmi2SetFMUstate", s)
+    }
+
+    /// fmi2FreeFMUstate.
+    pub fn free_state(&mut self, state: SavedState) -> Result<(), Error> {
+        let mut p = self.saved("fmi2FreeFMUstate", &state)?;
+        // SAFETY: as in set_state; the slot is cleared so it is freed once.
+        let s = unsafe { (self.fmu.functions().free_fmu_state)(self.component, &mut p) };
+        self.states[state.0] = std::ptr::null_mut();
+        self.live_states -= 1;
+        self.check("fmi2FreeFMUstate", s)
+    }
+
     /// fmi2Terminate, for an instance that reached step mode.
     pub fn terminate(&mut self) -> Result<(), Error> {
+        // SAFETY: the component is live (freed only in Drop).
         let s = unsafe { (self.fmu.functions().terminate)(self.component) };
         self.check("fmi2Terminate", s)?;
         self.phase = Phase::Terminated;
@@ -461,16 +620,30 @@ impl Drop for Instance {
     fn drop(&mut self) {
         if !self.component.is_null() {
             let f = self.fmu.functions();
+            if self.phase != Phase::Fatal {
+                for p in self.states.iter_mut().filter(|p| !p.is_null()) {
+                    // SAFETY: a state of this live component, not freed yet.
+                    unsafe { (f.free_fmu_state)(self.component, p) };
+                }
+            }
             match self.phase {
                 Phase::Fatal => {}
                 Phase::Instantiated
                 | Phase::InitializationMode
                 | Phase::Terminated
-                | Phase::Error => unsafe { (f.free_instance)(self.component) },
-                Phase::StepMode => unsafe {
-                    (f.terminate)(self.component);
-                    (f.free_instance)(self.component);
-                },
+                | Phase::Error => {
+                    // SAFETY: the component is live and freed exactly once
+                    // here (set to NULL below); no call at all after Fatal.
+                    unsafe { (f.free_instance)(self.component) }
+                }
+                Phase::StepMode => {
+                    // SAFETY: as above; fmi2Terminate is allowed in step
+                    // mode, before the instance is freed.
+                    unsafe {
+                        (f.terminate)(self.component);
+                        (f.free_instance)(self.component);
+                    }
+                }
             }
             self.component = std::ptr::null_mut();
         }

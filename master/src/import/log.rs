@@ -2,13 +2,14 @@
 //! from the `componentEnvironment` pointer the FMU passes back.
 //!
 //! Every line is kept (so that an error can show what the FMU said before
-//! it failed); warnings and errors are also echoed to stderr as they come,
-//! OK-status (debug) lines only when asked.
+//! it failed); warnings and errors also go to the caller's [`LogSink`] as
+//! they come, OK-status (debug) lines only when asked. The library itself
+//! prints nothing.
 
 use std::ffi::CStr;
 use std::fmt;
 use std::os::raw::{c_char, c_int, c_void};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use fmi2::c_api::{fmi2ComponentEnvironment, fmi2Status, fmi2String};
 
@@ -27,14 +28,45 @@ impl fmt::Display for LogLine {
     }
 }
 
+/// A function that receives `(instance, line)` as lines are logged.
+#[derive(Clone)]
+pub struct LogSink(Arc<dyn Fn(&str, &LogLine) + Send + Sync>);
+
+impl LogSink {
+    pub fn new(f: impl Fn(&str, &LogLine) + Send + Sync + 'static) -> Self {
+        Self(Arc::new(f))
+    }
+
+    pub fn send(&self, instance: &str, line: &LogLine) {
+        (self.0)(instance, line)
+    }
+}
+
+impl fmt::Debug for LogSink {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("LogSink")
+    }
+}
+
+/// Where the lines of an FMU that passes no `componentEnvironment` back
+/// go (they cannot be told apart by instance).
+static UNROUTED: Mutex<Option<LogSink>> = Mutex::new(None);
+
+/// Set the sink for lines that reach the logger without the
+/// `componentEnvironment` the master gave (a non-conforming FMU).
+pub fn set_unrouted_sink(sink: Option<LogSink>) {
+    *UNROUTED.lock().unwrap_or_else(|p| p.into_inner()) = sink;
+}
+
 /// The log of one instance. Boxed by its owner so that its address, given
 /// to the FMU as `componentEnvironment`, stays valid until the instance
 /// is freed.
 #[derive(Debug)]
 pub struct InstanceLog {
     pub instance: String,
-    /// Echo OK-status (debug) messages to stderr too.
+    /// Pass OK-status (debug) messages to the sink too.
     pub echo_debug: bool,
+    pub sink: Option<LogSink>,
     lines: Mutex<Vec<LogLine>>,
 }
 
@@ -43,6 +75,7 @@ impl InstanceLog {
         Self {
             instance: instance.to_string(),
             echo_debug,
+            sink: None,
             lines: Mutex::new(Vec::new()),
         }
     }
@@ -57,8 +90,10 @@ impl InstanceLog {
             category: category.to_string(),
             message: message.to_string(),
         };
-        if status != fmi2Status::OK as c_int || self.echo_debug {
-            eprintln!("{}: {line}", self.instance);
+        if let Some(sink) = &self.sink {
+            if status != fmi2Status::OK as c_int || self.echo_debug {
+                sink.send(&self.instance, &line);
+            }
         }
         self.lines
             .lock()
@@ -115,12 +150,25 @@ pub unsafe extern "C" fn pneutronic_log_message(
     let _ = std::panic::catch_unwind(|| {
         let (category, message) = (text(category), text(message));
         if env.is_null() {
-            // An FMU that ignores componentEnvironment: still show it.
-            eprintln!(
-                "{} (componentEnvironment NULL): [{status}] {category}: {message}",
-                text(instance)
-            );
+            // An FMU that ignores componentEnvironment: still pass it on.
+            let sink = UNROUTED.lock().unwrap_or_else(|p| p.into_inner()).clone();
+            if let Some(sink) = sink {
+                let line = LogLine {
+                    status: match fmi2Status::from_raw(status) {
+                        Some(s) => s.name().to_string(),
+                        None => format!("invalid status {status}"),
+                    },
+                    category,
+                    message,
+                };
+                sink.send(
+                    &format!("{} (componentEnvironment NULL)", text(instance)),
+                    &line,
+                );
+            }
         } else {
+            // SAFETY: a non-NULL env is the InstanceLog given to the FMU
+            // (see the function's contract), alive until it is freed.
             let log = &*(env as *const InstanceLog);
             log.push(status, &category, &message);
         }
@@ -140,6 +188,8 @@ mod tests {
         let name = CString::new("x").unwrap();
         let cat = CString::new("logAll").unwrap();
         let arg = CString::new("k").unwrap();
+        // SAFETY: env is the live boxed log; the format's three
+        // conversions match the three arguments.
         unsafe {
             pneutronic_fmi2_logger(
                 env,
@@ -154,6 +204,7 @@ mod tests {
         }
         let long = "a".repeat(5000);
         let long_c = CString::new(long.clone()).unwrap();
+        // SAFETY: as above; the long message has no conversion.
         unsafe {
             pneutronic_fmi2_logger(
                 env,

@@ -22,7 +22,7 @@ use crate::Error;
 
 pub use functions::{Functions, SYMBOLS};
 pub use instance::{Instance, InstanceOptions, Phase};
-pub use log::{InstanceLog, LogLine};
+pub use log::{set_unrouted_sink, InstanceLog, LogLine, LogSink};
 
 /// Folder and file suffix of this platform's binaries (FMI 2.0, 2.3).
 #[cfg(all(target_os = "linux", target_pointer_width = "64"))]
@@ -145,6 +145,8 @@ impl Fmu {
         // importing an FMU means. The symbols are typed by the standard.
         let library = unsafe { libloading::Library::new(&library_path) }
             .map_err(|e| Error::fmu(path, format!("cannot load {relative}: {e}")))?;
+        // SAFETY: an FMI 2.0 library by the FMU's own declaration; the
+        // table keeps no pointer past the library (Fmu holds both).
         let functions = unsafe { Functions::resolve(&library, path, &relative) }?;
 
         // SAFETY: both return a static NUL-terminated string.
@@ -155,6 +157,7 @@ impl Fmu {
                 format!("fmi2GetVersion returned '{version}', expected '2.0'"),
             ));
         }
+        // SAFETY: as for fmi2GetVersion above.
         let platform_types = unsafe { c_text((functions.get_types_platform)()) };
         if platform_types != fmi2::c_api::TYPES_PLATFORM {
             return Err(Error::fmu(

@@ -1,0 +1,79 @@
+//! results.csv: a row at the start, then every `output_every` steps and at
+//! the last step, of the recorded variables (held between the step ends
+//! of slow instances).
+
+use std::path::Path;
+
+use super::sampler::{Sample, Sampler};
+use super::{Observer, Point, RunStart, Values};
+use crate::execution::End;
+use crate::results::CsvWriter;
+use crate::Error;
+
+pub struct CsvObserver {
+    writer: CsvWriter,
+    sampler: Sampler,
+    output_every: u64,
+    steps: u64,
+    multiples: Vec<u64>,
+}
+
+impl CsvObserver {
+    /// Creates the file and writes the header (`time`, then `columns`,
+    /// which name the sampler's variables in order).
+    pub fn create(
+        path: &Path,
+        columns: &[String],
+        sampler: Sampler,
+        output_every: u64,
+    ) -> Result<Self, Error> {
+        Ok(Self {
+            writer: CsvWriter::create(path, columns)?,
+            sampler,
+            output_every: output_every.max(1),
+            steps: 0,
+            multiples: Vec::new(),
+        })
+    }
+
+    /// Rows written so far.
+    pub fn rows(&self) -> u64 {
+        self.writer.rows
+    }
+}
+
+impl Observer for CsvObserver {
+    fn started(&mut self, run: &RunStart<'_>) -> Result<(), Error> {
+        self.steps = run.steps;
+        self.multiples = run.multiples.to_vec();
+        // The header is on disk before the first FMU call.
+        self.writer.flush()
+    }
+
+    fn communication_point(&mut self, p: Point, values: &mut dyn Values) -> Result<(), Error> {
+        let row = p.completed.is_multiple_of(self.output_every) || p.completed == self.steps;
+        let multi_rate = self.multiples.iter().any(|&m| m > 1);
+        if row || multi_rate {
+            self.sampler
+                .refresh(values, p.completed, &self.multiples, row)?;
+        }
+        if !row {
+            return Ok(());
+        }
+        let w = &mut self.writer;
+        w.start_row(p.time);
+        for k in 0..self.sampler.len() {
+            match self.sampler.get(k) {
+                Sample::Real(x) => w.real(x),
+                Sample::Integer(i) => w.integer(i),
+                Sample::Boolean(b) => w.integer(b as i32),
+                Sample::Text(s) => w.text(s),
+            }
+        }
+        w.end_row()
+    }
+
+    fn finished(&mut self, _end: &End) -> Result<(), Error> {
+        self.writer.flush()
+    }
+}

@@ -1,0 +1,283 @@
+//! A simulator in plain Rust, without an FMU: its variables are Reals
+//! addressed by index (value reference = index), and one function steps
+//! them. For testing algorithms and the execution without building FMUs,
+//! and for what the tests need to see from inside a simulator: a
+//! [`Probe`] records what the master asked of it.
+
+use std::os::raw::c_int;
+use std::sync::{Arc, Mutex};
+
+use super::{length_mismatch, Capabilities, SavedState, Simulator};
+use crate::import::Phase;
+use crate::Error;
+
+/// `step(t, h, variables)`: advance from `t` to `t + h`. Every state of
+/// the model must live in `variables` (that is what get/set state saves).
+pub type StepFn = Box<dyn FnMut(f64, f64, &mut [f64]) -> Result<(), String> + Send>;
+
+/// What a simulator was asked to do, readable after the run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Calls {
+    /// The tolerance of each `setup_experiment` call.
+    pub tolerances: Vec<Option<f64>>,
+    /// Every `do_step` as `(t, h)`.
+    pub steps: Vec<(f64, f64)>,
+    /// How often a saved state was restored.
+    pub restores: usize,
+    pub terminated: bool,
+}
+
+/// A shared handle on a simulator's [`Calls`].
+#[derive(Debug, Clone, Default)]
+pub struct Probe(Arc<Mutex<Calls>>);
+
+impl Probe {
+    pub fn calls(&self) -> Calls {
+        self.0.lock().unwrap_or_else(|p| p.into_inner()).clone()
+    }
+
+    fn record(&self, f: impl FnOnce(&mut Calls)) {
+        f(&mut self.0.lock().unwrap_or_else(|p| p.into_inner()));
+    }
+}
+
+pub struct InProcess {
+    name: String,
+    variables: Vec<f64>,
+    step: StepFn,
+    phase: Phase,
+    saved: Vec<Option<Vec<f64>>>,
+    probe: Probe,
+}
+
+impl InProcess {
+    pub fn new(name: &str, variables: Vec<f64>, step: StepFn) -> Self {
+        Self {
+            name: name.to_string(),
+            variables,
+            step,
+            phase: Phase::Instantiated,
+            saved: Vec::new(),
+            probe: Probe::default(),
+        }
+    }
+
+    /// A first-order lag `dy/dt = (u - y)/tau`, stepped exactly for an
+    /// input held over the step: `y(t+h) = u + (y(t) - u)·exp(-h/tau)`.
+    /// Variables: 0 = `u` (input, start `u0`), 1 = `y` (output, start
+    /// `y0`), 2 = `tau`.
+    pub fn lag(name: &str, tau: f64, u0: f64, y0: f64) -> Self {
+        Self::new(
+            name,
+            vec![u0, y0, tau],
+            Box::new(|_t, h, v| {
+                let (u, y, tau) = (v[0], v[1], v[2]);
+                if tau.is_nan() || tau <= 0.0 {
+                    return Err(format!("tau = {tau} must be > 0"));
+                }
+                v[1] = u + (y - u) * (-h / tau).exp();
+                Ok(())
+            }),
+        )
+    }
+
+    pub fn probe(&self) -> Probe {
+        self.probe.clone()
+    }
+
+    fn fail(&mut self, function: &'static str, detail: String) -> Error {
+        self.phase = Phase::Error;
+        Error::Call {
+            instance: self.name.clone(),
+            function,
+            status: "fmi2Error",
+            time: None,
+            detail,
+            log: Vec::new(),
+        }
+    }
+
+    fn index(&mut self, function: &'static str, vr: u32) -> Result<usize, Error> {
+        let i = vr as usize;
+        if i < self.variables.len() {
+            Ok(i)
+        } else {
+            let n = self.variables.len();
+            Err(self.fail(
+                function,
+                format!("no variable with value reference {vr} (it has {n})"),
+            ))
+        }
+    }
+
+    /// Integer, Boolean and String calls: there are none of those
+    /// variables, so only an empty call succeeds.
+    fn none_of(&mut self, function: &'static str, vrs: usize, values: usize) -> Result<(), Error> {
+        if vrs != values {
+            return Err(length_mismatch(&self.name, function, vrs, values));
+        }
+        if vrs == 0 {
+            return Ok(());
+        }
+        Err(self.fail(
+            function,
+            "an in-process simulator has Real variables only".into(),
+        ))
+    }
+}
+
+impl Simulator for InProcess {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn capabilities(&self) -> Capabilities {
+        Capabilities {
+            can_get_and_set_state: true,
+            can_handle_variable_step: true,
+            can_interpolate_inputs: false,
+            max_output_derivative_order: 0,
+        }
+    }
+
+    fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    fn setup_experiment(
+        &mut self,
+        tol: Option<f64>,
+        _start: f64,
+        _stop: Option<f64>,
+    ) -> Result<(), Error> {
+        self.probe.record(|c| c.tolerances.push(tol));
+        Ok(())
+    }
+
+    fn enter_initialization_mode(&mut self) -> Result<(), Error> {
+        self.phase = Phase::InitializationMode;
+        Ok(())
+    }
+
+    fn exit_initialization_mode(&mut self, _start: f64) -> Result<(), Error> {
+        self.phase = Phase::StepMode;
+        Ok(())
+    }
+
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Error> {
+        if vrs.len() != values.len() {
+            return Err(length_mismatch(
+                &self.name,
+                "fmi2SetReal",
+                vrs.len(),
+                values.len(),
+            ));
+        }
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let i = self.index("fmi2SetReal", vr)?;
+            self.variables[i] = x;
+        }
+        Ok(())
+    }
+
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), Error> {
+        if vrs.len() != values.len() {
+            return Err(length_mismatch(
+                &self.name,
+                "fmi2GetReal",
+                vrs.len(),
+                values.len(),
+            ));
+        }
+        for (&vr, x) in vrs.iter().zip(values) {
+            let i = self.index("fmi2GetReal", vr)?;
+            *x = self.variables[i];
+        }
+        Ok(())
+    }
+
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), Error> {
+        self.none_of("fmi2SetInteger", vrs.len(), values.len())
+    }
+
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), Error> {
+        self.none_of("fmi2GetInteger", vrs.len(), values.len())
+    }
+
+    fn set_boolean(&mut self, vrs: &[u32], values: &[c_int]) -> Result<(), Error> {
+        self.none_of("fmi2SetBoolean", vrs.len(), values.len())
+    }
+
+    fn get_boolean(&mut self, vrs: &[u32], values: &mut [c_int]) -> Result<(), Error> {
+        self.none_of("fmi2GetBoolean", vrs.len(), values.len())
+    }
+
+    fn set_string(&mut self, vrs: &[u32], values: &[String]) -> Result<(), Error> {
+        self.none_of("fmi2SetString", vrs.len(), values.len())
+    }
+
+    fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<String>, Error> {
+        self.none_of("fmi2GetString", vrs.len(), vrs.len())?;
+        Ok(Vec::new())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
+        self.probe.record(|c| c.steps.push((t, h)));
+        if let Err(why) = (self.step)(t, h, &mut self.variables) {
+            let mut e = self.fail(
+                "fmi2DoStep",
+                format!("step from t = {t} to {}: {why}", t + h),
+            );
+            if let Error::Call { time, .. } = &mut e {
+                *time = Some(t);
+            }
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    fn get_state(&mut self) -> Result<SavedState, Error> {
+        self.saved.push(Some(self.variables.clone()));
+        Ok(SavedState(self.saved.len() - 1))
+    }
+
+    fn set_state(&mut self, state: &SavedState) -> Result<(), Error> {
+        match self.saved.get(state.0) {
+            Some(Some(v)) => {
+                self.variables.clone_from(v);
+                self.probe.record(|c| c.restores += 1);
+                Ok(())
+            }
+            _ => Err(self.fail(
+                "fmi2SetFMUstate",
+                format!("state {} was freed or never saved", state.0),
+            )),
+        }
+    }
+
+    fn free_state(&mut self, state: SavedState) -> Result<(), Error> {
+        match self.saved.get_mut(state.0) {
+            Some(slot @ Some(_)) => {
+                *slot = None;
+                Ok(())
+            }
+            _ => Err(self.fail(
+                "fmi2FreeFMUstate",
+                format!("state {} was freed or never saved", state.0),
+            )),
+        }
+    }
+
+    fn terminate(&mut self) -> Result<(), Error> {
+        self.phase = Phase::Terminated;
+        self.probe.record(|c| c.terminated = true);
+        Ok(())
+    }
+
+    fn cleanup_plan(&self) -> &'static str {
+        match self.phase {
+            Phase::StepMode => "terminated and freed",
+            _ => "freed",
+        }
+    }
+}
