@@ -29,6 +29,9 @@ fn two_lags(connections: &[(&str, &str)]) -> String {
 
 #[test]
 fn unknown_instance_and_variable_in_a_connection() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let msg = refused(
         &system(dir.path(), &two_lags(&[("a.y", "c.u")])),
@@ -50,6 +53,9 @@ fn unknown_instance_and_variable_in_a_connection() {
 
 #[test]
 fn type_and_causality_mismatches() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let msg = refused(
         &system(dir.path(), &two_lags(&[("a.crossings", "b.u")])),
@@ -87,6 +93,9 @@ fn type_and_causality_mismatches() {
 
 #[test]
 fn declared_connectors_must_match_the_fmu() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let text = two_lags(&[]).replacen("</ssd:Component>", r#"<ssd:Connectors><ssd:Connector name="y" kind="input"><ssc:Real/></ssd:Connector></ssd:Connectors></ssd:Component>"#, 1);
     let msg = refused(&system(dir.path(), &text), RunOptions::default());
@@ -104,6 +113,9 @@ fn declared_connectors_must_match_the_fmu() {
 
 #[test]
 fn bad_set_options_name_the_variable() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let s = system(dir.path(), &two_lags(&[("a.y", "b.u")]));
     let with = |name: &str, value: &str| RunOptions {
@@ -136,6 +148,9 @@ fn bad_set_options_name_the_variable() {
 
 #[test]
 fn an_unconnected_input_is_a_warning_naming_its_start_value() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let sim = Simulation::new(
         &system(dir.path(), &two_lags(&[("a.y", "b.u")])),
@@ -170,6 +185,9 @@ fn feedthrough_gain(dir: &std::path::Path) -> std::path::PathBuf {
 
 #[test]
 fn a_loop_of_direct_feedthrough_is_refused_and_described() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let ft = feedthrough_gain(dir.path());
     let text = ssd(
@@ -220,6 +238,9 @@ fn a_loop_of_direct_feedthrough_is_refused_and_described() {
 
 #[test]
 fn experiment_settings_that_cannot_be_run() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let s = system(dir.path(), &two_lags(&[("a.y", "b.u")]));
     let msg = refused(
@@ -285,6 +306,9 @@ fn a_missing_fmu_source_says_how_to_build_it() {
 
 #[test]
 fn unreadable_system_files() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "bad.ssd", "<ssd:SystemStructureDescription");
     let msg = SystemDescription::open(&p).unwrap_err().to_string();

@@ -22,7 +22,36 @@ pub fn fmu_dirs() -> Vec<PathBuf> {
     }
 }
 
-/// A test FMU by stem; fails (never skips) when it is not built.
+/// Set to 1 (as `cargo xtask test` does) to make missing FMUs fail the
+/// tests instead of skipping them, so that CI can never skip.
+pub const REQUIRE_FMUS: &str = "PNEUTRONIC_REQUIRE_FMUS";
+
+const SKIPPED: &str = "skipped: FMUs not packaged; run `cargo xtask test`";
+
+/// Are the test FMUs `stems` packaged? If not, the test should return at
+/// once: this says so, once per test binary (a fresh clone has no
+/// `dist/` and no `target/test-fmus/`), unless [`REQUIRE_FMUS`] is 1,
+/// when it fails the test with the same message.
+pub fn packaged(stems: &[&str]) -> bool {
+    let dirs = fmu_dirs();
+    let missing: Vec<&str> = stems
+        .iter()
+        .copied()
+        .filter(|s| !dirs.iter().any(|d| d.join(format!("{s}.fmu")).is_file()))
+        .collect();
+    if missing.is_empty() {
+        return true;
+    }
+    if std::env::var(REQUIRE_FMUS).is_ok_and(|v| v == "1") {
+        panic!("{SKIPPED} (missing: {})", missing.join(", "));
+    }
+    static SAID: std::sync::Once = std::sync::Once::new();
+    SAID.call_once(|| eprintln!("{SKIPPED}"));
+    false
+}
+
+/// A test FMU by stem; fails (never skips) when it is not built: call
+/// [`packaged`] first.
 pub fn fmu(stem: &str) -> PathBuf {
     let dirs = fmu_dirs();
     for d in &dirs {
