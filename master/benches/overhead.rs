@@ -91,6 +91,9 @@ fn bare_steps(sim: &mut Simulation, bare: &Bare, first: u64, count: u64) {
     for n in first..first + count {
         let t = n as f64 * 1e-3;
         for &(c, u, y) in &bare.calls {
+            // SAFETY: each component is a live, initialized instance of
+            // `sim` (prepared, not freed while `sim` lives); the pointers
+            // are to one value each, as the counts of 1 say.
             unsafe {
                 (f.set_real)(c, &u, 1, &value);
                 (f.do_step)(c, t, 1e-3, FMI_TRUE);

@@ -112,7 +112,9 @@ fn each_instance_receives_its_own_tolerance() {
     let mut graph = Graph::chain(&["lag1", "lag2"]);
     // lag1's FMU declares 1e-8, lag2's none: nothing set by the user.
     let own = [("lag1", Some(1e-8)), ("lag2", None)];
-    let cases: [(Option<f64>, &[(&str, f64)], [Option<f64>; 2]); 3] = [
+    // (the user's global tolerance, per instance, what each receives)
+    type Case<'a> = (Option<f64>, &'a [(&'a str, f64)], [Option<f64>; 2]);
+    let cases: [Case; 3] = [
         (None, &[], [Some(1e-8), None]),
         (Some(1e-4), &[], [Some(1e-4), Some(1e-4)]),
         (Some(1e-4), &[("lag2", 1e-3)], [Some(1e-4), Some(1e-3)]),

@@ -80,7 +80,7 @@ fn a_new_algorithm_is_one_type_and_runs_through_the_execution() {
     let (tau, h, steps) = (0.1, 0.01, 40u64);
     let mut graph = Graph::chain(&["lag1", "lag2"]);
     graph.connect_real(0, 1, 1, 0);
-    let mut sims = vec![
+    let mut sims = [
         Some(InProcess::lag("lag1", tau, 1.0, 0.0)),
         Some(InProcess::lag("lag2", tau, 0.0, 0.0)),
     ];
@@ -117,7 +117,7 @@ fn an_algorithm_error_ends_the_run_with_its_message() {
     // gave, so two sweeps find no fixed point.
     let mut graph = Graph::chain(&["a", "b"]);
     graph.connect_real(0, 1, 1, 0).connect_real(1, 1, 0, 0);
-    let mut sims = vec![
+    let mut sims = [
         Some(InProcess::lag("a", 0.1, 1.0, 0.0)),
         Some(InProcess::lag("b", 0.1, 0.0, 0.5)),
     ];

@@ -28,9 +28,12 @@ impl fmt::Display for LogLine {
     }
 }
 
+/// What a sink calls with `(instance, line)`.
+type SinkFn = dyn Fn(&str, &LogLine) + Send + Sync;
+
 /// A function that receives `(instance, line)` as lines are logged.
 #[derive(Clone)]
-pub struct LogSink(Arc<dyn Fn(&str, &LogLine) + Send + Sync>);
+pub struct LogSink(Arc<SinkFn>);
 
 impl LogSink {
     pub fn new(f: impl Fn(&str, &LogLine) + Send + Sync + 'static) -> Self {
