@@ -356,3 +356,83 @@ fn the_embedded_paper_system_has_the_fixed_interface() {
     );
     assert_eq!(s.experiment.step_size, Some(1e-3));
 }
+
+#[test]
+fn fmu_log_lines_go_to_the_callers_sink_and_observers_see_every_point() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    use pneutronic::execution::End;
+    use pneutronic::import::{LogLine, LogSink};
+    use pneutronic::observer::{Observer, Point, Values};
+    use std::sync::{Arc, Mutex};
+
+    /// Counts points and remembers how the run ended.
+    struct Count(Arc<Mutex<(u64, Option<u64>)>>);
+    impl Observer for Count {
+        fn communication_point(&mut self, _p: Point, _v: &mut dyn Values) -> Result<(), Error> {
+            self.0.lock().unwrap().0 += 1;
+            Ok(())
+        }
+        fn finished(&mut self, end: &End) -> Result<(), Error> {
+            self.0.lock().unwrap().1 = Some(end.steps);
+            Ok(())
+        }
+    }
+
+    let dir = tempfile::tempdir().unwrap();
+    let lines: Arc<Mutex<Vec<(String, LogLine)>>> = Arc::default();
+    let seen = lines.clone();
+    let options = RunOptions {
+        sets: vec![("lag2.discard_at".into(), "0.305".into())],
+        instance: InstanceOptions {
+            sink: Some(LogSink::new(move |i, l| {
+                seen.lock().unwrap().push((i.to_string(), l.clone()))
+            })),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(&chain(dir.path()), options).unwrap();
+    let count = Arc::new(Mutex::new((0, None)));
+    sim.observe(Box::new(Count(count.clone())));
+    let outcome = sim.run();
+    assert!(outcome.error.is_some());
+    // Points 0 ..= 30 were reached before lag2 gave up in the 31st step.
+    assert_eq!(*count.lock().unwrap(), (31, Some(30)));
+    let lines = lines.lock().unwrap();
+    assert!(
+        lines
+            .iter()
+            .any(|(i, l)| i == "lag2" && l.message.contains("discard_at = 0.305 reached")),
+        "{lines:?}"
+    );
+    assert!(
+        lines.iter().all(|(_, l)| l.status != "fmi2OK"),
+        "debug lines only when asked: {lines:?}"
+    );
+}
+
+#[test]
+fn a_per_instance_tolerance_must_name_an_instance() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let options = RunOptions {
+        instance_tolerances: [("lag3".to_string(), 1e-6)].into(),
+        ..Default::default()
+    };
+    let e = Simulation::new(&chain(dir.path()), options).err().unwrap();
+    assert_eq!(
+        e.to_string(),
+        "tolerance of instance lag3: no instance called 'lag3' (instances: src, lag1, lag2)"
+    );
+    let options = RunOptions {
+        instance_tolerances: [("lag2".to_string(), 1e-6)].into(),
+        ..Default::default()
+    };
+    let sim = Simulation::new(&chain(dir.path()), options).unwrap();
+    // lag declares 1e-8 in its DefaultExperiment, gain no tolerance.
+    assert_eq!(sim.tolerances, [None, Some(1e-8), Some(1e-6)]);
+}
