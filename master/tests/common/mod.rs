@@ -46,7 +46,11 @@ pub fn packaged(stems: &[&str]) -> bool {
         panic!("{SKIPPED} (missing: {})", missing.join(", "));
     }
     static SAID: std::sync::Once = std::sync::Once::new();
-    SAID.call_once(|| eprintln!("{SKIPPED}"));
+    // Straight to the stream: the test harness captures eprintln! of
+    // passing tests, and this line is for the person who ran them.
+    SAID.call_once(|| {
+        let _ = writeln!(std::io::stderr(), "{SKIPPED}");
+    });
     false
 }
 
