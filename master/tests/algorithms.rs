@@ -201,3 +201,28 @@ fn an_impossible_graph_or_experiment_is_refused_with_its_reason() {
         "instance lag2: step multiple 3 does not divide the 50 steps of the run"
     );
 }
+
+#[test]
+fn an_in_process_simulator_refuses_what_it_does_not_offer() {
+    use pneutronic::Simulator;
+    let mut s = InProcess::lag("l", TAU, 0.0, 0.0);
+    let e = s
+        .set_real_input_derivatives(&[0], &[1], &[1.0])
+        .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "instance l: fmi2SetRealInputDerivatives is not supported by this simulator"
+    );
+    let e = s.set_integer(&[0], &[1]).unwrap_err().to_string();
+    assert!(e.contains("Real variables only"), "{e}");
+    let e = s.get_real(&[7], &mut [0.0]).unwrap_err().to_string();
+    assert!(
+        e.contains("no variable with value reference 7 (it has 3)"),
+        "{e}"
+    );
+    let e = s.set_real(&[0, 1], &[1.0]).unwrap_err().to_string();
+    assert!(
+        e.contains("fmi2SetReal called with 2 value reference(s) but 1 value(s)"),
+        "{e}"
+    );
+}

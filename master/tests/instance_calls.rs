@@ -88,3 +88,42 @@ fn a_saved_state_brings_the_values_back() {
     assert_eq!(x, [3.0], "the saved value is back");
     inst.free_state(saved).unwrap();
 }
+
+#[test]
+fn derivative_calls_are_checked_against_what_the_fmu_declares() {
+    if !packaged(&["lag"]) {
+        return;
+    }
+    let fmu = std::sync::Arc::new(Fmu::open(&fmu("lag")).unwrap());
+    let vr = |name: &str| fmu.variable(name).unwrap().1.value_reference;
+    let (u, y) = (vr("u"), vr("y"));
+    let cs = &fmu.co_simulation;
+    let mut inst = Instance::new(fmu.clone(), "lag1", &InstanceOptions::default()).unwrap();
+    let e = inst
+        .set_real_input_derivatives(&[u, u], &[1], &[0.5, 0.5])
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "instance lag1: fmi2SetRealInputDerivatives called with 2 value reference(s), 1 order(s) and 2 value(s); not called"
+    );
+    // An order past maxOutputDerivativeOrder never reaches the FMU.
+    let past = cs.max_output_derivative_order as i32 + 1;
+    let e = inst
+        .get_real_output_derivatives(&[y], &[past], &mut [0.0])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("fmi2GetRealOutputDerivatives not called: an order is outside 1 ..= maxOutputDerivativeOrder")
+            && e.contains(&format!("orders [{past}]")),
+        "{e}"
+    );
+    if !cs.can_interpolate_inputs {
+        let e = inst
+            .set_real_input_derivatives(&[u], &[1], &[0.5])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("canInterpolateInputs is not true"), "{e}");
+    }
+    assert_eq!(inst.phase(), Phase::Instantiated, "no call reached the FMU");
+}

@@ -19,7 +19,7 @@ pub mod jacobi;
 use std::time::{Duration, Instant};
 
 use crate::exchange::{Exchange, Pools};
-use crate::graph::Graph;
+use crate::graph::{Graph, Port, ValueKind};
 use crate::simulator::Simulator;
 use crate::Error;
 
@@ -123,6 +123,12 @@ impl<'a, S: Simulator> Coupling<'a, S> {
         s.time += clock.elapsed();
         s.calls += 1;
         r
+    }
+
+    /// Where connected output `port` of `kind` is in the pools (to read
+    /// or replace the value a connection carries, e.g. extrapolated).
+    pub fn slot(&self, port: Port, kind: ValueKind) -> Option<usize> {
+        self.exchange.slot(port, kind)
     }
 
     /// The newest connected outputs.

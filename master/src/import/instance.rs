@@ -529,6 +529,99 @@ impl Instance {
             .collect())
     }
 
+    /// The checks of the two derivative calls: three equal lengths, and
+    /// what the FMU declares.
+    fn derivative_call(
+        &self,
+        function: &'static str,
+        lengths: (usize, usize, usize),
+        orders: &[i32],
+    ) -> Result<(), Error> {
+        let (vrs, n_orders, values) = lengths;
+        if n_orders != vrs || values != vrs {
+            return Err(Error::system(format!(
+                "instance {}: {function} called with {vrs} value reference(s), {n_orders} order(s) and {values} value(s); not called",
+                self.name
+            )));
+        }
+        let cs = &self.fmu.co_simulation;
+        let (declared, limit) = if function == "fmi2SetRealInputDerivatives" {
+            (
+                cs.can_interpolate_inputs,
+                "canInterpolateInputs is not true",
+            )
+        } else {
+            (
+                orders
+                    .iter()
+                    .all(|&k| k >= 1 && k as u32 <= cs.max_output_derivative_order),
+                "an order is outside 1 ..= maxOutputDerivativeOrder",
+            )
+        };
+        if !declared {
+            return Err(Error::fmu(
+                &self.fmu.path,
+                format!(
+                    "instance {}: {function} not called: {limit} (maxOutputDerivativeOrder = {}, orders {orders:?})",
+                    self.name, cs.max_output_derivative_order
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// fmi2SetRealInputDerivatives (see [`crate::Simulator`]).
+    pub fn set_real_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Result<(), Error> {
+        const F: &str = "fmi2SetRealInputDerivatives";
+        self.derivative_call(F, (vrs.len(), orders.len(), values.len()), orders)?;
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        // SAFETY: the component is live; the three slices hold vrs.len()
+        // elements each, as checked above.
+        let s = unsafe {
+            (self.fmu.functions().set_real_input_derivatives)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                orders.as_ptr(),
+                values.as_ptr(),
+            )
+        };
+        self.check(F, s)
+    }
+
+    /// fmi2GetRealOutputDerivatives (see [`crate::Simulator`]).
+    pub fn get_real_output_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &mut [f64],
+    ) -> Result<(), Error> {
+        const F: &str = "fmi2GetRealOutputDerivatives";
+        self.derivative_call(F, (vrs.len(), orders.len(), values.len()), orders)?;
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        // SAFETY: as in set_real_input_derivatives; the FMU writes
+        // vrs.len() values.
+        let s = unsafe {
+            (self.fmu.functions().get_real_output_derivatives)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                orders.as_ptr(),
+                values.as_mut_ptr(),
+            )
+        };
+        self.check(F, s)
+    }
+
     fn require_states(&self, function: &'static str) -> Result<(), Error> {
         if self.fmu.co_simulation.can_get_and_set_fmu_state {
             return Ok(());

@@ -86,6 +86,24 @@ impl Simulator for Instance {
         Instance::do_step(self, t, h)
     }
 
+    fn set_real_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Result<(), Error> {
+        Instance::set_real_input_derivatives(self, vrs, orders, values)
+    }
+
+    fn get_real_output_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &mut [f64],
+    ) -> Result<(), Error> {
+        Instance::get_real_output_derivatives(self, vrs, orders, values)
+    }
+
     fn get_state(&mut self) -> Result<SavedState, Error> {
         Instance::get_state(self)
     }

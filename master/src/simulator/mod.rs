@@ -71,6 +71,31 @@ pub trait Simulator {
     /// From communication point `t` to `t + h`.
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error>;
 
+    /// `fmi2SetRealInputDerivatives`: the `orders[k]`-th time derivative
+    /// of Real input `vrs[k]` for the next step (input interpolation;
+    /// requires `can_interpolate_inputs`).
+    fn set_real_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Result<(), Error> {
+        let _ = (vrs, orders, values);
+        Err(unsupported(self.name(), "fmi2SetRealInputDerivatives"))
+    }
+
+    /// `fmi2GetRealOutputDerivatives` (requires
+    /// `max_output_derivative_order` >= every order asked).
+    fn get_real_output_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &mut [f64],
+    ) -> Result<(), Error> {
+        let _ = (vrs, orders, values);
+        Err(unsupported(self.name(), "fmi2GetRealOutputDerivatives"))
+    }
+
     /// Save the current state (requires `can_get_and_set_state`).
     fn get_state(&mut self) -> Result<SavedState, Error>;
     /// Go back to a saved state; the state stays saved.
@@ -141,6 +166,22 @@ impl<S: Simulator + ?Sized> Simulator for Box<S> {
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
         (**self).do_step(t, h)
     }
+    fn set_real_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Result<(), Error> {
+        (**self).set_real_input_derivatives(vrs, orders, values)
+    }
+    fn get_real_output_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &mut [f64],
+    ) -> Result<(), Error> {
+        (**self).get_real_output_derivatives(vrs, orders, values)
+    }
     fn get_state(&mut self) -> Result<SavedState, Error> {
         (**self).get_state()
     }
@@ -167,5 +208,12 @@ impl<S: Simulator + ?Sized> Simulator for Box<S> {
 pub fn length_mismatch(instance: &str, function: &'static str, vrs: usize, values: usize) -> Error {
     Error::system(format!(
         "instance {instance}: {function} called with {vrs} value reference(s) but {values} value(s); not called"
+    ))
+}
+
+/// The error of a call the simulator does not offer.
+pub fn unsupported(instance: &str, function: &'static str) -> Error {
+    Error::system(format!(
+        "instance {instance}: {function} is not supported by this simulator"
     ))
 }
