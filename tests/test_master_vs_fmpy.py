@@ -226,9 +226,10 @@ def test_fmpy_reproduces_the_default_run(pneutronic, tmp_path):
     """``pneutronic run`` with no arguments (the paper's experiment, 5 s) against
     the FMPy master on the same system: systems/positioning.ssd with the
     scenario bound the SSP way (a system-level ParameterBinding of
-    systems/paper-experiment.ssv), the tolerance the Rust master falls back to
-    (the smallest DefaultExperiment tolerance of the FMUs). The whole CSV,
-    every column and row, to a relative 1e-9."""
+    systems/paper-experiment.ssv), and no tolerance: each FMU then runs at its
+    own DefaultExperiment tolerance, which is what the Rust master gives each
+    instance when none is asked for. The whole CSV, every column and row, to a
+    relative 1e-9."""
     missing = [s for s in PAPER_FMUS if not any((d / f"{s}.fmu").is_file() for d in fmu_dirs())]
     if missing:
         pytest.skip(f"the paper's FMUs are not built yet ({', '.join(missing)}.fmu missing)")
@@ -244,10 +245,8 @@ def test_fmpy_reproduces_the_default_run(pneutronic, tmp_path):
                         "</ssd:ParameterBindings><ssd:Elements>", 1)
     system = tmp_path / "positioning.ssd"
     system.write_text(text)
-    experiments = [fmpy.read_model_description(str(fmu_dir / f"{s}.fmu")).defaultExperiment for s in PAPER_FMUS]
-    tolerance = min(float(e.tolerance) for e in experiments if e is not None and e.tolerance is not None)
     py = tmp_path / "fmpy.csv"
-    fmpy_master.run(system, py, tolerance=tolerance)
+    fmpy_master.run(system, py)
     assert_same(out / "results.csv", py)
     header, rows = read_csv(py)
     assert rows[-1][0] == 5.0 and len(rows) == 5001

@@ -75,6 +75,8 @@ pub struct Outcome {
 pub struct Simulation {
     pub wiring: Wiring,
     pub name: String,
+    /// The built-in algorithm the options and the system chose (one set
+    /// with [`Self::set_algorithm`] runs instead).
     pub algorithm: Algorithm,
     pub start: f64,
     pub stop: f64,
