@@ -205,6 +205,7 @@ impl<S: Simulator + ?Sized> Simulator for Box<S> {
 /// The error of a call whose value references and values differ in
 /// length: the call is refused before it reaches the model (an FMU would
 /// read or write past the shorter slice).
+#[cold]
 pub fn length_mismatch(instance: &str, function: &'static str, vrs: usize, values: usize) -> Error {
     Error::system(format!(
         "instance {instance}: {function} called with {vrs} value reference(s) but {values} value(s); not called"
