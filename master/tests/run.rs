@@ -36,6 +36,9 @@ fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
 
 #[test]
 fn a_chain_runs_to_the_stop_time_with_results_and_summary() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let options = RunOptions {
@@ -78,6 +81,9 @@ fn a_chain_runs_to_the_stop_time_with_results_and_summary() {
 
 #[test]
 fn output_interval_and_selected_variables() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let options = RunOptions {
@@ -97,6 +103,9 @@ fn output_interval_and_selected_variables() {
 
 #[test]
 fn an_fmu_panic_mid_run_ends_the_run_cleanly_and_keeps_the_rows() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let options = RunOptions {
@@ -104,7 +113,7 @@ fn an_fmu_panic_mid_run_ends_the_run_cleanly_and_keeps_the_rows() {
         sets: vec![("lag1.panic_at".into(), "0.5".into())],
         instance: InstanceOptions {
             debug_logging: true,
-            echo_debug: false,
+            ..Default::default()
         },
         ..Default::default()
     };
@@ -176,6 +185,9 @@ fn an_fmu_panic_mid_run_ends_the_run_cleanly_and_keeps_the_rows() {
 
 #[test]
 fn a_discard_mid_run_names_the_time_and_terminated_status() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let options = RunOptions {
         sets: vec![("lag2.discard_at".into(), "0.305".into())],
@@ -201,6 +213,9 @@ fn a_discard_mid_run_names_the_time_and_terminated_status() {
 
 #[test]
 fn a_parameter_refused_by_the_fmu_is_named() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let options = RunOptions {
         sets: vec![("lag1.tau".into(), "-1".into())],
@@ -222,6 +237,9 @@ fn a_parameter_refused_by_the_fmu_is_named() {
 
 #[test]
 fn an_ssp_archive_with_ssv_files_runs_like_its_ssd() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let (lag, gain) = (fmu("lag"), fmu("gain"));
     let ssv = r#"<?xml version="1.0"?><ssv:ParameterSet version="1.0" name="l" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"><ssv:Parameters><ssv:Parameter name="tau"><ssv:Real value="0.05"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet>"#;
@@ -273,6 +291,9 @@ fn an_ssp_archive_with_ssv_files_runs_like_its_ssd() {
 
 #[test]
 fn the_writer_and_reader_round_trip() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let mut original = chain(dir.path());
     original.components[1].step_multiple = 2;
@@ -334,4 +355,84 @@ fn the_embedded_paper_system_has_the_fixed_interface() {
         "two instances of one valve FMU"
     );
     assert_eq!(s.experiment.step_size, Some(1e-3));
+}
+
+#[test]
+fn fmu_log_lines_go_to_the_callers_sink_and_observers_see_every_point() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    use pneutronic::execution::End;
+    use pneutronic::import::{LogLine, LogSink};
+    use pneutronic::observer::{Observer, Point, Values};
+    use std::sync::{Arc, Mutex};
+
+    /// Counts points and remembers how the run ended.
+    struct Count(Arc<Mutex<(u64, Option<u64>)>>);
+    impl Observer for Count {
+        fn communication_point(&mut self, _p: Point, _v: &mut dyn Values) -> Result<(), Error> {
+            self.0.lock().unwrap().0 += 1;
+            Ok(())
+        }
+        fn finished(&mut self, end: &End) -> Result<(), Error> {
+            self.0.lock().unwrap().1 = Some(end.steps);
+            Ok(())
+        }
+    }
+
+    let dir = tempfile::tempdir().unwrap();
+    let lines: Arc<Mutex<Vec<(String, LogLine)>>> = Arc::default();
+    let seen = lines.clone();
+    let options = RunOptions {
+        sets: vec![("lag2.discard_at".into(), "0.305".into())],
+        instance: InstanceOptions {
+            sink: Some(LogSink::new(move |i, l| {
+                seen.lock().unwrap().push((i.to_string(), l.clone()))
+            })),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(&chain(dir.path()), options).unwrap();
+    let count = Arc::new(Mutex::new((0, None)));
+    sim.observe(Box::new(Count(count.clone())));
+    let outcome = sim.run();
+    assert!(outcome.error.is_some());
+    // Points 0 ..= 30 were reached before lag2 gave up in the 31st step.
+    assert_eq!(*count.lock().unwrap(), (31, Some(30)));
+    let lines = lines.lock().unwrap();
+    assert!(
+        lines
+            .iter()
+            .any(|(i, l)| i == "lag2" && l.message.contains("discard_at = 0.305 reached")),
+        "{lines:?}"
+    );
+    assert!(
+        lines.iter().all(|(_, l)| l.status != "fmi2OK"),
+        "debug lines only when asked: {lines:?}"
+    );
+}
+
+#[test]
+fn a_per_instance_tolerance_must_name_an_instance() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let options = RunOptions {
+        instance_tolerances: [("lag3".to_string(), 1e-6)].into(),
+        ..Default::default()
+    };
+    let e = Simulation::new(&chain(dir.path()), options).err().unwrap();
+    assert_eq!(
+        e.to_string(),
+        "tolerance of instance lag3: no instance called 'lag3' (instances: src, lag1, lag2)"
+    );
+    let options = RunOptions {
+        instance_tolerances: [("lag2".to_string(), 1e-6)].into(),
+        ..Default::default()
+    };
+    let sim = Simulation::new(&chain(dir.path()), options).unwrap();
+    // lag declares 1e-8 in its DefaultExperiment, gain no tolerance.
+    assert_eq!(sim.tolerances, [None, Some(1e-8), Some(1e-6)]);
 }
