@@ -3,6 +3,7 @@
 //! Layout of an FMU (FMI 2.0, section 2.3):
 //! ```text
 //! modelDescription.xml            from the library itself (see fmu_lib.rs)
+//!                                 (a shell crate, e.g. fmus/valve/fmu/)
 //! binaries/linux64/<id>.so        the library, named after its modelIdentifier
 //! resources/...                   the crate's resources/ folder, if any
 //! documentation/...               the crate's documentation/ folder, if any
@@ -79,6 +80,7 @@ fn package(ws: &Workspace, fmu: &FmuCrate, profile: Profile) -> Result<(PathBuf,
         .target_dir
         .join(profile.dir_name())
         .join(format!("lib{}.so", fmu.lib_name));
+    fmu_lib::check_fmi2_exports(&library)?;
     let xml = fmu_lib::model_description(&library)?;
     let id = model_description::co_simulation_model_identifier(&xml)
         .with_context(|| format!("reading the modelDescription.xml of {}", library.display()))?;

@@ -46,6 +46,29 @@ pub fn model_description(path: &Path) -> Result<String> {
     Ok(xml)
 }
 
+/// Refuses a library that lacks any of the 34 fmi2 functions: a shell crate
+/// that forgot `export_fmu!`, or a linker that dropped a symbol, would
+/// otherwise ship an FMU that every host rejects.
+pub fn check_fmi2_exports(path: &Path) -> Result<()> {
+    let library = open(path)?;
+    let missing: Vec<&str> = fmi2::c_api::COSIMULATION_FUNCTIONS
+        .iter()
+        .copied()
+        // SAFETY: only looks the symbol up; the pointer (typed as an
+        // opaque data address) is neither called nor dereferenced.
+        .filter(|name| unsafe { library.get::<*const ()>(name.as_bytes()) }.is_err())
+        .collect();
+    if !missing.is_empty() {
+        bail!(
+            "{} does not export {} of the 34 fmi2 functions: {}",
+            path.display(),
+            missing.len(),
+            missing.join(", ")
+        );
+    }
+    Ok(())
+}
+
 /// Opens with `RTLD_NOW`, not libloading's default `RTLD_LAZY`, so that a
 /// library with an unresolvable symbol fails here, at packaging time, and
 /// not in an importer halfway through a simulation.

@@ -91,7 +91,7 @@ fn run(command: Command) -> Result<()> {
             let mut ws = workspace::Workspace::load()?;
             if !packages.is_empty() {
                 for p in &packages {
-                    if !ws.fmus.iter().any(|f| &f.package == p) {
+                    if !ws.fmus.iter().any(|f| f.package == *p || f.lib_name == *p) {
                         let known: Vec<_> = ws.fmus.iter().map(|f| f.package.as_str()).collect();
                         bail!(
                             "`-p {p}`: no FMU crate of that name (FMU crates: {})",
@@ -99,7 +99,7 @@ fn run(command: Command) -> Result<()> {
                         );
                     }
                 }
-                ws.fmus.retain(|f| packages.contains(&f.package));
+                ws.fmus.retain(|f| packages.contains(&f.package) || packages.contains(&f.lib_name));
             }
             dist::run(&ws, profile)?;
         }

@@ -112,9 +112,10 @@ struct Target {
 }
 
 /// An FMU crate is a workspace member under `fmus/` whose library is a
-/// `cdylib`. Crates under `fmus/` without one (placeholders, the export
-/// layer itself) are skipped, so a model becomes an FMU simply by adding
-/// `crate-type = ["cdylib", ...]` to its `[lib]`.
+/// `cdylib`: the thin shell of a model (`fmus/<model>/fmu/`, the one place
+/// `export_fmu!` is called). The model crates themselves, the export layer
+/// and placeholders are plain libraries and are skipped, so a model
+/// becomes an FMU by adding a shell crate.
 fn select_fmus(metadata: &Metadata) -> Result<Vec<FmuCrate>> {
     let fmus_dir = metadata.workspace_root.join("fmus");
     let test_dir = fmus_dir.join("export");
@@ -192,7 +193,10 @@ mod tests {
          "targets": [{"kind": ["proc-macro"], "crate_types": ["proc-macro"], "name": "fmu_export_derive"}]},
         {"name": "lag", "id": "path+file:///ws/fmus/export/test-model#lag@0.1.0",
          "manifest_path": "/ws/fmus/export/test-model/Cargo.toml",
-         "targets": [{"kind": ["cdylib", "rlib"], "crate_types": ["cdylib", "rlib"], "name": "lag"}]},
+         "targets": [{"kind": ["lib"], "crate_types": ["lib"], "name": "lag"}]},
+        {"name": "lag-fmu", "id": "path+file:///ws/fmus/export/test-model/fmu#lag-fmu@0.1.0",
+         "manifest_path": "/ws/fmus/export/test-model/fmu/Cargo.toml",
+         "targets": [{"kind": ["cdylib"], "crate_types": ["cdylib"], "name": "lag"}]},
         {"name": "valve", "id": "path+file:///ws/fmus/valve#0.1.0",
          "manifest_path": "/ws/fmus/valve/Cargo.toml",
          "targets": [{"kind": ["lib"], "crate_types": ["lib"], "name": "valve"}]},
@@ -215,6 +219,7 @@ mod tests {
         "path+file:///ws/fmus/export#fmu-export@0.1.0",
         "path+file:///ws/fmus/export/derive#fmu-export-derive@0.1.0",
         "path+file:///ws/fmus/export/test-model#lag@0.1.0",
+        "path+file:///ws/fmus/export/test-model/fmu#lag-fmu@0.1.0",
         "path+file:///ws/fmus/valve#0.1.0",
         "path+file:///ws/fmus/piezo#piezo-stack@0.1.0",
         "path+file:///ws/fmus/controller#0.1.0",
@@ -235,9 +240,9 @@ mod tests {
             ws.fmus,
             [
                 FmuCrate {
-                    package: "lag".into(),
+                    package: "lag-fmu".into(),
                     lib_name: "lag".into(),
-                    dir: "/ws/fmus/export/test-model".into(),
+                    dir: "/ws/fmus/export/test-model/fmu".into(),
                     kind: FmuKind::Test,
                 },
                 FmuCrate {

@@ -11,4 +11,3 @@ pub mod physics;
 
 pub use fmu::Cylinder;
 
-fmu_export::export_fmu!(Cylinder);

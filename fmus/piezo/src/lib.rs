@@ -12,14 +12,10 @@
 //! - `physics/sep.rs`: the assembled ODE system;
 //! - `fmu.rs`: FMI variables and parameter checks (thin glue).
 
-#![allow(non_snake_case)] // FMI variable names follow the system interface (V_amp, I_max, ...)
-
 pub mod fmu;
 pub mod physics;
 
 pub use fmu::Piezo;
-
-fmu_export::export_fmu!(Piezo);
 
 #[cfg(test)]
 mod tests;

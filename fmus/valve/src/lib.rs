@@ -56,11 +56,8 @@
 //! mixing effects); A-ME2 the 5/3 valve's edges are mirror images, the
 //! supply edges fully open at the centre (pressure centre).
 
-#![allow(non_snake_case)] // FMU parameter names follow the paper's symbols (R, N, A, ...)
-
 pub mod fmu;
 pub mod physics;
 
 pub use fmu::Valve;
 
-fmu_export::export_fmu!(Valve);

@@ -1,0 +1,5 @@
+//! The `cylinder` FMU: the only place the fmi2 symbols of `cylinder::Cylinder` are
+//! defined, so that the model crate links into any Rust program as a plain
+//! library.
+
+fmu_export::export_fmu!(model::Cylinder);

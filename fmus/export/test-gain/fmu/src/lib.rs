@@ -1,0 +1,5 @@
+//! The `gain` FMU: the only place the fmi2 symbols of `gain::Gain` are
+//! defined, so that the model crate links into any Rust program as a plain
+//! library.
+
+fmu_export::export_fmu!(model::Gain);

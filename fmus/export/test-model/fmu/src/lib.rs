@@ -1,0 +1,5 @@
+//! The `lag` FMU: the only place the fmi2 symbols of `lag::Lag` are
+//! defined, so that the model crate links into any Rust program as a plain
+//! library.
+
+fmu_export::export_fmu!(model::Lag);
