@@ -38,6 +38,9 @@ pub enum fmi2Status {
     Pending = 5,
 }
 
+// The export side writes an `fmi2Status` where the host reads a C int.
+const _: () = assert!(std::mem::size_of::<fmi2Status>() == std::mem::size_of::<c_int>());
+
 impl fmi2Status {
     /// The status from a raw C value (the importing side reads it from C).
     pub fn from_raw(raw: c_int) -> Option<Self> {
@@ -103,9 +106,114 @@ pub struct fmi2CallbackFunctions {
     pub component_environment: fmi2ComponentEnvironment,
 }
 
+/// A status as it crosses the ABI in the function types below: the raw C
+/// value of an `fmi2Status`. An importer must not trust an FMU to return
+/// one of the six enumerators (reading 7 into the Rust enum would be
+/// undefined behaviour), so the typed [`fmi2Status`] is recovered with
+/// [`fmi2Status::from_raw`]; the export side returns `status as c_int`.
+pub type fmi2StatusRaw = c_int;
+
+// The function types of `fmi2FunctionTypes.h`, one per function of the FMI
+// 2.0 common and co-simulation API. The export layer checks each of its
+// definitions against them at compile time and the importer loads each
+// symbol as them, so the two sides cannot disagree on a signature.
+// Statuses (returned, or written by fmi2GetStatus) are `fmi2StatusRaw`.
+
+pub type fmi2GetTypesPlatformTYPE = unsafe extern "C" fn() -> fmi2String;
+pub type fmi2GetVersionTYPE = unsafe extern "C" fn() -> fmi2String;
+pub type fmi2SetDebugLoggingTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2StatusRaw;
+pub type fmi2InstantiateTYPE = unsafe extern "C" fn(
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    fmu_guid: fmi2String,
+    fmu_resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component;
+pub type fmi2FreeInstanceTYPE = unsafe extern "C" fn(fmi2Component);
+pub type fmi2SetupExperimentTYPE = unsafe extern "C" fn(
+    c: fmi2Component,
+    tolerance_defined: fmi2Boolean,
+    tolerance: fmi2Real,
+    start_time: fmi2Real,
+    stop_time_defined: fmi2Boolean,
+    stop_time: fmi2Real,
+) -> fmi2StatusRaw;
+pub type fmi2EnterInitializationModeTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2StatusRaw;
+pub type fmi2ExitInitializationModeTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2StatusRaw;
+pub type fmi2TerminateTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2StatusRaw;
+pub type fmi2ResetTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2StatusRaw;
+pub type fmi2GetRealTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Real) -> fmi2StatusRaw;
+pub type fmi2GetIntegerTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> fmi2StatusRaw;
+pub type fmi2GetBooleanTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Boolean) -> fmi2StatusRaw;
+pub type fmi2GetStringTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2String) -> fmi2StatusRaw;
+pub type fmi2SetRealTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2StatusRaw;
+pub type fmi2SetIntegerTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2StatusRaw;
+pub type fmi2SetBooleanTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2StatusRaw;
+pub type fmi2SetStringTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2String) -> fmi2StatusRaw;
+pub type fmi2GetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2StatusRaw;
+pub type fmi2SetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2StatusRaw;
+pub type fmi2FreeFMUstateTYPE = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2StatusRaw;
+pub type fmi2SerializedFMUstateSizeTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2StatusRaw;
+pub type fmi2SerializeFMUstateTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2StatusRaw;
+pub type fmi2DeSerializeFMUstateTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2StatusRaw;
+pub type fmi2GetDirectionalDerivativeTYPE = unsafe extern "C" fn(
+    c: fmi2Component,
+    unknowns: *const fmi2ValueReference,
+    n_unknowns: usize,
+    knowns: *const fmi2ValueReference,
+    n_knowns: usize,
+    dv_known: *const fmi2Real,
+    dv_unknown: *mut fmi2Real,
+) -> fmi2StatusRaw;
+pub type fmi2SetRealInputDerivativesTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Integer,
+    *const fmi2Real,
+) -> fmi2StatusRaw;
+pub type fmi2GetRealOutputDerivativesTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Integer,
+    *mut fmi2Real,
+) -> fmi2StatusRaw;
+pub type fmi2DoStepTYPE = unsafe extern "C" fn(
+    c: fmi2Component,
+    current_communication_point: fmi2Real,
+    communication_step_size: fmi2Real,
+    no_set_fmu_state_prior_to_current_point: fmi2Boolean,
+) -> fmi2StatusRaw;
+pub type fmi2CancelStepTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2StatusRaw;
+pub type fmi2GetStatusTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2StatusRaw) -> fmi2StatusRaw;
+pub type fmi2GetRealStatusTYPE = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Real) -> fmi2StatusRaw;
+pub type fmi2GetIntegerStatusTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Integer) -> fmi2StatusRaw;
+pub type fmi2GetBooleanStatusTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2StatusRaw;
+pub type fmi2GetStringStatusTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2StatusRaw;
+
 /// The 34 functions of FMI 2.0 common + co-simulation API, in the order of
 /// the standard (section 2.1 and 4.2). Both sides use the list: the export
-/// layer's tests check it, the master resolves it.
+/// layer's tests check it, `xtask dist` refuses a library without one of
+/// them, the master resolves it (each as its `fmi2XxxTYPE` above).
 pub const COSIMULATION_FUNCTIONS: [&str; 34] = [
     "fmi2GetTypesPlatform",
     "fmi2GetVersion",

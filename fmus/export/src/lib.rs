@@ -11,9 +11,10 @@
 //! pub struct Lag { /* #[variable(...)] fields */ }
 //!
 //! impl Model for Lag { /* validate, initialize, do_step */ }
-//!
-//! fmu_export::export_fmu!(Lag);
 //! ```
+//!
+//! and its FMU is a separate `cdylib` crate of one line,
+//! `fmu_export::export_fmu!(lag::Lag);`.
 //!
 //! - [`variables`]: the variable table the derive generates;
 //! - [`model`]: the [`Model`] trait a model implements; [`checks`]: the
@@ -49,7 +50,10 @@ pub use variables::{DefaultExperiment, Kind, ModelVariables, Value, VariableSpec
 
 /// Export the 34 fmi2 functions (and `fmu_export_model_description`, which
 /// `cargo xtask dist` reads to write modelDescription.xml) for one model.
-/// Use it once, in the model crate's `lib.rs`.
+/// Use it once, in the model's shell crate (a `cdylib` of a few lines, e.g.
+/// `fmus/valve/fmu/`), never in the model crate itself: a `#[no_mangle]`
+/// symbol in an rlib would be defined again by every program that links two
+/// models.
 #[macro_export]
 macro_rules! export_fmu {
     ($model:ty) => {
@@ -68,6 +72,44 @@ macro_rules! export_fmu {
                 D.get_or_init(|| $crate::describe::<M>()).as_ref().map_err(|e| e.as_str())
             }
 
+            // Every definition has the signature of the standard's function
+            // type (fmi2::c_api), the one the importer loads it as: a
+            // mismatch is a compile error here, not a crash in a host.
+            const _: fmi2GetTypesPlatformTYPE = fmi2GetTypesPlatform;
+            const _: fmi2GetVersionTYPE = fmi2GetVersion;
+            const _: fmi2SetDebugLoggingTYPE = fmi2SetDebugLogging;
+            const _: fmi2InstantiateTYPE = fmi2Instantiate;
+            const _: fmi2FreeInstanceTYPE = fmi2FreeInstance;
+            const _: fmi2SetupExperimentTYPE = fmi2SetupExperiment;
+            const _: fmi2EnterInitializationModeTYPE = fmi2EnterInitializationMode;
+            const _: fmi2ExitInitializationModeTYPE = fmi2ExitInitializationMode;
+            const _: fmi2TerminateTYPE = fmi2Terminate;
+            const _: fmi2ResetTYPE = fmi2Reset;
+            const _: fmi2GetRealTYPE = fmi2GetReal;
+            const _: fmi2GetIntegerTYPE = fmi2GetInteger;
+            const _: fmi2GetBooleanTYPE = fmi2GetBoolean;
+            const _: fmi2GetStringTYPE = fmi2GetString;
+            const _: fmi2SetRealTYPE = fmi2SetReal;
+            const _: fmi2SetIntegerTYPE = fmi2SetInteger;
+            const _: fmi2SetBooleanTYPE = fmi2SetBoolean;
+            const _: fmi2SetStringTYPE = fmi2SetString;
+            const _: fmi2GetFMUstateTYPE = fmi2GetFMUstate;
+            const _: fmi2SetFMUstateTYPE = fmi2SetFMUstate;
+            const _: fmi2FreeFMUstateTYPE = fmi2FreeFMUstate;
+            const _: fmi2SerializedFMUstateSizeTYPE = fmi2SerializedFMUstateSize;
+            const _: fmi2SerializeFMUstateTYPE = fmi2SerializeFMUstate;
+            const _: fmi2DeSerializeFMUstateTYPE = fmi2DeSerializeFMUstate;
+            const _: fmi2GetDirectionalDerivativeTYPE = fmi2GetDirectionalDerivative;
+            const _: fmi2SetRealInputDerivativesTYPE = fmi2SetRealInputDerivatives;
+            const _: fmi2GetRealOutputDerivativesTYPE = fmi2GetRealOutputDerivatives;
+            const _: fmi2DoStepTYPE = fmi2DoStep;
+            const _: fmi2CancelStepTYPE = fmi2CancelStep;
+            const _: fmi2GetStatusTYPE = fmi2GetStatus;
+            const _: fmi2GetRealStatusTYPE = fmi2GetRealStatus;
+            const _: fmi2GetIntegerStatusTYPE = fmi2GetIntegerStatus;
+            const _: fmi2GetBooleanStatusTYPE = fmi2GetBooleanStatus;
+            const _: fmi2GetStringStatusTYPE = fmi2GetStringStatus;
+
             #[no_mangle]
             pub extern "C" fn fmu_export_model_description() -> *const ::std::ffi::c_char {
                 ffi::model_description_c(described)
@@ -81,8 +123,8 @@ macro_rules! export_fmu {
                 ffi::get_version()
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status {
-                ffi::set_debug_logging::<M>(c, on, n, cats)
+            pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2StatusRaw {
+                ffi::set_debug_logging::<M>(c, on, n, cats) as fmi2StatusRaw
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Instantiate(
@@ -101,80 +143,80 @@ macro_rules! export_fmu {
                 ffi::free_instance::<M>(c)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetupExperiment(c: fmi2Component, tol_defined: fmi2Boolean, tol: fmi2Real, start: fmi2Real, stop_defined: fmi2Boolean, stop: fmi2Real) -> fmi2Status {
-                ffi::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
+            pub unsafe extern "C" fn fmi2SetupExperiment(c: fmi2Component, tol_defined: fmi2Boolean, tol: fmi2Real, start: fmi2Real, stop_defined: fmi2Boolean, stop: fmi2Real) -> fmi2StatusRaw {
+                ffi::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-                ffi::enter_initialization_mode::<M>(c)
+            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2StatusRaw {
+                ffi::enter_initialization_mode::<M>(c) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-                ffi::exit_initialization_mode::<M>(c)
+            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2StatusRaw {
+                ffi::exit_initialization_mode::<M>(c) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-                ffi::terminate::<M>(c)
+            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2StatusRaw {
+                ffi::terminate::<M>(c) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-                ffi::reset::<M>(c)
+            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2StatusRaw {
+                ffi::reset::<M>(c) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status {
-                ffi::get_real::<M>(c, vr, n, v)
+            pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2StatusRaw {
+                ffi::get_real::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status {
-                ffi::get_integer::<M>(c, vr, n, v)
+            pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2StatusRaw {
+                ffi::get_integer::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2Status {
-                ffi::get_boolean::<M>(c, vr, n, v)
+            pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2StatusRaw {
+                ffi::get_boolean::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status {
-                ffi::get_string::<M>(c, vr, n, v)
+            pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2StatusRaw {
+                ffi::get_string::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status {
-                ffi::set_real::<M>(c, vr, n, v)
+            pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2StatusRaw {
+                ffi::set_real::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status {
-                ffi::set_integer::<M>(c, vr, n, v)
+            pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2StatusRaw {
+                ffi::set_integer::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2Status {
-                ffi::set_boolean::<M>(c, vr, n, v)
+            pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2StatusRaw {
+                ffi::set_boolean::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status {
-                ffi::set_string::<M>(c, vr, n, v)
+            pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2StatusRaw {
+                ffi::set_string::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
-                ffi::get_fmu_state::<M>(c, s)
+            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2StatusRaw {
+                ffi::get_fmu_state::<M>(c, s) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status {
-                ffi::set_fmu_state::<M>(c, s)
+            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2StatusRaw {
+                ffi::set_fmu_state::<M>(c, s) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
-                ffi::free_fmu_state::<M>(c, s)
+            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2StatusRaw {
+                ffi::free_fmu_state::<M>(c, s) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status {
-                ffi::serialized_fmu_state_size::<M>(c, s, size)
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2StatusRaw {
+                ffi::serialized_fmu_state_size::<M>(c, s, size) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2Status {
-                ffi::serialize_fmu_state::<M>(c, s, bytes, size)
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2StatusRaw {
+                ffi::serialize_fmu_state::<M>(c, s, bytes, size) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, bytes: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status {
-                ffi::deserialize_fmu_state::<M>(c, bytes, size, s)
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, bytes: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2StatusRaw {
+                ffi::deserialize_fmu_state::<M>(c, bytes, size, s) as fmi2StatusRaw
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
@@ -185,44 +227,46 @@ macro_rules! export_fmu {
                 _n_knowns: usize,
                 _dv_known: *const fmi2Real,
                 _dv_unknown: *mut fmi2Real,
-            ) -> fmi2Status {
-                ffi::get_directional_derivative::<M>(c)
+            ) -> fmi2StatusRaw {
+                ffi::get_directional_derivative::<M>(c) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _order: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status {
-                ffi::set_real_input_derivatives::<M>(c, n)
+            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _order: *const fmi2Integer, _v: *const fmi2Real) -> fmi2StatusRaw {
+                ffi::set_real_input_derivatives::<M>(c, n) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _order: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status {
-                ffi::get_real_output_derivatives::<M>(c, n)
+            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _order: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2StatusRaw {
+                ffi::get_real_output_derivatives::<M>(c, n) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, no_set_prior: fmi2Boolean) -> fmi2Status {
-                ffi::do_step::<M>(c, t, h, no_set_prior)
+            pub unsafe extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, no_set_prior: fmi2Boolean) -> fmi2StatusRaw {
+                ffi::do_step::<M>(c, t, h, no_set_prior) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-                ffi::cancel_step::<M>(c)
+            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2StatusRaw {
+                ffi::cancel_step::<M>(c) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Status) -> fmi2Status {
-                ffi::get_status::<M>(c, k, v)
+            pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2StatusRaw) -> fmi2StatusRaw {
+                // fmi2Status is repr(C) with the size of a C int: writing one
+                // into the host's int is writing that int.
+                ffi::get_status::<M>(c, k, v.cast()) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Real) -> fmi2Status {
-                ffi::get_real_status::<M>(c, k, v)
+            pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Real) -> fmi2StatusRaw {
+                ffi::get_real_status::<M>(c, k, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Integer) -> fmi2Status {
-                ffi::get_integer_status::<M>(c, k, v)
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Integer) -> fmi2StatusRaw {
+                ffi::get_integer_status::<M>(c, k, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status {
-                ffi::get_boolean_status::<M>(c, k, v)
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2StatusRaw {
+                ffi::get_boolean_status::<M>(c, k, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2String) -> fmi2Status {
-                ffi::get_string_status::<M>(c, k, v)
+            pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2String) -> fmi2StatusRaw {
+                ffi::get_string_status::<M>(c, k, v) as fmi2StatusRaw
             }
         }
     };

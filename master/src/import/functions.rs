@@ -4,34 +4,28 @@
 //! Statuses come back as raw `c_int` (not the Rust enum): a buggy FMU that
 //! returns 7 is then an error we report, not undefined behaviour.
 
-use std::os::raw::{c_char, c_int};
 use std::path::Path;
 
-use fmi2::c_api::{
-    fmi2Boolean, fmi2Byte, fmi2CallbackFunctions, fmi2Component, fmi2FMUstate, fmi2Integer,
-    fmi2Real, fmi2StatusKind, fmi2String, fmi2Type, fmi2ValueReference,
-};
+use fmi2::c_api::*;
 
 use crate::Error;
 
-type Vr = fmi2ValueReference;
-type C = fmi2Component;
-
 /// Declares the table and its loader from one list, so that the struct, the
 /// symbol names and the count cannot drift apart (a unit test checks the
-/// names against [`fmi2::c_api::COSIMULATION_FUNCTIONS`]).
+/// names against [`fmi2::c_api::COSIMULATION_FUNCTIONS`]). Each symbol is
+/// loaded as the standard's function type from [`fmi2::c_api`], the very
+/// type the export layer checks its definitions against.
 macro_rules! functions {
-    ($( $field:ident = $symbol:literal : fn($($arg:ty),*) $(-> $ret:ty)? ;)*) => {
+    ($( $field:ident = $symbol:ident : $ty:ty ;)*) => {
         /// Raw pointers to the FMU's functions. Valid as long as the
         /// [`libloading::Library`] they came from is loaded: [`super::Fmu`]
         /// keeps both together.
-        #[allow(clippy::type_complexity)]
         pub struct Functions {
-            $( pub $field: unsafe extern "C" fn($($arg),*) $(-> $ret)?, )*
+            $( pub $field: $ty, )*
         }
 
         /// The symbol names in table order.
-        pub const SYMBOLS: &[&str] = &[$($symbol),*];
+        pub const SYMBOLS: &[&str] = &[$(stringify!($symbol)),*];
 
         impl Functions {
             /// Resolves every function; the error names the first missing
@@ -43,9 +37,10 @@ macro_rules! functions {
             pub unsafe fn resolve(lib: &libloading::Library, fmu: &Path, binary: &str) -> Result<Self, Error> {
                 Ok(Self {
                     $( $field: {
-                        let symbol = lib
-                            .get::<unsafe extern "C" fn($($arg),*) $(-> $ret)?>(concat!($symbol, "\0").as_bytes())
-                            .map_err(|e| Error::fmu(fmu, format!("{binary} does not export {} ({e})", $symbol)))?;
+                        // SAFETY: the caller promises an FMI 2.0 library, whose
+                        // symbol of this name has the standard's signature.
+                        let symbol = unsafe { lib.get::<$ty>(concat!(stringify!($symbol), "\0").as_bytes()) }
+                            .map_err(|e| Error::fmu(fmu, format!("{binary} does not export {} ({e})", stringify!($symbol))))?;
                         *symbol
                     }, )*
                 })
@@ -55,44 +50,40 @@ macro_rules! functions {
 }
 
 functions! {
-    get_types_platform = "fmi2GetTypesPlatform": fn() -> *const c_char;
-    get_version = "fmi2GetVersion": fn() -> *const c_char;
-    set_debug_logging = "fmi2SetDebugLogging": fn(C, fmi2Boolean, usize, *const fmi2String) -> c_int;
-    instantiate = "fmi2Instantiate":
-        fn(fmi2String, fmi2Type, fmi2String, fmi2String, *const fmi2CallbackFunctions, fmi2Boolean, fmi2Boolean) -> C;
-    free_instance = "fmi2FreeInstance": fn(C);
-    setup_experiment = "fmi2SetupExperiment": fn(C, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real) -> c_int;
-    enter_initialization_mode = "fmi2EnterInitializationMode": fn(C) -> c_int;
-    exit_initialization_mode = "fmi2ExitInitializationMode": fn(C) -> c_int;
-    terminate = "fmi2Terminate": fn(C) -> c_int;
-    reset = "fmi2Reset": fn(C) -> c_int;
-    get_real = "fmi2GetReal": fn(C, *const Vr, usize, *mut fmi2Real) -> c_int;
-    get_integer = "fmi2GetInteger": fn(C, *const Vr, usize, *mut fmi2Integer) -> c_int;
-    get_boolean = "fmi2GetBoolean": fn(C, *const Vr, usize, *mut fmi2Boolean) -> c_int;
-    get_string = "fmi2GetString": fn(C, *const Vr, usize, *mut fmi2String) -> c_int;
-    set_real = "fmi2SetReal": fn(C, *const Vr, usize, *const fmi2Real) -> c_int;
-    set_integer = "fmi2SetInteger": fn(C, *const Vr, usize, *const fmi2Integer) -> c_int;
-    set_boolean = "fmi2SetBoolean": fn(C, *const Vr, usize, *const fmi2Boolean) -> c_int;
-    set_string = "fmi2SetString": fn(C, *const Vr, usize, *const fmi2String) -> c_int;
-    get_fmu_state = "fmi2GetFMUstate": fn(C, *mut fmi2FMUstate) -> c_int;
-    set_fmu_state = "fmi2SetFMUstate": fn(C, fmi2FMUstate) -> c_int;
-    free_fmu_state = "fmi2FreeFMUstate": fn(C, *mut fmi2FMUstate) -> c_int;
-    serialized_fmu_state_size = "fmi2SerializedFMUstateSize": fn(C, fmi2FMUstate, *mut usize) -> c_int;
-    serialize_fmu_state = "fmi2SerializeFMUstate": fn(C, fmi2FMUstate, *mut fmi2Byte, usize) -> c_int;
-    de_serialize_fmu_state = "fmi2DeSerializeFMUstate": fn(C, *const fmi2Byte, usize, *mut fmi2FMUstate) -> c_int;
-    get_directional_derivative = "fmi2GetDirectionalDerivative":
-        fn(C, *const Vr, usize, *const Vr, usize, *const fmi2Real, *mut fmi2Real) -> c_int;
-    set_real_input_derivatives = "fmi2SetRealInputDerivatives":
-        fn(C, *const Vr, usize, *const fmi2Integer, *const fmi2Real) -> c_int;
-    get_real_output_derivatives = "fmi2GetRealOutputDerivatives":
-        fn(C, *const Vr, usize, *const fmi2Integer, *mut fmi2Real) -> c_int;
-    do_step = "fmi2DoStep": fn(C, fmi2Real, fmi2Real, fmi2Boolean) -> c_int;
-    cancel_step = "fmi2CancelStep": fn(C) -> c_int;
-    get_status = "fmi2GetStatus": fn(C, fmi2StatusKind, *mut c_int) -> c_int;
-    get_real_status = "fmi2GetRealStatus": fn(C, fmi2StatusKind, *mut fmi2Real) -> c_int;
-    get_integer_status = "fmi2GetIntegerStatus": fn(C, fmi2StatusKind, *mut fmi2Integer) -> c_int;
-    get_boolean_status = "fmi2GetBooleanStatus": fn(C, fmi2StatusKind, *mut fmi2Boolean) -> c_int;
-    get_string_status = "fmi2GetStringStatus": fn(C, fmi2StatusKind, *mut fmi2String) -> c_int;
+    get_types_platform = fmi2GetTypesPlatform: fmi2GetTypesPlatformTYPE;
+    get_version = fmi2GetVersion: fmi2GetVersionTYPE;
+    set_debug_logging = fmi2SetDebugLogging: fmi2SetDebugLoggingTYPE;
+    instantiate = fmi2Instantiate: fmi2InstantiateTYPE;
+    free_instance = fmi2FreeInstance: fmi2FreeInstanceTYPE;
+    setup_experiment = fmi2SetupExperiment: fmi2SetupExperimentTYPE;
+    enter_initialization_mode = fmi2EnterInitializationMode: fmi2EnterInitializationModeTYPE;
+    exit_initialization_mode = fmi2ExitInitializationMode: fmi2ExitInitializationModeTYPE;
+    terminate = fmi2Terminate: fmi2TerminateTYPE;
+    reset = fmi2Reset: fmi2ResetTYPE;
+    get_real = fmi2GetReal: fmi2GetRealTYPE;
+    get_integer = fmi2GetInteger: fmi2GetIntegerTYPE;
+    get_boolean = fmi2GetBoolean: fmi2GetBooleanTYPE;
+    get_string = fmi2GetString: fmi2GetStringTYPE;
+    set_real = fmi2SetReal: fmi2SetRealTYPE;
+    set_integer = fmi2SetInteger: fmi2SetIntegerTYPE;
+    set_boolean = fmi2SetBoolean: fmi2SetBooleanTYPE;
+    set_string = fmi2SetString: fmi2SetStringTYPE;
+    get_fmu_state = fmi2GetFMUstate: fmi2GetFMUstateTYPE;
+    set_fmu_state = fmi2SetFMUstate: fmi2SetFMUstateTYPE;
+    free_fmu_state = fmi2FreeFMUstate: fmi2FreeFMUstateTYPE;
+    serialized_fmu_state_size = fmi2SerializedFMUstateSize: fmi2SerializedFMUstateSizeTYPE;
+    serialize_fmu_state = fmi2SerializeFMUstate: fmi2SerializeFMUstateTYPE;
+    de_serialize_fmu_state = fmi2DeSerializeFMUstate: fmi2DeSerializeFMUstateTYPE;
+    get_directional_derivative = fmi2GetDirectionalDerivative: fmi2GetDirectionalDerivativeTYPE;
+    set_real_input_derivatives = fmi2SetRealInputDerivatives: fmi2SetRealInputDerivativesTYPE;
+    get_real_output_derivatives = fmi2GetRealOutputDerivatives: fmi2GetRealOutputDerivativesTYPE;
+    do_step = fmi2DoStep: fmi2DoStepTYPE;
+    cancel_step = fmi2CancelStep: fmi2CancelStepTYPE;
+    get_status = fmi2GetStatus: fmi2GetStatusTYPE;
+    get_real_status = fmi2GetRealStatus: fmi2GetRealStatusTYPE;
+    get_integer_status = fmi2GetIntegerStatus: fmi2GetIntegerStatusTYPE;
+    get_boolean_status = fmi2GetBooleanStatus: fmi2GetBooleanStatusTYPE;
+    get_string_status = fmi2GetStringStatus: fmi2GetStringStatusTYPE;
 }
 
 #[cfg(test)]
