@@ -120,7 +120,7 @@ impl Plant {
             sep_memory: f.sep.memory().to_vec(),
             u_a: f.sep.u,
             sep_stroke: f.sep.stroke,
-            sep_v_nominal: f.sep.V_nominal,
+            sep_v_nominal: f.sep.v_nominal,
             integrator: Integrator::default(),
         }
     }

@@ -27,164 +27,162 @@ use bec::{Bec, Note, Phase, Settings};
 use clock::SampleClock;
 
 /// Electronic control block BEC: iterative learning of the braking start (pneumatic stage) and PI on the piezo amplifier input (pneutronic).
-// The FMU names follow the paper's symbols (T_s, F).
-#[allow(non_snake_case)]
 #[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
 #[fmu(model_identifier = "controller", model_name = "BEC controller", stop_time = 1.0, step_size = 1e-3)]
 pub struct Controller {
     // ---- input ---------------------------------------------------------
     /// Load position from the transducer Tp (quantised inside to `resolution`)
-    #[variable(causality = "input", start = 0.0, unit = "m", min = -1.0, max = 1.0)]
+    #[variable(vr = 0, causality = input, start = 0.0, unit = "m", min = -1.0, max = 1.0)]
     pub y: f64,
 
     // ---- parameters: scenario (paper, section 4) -------------------------
     /// Sample period of the controller (A: PIC24 loop)
-    #[variable(causality = "parameter", start = 1e-3, unit = "s", min = 1e-6, max = 1.0)]
-    pub T_s: f64,
+    #[variable(vr = 1, name = "T_s", causality = parameter, start = 1e-3, unit = "s", min = 1e-6, max = 1.0)]
+    pub t_s: f64,
     /// Transducer resolution (paper: 0.025 mm)
-    #[variable(causality = "parameter", start = 0.025e-3, unit = "m", min = 1e-9)]
+    #[variable(vr = 2, causality = parameter, start = 0.025e-3, unit = "m", min = 1e-9)]
     pub resolution: f64,
     /// Target position y_p (paper: 250 mm)
-    #[variable(causality = "parameter", start = 0.25, unit = "m")]
+    #[variable(vr = 3, causality = parameter, start = 0.25, unit = "m")]
     pub y_p: f64,
     /// Retract (reference) position y_r of the trials after the first (paper: 200 mm)
-    #[variable(causality = "parameter", start = 0.2, unit = "m")]
+    #[variable(vr = 4, causality = parameter, start = 0.2, unit = "m")]
     pub y_r: f64,
     /// Initial braking start y_f,0 (paper: 220 mm); unused if y_f0_from_eq31
-    #[variable(causality = "parameter", start = 0.22, unit = "m")]
+    #[variable(vr = 5, causality = parameter, start = 0.22, unit = "m")]
     pub y_f0: f64,
     /// Compute y_f,0 from the AL coast (eq. 31, re-derived) with m_r, c_eta, F_resist, v_f
-    #[variable(causality = "parameter", start = false)]
+    #[variable(vr = 6, causality = parameter, start = false)]
     pub y_f0_from_eq31: bool,
     /// eq. 31: moving mass (A, parameters.md: 3 kg)
-    #[variable(causality = "parameter", start = 3.0, unit = "kg")]
+    #[variable(vr = 7, causality = parameter, start = 3.0, unit = "kg")]
     pub m_r: f64,
     /// eq. 31: viscous friction coefficient (A, parameters.md: 60 N.s/m)
-    #[variable(causality = "parameter", start = 60.0, unit = "N.s/m")]
+    #[variable(vr = 8, causality = parameter, start = 60.0, unit = "N.s/m")]
     pub c_eta: f64,
     /// eq. 31: constant resistance F during the AL coast (A: Coulomb friction 20 N)
-    #[variable(causality = "parameter", start = 20.0, unit = "N")]
-    pub F_resist: f64,
+    #[variable(vr = 9, name = "F_resist", causality = parameter, start = 20.0, unit = "N")]
+    pub f_resist: f64,
     /// eq. 31: speed at the end of AR (A, parameters.md: ~0.8 m/s)
-    #[variable(causality = "parameter", start = 0.8, unit = "m/s")]
+    #[variable(vr = 10, causality = parameter, start = 0.8, unit = "m/s")]
     pub v_f: f64,
     /// The load must never pass this position (just short of the 0.5 m stroke end, A): Failed
-    #[variable(causality = "parameter", start = 0.49, unit = "m")]
+    #[variable(vr = 11, causality = parameter, start = 0.49, unit = "m")]
     pub y_limit: f64,
 
     // ---- parameters: error bands ---------------------------------------
     /// Pneumatic error band eps_p (paper, experiment: 1 mm; simulation: 0.25 mm)
-    #[variable(causality = "parameter", start = 1e-3, unit = "m")]
+    #[variable(vr = 12, causality = parameter, start = 1e-3, unit = "m")]
     pub eps_p: f64,
     /// Final error band eps_piezo: one transducer count, the finest band Tp can verify (paper: final error 0.05 mm)
-    #[variable(causality = "parameter", start = 0.025e-3, unit = "m")]
+    #[variable(vr = 13, causality = parameter, start = 0.025e-3, unit = "m")]
     pub eps_piezo: f64,
     /// Largest error the piezo corrects from its nominal input: half its 700 um stroke (paper)
-    #[variable(causality = "parameter", start = 0.35e-3, unit = "m")]
+    #[variable(vr = 14, causality = parameter, start = 0.35e-3, unit = "m")]
     pub piezo_range: f64,
 
     // ---- parameters: learning (eq. 32) -----------------------------------
     /// Initial convergence factor lambda_0 of eq. 32 (A)
-    #[variable(causality = "parameter", start = 1.0, unit = "1")]
+    #[variable(vr = 15, causality = parameter, start = 1.0, unit = "1")]
     pub lambda0: f64,
     /// lambda is multiplied by this while the sign of eps stays (paper: lambda > 1; A: 1.5)
-    #[variable(causality = "parameter", start = 1.5, unit = "1")]
+    #[variable(vr = 16, causality = parameter, start = 1.5, unit = "1")]
     pub lambda_grow: f64,
     /// lambda is multiplied by this when the sign of eps alternates (paper: lambda < 1; A: 0.5)
-    #[variable(causality = "parameter", start = 0.5, unit = "1")]
+    #[variable(vr = 17, causality = parameter, start = 0.5, unit = "1")]
     pub lambda_shrink: f64,
     /// Lower bound of lambda (A)
-    #[variable(causality = "parameter", start = 0.1, unit = "1")]
+    #[variable(vr = 18, causality = parameter, start = 0.1, unit = "1")]
     pub lambda_min: f64,
     /// Upper bound of lambda (A)
-    #[variable(causality = "parameter", start = 3.0, unit = "1")]
+    #[variable(vr = 19, causality = parameter, start = 3.0, unit = "1")]
     pub lambda_max: f64,
     /// Use a secant estimate of the plant slope once two trials allow it (DESIGN.md option)
-    #[variable(causality = "parameter", start = false)]
+    #[variable(vr = 20, causality = parameter, start = false)]
     pub secant: bool,
 
     // ---- parameters: piezo PI ------------------------------------------
     /// Proportional gain of the piezo PI (loop gain 0.35 at the stage resonance: 70 um/V times Q = 10)
-    #[variable(causality = "parameter", start = 500.0, unit = "V/m")]
+    #[variable(vr = 21, causality = parameter, start = 500.0, unit = "V/m")]
     pub kp_piezo: f64,
     /// Integral gain of the piezo PI (crossover 2.2 Hz, closed-loop time constant ~74 ms)
-    #[variable(causality = "parameter", start = 2e5, unit = "V/(m.s)")]
+    #[variable(vr = 22, causality = parameter, start = 2e5, unit = "V/(m.s)")]
     pub ki_piezo: f64,
     /// Nominal amplifier input, mid-travel of the piezo (paper, Table 1)
-    #[variable(causality = "parameter", start = 5.0, unit = "V")]
+    #[variable(vr = 23, causality = parameter, start = 5.0, unit = "V")]
     pub u_a_nominal: f64,
     /// Lowest amplifier input (PI E-472: 0..10 V)
-    #[variable(causality = "parameter", start = 0.0, unit = "V")]
+    #[variable(vr = 24, causality = parameter, start = 0.0, unit = "V")]
     pub u_a_min: f64,
     /// Highest amplifier input (PI E-472: 0..10 V)
-    #[variable(causality = "parameter", start = 10.0, unit = "V")]
+    #[variable(vr = 25, causality = parameter, start = 10.0, unit = "V")]
     pub u_a_max: f64,
 
     // ---- parameters: signals, limits and timing -------------------------
     /// Coil voltage of the valve solenoids (paper, Table 1: 24 V)
-    #[variable(causality = "parameter", start = 24.0, unit = "V")]
+    #[variable(vr = 26, causality = parameter, start = 24.0, unit = "V")]
     pub u_coil: f64,
     /// Most trials (AR runs) before Failed (A)
-    #[variable(causality = "parameter", start = 10, min = 1, max = 1000)]
+    #[variable(vr = 27, causality = parameter, start = 10, min = 1, max = 1000)]
     pub max_trials: i32,
     /// Rest = the count stays within rest_band this long (A)
-    #[variable(causality = "parameter", start = 0.03, unit = "s")]
+    #[variable(vr = 28, causality = parameter, start = 0.03, unit = "s")]
     pub t_standstill: f64,
     /// Spread of the quantised position still taken as rest (A: one count, the flicker of a position on a count edge)
-    #[variable(causality = "parameter", start = 0.025e-3, unit = "m")]
+    #[variable(vr = 29, causality = parameter, start = 0.025e-3, unit = "m")]
     pub rest_band: f64,
     /// Shortest stay in S, brake engaging (A: brake response 20 ms + margin)
-    #[variable(causality = "parameter", start = 0.05, unit = "s")]
+    #[variable(vr = 30, causality = parameter, start = 0.05, unit = "s")]
     pub t_brake: f64,
     /// |eps| <= eps_piezo must hold this long before Done (A)
-    #[variable(causality = "parameter", start = 0.1, unit = "s")]
+    #[variable(vr = 31, causality = parameter, start = 0.1, unit = "s")]
     pub t_settle: f64,
     /// Piezo saturated with |eps| > eps_piezo this long: back to a pneumatic trial (A)
-    #[variable(causality = "parameter", start = 0.1, unit = "s")]
+    #[variable(vr = 32, causality = parameter, start = 0.1, unit = "s")]
     pub t_piezo_saturation: f64,
     /// AR/RR without advancing this long is a stall: Failed (A)
-    #[variable(causality = "parameter", start = 0.5, unit = "s")]
+    #[variable(vr = 33, causality = parameter, start = 0.5, unit = "s")]
     pub t_stall: f64,
     /// No phase may last longer: Failed (A)
-    #[variable(causality = "parameter", start = 5.0, unit = "s")]
+    #[variable(vr = 34, causality = parameter, start = 5.0, unit = "s")]
     pub t_timeout: f64,
     /// Start AL at the sample nearest the crossing of y_f (speed from the last two counts) instead of the first past it
-    #[variable(causality = "parameter", start = true)]
+    #[variable(vr = 35, causality = parameter, start = true)]
     pub predictive_switch: bool,
 
     // ---- outputs (Table 1 and the learning state) -----------------------
     /// Solenoid 1 of the 5/3 valve DPa
-    #[variable(causality = "output", variability = "discrete", unit = "V")]
+    #[variable(vr = 36, causality = output, variability = discrete, unit = "V", depends_on = [])]
     pub u1: f64,
     /// Solenoid 2 of the 5/3 valve DPa
-    #[variable(causality = "output", variability = "discrete", unit = "V")]
+    #[variable(vr = 37, causality = output, variability = discrete, unit = "V", depends_on = [])]
     pub u2: f64,
     /// Solenoid of the brake valve DPf (on = brake released)
-    #[variable(causality = "output", variability = "discrete", unit = "V")]
+    #[variable(vr = 38, causality = output, variability = discrete, unit = "V", depends_on = [])]
     pub u3: f64,
     /// Piezo amplifier input (5 V nominal, PI output in the piezo phase)
-    #[variable(causality = "output", variability = "discrete", unit = "V")]
+    #[variable(vr = 39, causality = output, variability = discrete, unit = "V", depends_on = [])]
     pub u_a: f64,
     /// Phase: 0 Reference, 1 AR, 2 AL, 3 S, 4 RR, 5 Piezo, 6 Done, 7 Failed
-    #[variable(causality = "output")]
+    #[variable(vr = 40, causality = output, depends_on = [])]
     pub phase: i32,
     /// Trials (AR runs) started so far, k
-    #[variable(causality = "output")]
+    #[variable(vr = 41, causality = output, depends_on = [])]
     pub trial: i32,
     /// Braking start y_f,k of the current (or next) trial
-    #[variable(causality = "output", variability = "discrete", unit = "m")]
+    #[variable(vr = 42, causality = output, variability = discrete, unit = "m", depends_on = [])]
     pub y_f: f64,
     /// Gross error eps_k = y_p - y_k of the last trial (0 before the first)
-    #[variable(causality = "output", variability = "discrete", unit = "m")]
+    #[variable(vr = 43, causality = output, variability = discrete, unit = "m", depends_on = [])]
     pub epsilon: f64,
     /// Positioned (phase Done)
-    #[variable(causality = "output")]
+    #[variable(vr = 44, causality = output, depends_on = [])]
     pub done: bool,
     /// Convergence factor lambda of the last learning update
-    #[variable(causality = "output", variability = "discrete", unit = "1")]
+    #[variable(vr = 45, causality = output, variability = discrete, unit = "1", depends_on = [])]
     pub lambda: f64,
     /// Quantised load position the controller works with
-    #[variable(causality = "output", variability = "discrete", unit = "m")]
+    #[variable(vr = 46, causality = output, variability = discrete, unit = "m", depends_on = [])]
     pub y_q: f64,
 
     bec: Bec,
@@ -195,7 +193,7 @@ impl Controller {
     /// The program's settings from the parameters.
     pub fn settings(&self) -> Settings {
         Settings {
-            ts: self.T_s,
+            ts: self.t_s,
             resolution: self.resolution,
             y_p: self.y_p,
             y_r: self.y_r,
@@ -203,7 +201,7 @@ impl Controller {
             eq31: self.y_f0_from_eq31.then_some(CoastData {
                 m_r: self.m_r,
                 c_eta: self.c_eta,
-                f_resist: self.F_resist,
+                f_resist: self.f_resist,
                 v_f: self.v_f,
             }),
             y_limit: self.y_limit,
@@ -221,7 +219,7 @@ impl Controller {
             pi: PiGains {
                 kp: self.kp_piezo,
                 ki: self.ki_piezo,
-                ts: self.T_s,
+                ts: self.t_s,
                 u0: self.u_a_nominal,
                 u_min: self.u_a_min,
                 u_max: self.u_a_max,
@@ -260,7 +258,7 @@ impl Model for Controller {
 
     fn initialize(&mut self, _cx: &StepContext, t0: f64) -> Result<(), ModelError> {
         self.bec = Bec::new(self.settings(), self.y);
-        self.clock = SampleClock::new(t0, self.T_s);
+        self.clock = SampleClock::new(t0, self.t_s);
         self.publish();
         Ok(())
     }
@@ -287,4 +285,3 @@ impl Model for Controller {
     }
 }
 
-fmu_export::export_fmu!(Controller);

@@ -1,7 +1,6 @@
 //! The FMU: variable table (names fixed by the system interface), parameter
 //! checks, and the hand-over of [`crate::physics::system`] to the export
 //! layer's stiff integrator.
-#![allow(non_snake_case)] // variable names follow the paper and the system interface
 
 use fmu_export::ode::{self, EventAction, Integrator, OdeModel};
 use fmu_export::checks::{non_negative, positive};
@@ -29,171 +28,171 @@ use crate::physics::system::{Inputs, Modes, Params, State, EVENT_NAMES, N_EVENTS
 pub struct Cylinder {
     // ---- inputs ---------------------------------------------------------
     /// Valve flow section supply -> chamber 1
-    #[variable(causality = "input", start = 0.0, unit = "m2", min = 0.0, max = 1e-4)]
+    #[variable(vr = 0, causality = input, start = 0.0, unit = "m2", min = 0.0, max = 1e-4)]
     pub section_supply_1: f64,
     /// Valve flow section chamber 1 -> exhaust
-    #[variable(causality = "input", start = 0.0, unit = "m2", min = 0.0, max = 1e-4)]
+    #[variable(vr = 1, causality = input, start = 0.0, unit = "m2", min = 0.0, max = 1e-4)]
     pub section_1_exhaust: f64,
     /// Valve flow section supply -> chamber 2
-    #[variable(causality = "input", start = 0.0, unit = "m2", min = 0.0, max = 1e-4)]
+    #[variable(vr = 2, causality = input, start = 0.0, unit = "m2", min = 0.0, max = 1e-4)]
     pub section_supply_2: f64,
     /// Valve flow section chamber 2 -> exhaust
-    #[variable(causality = "input", start = 0.0, unit = "m2", min = 0.0, max = 1e-4)]
+    #[variable(vr = 3, causality = input, start = 0.0, unit = "m2", min = 0.0, max = 1e-4)]
     pub section_2_exhaust: f64,
     /// Brake valve opening: 1 = brake port pressurised (brake released), 0 = vented (engaged)
-    #[variable(causality = "input", start = 0.0, unit = "1", min = 0.0, max = 1.0)]
+    #[variable(vr = 4, causality = input, start = 0.0, unit = "1", min = 0.0, max = 1.0)]
     pub brake_opening: f64,
     /// External resistant force on the slide (positive opposes +y)
-    #[variable(causality = "input", start = 0.0, unit = "N")]
-    pub F_r: f64,
+    #[variable(vr = 5, name = "F_r", causality = input, start = 0.0, unit = "N")]
+    pub f_r: f64,
     /// Supply pressure (absolute)
-    #[variable(causality = "input", start = 7e5, unit = "Pa", min = 1e4, max = 2e6)]
-    pub P_a: f64,
+    #[variable(vr = 6, name = "P_a", causality = input, start = 7e5, unit = "Pa", min = 1e4, max = 2e6)]
+    pub p_a: f64,
 
     // ---- geometry and mass ------------------------------------------------
     /// Piston area S_P (bore 25 mm)
-    #[variable(causality = "parameter", start = 4.908738521234052e-4, unit = "m2")]
-    pub S_P: f64,
+    #[variable(vr = 7, name = "S_P", causality = parameter, start = 4.908738521234052e-4, unit = "m2")]
+    pub s_p: f64,
     /// Stroke c
-    #[variable(causality = "parameter", start = 0.5, unit = "m")]
+    #[variable(vr = 8, causality = parameter, start = 0.5, unit = "m")]
     pub stroke: f64,
     /// Dead volume V_P0 of each chamber
-    #[variable(causality = "parameter", start = 1e-5, unit = "m3")]
-    pub V_P0: f64,
+    #[variable(vr = 9, name = "V_P0", causality = parameter, start = 1e-5, unit = "m3")]
+    pub v_p0: f64,
     /// Moving mass m_r (piston + slide + load)
-    #[variable(causality = "parameter", start = 3.0, unit = "kg")]
+    #[variable(vr = 10, causality = parameter, start = 3.0, unit = "kg")]
     pub m_r: f64,
     /// Viscous friction coefficient c_eta (eq. 15)
-    #[variable(causality = "parameter", variability = "tunable", start = 60.0, unit = "N.s/m")]
+    #[variable(vr = 11, causality = parameter, variability = tunable, start = 60.0, unit = "N.s/m")]
     pub c_eta: f64,
 
     // ---- friction ---------------------------------------------------------
     /// Dry friction (Coulomb + Stribeck + sticking) on; off = the paper's idealised eq. 15
-    #[variable(causality = "parameter", start = true)]
+    #[variable(vr = 12, causality = parameter, start = true)]
     pub friction_on: bool,
     /// Coulomb friction force F_C
-    #[variable(causality = "parameter", variability = "tunable", start = 20.0, unit = "N")]
-    pub F_coulomb: f64,
+    #[variable(vr = 13, name = "F_coulomb", causality = parameter, variability = tunable, start = 20.0, unit = "N")]
+    pub f_coulomb: f64,
     /// Static (breakaway) friction force F_S >= F_C
-    #[variable(causality = "parameter", variability = "tunable", start = 30.0, unit = "N")]
-    pub F_static: f64,
+    #[variable(vr = 14, name = "F_static", causality = parameter, variability = tunable, start = 30.0, unit = "N")]
+    pub f_static: f64,
     /// Stribeck velocity
-    #[variable(causality = "parameter", variability = "tunable", start = 0.01, unit = "m/s")]
+    #[variable(vr = 15, causality = parameter, variability = tunable, start = 0.01, unit = "m/s")]
     pub v_stribeck: f64,
 
     // ---- brake ------------------------------------------------------------
     /// Brake holding force (static)
-    #[variable(causality = "parameter", variability = "tunable", start = 900.0, unit = "N")]
-    pub F_brake_hold: f64,
+    #[variable(vr = 16, name = "F_brake_hold", causality = parameter, variability = tunable, start = 900.0, unit = "N")]
+    pub f_brake_hold: f64,
     /// Brake force while the slide slides through the engaged brake (<= holding force)
-    #[variable(causality = "parameter", variability = "tunable", start = 900.0, unit = "N")]
-    pub F_brake_slip: f64,
+    #[variable(vr = 17, name = "F_brake_slip", causality = parameter, variability = tunable, start = 900.0, unit = "N")]
+    pub f_brake_slip: f64,
     /// Brake engagement time after the brake valve vents
-    #[variable(causality = "parameter", variability = "tunable", start = 0.02, unit = "s")]
+    #[variable(vr = 18, causality = parameter, variability = tunable, start = 0.02, unit = "s")]
     pub t_brake_engage: f64,
     /// Brake release time after the brake valve pressurises
-    #[variable(causality = "parameter", variability = "tunable", start = 0.02, unit = "s")]
+    #[variable(vr = 19, causality = parameter, variability = tunable, start = 0.02, unit = "s")]
     pub t_brake_release: f64,
 
     // ---- air and flow -----------------------------------------------------
     /// Meter-out throttle section behind the exhaust edge of chamber 1
-    #[variable(causality = "parameter", variability = "tunable", start = 2e-6, unit = "m2")]
+    #[variable(vr = 20, causality = parameter, variability = tunable, start = 2e-6, unit = "m2")]
     pub section_throttle_1: f64,
     /// Meter-out throttle section behind the exhaust edge of chamber 2
-    #[variable(causality = "parameter", variability = "tunable", start = 2e-6, unit = "m2")]
+    #[variable(vr = 21, causality = parameter, variability = tunable, start = 2e-6, unit = "m2")]
     pub section_throttle_2: f64,
     /// Choked-flow constant K of eq. 11 [sqrt(K).s/m]
-    #[variable(causality = "parameter", start = 0.04042)]
-    pub K: f64,
+    #[variable(vr = 22, name = "K", causality = parameter, start = 0.04042)]
+    pub k: f64,
     /// Critical pressure ratio b (eq. 12)
-    #[variable(causality = "parameter", start = 0.528, unit = "1")]
+    #[variable(vr = 23, causality = parameter, start = 0.528, unit = "1")]
     pub b: f64,
     /// Pressure ratio where the laminar (linear) branch of the flow function starts
-    #[variable(causality = "parameter", start = 0.999, unit = "1")]
+    #[variable(vr = 24, causality = parameter, start = 0.999, unit = "1")]
     pub b_lam: f64,
     /// Subsonic flow function: 0 = paper eq. 12 (Saint-Venant, needs b >= critical ratio), 1 = ISO 6358 ellipse (any b)
-    #[variable(causality = "parameter", start = 0, min = 0, max = 1)]
+    #[variable(vr = 25, causality = parameter, start = 0, min = 0, max = 1)]
     pub flow_law: i32,
     /// Adiabatic exponent chi
-    #[variable(causality = "parameter", start = 1.4, unit = "1")]
+    #[variable(vr = 26, causality = parameter, start = 1.4, unit = "1")]
     pub chi: f64,
     /// Gas constant of air
-    #[variable(causality = "parameter", start = 287.0, unit = "J/(kg.K)")]
-    pub R: f64,
+    #[variable(vr = 27, name = "R", causality = parameter, start = 287.0, unit = "J/(kg.k)")]
+    pub r: f64,
     /// Air temperature T_a (the same along the whole flow path, as in the paper)
-    #[variable(causality = "parameter", start = 293.0, unit = "K")]
-    pub T_a: f64,
+    #[variable(vr = 28, name = "T_a", causality = parameter, start = 293.0, unit = "K")]
+    pub t_a: f64,
     /// Atmospheric pressure P_0 behind the exhaust throttles
-    #[variable(causality = "parameter", start = 1.013e5, unit = "Pa")]
-    pub P_0: f64,
+    #[variable(vr = 29, name = "P_0", causality = parameter, start = 1.013e5, unit = "Pa")]
+    pub p_0: f64,
 
     // ---- initial state ----------------------------------------------------
     /// Initial slide position (0 = blind end of chamber 1)
-    #[variable(causality = "parameter", start = 0.0, unit = "m")]
+    #[variable(vr = 30, causality = parameter, start = 0.0, unit = "m")]
     pub y_start: f64,
     /// Initial slide velocity
-    #[variable(causality = "parameter", start = 0.0, unit = "m/s")]
+    #[variable(vr = 31, causality = parameter, start = 0.0, unit = "m/s")]
     pub v_start: f64,
     /// Initial pressure in chamber 1 (default: supply, as after the pressure-centre rest position)
-    #[variable(causality = "parameter", start = 7e5, unit = "Pa")]
-    pub P1_start: f64,
+    #[variable(vr = 32, name = "P1_start", causality = parameter, start = 7e5, unit = "Pa")]
+    pub p1_start: f64,
     /// Initial pressure in chamber 2
-    #[variable(causality = "parameter", start = 7e5, unit = "Pa")]
-    pub P2_start: f64,
+    #[variable(vr = 33, name = "P2_start", causality = parameter, start = 7e5, unit = "Pa")]
+    pub p2_start: f64,
 
     // ---- outputs ----------------------------------------------------------
     /// Slide position
-    #[variable(causality = "output", unit = "m")]
+    #[variable(vr = 34, causality = output, unit = "m", depends_on = [])]
     pub y: f64,
     /// Slide velocity
-    #[variable(causality = "output", unit = "m/s")]
+    #[variable(vr = 35, causality = output, unit = "m/s", depends_on = [])]
     pub v: f64,
     /// Slide acceleration (at the end of the step, with that step's inputs)
-    #[variable(causality = "output", unit = "m/s2")]
+    #[variable(vr = 36, causality = output, unit = "m/s2", depends_on = [])]
     pub a: f64,
     /// Pressure in chamber 1 (absolute)
-    #[variable(causality = "output", unit = "Pa")]
-    pub P1: f64,
+    #[variable(vr = 37, name = "P1", causality = output, unit = "Pa", depends_on = [])]
+    pub p1: f64,
     /// Pressure in chamber 2 (absolute)
-    #[variable(causality = "output", unit = "Pa")]
-    pub P2: f64,
+    #[variable(vr = 38, name = "P2", causality = output, unit = "Pa", depends_on = [])]
+    pub p2: f64,
     /// Net mass flow into chamber 1
-    #[variable(causality = "output", unit = "kg/s")]
+    #[variable(vr = 39, causality = output, unit = "kg/s", depends_on = [])]
     pub qm1: f64,
     /// Net mass flow into chamber 2
-    #[variable(causality = "output", unit = "kg/s")]
+    #[variable(vr = 40, causality = output, unit = "kg/s", depends_on = [])]
     pub qm2: f64,
     /// The brake holds (engaged)
-    #[variable(causality = "output")]
+    #[variable(vr = 41, causality = output, depends_on = [])]
     pub brake_engaged: bool,
     /// Friction and brake force on the slide (viscous + dry), +y positive
-    #[variable(causality = "output", unit = "N")]
-    pub F_friction: f64,
+    #[variable(vr = 42, name = "F_friction", causality = output, unit = "N", depends_on = [])]
+    pub f_friction: f64,
 
     // ---- locals (diagnostics) ----------------------------------------------
     /// Air mass in chamber 1
-    #[variable(causality = "local", unit = "kg")]
+    #[variable(vr = 43, causality = local, unit = "kg")]
     pub m1: f64,
     /// Air mass in chamber 2
-    #[variable(causality = "local", unit = "kg")]
+    #[variable(vr = 44, causality = local, unit = "kg")]
     pub m2: f64,
     /// Air temperature in chamber 1 (P V / (m R): adiabatic compression heats it)
-    #[variable(causality = "local", unit = "K")]
-    pub T1: f64,
+    #[variable(vr = 45, name = "T1", causality = local, unit = "K")]
+    pub t1: f64,
     /// Air temperature in chamber 2
-    #[variable(causality = "local", unit = "K")]
-    pub T2: f64,
+    #[variable(vr = 46, name = "T2", causality = local, unit = "K")]
+    pub t2: f64,
     /// Brake chamber pressure, normalised (0 vented .. 1 pressurised)
-    #[variable(causality = "local", unit = "1")]
+    #[variable(vr = 47, causality = local, unit = "1")]
     pub brake_pressure: f64,
     /// Pressure between the exhaust edge of chamber 1 and its throttle
-    #[variable(causality = "local", unit = "Pa")]
-    pub P_exhaust_1: f64,
+    #[variable(vr = 48, name = "P_exhaust_1", causality = local, unit = "Pa")]
+    pub p_exhaust_1: f64,
     /// Pressure between the exhaust edge of chamber 2 and its throttle
-    #[variable(causality = "local", unit = "Pa")]
-    pub P_exhaust_2: f64,
+    #[variable(vr = 49, name = "P_exhaust_2", causality = local, unit = "Pa")]
+    pub p_exhaust_2: f64,
     /// Motion mode: 0 free, 1 stuck, 2 at the lower stop, 3 at the upper stop, 4 sliding +, 5 sliding -
-    #[variable(causality = "local", variability = "discrete")]
+    #[variable(vr = 50, causality = local, variability = discrete)]
     pub motion_mode: i32,
 
     modes: Modes,
@@ -205,21 +204,21 @@ impl Cylinder {
     pub fn params(&self) -> Params {
         let shape = if self.flow_law == 1 { Shape::Iso6358 } else { Shape::SaintVenant };
         Params {
-            geometry: Geometry { area: self.S_P, stroke: self.stroke, dead_volume: self.V_P0 },
-            air: Air { chi: self.chi, r: self.R, t_a: self.T_a },
-            law: FlowLaw::new(shape, self.K, self.b, self.b_lam, self.chi, self.T_a),
-            p_0: self.P_0,
+            geometry: Geometry { area: self.s_p, stroke: self.stroke, dead_volume: self.v_p0 },
+            air: Air { chi: self.chi, r: self.r, t_a: self.t_a },
+            law: FlowLaw::new(shape, self.k, self.b, self.b_lam, self.chi, self.t_a),
+            p_0: self.p_0,
             throttle: [self.section_throttle_1, self.section_throttle_2],
             slide: Slide { mass: self.m_r, c_eta: self.c_eta, stroke: self.stroke },
             friction: Friction {
                 enabled: self.friction_on,
-                coulomb: self.F_coulomb,
-                breakaway: self.F_static,
+                coulomb: self.f_coulomb,
+                breakaway: self.f_static,
                 stribeck_velocity: self.v_stribeck,
             },
             brake: Brake {
-                holding: self.F_brake_hold,
-                sliding: self.F_brake_slip,
+                holding: self.f_brake_hold,
+                sliding: self.f_brake_slip,
                 t_engage: self.t_brake_engage,
                 t_release: self.t_brake_release,
             },
@@ -231,19 +230,19 @@ impl Cylinder {
             supply: [self.section_supply_1, self.section_supply_2],
             exhaust: [self.section_1_exhaust, self.section_2_exhaust],
             brake_opening: self.brake_opening,
-            f_r: self.F_r,
-            p_a: self.P_a,
+            f_r: self.f_r,
+            p_a: self.p_a,
         }
     }
 
     pub fn state(&self) -> State {
-        State { y: self.y, v: self.v, p: [self.P1, self.P2], m: [self.m1, self.m2], brake: self.brake_pressure }
+        State { y: self.y, v: self.v, p: [self.p1, self.p2], m: [self.m1, self.m2], brake: self.brake_pressure }
     }
 
     fn set_state(&mut self, s: &State) {
         self.y = s.y;
         self.v = s.v;
-        [self.P1, self.P2] = s.p;
+        [self.p1, self.p2] = s.p;
         [self.m1, self.m2] = s.m;
         self.brake_pressure = s.brake;
     }
@@ -262,13 +261,13 @@ impl Cylinder {
         let (p, u, s) = (self.params(), self.inputs(), self.state());
         let out = p.outputs(&u, &self.modes, &s);
         [self.qm1, self.qm2] = out.flows.net;
-        self.P_exhaust_1 = out.flows.exhaust[0].p_mid;
-        self.P_exhaust_2 = out.flows.exhaust[1].p_mid;
+        self.p_exhaust_1 = out.flows.exhaust[0].p_mid;
+        self.p_exhaust_2 = out.flows.exhaust[1].p_mid;
         self.a = out.a;
-        self.F_friction = out.f_friction;
+        self.f_friction = out.f_friction;
         let vol = p.geometry.volumes(s.y);
-        self.T1 = p.air.temperature(s.p[0], vol[0], s.m[0]);
-        self.T2 = p.air.temperature(s.p[1], vol[1], s.m[1]);
+        self.t1 = p.air.temperature(s.p[0], vol[0], s.m[0]);
+        self.t2 = p.air.temperature(s.p[1], vol[1], s.m[1]);
         self.brake_engaged = self.modes.brake_engaged;
         self.motion_mode = self.modes.motion.code();
     }
@@ -276,27 +275,27 @@ impl Cylinder {
 
 impl Model for Cylinder {
     fn validate(&self) -> Result<(), ModelError> {
-        positive("S_P", self.S_P)?;
+        positive("S_P", self.s_p)?;
         positive("stroke", self.stroke)?;
-        positive("V_P0", self.V_P0)?;
+        positive("V_P0", self.v_p0)?;
         positive("m_r", self.m_r)?;
         non_negative("c_eta", self.c_eta)?;
-        non_negative("F_coulomb", self.F_coulomb)?;
-        if !(self.F_static >= self.F_coulomb && self.F_static.is_finite()) {
+        non_negative("F_coulomb", self.f_coulomb)?;
+        if !(self.f_static >= self.f_coulomb && self.f_static.is_finite()) {
             // Kinetic above static would break away into deceleration and
             // stick again at once: a Zeno chatter.
-            return Err(ModelError::parameter("F_static", self.F_static, "must be finite and >= F_coulomb"));
+            return Err(ModelError::parameter("F_static", self.f_static, "must be finite and >= F_coulomb"));
         }
         positive("v_stribeck", self.v_stribeck)?;
-        non_negative("F_brake_hold", self.F_brake_hold)?;
-        if !(self.F_brake_slip >= 0.0 && self.F_brake_slip <= self.F_brake_hold) {
-            return Err(ModelError::parameter("F_brake_slip", self.F_brake_slip, "must be in [0, F_brake_hold]"));
+        non_negative("F_brake_hold", self.f_brake_hold)?;
+        if !(self.f_brake_slip >= 0.0 && self.f_brake_slip <= self.f_brake_hold) {
+            return Err(ModelError::parameter("F_brake_slip", self.f_brake_slip, "must be in [0, F_brake_hold]"));
         }
         positive("t_brake_engage", self.t_brake_engage)?;
         positive("t_brake_release", self.t_brake_release)?;
         positive("section_throttle_1", self.section_throttle_1)?;
         positive("section_throttle_2", self.section_throttle_2)?;
-        positive("K", self.K)?;
+        positive("K", self.k)?;
         if !(self.chi > 1.0 && self.chi.is_finite()) {
             return Err(ModelError::parameter("chi", self.chi, "must be > 1 (adiabatic exponent)"));
         }
@@ -314,30 +313,30 @@ impl Model for Cylinder {
                 &format!("eq. 12 (flow_law = 0) rises above 1 below its critical ratio {b_crit:.4}: use flow_law = 1 (ISO 6358) for such b"),
             ));
         }
-        positive("R", self.R)?;
-        positive("T_a", self.T_a)?;
-        positive("P_0", self.P_0)?;
+        positive("R", self.r)?;
+        positive("T_a", self.t_a)?;
+        positive("P_0", self.p_0)?;
         if !(self.y_start >= 0.0 && self.y_start <= self.stroke) {
             return Err(ModelError::parameter("y_start", self.y_start, "must be within the stroke [0, stroke]"));
         }
         if !self.v_start.is_finite() {
             return Err(ModelError::parameter("v_start", self.v_start, "must be finite"));
         }
-        positive("P1_start", self.P1_start)?;
-        positive("P2_start", self.P2_start)?;
+        positive("P1_start", self.p1_start)?;
+        positive("P2_start", self.p2_start)?;
         Ok(())
     }
 
     fn initialize(&mut self, _cx: &StepContext, _t0: f64) -> Result<(), ModelError> {
         let (p, u) = (self.params(), self.inputs());
         let vol = p.geometry.volumes(self.y_start);
-        let pressures = [self.P1_start, self.P2_start];
+        let pressures = [self.p1_start, self.p2_start];
         let mut s = State {
             y: self.y_start,
             v: self.v_start,
             p: pressures,
             // Air starts at T_a.
-            m: [0, 1].map(|i| p.air.mass(pressures[i], vol[i], self.T_a)),
+            m: [0, 1].map(|i| p.air.mass(pressures[i], vol[i], self.t_a)),
             // Assumption: the brake chamber starts in equilibrium with its valve.
             brake: self.brake_opening,
         };

@@ -15,7 +15,7 @@ const T_A: f64 = 293.0;
 const K: f64 = 0.04042;
 
 fn volumes(c: &Cylinder) -> [f64; 2] {
-    [c.V_P0 + c.S_P * c.y, c.V_P0 + c.S_P * (c.stroke - c.y)]
+    [c.v_p0 + c.s_p * c.y, c.v_p0 + c.s_p * (c.stroke - c.y)]
 }
 
 #[test]
@@ -25,17 +25,17 @@ fn sealed_braked_chambers_keep_their_air_for_10_s() {
     // with F_r = -200 N.
     let mut r = Run::new(cylinder(|c| {
         c.y_start = 0.2;
-        c.P1_start = 7e5;
-        c.P2_start = 1.5e5;
-        c.F_r = -200.0;
+        c.p1_start = 7e5;
+        c.p2_start = 1.5e5;
+        c.f_r = -200.0;
     }));
-    let (m0, p0, y0) = ([r.c.m1, r.c.m2], [r.c.P1, r.c.P2], r.c.y);
+    let (m0, p0, y0) = ([r.c.m1, r.c.m2], [r.c.p1, r.c.p2], r.c.y);
     assert!(r.c.brake_engaged);
     r.steps(1000, 0.01);
     for (m, m_start) in [r.c.m1, r.c.m2].iter().zip(m0) {
         assert!((m / m_start - 1.0).abs() < 1e-12, "air mass {m} vs {m_start}");
     }
-    assert!((r.c.P1 - p0[0]).abs() < 1e-6 && (r.c.P2 - p0[1]).abs() < 1e-6);
+    assert!((r.c.p1 - p0[0]).abs() < 1e-6 && (r.c.p2 - p0[1]).abs() < 1e-6);
     assert_eq!(r.c.y, y0);
     assert_eq!(r.c.qm1, 0.0);
 }
@@ -48,15 +48,15 @@ fn sealed_chambers_under_motion_keep_their_air_and_are_isentropic() {
     // a wrong sign in eq. 14 would break the second at once.
     let mut r = Run::new(cylinder(|c| {
         c.y_start = 0.1;
-        c.P1_start = 7e5;
-        c.P2_start = P0;
+        c.p1_start = 7e5;
+        c.p2_start = P0;
         c.friction_on = false;
         c.brake_opening = 1.0;
     }));
     let m0 = [r.c.m1, r.c.m2];
     let inv = |c: &Cylinder| {
         let v = volumes(c);
-        [c.P1 * v[0].powf(CHI), c.P2 * v[1].powf(CHI)]
+        [c.p1 * v[0].powf(CHI), c.p2 * v[1].powf(CHI)]
     };
     let i0 = inv(&r.c);
     let (mut y_min, mut y_max) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -73,10 +73,10 @@ fn sealed_chambers_under_motion_keep_their_air_and_are_isentropic() {
     assert_eq!([r.c.m1, r.c.m2], m0);
     // Adiabatic compression heated chamber 2: T V^(chi-1) constant.
     let v = volumes(&r.c);
-    let v_start = [1e-5 + r.c.S_P * 0.1, 1e-5 + r.c.S_P * 0.4];
+    let v_start = [1e-5 + r.c.s_p * 0.1, 1e-5 + r.c.s_p * 0.4];
     let t2 = T_A * (v_start[1] / v[1]).powf(CHI - 1.0);
-    assert!((r.c.T2 / t2 - 1.0).abs() < 1e-5, "T2 = {} vs {t2}", r.c.T2);
-    assert!(r.c.T2 > 350.0);
+    assert!((r.c.t2 / t2 - 1.0).abs() < 1e-5, "T2 = {} vs {t2}", r.c.t2);
+    assert!(r.c.t2 > 350.0);
 }
 
 #[test]
@@ -88,30 +88,30 @@ fn choked_filling_time_matches_the_closed_form() {
     let y = 0.1;
     let mut r = Run::new(cylinder(|c| {
         c.y_start = y;
-        c.P1_start = P0;
-        c.P2_start = P0;
+        c.p1_start = P0;
+        c.p2_start = P0;
     }));
-    let p_a = r.c.P_a;
+    let p_a = r.c.p_a;
     r.c.section_supply_1 = S_NOMINAL;
     let target = 0.5 * p_a; // below b·P_a = 3.7e5: choked all the way
-    let v1 = r.c.V_P0 + r.c.S_P * y;
+    let v1 = r.c.v_p0 + r.c.s_p * y;
     let expected = (target - P0) * v1 / (CHI * R * T_A.sqrt() * K * S_NOMINAL * p_a);
     let h = 1e-4;
-    let (mut t_prev, mut p_prev) = (0.0, r.c.P1);
+    let (mut t_prev, mut p_prev) = (0.0, r.c.p1);
     let measured = loop {
         r.step(h);
-        if r.c.P1 >= target {
+        if r.c.p1 >= target {
             // P1 is linear in t here: interpolation is exact.
-            break t_prev + (target - p_prev) / (r.c.P1 - p_prev) * h;
+            break t_prev + (target - p_prev) / (r.c.p1 - p_prev) * h;
         }
-        (t_prev, p_prev) = (r.t, r.c.P1);
+        (t_prev, p_prev) = (r.t, r.c.p1);
         assert!(r.t < 1.0, "never filled");
     };
     println!("choked filling to {target} Pa: {measured:.6} s, closed form {expected:.6} s");
     assert!((measured / expected - 1.0).abs() < 0.01, "{measured} vs {expected}");
     // mass balance of the adiabatic filling: ΔP·V = χ·R·T_a·Δm
     let dm = r.c.m1 - P0 * v1 / (R * T_A);
-    let dp_v = (r.c.P1 - P0) * v1;
+    let dp_v = (r.c.p1 - P0) * v1;
     assert!((dp_v / (CHI * R * T_A * dm) - 1.0).abs() < 1e-6, "{dp_v} vs {}", CHI * R * T_A * dm);
     assert_eq!(r.c.y, y, "the brake held");
 }
@@ -123,14 +123,14 @@ fn coast_down(friction: bool, f_r: f64, f_coulomb: f64) -> (Run, f64) {
     let mut r = Run::new(cylinder(|c| {
         c.y_start = 0.1;
         c.v_start = 0.8;
-        c.V_P0 = 1.0;
-        c.P1_start = P0;
-        c.P2_start = P0;
+        c.v_p0 = 1.0;
+        c.p1_start = P0;
+        c.p2_start = P0;
         c.brake_opening = 1.0;
         c.friction_on = friction;
-        c.F_coulomb = f_coulomb;
-        c.F_static = f_coulomb;
-        c.F_r = f_r;
+        c.f_coulomb = f_coulomb;
+        c.f_static = f_coulomb;
+        c.f_r = f_r;
     }));
     let mut y_max = r.c.y;
     for _ in 0..500 {
@@ -174,11 +174,11 @@ fn stopping_distance_with_coulomb_friction_matches_eq_31_and_sticks() {
 fn pushed(drive: f64) -> Run {
     let mut r = Run::new(cylinder(|c| {
         c.y_start = 0.25;
-        c.V_P0 = 1.0;
-        c.P1_start = 3e5;
-        c.P2_start = 3e5;
+        c.v_p0 = 1.0;
+        c.p1_start = 3e5;
+        c.p2_start = 3e5;
         c.brake_opening = 1.0;
-        c.F_r = -drive;
+        c.f_r = -drive;
     }));
     r.steps(200, 1e-3);
     r
@@ -191,7 +191,7 @@ fn static_friction_holds_just_below_and_lets_go_just_above() {
         let held = pushed(sign * (f_s - 0.01));
         assert_eq!(held.c.y, 0.25, "held at {} N", sign * (f_s - 0.01));
         assert_eq!(held.c.v, 0.0);
-        assert!((held.c.F_friction + sign * (f_s - 0.01)).abs() < 1e-9, "friction balances the push: {}", held.c.F_friction);
+        assert!((held.c.f_friction + sign * (f_s - 0.01)).abs() < 1e-9, "friction balances the push: {}", held.c.f_friction);
         // 0.01 N above breakaway the slide creeps (the viscous term
         // balances the excess at ~0.01/60 m/s until Stribeck lets go):
         // ~30 µm in 0.2 s, sliding all the while.
@@ -209,17 +209,17 @@ fn a_force_rising_within_a_step_breaks_away_where_it_crosses_static_friction() {
     // breakaway must be located (not at the next communication point).
     let mut r = Run::new(cylinder(|c| {
         c.y_start = 0.25;
-        c.P1_start = 3e5;
-        c.P2_start = 3e5;
+        c.p1_start = 3e5;
+        c.p2_start = 3e5;
         c.brake_opening = 1.0;
         c.section_supply_1 = 2e-8;
     }));
-    let breakaway_dp = 30.0 / r.c.S_P;
+    let breakaway_dp = 30.0 / r.c.s_p;
     let h = 1e-2;
     let mut dp_prev = 0.0;
     loop {
         r.step(h);
-        let dp = r.c.P1 - r.c.P2;
+        let dp = r.c.p1 - r.c.p2;
         if r.c.y > 0.25 {
             // broke away during this step: the pressure difference then
             // was between the values at the two ends of the step
@@ -238,9 +238,9 @@ fn the_engaged_brake_holds_below_its_force_and_slips_above() {
     let run = |drive: f64| {
         let mut r = Run::new(cylinder(|c| {
             c.y_start = 0.25;
-            c.P1_start = 3e5;
-            c.P2_start = 3e5;
-            c.F_r = -drive;
+            c.p1_start = 3e5;
+            c.p2_start = 3e5;
+            c.f_r = -drive;
         }));
         assert!(r.c.brake_engaged);
         r.steps(100, 1e-3);
@@ -258,9 +258,9 @@ fn the_brake_engages_after_its_response_time_and_stops_a_moving_slide() {
     let mut r = Run::new(cylinder(|c| {
         c.y_start = 0.1;
         c.v_start = 2.0;
-        c.V_P0 = 1.0;
-        c.P1_start = P0;
-        c.P2_start = P0;
+        c.v_p0 = 1.0;
+        c.p1_start = P0;
+        c.p2_start = P0;
         c.friction_on = false;
         c.brake_opening = 1.0;
     }));
@@ -287,10 +287,10 @@ fn the_brake_engages_after_its_response_time_and_stops_a_moving_slide() {
 fn non_physical_parameters_are_refused_by_name() {
     type Change = fn(&mut Cylinder);
     let cases: [(&str, Change); 8] = [
-        ("V_P0", |c| c.V_P0 = 0.0),
+        ("V_P0", |c| c.v_p0 = 0.0),
         ("m_r", |c| c.m_r = -1.0),
-        ("F_static", |c| c.F_static = 10.0),
-        ("F_brake_slip", |c| c.F_brake_slip = 1000.0),
+        ("F_static", |c| c.f_static = 10.0),
+        ("F_brake_slip", |c| c.f_brake_slip = 1000.0),
         ("b_lam", |c| c.b_lam = 0.5),
         ("b", |c| c.b = 0.3),
         ("y_start", |c| c.y_start = 0.6),

@@ -25,7 +25,7 @@ fn ideal_valve_cycle_reaches_a_plateau_and_stops_near_the_target() {
     // Braked and at rest at the end, pressures back at supply.
     assert!(r.c.brake_engaged);
     assert_eq!(r.c.v, 0.0);
-    assert!((r.c.P1 - 7e5).abs() < 10.0 && (r.c.P2 - 7e5).abs() < 10.0, "{} {}", r.c.P1, r.c.P2);
+    assert!((r.c.p1 - 7e5).abs() < 10.0 && (r.c.p2 - 7e5).abs() < 10.0, "{} {}", r.c.p1, r.c.p2);
 }
 
 #[test]
@@ -65,5 +65,5 @@ fn the_upper_end_stop_is_hard() {
     // and stays there with chamber 2 exhausted, chamber 1 at supply
     r.steps(100, 1e-3);
     assert_eq!(r.c.y, r.c.stroke);
-    assert!(r.c.P1 > 6.99e5 && r.c.P2 < 1.02e5, "{} {}", r.c.P1, r.c.P2);
+    assert!(r.c.p1 > 6.99e5 && r.c.p2 < 1.02e5, "{} {}", r.c.p1, r.c.p2);
 }

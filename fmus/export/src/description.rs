@@ -76,9 +76,14 @@ fn scalar_variable(v: &VariableSpec) -> md::ScalarVariable {
 /// The description of `M`, without its GUID yet.
 fn build<M: Model>() -> Result<md::ModelDescription, String> {
     let vars = M::VARIABLES;
-    for (i, v) in vars.iter().enumerate() {
-        if v.value_reference as usize != i {
-            return Err(format!("variable '{}' has value reference {} at position {i}", v.name, v.value_reference));
+    // The derive sorts the table and refuses duplicates; a hand-written
+    // table must keep that too, or lookups by value reference would miss.
+    for pair in vars.windows(2) {
+        if pair[0].value_reference >= pair[1].value_reference {
+            return Err(format!(
+                "variables '{}' (value reference {}) and '{}' ({}) are not in increasing value-reference order",
+                pair[0].name, pair[0].value_reference, pair[1].name, pair[1].value_reference
+            ));
         }
     }
     let mut units: Vec<md::Unit> = Vec::new();
@@ -89,7 +94,9 @@ fn build<M: Model>() -> Result<md::ModelDescription, String> {
         let base = fmi2::units::base_unit(u).ok_or_else(|| format!("unit '{u}' is not in fmi2::units (interfaces are SI)"))?;
         units.push(md::Unit { name: u.to_string(), base_unit: Some(base) });
     }
-    let index = |vr: u32| vr + 1;
+    // <ModelStructure> names a variable by its 1-based position in
+    // <ModelVariables>, not by its value reference.
+    let index = |vr: u32| M::position(vr).map_or(0, |i| i as u32 + 1);
     let outputs: Vec<md::Unknown> = vars
         .iter()
         .filter(|v| v.causality == md::Causality::Output)

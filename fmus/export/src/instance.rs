@@ -340,7 +340,7 @@ impl<M: Model> Instance<M> {
             )),
             None => Err(self.fail(
                 func,
-                format!("unknown value reference {vr} ({} has value references 0..{})", M::MODEL_IDENTIFIER, M::VARIABLES.len()),
+                format!("unknown value reference {vr} (no variable of {} has it)", M::MODEL_IDENTIFIER),
             )),
         }
     }
@@ -470,7 +470,7 @@ impl<M: Model> Instance<M> {
         for (vr, v) in vrs.iter().zip(values) {
             T::set(&mut self.model, *vr, *v);
         }
-        let parameter_changed = vrs.iter().any(|vr| M::VARIABLES[*vr as usize].causality == Causality::Parameter);
+        let parameter_changed = vrs.iter().any(|vr| M::spec(*vr).is_some_and(|s| s.causality == Causality::Parameter));
         match self.run.state {
             State::Instantiated | State::InitializationMode => self.run.values_dirty = true,
             _ if !parameter_changed => self.run.outputs_dirty = true,

@@ -31,8 +31,8 @@ pub enum Value {
     Boolean(bool),
 }
 
-/// One variable. The value reference is its index in
-/// [`ModelVariables::VARIABLES`].
+/// One variable. Its value reference is written in the model's
+/// `#[variable(vr = ...)]`, unique over all types.
 #[derive(Debug, Clone, Copy)]
 pub struct VariableSpec {
     pub name: &'static str,
@@ -105,6 +105,8 @@ pub trait ModelVariables: Sized {
     /// From the struct's doc comment.
     const DESCRIPTION: &'static str;
     const DEFAULT_EXPERIMENT: DefaultExperiment;
+    /// Sorted by value reference (the derive sorts them and refuses a
+    /// value reference used twice): the order of `<ModelVariables>`.
     const VARIABLES: &'static [VariableSpec];
 
     /// The model with every variable at its start value and every internal
@@ -121,7 +123,12 @@ pub trait ModelVariables: Sized {
 
     /// The variable of a value reference.
     fn spec(vr: u32) -> Option<&'static VariableSpec> {
-        Self::VARIABLES.get(vr as usize)
+        Self::position(vr).map(|i| &Self::VARIABLES[i])
+    }
+
+    /// Where the variable of a value reference is in [`Self::VARIABLES`].
+    fn position(vr: u32) -> Option<usize> {
+        Self::VARIABLES.binary_search_by_key(&vr, |v| v.value_reference).ok()
     }
 
     /// The variable of a name.

@@ -18,121 +18,121 @@ use crate::physics::stage::Stage;
 pub struct Piezo {
     // ---- inputs ----
     /// Amplifier control voltage (0..10 V, 5 V nominal)
-    #[variable(causality = "input", start = 0.0, unit = "V", min = 0.0, max = 10.0)]
+    #[variable(vr = 0, causality = input, start = 0.0, unit = "V", min = 0.0, max = 10.0)]
     pub u: f64,
     /// Position of the pneumatic slide the stage rides on
-    #[variable(causality = "input", start = 0.0, unit = "m")]
+    #[variable(vr = 1, causality = input, start = 0.0, unit = "m")]
     pub y_base: f64,
     /// Acceleration of the pneumatic slide
-    #[variable(causality = "input", start = 0.0, unit = "m/s2")]
+    #[variable(vr = 2, causality = input, start = 0.0, unit = "m/s2")]
     pub a_base: f64,
 
     // ---- amplifier ----
     /// Amplifier voltage gain (E-472: 100 V/V)
-    #[variable(causality = "parameter", start = 100.0, unit = "1")]
+    #[variable(vr = 3, causality = parameter, start = 100.0, unit = "1")]
     pub gain: f64,
     /// Lower output rail of the amplifier
-    #[variable(causality = "parameter", start = 0.0, unit = "V")]
-    pub V_amp_min: f64,
+    #[variable(vr = 4, name = "V_amp_min", causality = parameter, start = 0.0, unit = "V")]
+    pub v_amp_min: f64,
     /// Upper output rail of the amplifier
-    #[variable(causality = "parameter", start = 1000.0, unit = "V")]
-    pub V_amp_max: f64,
+    #[variable(vr = 5, name = "V_amp_max", causality = parameter, start = 1000.0, unit = "V")]
+    pub v_amp_max: f64,
     /// Small-signal bandwidth of the amplifier (first-order pole)
-    #[variable(causality = "parameter", start = 2000.0, unit = "Hz")]
+    #[variable(vr = 6, causality = parameter, start = 2000.0, unit = "Hz")]
     pub bandwidth: f64,
     /// Output current limit of the amplifier (slew rate I_max/C_s)
-    #[variable(causality = "parameter", start = 0.02, unit = "A")]
-    pub I_max: f64,
+    #[variable(vr = 7, name = "I_max", causality = parameter, start = 0.02, unit = "A")]
+    pub i_max: f64,
 
     // ---- stack (eqs. 16-17) ----
     /// Stack capacitance (catalogue, free actuator)
-    #[variable(causality = "parameter", start = 0.3e-6, unit = "F")]
-    pub C_s: f64,
+    #[variable(vr = 8, name = "C_s", causality = parameter, start = 0.3e-6, unit = "F")]
+    pub c_s: f64,
     /// Actuator stiffness beta of eq. 16 (0.13 N/um)
-    #[variable(causality = "parameter", start = 1.3e5, unit = "N/m")]
+    #[variable(vr = 9, causality = parameter, start = 1.3e5, unit = "N/m")]
     pub beta: f64,
     /// Free stroke of the actuator at V_nominal, rising from rest (P-287: 700 um)
-    #[variable(causality = "parameter", start = 700e-6, unit = "m")]
+    #[variable(vr = 10, causality = parameter, start = 700e-6, unit = "m")]
     pub stroke: f64,
     /// Voltage of the nominal stroke (P-287: 1000 V)
-    #[variable(causality = "parameter", start = 1000.0, unit = "V")]
-    pub V_nominal: f64,
+    #[variable(vr = 11, name = "V_nominal", causality = parameter, start = 1000.0, unit = "V")]
+    pub v_nominal: f64,
     /// Hysteresis model: 0 Bouc-Wen, 1 Prandtl-Ishlinskii, 2 none (linear)
-    #[variable(causality = "parameter", start = 0, min = 0, max = 2)]
+    #[variable(vr = 12, causality = parameter, start = 0, min = 0, max = 2)]
     pub hysteresis: i32,
     /// Bouc-Wen alpha (share of the hysteretic part)
-    #[variable(causality = "parameter", start = 0.35, unit = "1")]
+    #[variable(vr = 13, causality = parameter, start = 0.35, unit = "1")]
     pub bw_alpha: f64,
     /// Bouc-Wen beta
-    #[variable(causality = "parameter", start = 0.002, unit = "1/V")]
+    #[variable(vr = 14, causality = parameter, start = 0.002, unit = "1/V")]
     pub bw_beta: f64,
     /// Bouc-Wen gamma
-    #[variable(causality = "parameter", start = 0.002, unit = "1/V")]
+    #[variable(vr = 15, causality = parameter, start = 0.002, unit = "1/V")]
     pub bw_gamma: f64,
     /// Number of Prandtl-Ishlinskii play operators (widths 0, step, 2 step, ...)
-    #[variable(causality = "parameter", start = 10, min = 1, max = 1000)]
+    #[variable(vr = 16, causality = parameter, start = 10, min = 1, max = 1000)]
     pub pi_operators: i32,
     /// Width step of the play operators
-    #[variable(causality = "parameter", start = 50.0, unit = "V")]
+    #[variable(vr = 17, causality = parameter, start = 50.0, unit = "V")]
     pub pi_threshold_step: f64,
     /// Weight of each play operator of non-zero width relative to the linear one
-    #[variable(causality = "parameter", start = 0.1, unit = "1")]
+    #[variable(vr = 18, causality = parameter, start = 0.1, unit = "1")]
     pub pi_weight_ratio: f64,
     /// Creep on (logarithmic, Kelvin-Voigt chain 0.1..100 s)
-    #[variable(causality = "parameter", start = false)]
+    #[variable(vr = 19, causality = parameter, start = false)]
     pub creep: bool,
     /// Creep per decade of time (PI: 0.01-0.02)
-    #[variable(causality = "parameter", start = 0.015, unit = "1")]
+    #[variable(vr = 20, causality = parameter, start = 0.015, unit = "1")]
     pub creep_per_decade: f64,
 
     // ---- stage (eq. 18) ----
     /// Moving mass of the stage (plate and carried part)
-    #[variable(causality = "parameter", start = 0.5, unit = "kg")]
+    #[variable(vr = 21, causality = parameter, start = 0.5, unit = "kg")]
     pub m: f64,
     /// Damping of the elastic guide and return spring
-    #[variable(causality = "parameter", start = 25.0, unit = "N.s/m")]
+    #[variable(vr = 22, causality = parameter, start = 25.0, unit = "N.s/m")]
     pub c: f64,
     /// Stiffness of the leaf springs L1-L4 and return spring (keep below beta/10)
-    #[variable(causality = "parameter", start = 1300.0, unit = "N/m")]
+    #[variable(vr = 23, causality = parameter, start = 1300.0, unit = "N/m")]
     pub k: f64,
 
     // ---- calculated parameters ----
     /// Bouc-Wen piezoelectric gain d calibrated to the stroke (0 unless hysteresis = 0)
-    #[variable(causality = "calculatedParameter", unit = "m/V")]
+    #[variable(vr = 24, causality = calculatedParameter, unit = "m/V")]
     pub d_bw: f64,
     /// Weight p_0 of the linear Prandtl-Ishlinskii operator calibrated to the stroke (0 unless hysteresis = 1)
-    #[variable(causality = "calculatedParameter", unit = "m/V")]
+    #[variable(vr = 25, causality = calculatedParameter, unit = "m/V")]
     pub pi_p0: f64,
     /// Static stage displacement at V_nominal: stroke*beta/(beta+k)
-    #[variable(causality = "calculatedParameter", unit = "m")]
+    #[variable(vr = 26, causality = calculatedParameter, unit = "m")]
     pub x_static: f64,
     /// Small-signal resonance sqrt((k+beta)/m)/(2 pi)
-    #[variable(causality = "calculatedParameter", unit = "Hz")]
+    #[variable(vr = 27, causality = calculatedParameter, unit = "Hz")]
     pub f_stage: f64,
 
     // ---- outputs ----
     /// Stage displacement relative to the slide
-    #[variable(causality = "output", unit = "m")]
+    #[variable(vr = 28, causality = output, unit = "m", depends_on = [])]
     pub x: f64,
     /// Load position y_base + x
-    #[variable(causality = "output", unit = "m", depends_on = "y_base")]
+    #[variable(vr = 29, causality = output, unit = "m", depends_on = [y_base])]
     pub y_load: f64,
     /// Amplifier output (stack) voltage
-    #[variable(causality = "output", unit = "V")]
-    pub V_amp: f64,
+    #[variable(vr = 30, name = "V_amp", causality = output, unit = "V", depends_on = [])]
+    pub v_amp: f64,
     /// Stack current (eq. 17)
-    #[variable(causality = "output", unit = "A", depends_on = "u")]
+    #[variable(vr = 31, causality = output, unit = "A", depends_on = [u])]
     pub i_stack: f64,
     /// Actuator force on the stage (eq. 16)
-    #[variable(causality = "output", unit = "N")]
-    pub F_a: f64,
+    #[variable(vr = 32, name = "F_a", causality = output, unit = "N", depends_on = [])]
+    pub f_a: f64,
 
     // ---- locals ----
     /// Stage velocity relative to the slide
-    #[variable(causality = "local", unit = "m/s")]
+    #[variable(vr = 33, causality = local, unit = "m/s")]
     pub x_dot: f64,
     /// Free displacement of the actuator (hysteresis + creep)
-    #[variable(causality = "local", unit = "m")]
+    #[variable(vr = 34, causality = local, unit = "m")]
     pub y_free: f64,
 
     sep: Option<Sep>,
@@ -154,7 +154,7 @@ impl Piezo {
     fn build(&self) -> Result<Sep, ModelError> {
         let hysteresis = match self.kind()? {
             Kind::BoucWen => {
-                let bw = BoucWen::calibrated(self.bw_alpha, self.bw_beta, self.bw_gamma, self.stroke, self.V_nominal);
+                let bw = BoucWen::calibrated(self.bw_alpha, self.bw_beta, self.bw_gamma, self.stroke, self.v_nominal);
                 if !(bw.d > 0.0 && bw.d.is_finite()) {
                     return Err(ModelError::parameter(
                         "bw_alpha",
@@ -169,13 +169,13 @@ impl Piezo {
                 self.pi_threshold_step,
                 self.pi_weight_ratio,
                 self.stroke,
-                self.V_nominal,
+                self.v_nominal,
             )),
-            Kind::None => Hysteresis::Linear { d: self.stroke / self.V_nominal },
+            Kind::None => Hysteresis::Linear { d: self.stroke / self.v_nominal },
         };
         Ok(Sep {
-            amplifier: Amplifier::new(self.gain, self.V_amp_min, self.V_amp_max, self.bandwidth, self.I_max, self.C_s),
-            stack: Stack::new(self.beta, self.stroke, self.V_nominal, self.C_s),
+            amplifier: Amplifier::new(self.gain, self.v_amp_min, self.v_amp_max, self.bandwidth, self.i_max, self.c_s),
+            stack: Stack::new(self.beta, self.stroke, self.v_nominal, self.c_s),
             stage: Stage { m: self.m, c: self.c, k: self.k },
             hysteresis,
             creep: self.creep.then_some(self.creep_per_decade),
@@ -201,9 +201,9 @@ impl Piezo {
         self.x = o.x;
         self.x_dot = o.x_dot;
         self.y_load = self.y_base + o.x;
-        self.V_amp = o.v_amp;
+        self.v_amp = o.v_amp;
         self.i_stack = o.i_stack;
-        self.F_a = o.f_a;
+        self.f_a = o.f_a;
         self.y_free = o.y_free;
     }
 }
@@ -213,21 +213,21 @@ impl Model for Piezo {
     #[allow(clippy::neg_cmp_op_on_partial_ord)]
     fn validate(&self) -> Result<(), ModelError> {
         positive("gain", self.gain)?;
-        if !(self.V_amp_max > self.V_amp_min) {
-            return Err(ModelError::parameter("V_amp_max", self.V_amp_max, "must be above V_amp_min"));
+        if !(self.v_amp_max > self.v_amp_min) {
+            return Err(ModelError::parameter("V_amp_max", self.v_amp_max, "must be above V_amp_min"));
         }
         positive("bandwidth", self.bandwidth)?;
-        positive("I_max", self.I_max)?;
-        positive("C_s", self.C_s)?;
+        positive("I_max", self.i_max)?;
+        positive("C_s", self.c_s)?;
         positive("beta", self.beta)?;
         positive("stroke", self.stroke)?;
-        positive("V_nominal", self.V_nominal)?;
-        let stack = Stack::new(self.beta, self.stroke, self.V_nominal, self.C_s);
+        positive("V_nominal", self.v_nominal)?;
+        let stack = Stack::new(self.beta, self.stroke, self.v_nominal, self.c_s);
         if !(stack.blocked_capacitance() > 0.0) {
             return Err(ModelError::parameter(
                 "C_s",
-                self.C_s,
-                &format!("must exceed the motional capacitance beta*(stroke/V_nominal)^2 = {:e} F (eq. 17)", self.C_s - stack.blocked_capacitance()),
+                self.c_s,
+                &format!("must exceed the motional capacitance beta*(stroke/V_nominal)^2 = {:e} F (eq. 17)", self.c_s - stack.blocked_capacitance()),
             ));
         }
         match self.kind()? {
@@ -316,7 +316,7 @@ impl OdeModel for Piezo {
 
     fn nominals(&self, nominal: &mut [f64]) {
         let sep = self.sep.as_ref().expect("initialized");
-        sep.nominals(self.stroke, self.V_nominal, nominal);
+        sep.nominals(self.stroke, self.v_nominal, nominal);
     }
 
     fn integrator(&mut self) -> &mut Integrator {

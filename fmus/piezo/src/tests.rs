@@ -51,7 +51,7 @@ fn static_full_scale_is_700_um_at_rest() {
         let closed = p.stroke * p.beta / (p.beta + p.k);
         assert!((p.x - NOMINAL).abs() < 0.02 * NOMINAL, "hysteresis {hysteresis}: x = {} m", p.x);
         assert!((p.x - closed).abs() < 1e-4 * closed, "hysteresis {hysteresis}: x = {} vs {closed}", p.x);
-        assert!((p.V_amp - 1000.0).abs() < 1e-6);
+        assert!((p.v_amp - 1000.0).abs() < 1e-6);
         assert!(p.k < p.beta / 10.0);
         assert!((p.x_static - closed).abs() < 1e-15);
     }
@@ -94,7 +94,7 @@ fn quasi_static_width(hysteresis: i32) -> f64 {
     let mut widest: f64 = 0.0;
     match hysteresis {
         0 => {
-            let bw = BoucWen::calibrated(p.bw_alpha, p.bw_beta, p.bw_gamma, p.stroke, p.V_nominal);
+            let bw = BoucWen::calibrated(p.bw_alpha, p.bw_beta, p.bw_gamma, p.stroke, p.v_nominal);
             for i in 0..=n {
                 let v = 1000.0 * i as f64 / n as f64;
                 let gap = bw.output(v, bw.sweep(-bw.h_ref, v - 1000.0)) - bw.output(v, bw.sweep(bw.h_ref, v));
@@ -102,7 +102,7 @@ fn quasi_static_width(hysteresis: i32) -> f64 {
             }
         }
         _ => {
-            let pi = PrandtlIshlinskii::calibrated(10, p.pi_threshold_step, p.pi_weight_ratio, p.stroke, p.V_nominal);
+            let pi = PrandtlIshlinskii::calibrated(10, p.pi_threshold_step, p.pi_weight_ratio, p.stroke, p.v_nominal);
             let top = pi.rest_memory(1000.0);
             for i in 0..=n {
                 let v = 1000.0 * i as f64 / n as f64;
@@ -164,27 +164,27 @@ fn small_signal_resonance_is_sqrt_k_total_over_m() {
 fn full_range_step_is_slew_limited_by_the_current_limit() {
     let mut p = model(|_| {});
     let h = 1e-4;
-    let slew = p.I_max / p.C_s; // 66.7 kV/s
+    let slew = p.i_max / p.c_s; // 66.7 kV/s
     let t_slew = 1000.0 / slew; // 15 ms for the full range
     let rows = run(&mut p, 250, h, |_| 10.0);
     for (i, (_, s)) in rows.iter().enumerate() {
         let t = (i + 1) as f64 * h;
         // Until the set point is within slew·tau of V, V is the ramp.
         if t < 0.95 * t_slew {
-            assert!((s.V_amp - slew * t).abs() < 1e-3 * slew * t, "t = {t}: V = {} vs {}", s.V_amp, slew * t);
+            assert!((s.v_amp - slew * t).abs() < 1e-3 * slew * t, "t = {t}: V = {} vs {}", s.v_amp, slew * t);
         }
         // Never faster than the current limit allows.
-        let v_prev = if i == 0 { 0.0 } else { rows[i - 1].1.V_amp };
-        assert!(p.C_s * (s.V_amp - v_prev) / h <= p.I_max * (1.0 + 1e-6));
+        let v_prev = if i == 0 { 0.0 } else { rows[i - 1].1.v_amp };
+        assert!(p.c_s * (s.v_amp - v_prev) / h <= p.i_max * (1.0 + 1e-6));
     }
     // 99 % of the range 1/(2π f_bw)·ln(...) after the ramp: within 2 % of C_s·ΔV/I_max.
-    let t99 = rows.iter().position(|(_, s)| s.V_amp >= 990.0).unwrap() as f64 * h + h;
+    let t99 = rows.iter().position(|(_, s)| s.v_amp >= 990.0).unwrap() as f64 * h + h;
     assert!((t99 / (0.99 * t_slew) - 1.0).abs() < 0.02, "t99 = {t99}, predicted {}", 0.99 * t_slew);
     // The stack draws I_max during the ramp (eq. 17 with the motional part):
     // mean current over the first 10 ms within 3 % of the limit.
     let n10 = (0.01 / h) as usize;
     let mean_i = rows[..n10].iter().map(|(_, s)| s.i_stack).sum::<f64>() / n10 as f64;
-    assert!((mean_i / p.I_max - 1.0).abs() < 0.03, "mean current {mean_i}");
+    assert!((mean_i / p.i_max - 1.0).abs() < 0.03, "mean current {mean_i}");
 }
 
 #[test]
@@ -227,15 +227,15 @@ fn refuses_non_physical_parameters() {
     let cases: Vec<(&str, Edit)> = vec![
         ("m", Box::new(|p| p.m = 0.0)),
         ("c", Box::new(|p| p.c = -1.0)),
-        ("C_s", Box::new(|p| p.C_s = 0.05e-6)),
-        ("V_amp_max", Box::new(|p| p.V_amp_max = -1.0)),
+        ("C_s", Box::new(|p| p.c_s = 0.05e-6)),
+        ("V_amp_max", Box::new(|p| p.v_amp_max = -1.0)),
         ("hysteresis", Box::new(|p| p.hysteresis = 5)),
         ("bw_gamma", Box::new(|p| p.bw_gamma = 0.01)),
         ("pi_threshold_step", Box::new(|p| {
             p.hysteresis = 1;
             p.pi_threshold_step = 0.0
         })),
-        ("I_max", Box::new(|p| p.I_max = f64::NAN)),
+        ("I_max", Box::new(|p| p.i_max = f64::NAN)),
     ];
     for (name, edit) in cases {
         let mut p = Piezo::start();

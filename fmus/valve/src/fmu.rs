@@ -17,126 +17,126 @@ use crate::physics::valve::{Configuration, Valve as Physics, ValveParams};
 #[fmu(model_identifier = "valve", model_name = "Valve", stop_time = 0.1, step_size = 1e-4, tolerance = 1e-7)]
 pub struct Valve {
     /// Voltage of coil 1 (5/3: supply to port 1 and port 2 to exhaust; 3/2: the only coil)
-    #[variable(causality = "input", start = 0.0, unit = "V", min = 0.0, max = 30.0)]
+    #[variable(vr = 0, causality = input, start = 0.0, unit = "V", min = 0.0, max = 30.0)]
     pub u1: f64,
     /// Voltage of coil 2 (5/3: supply to port 2 and port 1 to exhaust; unused by the 3/2 valve)
-    #[variable(causality = "input", start = 0.0, unit = "V", min = 0.0, max = 30.0)]
+    #[variable(vr = 1, causality = input, start = 0.0, unit = "V", min = 0.0, max = 30.0)]
     pub u2: f64,
 
     /// 0 = 5/3 pressure-centre double solenoid (DPa), 1 = 3/2 single solenoid spring return (DPf)
-    #[variable(causality = "parameter", variability = "fixed", start = 0, min = 0, max = 1)]
+    #[variable(vr = 2, causality = parameter, variability = fixed, start = 0, min = 0, max = 1)]
     pub configuration: i32,
     /// Nominal (port) diameter d_n (eq. 4, 9)
-    #[variable(causality = "parameter", variability = "fixed", start = 4.0e-3, unit = "m")]
+    #[variable(vr = 3, causality = parameter, variability = fixed, start = 4.0e-3, unit = "m")]
     pub d_n: f64,
     /// Spool diameter d_s (eqs. 5, 6, 9)
-    #[variable(causality = "parameter", variability = "fixed", start = 6.0e-3, unit = "m")]
+    #[variable(vr = 4, causality = parameter, variability = fixed, start = 6.0e-3, unit = "m")]
     pub d_s: f64,
     /// Land length l_s; exhaust edges open after the overlap (l_s + l_a)/2 (eq. 6)
-    #[variable(causality = "parameter", variability = "fixed", start = 1.0e-3, unit = "m")]
+    #[variable(vr = 5, causality = parameter, variability = fixed, start = 1.0e-3, unit = "m")]
     pub l_s: f64,
     /// Port (annulus) length l_a of the overlap (l_s + l_a)/2 (eq. 6)
-    #[variable(causality = "parameter", variability = "fixed", start = 0.6e-3, unit = "m")]
+    #[variable(vr = 6, causality = parameter, variability = fixed, start = 0.6e-3, unit = "m")]
     pub l_a: f64,
     /// Spool stroke z_max from the rest position to each end stop
-    #[variable(causality = "parameter", variability = "fixed", start = 1.6e-3, unit = "m")]
+    #[variable(vr = 7, causality = parameter, variability = fixed, start = 1.6e-3, unit = "m")]
     pub z_max: f64,
     /// Coil resistance R (eq. 3)
-    #[variable(causality = "parameter", variability = "fixed", start = 116.0, unit = "Ohm")]
-    pub R: f64,
+    #[variable(vr = 8, name = "R", causality = parameter, variability = fixed, start = 116.0, unit = "Ohm")]
+    pub r: f64,
     /// Number of turns N of each coil (eqs. 2, 3)
-    #[variable(causality = "parameter", variability = "fixed", start = 7350.0, unit = "1")]
-    pub N: f64,
+    #[variable(vr = 9, name = "N", causality = parameter, variability = fixed, start = 7350.0, unit = "1")]
+    pub n: f64,
     /// Pole face area A (eqs. 1, 2)
-    #[variable(causality = "parameter", variability = "fixed", start = 5.0e-5, unit = "m2")]
-    pub A: f64,
+    #[variable(vr = 10, name = "A", causality = parameter, variability = fixed, start = 5.0e-5, unit = "m2")]
+    pub a: f64,
     /// Air gap d with the spool at rest (eq. 2); must exceed z_max
-    #[variable(causality = "parameter", variability = "fixed", start = 3.0e-3, unit = "m")]
+    #[variable(vr = 11, causality = parameter, variability = fixed, start = 3.0e-3, unit = "m")]
     pub d: f64,
     /// Magnetic core length l_c (eq. 2)
-    #[variable(causality = "parameter", variability = "fixed", start = 50.0e-3, unit = "m")]
+    #[variable(vr = 12, causality = parameter, variability = fixed, start = 50.0e-3, unit = "m")]
     pub l_c: f64,
     /// Relative permeability of the core below saturation mu_r (eq. 2, Fig. 8)
-    #[variable(causality = "parameter", variability = "fixed", start = 1000.0, unit = "1")]
+    #[variable(vr = 13, causality = parameter, variability = fixed, start = 1000.0, unit = "1")]
     pub mu_r: f64,
     /// Relative permeability of the core in the saturation zone of Fig. 8 (1: saturated iron is like air)
-    #[variable(causality = "parameter", variability = "fixed", start = 1.0, unit = "1")]
+    #[variable(vr = 14, causality = parameter, variability = fixed, start = 1.0, unit = "1")]
     pub mu_r_sat: f64,
     /// Saturation flux density B_s referred to the pole area (Fig. 8)
-    #[variable(causality = "parameter", variability = "fixed", start = 0.7, unit = "T")]
-    pub B_s: f64,
+    #[variable(vr = 15, name = "B_s", causality = parameter, variability = fixed, start = 0.7, unit = "T")]
+    pub b_s: f64,
     /// Eddy-current coefficient alpha (eq. 3)
-    #[variable(causality = "parameter", variability = "fixed", start = 0.2, unit = "1")]
+    #[variable(vr = 16, causality = parameter, variability = fixed, start = 0.2, unit = "1")]
     pub alpha: f64,
     /// Mass of armature and spool m_r (eq. 1)
-    #[variable(causality = "parameter", variability = "fixed", start = 0.012, unit = "kg")]
+    #[variable(vr = 17, causality = parameter, variability = fixed, start = 0.012, unit = "kg")]
     pub m_r: f64,
     /// Return (centring) spring preload F_0,arc (eq. 1)
-    #[variable(causality = "parameter", variability = "fixed", start = 1.7, unit = "N")]
-    pub F_0_arc: f64,
+    #[variable(vr = 18, name = "F_0_arc", causality = parameter, variability = fixed, start = 1.7, unit = "N")]
+    pub f_0_arc: f64,
     /// Return (centring) spring rate k_arc (eq. 1)
-    #[variable(causality = "parameter", variability = "fixed", start = 300.0, unit = "N/m")]
+    #[variable(vr = 19, causality = parameter, variability = fixed, start = 300.0, unit = "N/m")]
     pub k_arc: f64,
     /// Coulomb friction of the spool F_fe, also its static friction (eq. 1)
-    #[variable(causality = "parameter", variability = "fixed", start = 0.25, unit = "N")]
-    pub F_fe: f64,
+    #[variable(vr = 20, name = "F_fe", causality = parameter, variability = fixed, start = 0.25, unit = "N")]
+    pub f_fe: f64,
     /// Viscous friction coefficient of the spool
-    #[variable(causality = "parameter", variability = "fixed", start = 0.0, unit = "N.s/m")]
+    #[variable(vr = 21, causality = parameter, variability = fixed, start = 0.0, unit = "N.s/m")]
     pub c_fe: f64,
 
     /// Nominal opening z_n = d_n^2/(4 d_s) (eq. 9)
-    #[variable(causality = "calculatedParameter", variability = "fixed", unit = "m")]
+    #[variable(vr = 22, causality = calculatedParameter, variability = fixed, unit = "m")]
     pub z_n: f64,
     /// Overlap (l_s + l_a)/2 before an exhaust edge opens (eq. 6)
-    #[variable(causality = "calculatedParameter", variability = "fixed", unit = "m")]
+    #[variable(vr = 23, causality = calculatedParameter, variability = fixed, unit = "m")]
     pub overlap: f64,
     /// Nominal section pi d_n^2/4 (eq. 4): the largest value of every section
-    #[variable(causality = "calculatedParameter", variability = "fixed", unit = "m2")]
+    #[variable(vr = 24, causality = calculatedParameter, variability = fixed, unit = "m2")]
     pub section_nominal: f64,
     /// Pull-in flux phi_0 = sqrt(2 mu0 A (F_0,arc + F_fe)): the spool moves above it
-    #[variable(causality = "calculatedParameter", variability = "fixed", unit = "Wb")]
+    #[variable(vr = 25, causality = calculatedParameter, variability = fixed, unit = "Wb")]
     pub phi_0: f64,
     /// Coil time constant 1/q at z = 0 (eq. 20)
-    #[variable(causality = "calculatedParameter", variability = "fixed", unit = "s")]
+    #[variable(vr = 26, causality = calculatedParameter, variability = fixed, unit = "s")]
     pub tau_coil: f64,
 
     /// Flow section supply -> port 1 (3/2: supply -> port)
-    #[variable(causality = "output", unit = "m2")]
+    #[variable(vr = 27, causality = output, unit = "m2", depends_on = [])]
     pub section_supply_1: f64,
     /// Flow section port 1 -> exhaust (3/2: port -> exhaust)
-    #[variable(causality = "output", unit = "m2")]
+    #[variable(vr = 28, causality = output, unit = "m2", depends_on = [])]
     pub section_1_exhaust: f64,
     /// Flow section supply -> port 2 (3/2: 0)
-    #[variable(causality = "output", unit = "m2")]
+    #[variable(vr = 29, causality = output, unit = "m2", depends_on = [])]
     pub section_supply_2: f64,
     /// Flow section port 2 -> exhaust (3/2: 0)
-    #[variable(causality = "output", unit = "m2")]
+    #[variable(vr = 30, causality = output, unit = "m2", depends_on = [])]
     pub section_2_exhaust: f64,
     /// section_supply_1 / section_nominal (3/2: 1 = port pressurised)
-    #[variable(causality = "output", unit = "1")]
+    #[variable(vr = 31, causality = output, unit = "1", depends_on = [])]
     pub opening: f64,
     /// Spool position (positive towards coil 1)
-    #[variable(causality = "output", unit = "m")]
+    #[variable(vr = 32, causality = output, unit = "m", depends_on = [])]
     pub z: f64,
     /// Current of coil 1
-    #[variable(causality = "output", unit = "A")]
+    #[variable(vr = 33, causality = output, unit = "A", depends_on = [])]
     pub i1: f64,
     /// Current of coil 2
-    #[variable(causality = "output", unit = "A")]
+    #[variable(vr = 34, causality = output, unit = "A", depends_on = [])]
     pub i2: f64,
     /// Magnetic flux of coil 1
-    #[variable(causality = "output", unit = "Wb")]
+    #[variable(vr = 35, causality = output, unit = "Wb", depends_on = [])]
     pub phi1: f64,
     /// Magnetic flux of coil 2
-    #[variable(causality = "output", unit = "Wb")]
+    #[variable(vr = 36, causality = output, unit = "Wb", depends_on = [])]
     pub phi2: f64,
 
     /// Spool velocity
-    #[variable(causality = "local", unit = "m/s")]
+    #[variable(vr = 37, causality = local, unit = "m/s")]
     pub v_spool: f64,
     /// Net magnetic force on the spool (positive towards coil 1)
-    #[variable(causality = "local", unit = "N")]
-    pub F_magnetic: f64,
+    #[variable(vr = 38, name = "F_magnetic", causality = local, unit = "N")]
+    pub f_magnetic: f64,
 
     physics: Physics,
 }
@@ -148,14 +148,14 @@ impl Valve {
         ValveParams {
             configuration,
             magnet: Electromagnet {
-                resistance: self.R,
-                turns: self.N,
-                pole_area: self.A,
+                resistance: self.r,
+                turns: self.n,
+                pole_area: self.a,
                 air_gap: self.d,
                 core_length: self.l_c,
                 mu_r: self.mu_r,
                 mu_r_sat: self.mu_r_sat,
-                b_sat: self.B_s,
+                b_sat: self.b_s,
                 eddy: self.alpha,
             },
             spool: Spool {
@@ -164,9 +164,9 @@ impl Valve {
                     Configuration::ThreeTwo => Layout::SpringReturn,
                 },
                 mass: self.m_r,
-                preload: self.F_0_arc,
+                preload: self.f_0_arc,
                 rate: self.k_arc,
-                friction: self.F_fe,
+                friction: self.f_fe,
                 viscous: self.c_fe,
                 stroke: self.z_max,
             },
@@ -197,7 +197,7 @@ impl Valve {
         self.i2 = i2;
         self.phi1 = p.phi[0];
         self.phi2 = p.phi[1];
-        self.F_magnetic = p.magnetic_force(p.phi);
+        self.f_magnetic = p.magnetic_force(p.phi);
     }
 }
 
@@ -210,13 +210,13 @@ impl Model for Valve {
             ("d_n", self.d_n),
             ("d_s", self.d_s),
             ("z_max", self.z_max),
-            ("R", self.R),
-            ("N", self.N),
-            ("A", self.A),
+            ("R", self.r),
+            ("N", self.n),
+            ("A", self.a),
             ("d", self.d),
             ("mu_r", self.mu_r),
             ("mu_r_sat", self.mu_r_sat),
-            ("B_s", self.B_s),
+            ("B_s", self.b_s),
             ("m_r", self.m_r),
         ] {
             positive(name, value)?;
@@ -226,9 +226,9 @@ impl Model for Valve {
             ("l_a", self.l_a),
             ("l_c", self.l_c),
             ("alpha", self.alpha),
-            ("F_0_arc", self.F_0_arc),
+            ("F_0_arc", self.f_0_arc),
             ("k_arc", self.k_arc),
-            ("F_fe", self.F_fe),
+            ("F_fe", self.f_fe),
             ("c_fe", self.c_fe),
         ] {
             non_negative(name, value)?;
@@ -299,15 +299,15 @@ mod tests {
     fn non_physical_parameters_are_refused_by_name() {
         type Edit = fn(&mut Valve);
         let cases: [(&str, Edit); 13] = [
-            ("R", |v| v.R = 0.0),
-            ("N", |v| v.N = -1.0),
-            ("A", |v| v.A = 0.0),
+            ("R", |v| v.r = 0.0),
+            ("N", |v| v.n = -1.0),
+            ("A", |v| v.a = 0.0),
             ("d", |v| v.d = -1e-3),
             ("d_n", |v| v.d_n = 0.0),
             ("d_s", |v| v.d_s = -6e-3),
             ("z_max", |v| v.z_max = 0.0),
             ("m_r", |v| v.m_r = 0.0),
-            ("F_fe", |v| v.F_fe = -0.1),
+            ("F_fe", |v| v.f_fe = -0.1),
             ("configuration", |v| v.configuration = 2),
             ("z_max", |v| v.z_max = 3.5e-3),  // beyond the air gap d
             ("l_s", |v| v.l_s = 3.0e-3),      // overlap (l_s + l_a)/2 beyond the stroke

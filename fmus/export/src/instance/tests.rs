@@ -13,20 +13,20 @@ use crate::{FmuModel, Instance, Logger, Model, ModelError, ModelVariables, StepC
 #[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
 #[fmu(model_identifier = "probe", stop_time = 1.0, step_size = 0.1)]
 struct Probe {
-    #[variable(causality = "input", start = 0.0, unit = "m", min = -1.0, max = 1.0)]
+    #[variable(vr = 0, causality = input, start = 0.0, unit = "m", min = -1.0, max = 1.0)]
     u: f64,
-    #[variable(causality = "input", start = 3, min = 0, max = 5)]
+    #[variable(vr = 1, causality = input, start = 3, min = 0, max = 5)]
     n: i32,
-    #[variable(causality = "input", start = false)]
+    #[variable(vr = 2, causality = input, start = false)]
     b: bool,
-    #[variable(causality = "parameter", start = 2.0)]
+    #[variable(vr = 3, causality = parameter, start = 2.0)]
     fixed_gain: f64,
-    #[variable(causality = "parameter", variability = "tunable", start = 1.0)]
+    #[variable(vr = 4, causality = parameter, variability = tunable, start = 1.0)]
     tunable_gain: f64,
-    #[variable(causality = "output", unit = "m")]
+    #[variable(vr = 5, causality = output, unit = "m", depends_on = [])]
     y: f64,
     /// Direct feedthrough of u
-    #[variable(causality = "output", depends_on = "u")]
+    #[variable(vr = 6, causality = output, depends_on = [u])]
     direct: f64,
     initialized_at: Option<f64>,
 }
@@ -359,7 +359,7 @@ fn description_follows_the_variable_table() {
 #[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
 #[fmu(model_identifier = "imperial")]
 struct Imperial {
-    #[variable(causality = "output", unit = "furlong")]
+    #[variable(vr = 0, causality = output, unit = "furlong", depends_on = [])]
     distance: f64,
 }
 

@@ -17,16 +17,16 @@ use serde::{Deserialize, Serialize};
 #[fmu(model_identifier = "gain", model_name = "Gain", stop_time = 1.0, step_size = 1e-3)]
 pub struct Gain {
     /// Input signal
-    #[variable(causality = "input", start = 0.0, unit = "1")]
+    #[variable(vr = 0, causality = input, start = 0.0, unit = "1")]
     pub u: f64,
     /// Gain
-    #[variable(causality = "parameter", variability = "tunable", start = 1.0, unit = "1")]
+    #[variable(vr = 1, causality = parameter, variability = tunable, start = 1.0, unit = "1")]
     pub k: f64,
     /// Offset added to k·u
-    #[variable(causality = "parameter", variability = "tunable", start = 0.0, unit = "1")]
+    #[variable(vr = 2, causality = parameter, variability = tunable, start = 0.0, unit = "1")]
     pub offset: f64,
     /// k·u + offset, with u as held over the last step
-    #[variable(causality = "output")]
+    #[variable(vr = 3, causality = output, depends_on = [])]
     pub y: f64,
 }
 
@@ -42,4 +42,3 @@ impl Model for Gain {
     }
 }
 
-fmu_export::export_fmu!(Gain);

@@ -13,34 +13,34 @@ use serde::{Deserialize, Serialize};
 #[fmu(model_identifier = "lag", model_name = "Lag", stop_time = 1.0, step_size = 1e-3, tolerance = 1e-8)]
 pub struct Lag {
     /// Input signal
-    #[variable(causality = "input", start = 0.0, unit = "1")]
+    #[variable(vr = 0, causality = input, start = 0.0, unit = "1")]
     pub u: f64,
     /// Static gain
-    #[variable(causality = "parameter", variability = "tunable", start = 1.0, unit = "1")]
+    #[variable(vr = 1, causality = parameter, variability = tunable, start = 1.0, unit = "1")]
     pub k: f64,
     /// Time constant
-    #[variable(causality = "parameter", variability = "fixed", start = 0.1, unit = "s", min = 1e-9)]
+    #[variable(vr = 2, causality = parameter, variability = fixed, start = 0.1, unit = "s", min = 1e-9)]
     pub tau: f64,
     /// Initial output
-    #[variable(causality = "parameter", variability = "fixed", start = 0.0, unit = "1")]
+    #[variable(vr = 3, causality = parameter, variability = fixed, start = 0.0, unit = "1")]
     pub y0: f64,
     /// Level whose crossing by y is a state event
-    #[variable(causality = "parameter", variability = "tunable", start = 0.5, unit = "1")]
+    #[variable(vr = 4, causality = parameter, variability = tunable, start = 0.5, unit = "1")]
     pub threshold: f64,
     /// Panic (on purpose) in the first step that reaches this time; negative: never
-    #[variable(causality = "parameter", variability = "tunable", start = -1.0, unit = "s")]
+    #[variable(vr = 5, causality = parameter, variability = tunable, start = -1.0, unit = "s")]
     pub panic_at: f64,
     /// The model cannot go on past this time (fmi2Discard); negative: never
-    #[variable(causality = "parameter", variability = "tunable", start = -1.0, unit = "s")]
+    #[variable(vr = 6, causality = parameter, variability = tunable, start = -1.0, unit = "s")]
     pub discard_at: f64,
     /// Output of the lag
-    #[variable(causality = "output")]
+    #[variable(vr = 7, causality = output, depends_on = [])]
     pub y: f64,
     /// Number of threshold crossings so far
-    #[variable(causality = "output")]
+    #[variable(vr = 8, causality = output, depends_on = [])]
     pub crossings: i32,
     /// y is above the threshold
-    #[variable(causality = "output")]
+    #[variable(vr = 9, causality = output, depends_on = [])]
     pub above: bool,
 
     integrator: Integrator,
@@ -119,7 +119,6 @@ impl OdeModel for Lag {
     }
 }
 
-fmu_export::export_fmu!(Lag);
 
 #[cfg(test)]
 mod tests {
