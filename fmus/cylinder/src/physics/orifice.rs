@@ -22,16 +22,17 @@
 use serde::{Deserialize, Serialize};
 
 /// The subsonic shape of the flow function N(x).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Shape {
     /// Paper eq. 12 (isentropic nozzle), normalised to be continuous at b.
+    #[default]
     SaintVenant,
     /// ISO 6358 ellipse.
     Iso6358,
 }
 
 /// The orifice law with its constants. Build it with [`FlowLaw::new`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct FlowLaw {
     shape: Shape,
     /// Critical pressure ratio b [1].
@@ -152,17 +153,53 @@ mod tests {
     fn flow_function_is_continuous_at_b_and_at_b_lam() {
         for (shape, b) in [(Shape::SaintVenant, 0.528), (Shape::Iso6358, 0.528), (Shape::Iso6358, 0.3)] {
             let l = law(shape, b);
-            // The left and right formulas agree at the joints themselves...
+            // The choked and subsonic formulas agree at b itself (the
+            // joint at b_lam: the next test)...
             assert!((l.subsonic(b) - 1.0).abs() < 1e-12, "{shape:?}: N(b) from the subsonic side = {}", l.subsonic(b));
-            let lam_side = l.n_lam * (1.0 - 0.999) / (1.0 - 0.999);
-            assert!((l.subsonic(0.999) - lam_side).abs() < 1e-15);
-            // ...and N has no jump there (a step of 2e-9 in x moves N by
+            // ...and N has no jump at either joint (a step of 2e-9 in x moves N by
             // no more than the slope allows).
             for delta in [1e-4, 1e-7, 1e-10] {
                 assert_continuous(|x| l.n(x), b, delta, &format!("{shape:?} N at b = {b}"));
                 assert_continuous(|x| l.n(x), 0.999, delta, &format!("{shape:?} N at b_lam"));
             }
             assert_eq!(l.n(1.0), 0.0);
+        }
+    }
+
+    /// The subsonic N written out from eq. 12 (normalised at b) and from
+    /// the ISO 6358 ellipse, with `powf`: independent of the law's own
+    /// ln/exp evaluation and of its stored n_lam.
+    fn subsonic_by_formula(shape: Shape, b: f64, chi: f64, x: f64) -> f64 {
+        match shape {
+            Shape::SaintVenant => {
+                let psi = |x: f64| (x.powf(2.0 / chi) - x.powf((chi + 1.0) / chi)).sqrt();
+                (psi(x) / psi(b)).min(1.0)
+            }
+            Shape::Iso6358 => (1.0 - ((x - b) / (1.0 - b)).powi(2)).sqrt(),
+        }
+    }
+
+    #[test]
+    fn the_laminar_branch_meets_the_subsonic_curve_at_b_lam_from_both_sides() {
+        let b_lam = 0.999;
+        for (shape, b) in [(Shape::SaintVenant, 0.528), (Shape::Iso6358, 0.528), (Shape::Iso6358, 0.3)] {
+            let l = law(shape, b);
+            let expected = subsonic_by_formula(shape, b, 1.4, b_lam);
+            // From the left, N at b_lam is still the subsonic curve.
+            let left = l.n(b_lam);
+            // From the right: the laminar line through two points beyond
+            // b_lam, extrapolated back to b_lam.
+            let (x1, x2) = (b_lam + 1e-5, b_lam + 2e-5);
+            let right = 2.0 * l.n(x1) - l.n(x2);
+            for (side, value) in [("left", left), ("right", right)] {
+                assert!(
+                    (value - expected).abs() <= 1e-9 * expected,
+                    "{shape:?}, b = {b}: N(b_lam) from the {side} = {value}, the formula gives {expected}"
+                );
+            }
+            // The line ends at N(1) = 0: its slope is N(b_lam)/(1 - b_lam).
+            let slope = (l.n(x1) - l.n(x2)) / (x2 - x1);
+            assert!((slope - expected / (1.0 - b_lam)).abs() <= 1e-6 * slope, "{shape:?}: slope {slope}");
         }
     }
 
