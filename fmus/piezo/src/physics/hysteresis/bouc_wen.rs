@@ -148,23 +148,48 @@ mod tests {
         assert!(bw.output(0.0, bw.h_ref).abs() < 1e-18);
     }
 
-    #[test]
-    fn loop_width_of_the_default_shape() {
-        // Widest gap between falling and rising branch of the major loop,
-        // relative to the travel: 13.6 % for α = 0.35, β = γ = 0.002 1/V
-        // (parameters.md's 12.4 % is the same gap over 700 µm for a loop
-        // left 64 µm above zero at 0 V).
-        let bw = stack();
-        let n = 1000;
-        let mut widest: f64 = 0.0;
-        for i in 0..=n {
-            let v = 1000.0 * i as f64 / n as f64;
-            let rising = bw.output(v, bw.sweep(bw.h_ref, v));
-            let falling = bw.output(v, bw.sweep(-bw.h_ref, v - 1000.0));
-            assert!(falling >= rising - 1e-18, "falling below rising at {v} V");
-            widest = widest.max(falling - rising);
+    /// The widest gap of the major loop for β = γ, derived by hand (d = 1:
+    /// every length scales with d, so the ratio does not depend on it).
+    ///
+    /// With β = γ the rate law along a sweep of u volts is dq/du = α while
+    /// q < 0 (against the sweep) and dq/du = α - 2β·q once q >= 0. The
+    /// rising branch of the loop over [0, S] starts at h = -H, so
+    /// h(u) = -H + α·u up to u0 = H/α, then (α/2β)·(1 - e^(-2β(u - u0))),
+    /// and the loop closes when h(S) = H (a fixed point, iterated here).
+    /// The falling branch is the rising one turned about the loop's centre,
+    /// h_fall(v) = -h(S - v), so the gap is h(v) + h(S - v): concave in v,
+    /// widest at v = S/2, where it is 2·h(S/2). The travel is S - 2H.
+    fn widest_gap_over_travel_for_equal_beta_and_gamma(alpha: f64, beta: f64, span: f64) -> f64 {
+        let k = 2.0 * beta;
+        let mut top = 0.0;
+        for _ in 0..1000 {
+            top = alpha / k * (1.0 - (-k * (span - top / alpha)).exp());
         }
-        let rel = widest / 700e-6;
-        assert!((rel - 0.1363).abs() < 5e-4, "widest gap {rel}");
+        let u0 = top / alpha;
+        let h = |u: f64| if u <= u0 { -top + alpha * u } else { alpha / k * (1.0 - (-k * (u - u0)).exp()) };
+        2.0 * h(span / 2.0) / (span - 2.0 * top)
+    }
+
+    #[test]
+    fn loop_width_is_the_closed_form_one() {
+        // The model's loop, traced with `sweep` and read through `output`,
+        // sampled every volt: its widest gap between the falling and the
+        // rising branch, relative to the travel, against the derivation.
+        for (alpha, beta) in [(0.35, 0.002), (0.2, 0.001), (0.5, 0.004)] {
+            let bw = BoucWen::calibrated(alpha, beta, beta, 700e-6, 1000.0);
+            let n = 1000;
+            let mut widest: f64 = 0.0;
+            for i in 0..=n {
+                let v = 1000.0 * i as f64 / n as f64;
+                let rising = bw.output(v, bw.sweep(bw.h_ref, v));
+                let falling = bw.output(v, bw.sweep(-bw.h_ref, v - 1000.0));
+                // Clockwise: the falling branch is never below the rising one.
+                assert!(falling >= rising - 1e-18, "falling below rising at {v} V");
+                widest = widest.max(falling - rising);
+            }
+            let rel = widest / 700e-6;
+            let expected = widest_gap_over_travel_for_equal_beta_and_gamma(alpha, beta, 1000.0);
+            assert!((rel - expected).abs() <= 1e-9 * expected, "α {alpha}, β = γ = {beta}: widest gap {rel}, derived {expected}");
+        }
     }
 }
