@@ -103,7 +103,7 @@ impl Plant {
     /// From initialized FMU structs (see [`Fmus::initialize`]): the same
     /// physics values, states and modes each FMU's `initialize` computed.
     pub fn from_fmus(f: &Fmus) -> Self {
-        let sep = f.sep.system().expect("sep initialized").clone();
+        let sep = f.sep.system().clone();
         let mut sep_states = vec![0.0; sep.n_states()];
         OdeModel::states(&f.sep, &mut sep_states);
         let mpl_inputs = f.mpl.inputs();

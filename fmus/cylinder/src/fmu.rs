@@ -195,13 +195,25 @@ pub struct Cylinder {
     #[variable(vr = 50, causality = local, variability = discrete)]
     pub motion_mode: i32,
 
+    /// The laws with their constants (the flow function's ln/exp terms
+    /// included), derived from the parameters when they are set, not on
+    /// every right-hand side. Zero until initialization.
+    params: Params,
     modes: Modes,
     integrator: Integrator,
 }
 
 
 impl Cylinder {
+    /// The laws as initialization (or the last parameter change) derived
+    /// them: lets a host couple the same equations without FMI (the
+    /// monolithic reference of `reference/`).
     pub fn params(&self) -> Params {
+        self.params
+    }
+
+    /// The laws for the present parameter values.
+    fn derive_params(&self) -> Params {
         let shape = if self.flow_law == 1 { Shape::Iso6358 } else { Shape::SaintVenant };
         Params {
             geometry: Geometry { area: self.s_p, stroke: self.stroke, dead_volume: self.v_p0 },
@@ -258,7 +270,7 @@ impl Cylinder {
 
     /// Outputs and diagnostics from the state.
     fn update_outputs(&mut self) {
-        let (p, u, s) = (self.params(), self.inputs(), self.state());
+        let (p, u, s) = (self.params, self.inputs(), self.state());
         let out = p.outputs(&u, &self.modes, &s);
         [self.qm1, self.qm2] = out.flows.net;
         self.p_exhaust_1 = out.flows.exhaust[0].p_mid;
@@ -328,7 +340,8 @@ impl Model for Cylinder {
     }
 
     fn initialize(&mut self, _cx: &StepContext, _t0: f64) -> Result<(), ModelError> {
-        let (p, u) = (self.params(), self.inputs());
+        self.params = self.derive_params();
+        let (p, u) = (self.params, self.inputs());
         let vol = p.geometry.volumes(self.y_start);
         let pressures = [self.p1_start, self.p2_start];
         let mut s = State {
@@ -349,10 +362,17 @@ impl Model for Cylinder {
         Ok(())
     }
 
+    /// The tunable parameters (friction, brake, throttles, c_eta) change
+    /// the laws between steps.
+    fn parameters_changed(&mut self) -> Result<(), ModelError> {
+        self.params = self.derive_params();
+        Ok(())
+    }
+
     fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
         // Inputs (and tunable parameters) may have jumped at this
         // communication point: bring the modes up to date first.
-        let (p, u) = (self.params(), self.inputs());
+        let (p, u) = (self.params, self.inputs());
         let (mut s, mut modes) = (self.state(), self.modes);
         p.settle(&u, &mut modes, &mut s);
         if modes != self.modes {
@@ -385,18 +405,18 @@ impl OdeModel for Cylinder {
 
     fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
         let s = State::from_scaled(x);
-        self.params().derivatives(&self.inputs(), &self.modes, &s).to_scaled(dx);
+        self.params.derivatives(&self.inputs(), &self.modes, &s).to_scaled(dx);
     }
 
     fn event_indicators(&self, _t: f64, x: &[f64], g: &mut [f64]) {
         let s = State::from_scaled(x);
-        g.copy_from_slice(&self.params().indicators(&self.inputs(), &self.modes, &s));
+        g.copy_from_slice(&self.params.indicators(&self.inputs(), &self.modes, &s));
     }
 
     fn on_event(&mut self, cx: &StepContext, t: f64, x: &mut [f64], index: usize) -> EventAction {
         let mut s = State::from_scaled(x);
         let before = self.modes;
-        self.params().on_event(&self.inputs(), &mut self.modes, &mut s, index);
+        self.params.on_event(&self.inputs(), &mut self.modes, &mut s, index);
         s.to_scaled(x);
         cx.log_event(|| {
             format!("t = {t}: {} at y = {} m: {:?} -> {:?}", EVENT_NAMES[index], s.y, before, self.modes)

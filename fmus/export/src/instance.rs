@@ -477,10 +477,14 @@ impl<M: Model> Instance<M> {
             // Inputs are bounded by min/max; only a tunable parameter change
             // asks the model (and costs a validation) on the stepping path.
             _ => {
-                if let Err(e) = self.model.validate() {
+                let accepted = self.model.validate().and_then(|()| self.model.parameters_changed());
+                if let Err(e) = accepted {
                     for (vr, v) in vrs.iter().zip(old) {
                         T::set(&mut self.model, *vr, v);
                     }
+                    // The previous values were accepted once: derive from
+                    // them again in case the refused ones got that far.
+                    let _ = self.model.parameters_changed();
                     return self.fail(func, format!("{e} (value refused, the previous one is kept)"));
                 }
                 self.run.outputs_dirty = true;

@@ -75,6 +75,15 @@ pub trait Model: ModelVariables + Clone + Serialize + DeserializeOwned + Send + 
         Ok(())
     }
 
+    /// Derive again what the model precomputes from its parameters (laws
+    /// with their constants, calibrations), after a tunable parameter
+    /// changed between steps and [`Self::validate`] accepted it. The
+    /// model's own `initialize` derives them the first time. An error
+    /// refuses the change like a failed validation.
+    fn parameters_changed(&mut self) -> Result<(), ModelError> {
+        Ok(())
+    }
+
     /// Compute initial states and outputs from the parameters and inputs at
     /// `t0`. Called in initialization mode, possibly more than once (when a
     /// value is read there) and always when initialization ends.

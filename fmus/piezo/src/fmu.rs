@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::physics::amplifier::Amplifier;
 use crate::physics::hysteresis::{BoucWen, Kind, PrandtlIshlinskii};
-use crate::physics::sep::{Hysteresis, Sep, N_STATES};
+use crate::physics::sep::{Hysteresis, Sep};
 use crate::physics::stack::Stack;
 use crate::physics::stage::Stage;
 
@@ -135,7 +135,9 @@ pub struct Piezo {
     #[variable(vr = 34, causality = local, unit = "m")]
     pub y_free: f64,
 
-    sep: Option<Sep>,
+    /// The SEP system derived from the parameters by `initialize` (all of
+    /// them are fixed, so once per run). Zero until then.
+    sep: Sep,
     states: Vec<f64>,
     /// Prandtl-Ishlinskii operator outputs at the last communication point.
     memory: Vec<f64>,
@@ -182,11 +184,11 @@ impl Piezo {
         })
     }
 
-    /// The SEP system built by `initialize` (None before): lets a host
-    /// couple the same equations without FMI (the monolithic reference of
-    /// `reference/`), with [`Self::memory`] and the states of `OdeModel`.
-    pub fn system(&self) -> Option<&Sep> {
-        self.sep.as_ref()
+    /// The SEP system built by `initialize`: lets a host couple the same
+    /// equations without FMI (the monolithic reference of `reference/`),
+    /// with [`Self::memory`] and the states of `OdeModel`.
+    pub fn system(&self) -> &Sep {
+        &self.sep
     }
 
     /// The Prandtl-Ishlinskii operator outputs committed at the last
@@ -196,8 +198,7 @@ impl Piezo {
     }
 
     fn update_outputs(&mut self) {
-        let sep = self.sep.as_ref().expect("initialized");
-        let o = sep.outputs(&self.states, self.u, &self.memory);
+        let o = self.sep.outputs(&self.states, self.u, &self.memory);
         self.x = o.x;
         self.x_dot = o.x_dot;
         self.y_load = self.y_base + o.x;
@@ -273,24 +274,22 @@ impl Model for Piezo {
         self.f_stage = sep.stage.natural_frequency(self.beta);
         self.states = states;
         self.memory = memory;
-        self.sep = Some(sep);
+        self.sep = sep;
         self.integrator = Integrator::default();
         self.update_outputs();
         Ok(())
     }
 
     /// y_load = y_base + x is direct feedthrough: a new slide position is
-    /// visible at once, without a step (and i_stack follows u).
+    /// visible at once, without a step (and i_stack follows u). Only called
+    /// after initialization, when an input changed between steps.
     fn calculate_outputs(&mut self) {
-        if self.sep.is_some() {
-            self.update_outputs();
-        }
+        self.update_outputs();
     }
 
     fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
         let outcome = ode::integrate(self, cx, t, h)?;
-        let sep = self.sep.as_ref().expect("initialized");
-        sep.commit(&self.states, &mut self.memory);
+        self.sep.commit(&self.states, &mut self.memory);
         self.update_outputs();
         Ok(outcome)
     }
@@ -298,7 +297,7 @@ impl Model for Piezo {
 
 impl OdeModel for Piezo {
     fn n_states(&self) -> usize {
-        self.sep.as_ref().map_or(N_STATES, Sep::n_states)
+        self.sep.n_states()
     }
 
     fn states(&self, x: &mut [f64]) {
@@ -310,13 +309,11 @@ impl OdeModel for Piezo {
     }
 
     fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
-        let sep = self.sep.as_ref().expect("initialized");
-        sep.derivatives(x, self.u, self.a_base, &self.memory, dx);
+        self.sep.derivatives(x, self.u, self.a_base, &self.memory, dx);
     }
 
     fn nominals(&self, nominal: &mut [f64]) {
-        let sep = self.sep.as_ref().expect("initialized");
-        sep.nominals(self.stroke, self.v_nominal, nominal);
+        self.sep.nominals(self.stroke, self.v_nominal, nominal);
     }
 
     fn integrator(&mut self) -> &mut Integrator {

@@ -16,12 +16,14 @@
 //! holding force (900 N, the Sitema KFPA 40-16 class); above it, or when
 //! it engages on a moving slide, it slides with the kinetic brake force.
 
+use serde::{Deserialize, Serialize};
+
 /// Normalised brake pressure above which the brake is released [1].
 pub const RELEASE_ABOVE: f64 = 0.55;
 /// Normalised brake pressure below which the brake is engaged [1].
 pub const ENGAGE_BELOW: f64 = 0.45;
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Brake {
     /// Static holding force [N].
     pub holding: f64,

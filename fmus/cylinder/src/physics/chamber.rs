@@ -26,8 +26,10 @@
 //! compression; it is reported (from the air mass, integrated separately)
 //! but does not feed back.
 
+use serde::{Deserialize, Serialize};
+
 /// Geometry of the rodless slide: one piston area for both chambers.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Geometry {
     /// Piston area S_P [m²].
     pub area: f64,
@@ -50,7 +52,7 @@ impl Geometry {
 }
 
 /// The air: ideal gas, adiabatic chambers.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Air {
     /// Adiabatic exponent χ [1].
     pub chi: f64,

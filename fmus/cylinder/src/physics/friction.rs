@@ -14,8 +14,10 @@
 //! Defaults (20 N / 30 N, v_S = 0.01 m/s) are assumptions of the order
 //! Ning & Bone (2005) measured on a 25 mm bore cylinder.
 
+use serde::{Deserialize, Serialize};
+
 /// Dry friction parameters; `enabled = false` removes all of it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Friction {
     pub enabled: bool,
     /// Coulomb (kinetic) level F_C [N].

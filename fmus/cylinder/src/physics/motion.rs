@@ -69,7 +69,7 @@ impl Motion {
 pub const BREAKAWAY_MARGIN: f64 = 1e-6;
 
 /// Mechanics of the slide.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Slide {
     /// Moving mass m_r [kg].
     pub mass: f64,

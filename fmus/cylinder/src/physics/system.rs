@@ -25,7 +25,7 @@ use super::orifice::FlowLaw;
 use super::series::{series_flow, SeriesFlow};
 
 /// Everything constant during a step.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Params {
     pub geometry: Geometry,
     pub air: Air,

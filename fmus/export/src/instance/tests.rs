@@ -29,6 +29,10 @@ struct Probe {
     #[variable(vr = 6, causality = output, depends_on = [u])]
     direct: f64,
     initialized_at: Option<f64>,
+    /// What the probe derives from tunable_gain (as a model precomputes
+    /// its laws), and how often it was derived.
+    derived_gain: f64,
+    derivations: u32,
 }
 
 impl Model for Probe {
@@ -43,6 +47,13 @@ impl Model for Probe {
         self.y = 10.0 * self.fixed_gain;
         self.direct = self.u;
         self.initialized_at = Some(t0);
+        self.derived_gain = self.tunable_gain;
+        Ok(())
+    }
+
+    fn parameters_changed(&mut self) -> Result<(), ModelError> {
+        self.derived_gain = self.tunable_gain;
+        self.derivations += 1;
         Ok(())
     }
 
@@ -53,7 +64,7 @@ impl Model for Probe {
         if self.b {
             return Err(ModelError::new("b is set: the probe refuses to step"));
         }
-        self.y += self.tunable_gain * self.u * h;
+        self.y += self.derived_gain * self.u * h;
         self.direct = self.u;
         Ok(StepOutcome::Completed)
     }
@@ -175,6 +186,20 @@ fn a_tunable_change_the_model_refuses_is_rolled_back() {
     let msg = last_error(&lines);
     assert!(msg.contains("parameter tunable_gain = -1: must be >= 0"), "{msg}");
     assert_eq!(i.model().tunable_gain, 1.0);
+    assert_eq!(i.model().derived_gain, 1.0, "derived again from the kept value");
+}
+
+#[test]
+fn an_accepted_tunable_change_is_derived_once_and_used_by_the_next_step() {
+    let (mut i, _lines) = started();
+    assert_eq!(i.model().derivations, 0, "initialize derives by itself");
+    assert_eq!(i.set_real(&[vr("u")], &[1.0]), OK);
+    assert_eq!(i.model().derivations, 0, "an input is no parameter change");
+    assert_eq!(i.set_real(&[vr("tunable_gain")], &[3.0]), OK);
+    assert_eq!((i.model().derivations, i.model().derived_gain), (1, 3.0));
+    let before = i.model().y;
+    assert_eq!(i.do_step(0.0, 0.5), OK);
+    assert_eq!(i.model().y - before, 3.0 * 1.0 * 0.5, "the step integrates the new gain");
 }
 
 #[test]

@@ -35,7 +35,15 @@ pub enum Hysteresis {
     Linear { d: f64 },
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+impl Default for Hysteresis {
+    fn default() -> Self {
+        Self::Linear { d: 0.0 }
+    }
+}
+
+/// `Default`: all parameters zero, a placeholder until the FMU's
+/// initialization builds the real one.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Sep {
     pub amplifier: Amplifier,
     pub stack: Stack,

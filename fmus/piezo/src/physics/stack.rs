@@ -25,7 +25,7 @@
 
 use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Stack {
     /// Actuator stiffness β [N/m] (paper: 0.13 N/µm at u = 0).
     pub beta: f64,
