@@ -26,6 +26,10 @@ use bec::state_machine::CoastData;
 use bec::{Bec, Note, Phase, Settings};
 use clock::SampleClock;
 
+/// The paper's experiment: the start value of every parameter the program
+/// has a default for (the eq. 31 coast data exist only as FMU parameters).
+const S: Settings = Settings::PAPER;
+
 /// Electronic control block BEC: iterative learning of the braking start (pneumatic stage) and PI on the piezo amplifier input (pneutronic).
 #[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
 #[fmu(model_identifier = "controller", model_name = "BEC controller", stop_time = 1.0, step_size = 1e-3)]
@@ -37,22 +41,22 @@ pub struct Controller {
 
     // ---- parameters: scenario (paper, section 4) -------------------------
     /// Sample period of the controller (A: PIC24 loop)
-    #[variable(vr = 1, name = "T_s", causality = parameter, start = 1e-3, unit = "s", min = 1e-6, max = 1.0)]
+    #[variable(vr = 1, name = "T_s", causality = parameter, start = S.ts, unit = "s", min = 1e-6, max = 1.0)]
     pub t_s: f64,
     /// Transducer resolution (paper: 0.025 mm)
-    #[variable(vr = 2, causality = parameter, start = 0.025e-3, unit = "m", min = 1e-9)]
+    #[variable(vr = 2, causality = parameter, start = S.resolution, unit = "m", min = 1e-9)]
     pub resolution: f64,
     /// Target position y_p (paper: 250 mm)
-    #[variable(vr = 3, causality = parameter, start = 0.25, unit = "m")]
+    #[variable(vr = 3, causality = parameter, start = S.y_p, unit = "m")]
     pub y_p: f64,
     /// Retract (reference) position y_r of the trials after the first (paper: 200 mm)
-    #[variable(vr = 4, causality = parameter, start = 0.2, unit = "m")]
+    #[variable(vr = 4, causality = parameter, start = S.y_r, unit = "m")]
     pub y_r: f64,
     /// Initial braking start y_f,0 (paper: 220 mm); unused if y_f0_from_eq31
-    #[variable(vr = 5, causality = parameter, start = 0.22, unit = "m")]
+    #[variable(vr = 5, causality = parameter, start = S.y_f0, unit = "m")]
     pub y_f0: f64,
     /// Compute y_f,0 from the AL coast (eq. 31, re-derived) with m_r, c_eta, F_resist, v_f
-    #[variable(vr = 6, causality = parameter, start = false)]
+    #[variable(vr = 6, causality = parameter, start = S.eq31.is_some())]
     pub y_f0_from_eq31: bool,
     /// eq. 31: moving mass (A, parameters.md: 3 kg)
     #[variable(vr = 7, causality = parameter, start = 3.0, unit = "kg")]
@@ -67,87 +71,87 @@ pub struct Controller {
     #[variable(vr = 10, causality = parameter, start = 0.8, unit = "m/s")]
     pub v_f: f64,
     /// The load must never pass this position (just short of the 0.5 m stroke end, A): Failed
-    #[variable(vr = 11, causality = parameter, start = 0.49, unit = "m")]
+    #[variable(vr = 11, causality = parameter, start = S.y_limit, unit = "m")]
     pub y_limit: f64,
 
     // ---- parameters: error bands ---------------------------------------
     /// Pneumatic error band eps_p (paper, experiment: 1 mm; simulation: 0.25 mm)
-    #[variable(vr = 12, causality = parameter, start = 1e-3, unit = "m")]
+    #[variable(vr = 12, causality = parameter, start = S.eps_p, unit = "m")]
     pub eps_p: f64,
     /// Final error band eps_piezo: one transducer count, the finest band Tp can verify (paper: final error 0.05 mm)
-    #[variable(vr = 13, causality = parameter, start = 0.025e-3, unit = "m")]
+    #[variable(vr = 13, causality = parameter, start = S.eps_piezo, unit = "m")]
     pub eps_piezo: f64,
     /// Largest error the piezo corrects from its nominal input: half its 700 um stroke (paper)
-    #[variable(vr = 14, causality = parameter, start = 0.35e-3, unit = "m")]
+    #[variable(vr = 14, causality = parameter, start = S.piezo_range, unit = "m")]
     pub piezo_range: f64,
 
     // ---- parameters: learning (eq. 32) -----------------------------------
     /// Initial convergence factor lambda_0 of eq. 32 (A)
-    #[variable(vr = 15, causality = parameter, start = 1.0, unit = "1")]
+    #[variable(vr = 15, causality = parameter, start = S.learning.lambda0, unit = "1")]
     pub lambda0: f64,
     /// lambda is multiplied by this while the sign of eps stays (paper: lambda > 1; A: 1.5)
-    #[variable(vr = 16, causality = parameter, start = 1.5, unit = "1")]
+    #[variable(vr = 16, causality = parameter, start = S.learning.grow, unit = "1")]
     pub lambda_grow: f64,
     /// lambda is multiplied by this when the sign of eps alternates (paper: lambda < 1; A: 0.5)
-    #[variable(vr = 17, causality = parameter, start = 0.5, unit = "1")]
+    #[variable(vr = 17, causality = parameter, start = S.learning.shrink, unit = "1")]
     pub lambda_shrink: f64,
     /// Lower bound of lambda (A)
-    #[variable(vr = 18, causality = parameter, start = 0.1, unit = "1")]
+    #[variable(vr = 18, causality = parameter, start = S.learning.lambda_min, unit = "1")]
     pub lambda_min: f64,
     /// Upper bound of lambda (A)
-    #[variable(vr = 19, causality = parameter, start = 3.0, unit = "1")]
+    #[variable(vr = 19, causality = parameter, start = S.learning.lambda_max, unit = "1")]
     pub lambda_max: f64,
     /// Use a secant estimate of the plant slope once two trials allow it (DESIGN.md option)
-    #[variable(vr = 20, causality = parameter, start = false)]
+    #[variable(vr = 20, causality = parameter, start = S.learning.secant)]
     pub secant: bool,
 
     // ---- parameters: piezo PI ------------------------------------------
     /// Proportional gain of the piezo PI (loop gain 0.35 at the stage resonance: 70 um/V times Q = 10)
-    #[variable(vr = 21, causality = parameter, start = 500.0, unit = "V/m")]
+    #[variable(vr = 21, causality = parameter, start = S.pi.kp, unit = "V/m")]
     pub kp_piezo: f64,
     /// Integral gain of the piezo PI (crossover 2.2 Hz, closed-loop time constant ~74 ms)
-    #[variable(vr = 22, causality = parameter, start = 2e5, unit = "V/(m.s)")]
+    #[variable(vr = 22, causality = parameter, start = S.pi.ki, unit = "V/(m.s)")]
     pub ki_piezo: f64,
     /// Nominal amplifier input, mid-travel of the piezo (paper, Table 1)
-    #[variable(vr = 23, causality = parameter, start = 5.0, unit = "V")]
+    #[variable(vr = 23, causality = parameter, start = S.pi.u0, unit = "V")]
     pub u_a_nominal: f64,
     /// Lowest amplifier input (PI E-472: 0..10 V)
-    #[variable(vr = 24, causality = parameter, start = 0.0, unit = "V")]
+    #[variable(vr = 24, causality = parameter, start = S.pi.u_min, unit = "V")]
     pub u_a_min: f64,
     /// Highest amplifier input (PI E-472: 0..10 V)
-    #[variable(vr = 25, causality = parameter, start = 10.0, unit = "V")]
+    #[variable(vr = 25, causality = parameter, start = S.pi.u_max, unit = "V")]
     pub u_a_max: f64,
 
     // ---- parameters: signals, limits and timing -------------------------
     /// Coil voltage of the valve solenoids (paper, Table 1: 24 V)
-    #[variable(vr = 26, causality = parameter, start = 24.0, unit = "V")]
+    #[variable(vr = 26, causality = parameter, start = S.u_coil, unit = "V")]
     pub u_coil: f64,
     /// Most trials (AR runs) before Failed (A)
-    #[variable(vr = 27, causality = parameter, start = 10, min = 1, max = 1000)]
+    #[variable(vr = 27, causality = parameter, start = S.max_trials, min = 1, max = 1000)]
     pub max_trials: i32,
     /// Rest = the count stays within rest_band this long (A)
-    #[variable(vr = 28, causality = parameter, start = 0.03, unit = "s")]
+    #[variable(vr = 28, causality = parameter, start = S.t_standstill, unit = "s")]
     pub t_standstill: f64,
     /// Spread of the quantised position still taken as rest (A: one count, the flicker of a position on a count edge)
-    #[variable(vr = 29, causality = parameter, start = 0.025e-3, unit = "m")]
+    #[variable(vr = 29, causality = parameter, start = S.rest_band, unit = "m")]
     pub rest_band: f64,
     /// Shortest stay in S, brake engaging (A: brake response 20 ms + margin)
-    #[variable(vr = 30, causality = parameter, start = 0.05, unit = "s")]
+    #[variable(vr = 30, causality = parameter, start = S.t_brake, unit = "s")]
     pub t_brake: f64,
     /// |eps| <= eps_piezo must hold this long before Done (A)
-    #[variable(vr = 31, causality = parameter, start = 0.1, unit = "s")]
+    #[variable(vr = 31, causality = parameter, start = S.t_settle, unit = "s")]
     pub t_settle: f64,
     /// Piezo saturated with |eps| > eps_piezo this long: back to a pneumatic trial (A)
-    #[variable(vr = 32, causality = parameter, start = 0.1, unit = "s")]
+    #[variable(vr = 32, causality = parameter, start = S.t_piezo_saturation, unit = "s")]
     pub t_piezo_saturation: f64,
     /// AR/RR without advancing this long is a stall: Failed (A)
-    #[variable(vr = 33, causality = parameter, start = 0.5, unit = "s")]
+    #[variable(vr = 33, causality = parameter, start = S.t_stall, unit = "s")]
     pub t_stall: f64,
     /// No phase may last longer: Failed (A)
-    #[variable(vr = 34, causality = parameter, start = 5.0, unit = "s")]
+    #[variable(vr = 34, causality = parameter, start = S.t_timeout, unit = "s")]
     pub t_timeout: f64,
     /// Start AL at the sample nearest the crossing of y_f (speed from the last two counts) instead of the first past it
-    #[variable(vr = 35, causality = parameter, start = true)]
+    #[variable(vr = 35, causality = parameter, start = S.predictive_switch)]
     pub predictive_switch: bool,
 
     // ---- outputs (Table 1 and the learning state) -----------------------

@@ -11,6 +11,9 @@ use crate::physics::metering::Metering;
 use crate::physics::spool::{Layout, Spool};
 use crate::physics::valve::{Configuration, Valve as Physics, ValveParams};
 
+/// The default design: the start value of every parameter.
+const D: ValveParams = ValveParams::DEFAULT;
+
 /// Solenoid directional valve (pneutronic DPa / DPf): electromagnet(s),
 /// spool and metering edges; outputs the flow sections the cylinder needs.
 #[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
@@ -24,64 +27,64 @@ pub struct Valve {
     pub u2: f64,
 
     /// 0 = 5/3 pressure-centre double solenoid (DPa), 1 = 3/2 single solenoid spring return (DPf)
-    #[variable(vr = 2, causality = parameter, variability = fixed, start = 0, min = 0, max = 1)]
+    #[variable(vr = 2, causality = parameter, variability = fixed, start = D.configuration as i32, min = 0, max = 1)]
     pub configuration: i32,
     /// Nominal (port) diameter d_n (eq. 4, 9)
-    #[variable(vr = 3, causality = parameter, variability = fixed, start = 4.0e-3, unit = "m")]
+    #[variable(vr = 3, causality = parameter, variability = fixed, start = D.metering.nominal_diameter, unit = "m")]
     pub d_n: f64,
     /// Spool diameter d_s (eqs. 5, 6, 9)
-    #[variable(vr = 4, causality = parameter, variability = fixed, start = 6.0e-3, unit = "m")]
+    #[variable(vr = 4, causality = parameter, variability = fixed, start = D.metering.spool_diameter, unit = "m")]
     pub d_s: f64,
     /// Land length l_s; exhaust edges open after the overlap (l_s + l_a)/2 (eq. 6)
-    #[variable(vr = 5, causality = parameter, variability = fixed, start = 1.0e-3, unit = "m")]
+    #[variable(vr = 5, causality = parameter, variability = fixed, start = D.metering.land_length, unit = "m")]
     pub l_s: f64,
     /// Port (annulus) length l_a of the overlap (l_s + l_a)/2 (eq. 6)
-    #[variable(vr = 6, causality = parameter, variability = fixed, start = 0.6e-3, unit = "m")]
+    #[variable(vr = 6, causality = parameter, variability = fixed, start = D.metering.port_length, unit = "m")]
     pub l_a: f64,
     /// Spool stroke z_max from the rest position to each end stop
-    #[variable(vr = 7, causality = parameter, variability = fixed, start = 1.6e-3, unit = "m")]
+    #[variable(vr = 7, causality = parameter, variability = fixed, start = D.spool.stroke, unit = "m")]
     pub z_max: f64,
     /// Coil resistance R (eq. 3)
-    #[variable(vr = 8, name = "R", causality = parameter, variability = fixed, start = 116.0, unit = "Ohm")]
+    #[variable(vr = 8, name = "R", causality = parameter, variability = fixed, start = D.magnet.resistance, unit = "Ohm")]
     pub r: f64,
     /// Number of turns N of each coil (eqs. 2, 3)
-    #[variable(vr = 9, name = "N", causality = parameter, variability = fixed, start = 7350.0, unit = "1")]
+    #[variable(vr = 9, name = "N", causality = parameter, variability = fixed, start = D.magnet.turns, unit = "1")]
     pub n: f64,
     /// Pole face area A (eqs. 1, 2)
-    #[variable(vr = 10, name = "A", causality = parameter, variability = fixed, start = 5.0e-5, unit = "m2")]
+    #[variable(vr = 10, name = "A", causality = parameter, variability = fixed, start = D.magnet.pole_area, unit = "m2")]
     pub a: f64,
     /// Air gap d with the spool at rest (eq. 2); must exceed z_max
-    #[variable(vr = 11, causality = parameter, variability = fixed, start = 3.0e-3, unit = "m")]
+    #[variable(vr = 11, causality = parameter, variability = fixed, start = D.magnet.air_gap, unit = "m")]
     pub d: f64,
     /// Magnetic core length l_c (eq. 2)
-    #[variable(vr = 12, causality = parameter, variability = fixed, start = 50.0e-3, unit = "m")]
+    #[variable(vr = 12, causality = parameter, variability = fixed, start = D.magnet.core_length, unit = "m")]
     pub l_c: f64,
     /// Relative permeability of the core below saturation mu_r (eq. 2, Fig. 8)
-    #[variable(vr = 13, causality = parameter, variability = fixed, start = 1000.0, unit = "1")]
+    #[variable(vr = 13, causality = parameter, variability = fixed, start = D.magnet.mu_r, unit = "1")]
     pub mu_r: f64,
     /// Relative permeability of the core in the saturation zone of Fig. 8 (1: saturated iron is like air)
-    #[variable(vr = 14, causality = parameter, variability = fixed, start = 1.0, unit = "1")]
+    #[variable(vr = 14, causality = parameter, variability = fixed, start = D.magnet.mu_r_sat, unit = "1")]
     pub mu_r_sat: f64,
     /// Saturation flux density B_s referred to the pole area (Fig. 8)
-    #[variable(vr = 15, name = "B_s", causality = parameter, variability = fixed, start = 0.7, unit = "T")]
+    #[variable(vr = 15, name = "B_s", causality = parameter, variability = fixed, start = D.magnet.b_sat, unit = "T")]
     pub b_s: f64,
     /// Eddy-current coefficient alpha (eq. 3)
-    #[variable(vr = 16, causality = parameter, variability = fixed, start = 0.2, unit = "1")]
+    #[variable(vr = 16, causality = parameter, variability = fixed, start = D.magnet.eddy, unit = "1")]
     pub alpha: f64,
     /// Mass of armature and spool m_r (eq. 1)
-    #[variable(vr = 17, causality = parameter, variability = fixed, start = 0.012, unit = "kg")]
+    #[variable(vr = 17, causality = parameter, variability = fixed, start = D.spool.mass, unit = "kg")]
     pub m_r: f64,
     /// Return (centring) spring preload F_0,arc (eq. 1)
-    #[variable(vr = 18, name = "F_0_arc", causality = parameter, variability = fixed, start = 1.7, unit = "N")]
+    #[variable(vr = 18, name = "F_0_arc", causality = parameter, variability = fixed, start = D.spool.preload, unit = "N")]
     pub f_0_arc: f64,
     /// Return (centring) spring rate k_arc (eq. 1)
-    #[variable(vr = 19, causality = parameter, variability = fixed, start = 300.0, unit = "N/m")]
+    #[variable(vr = 19, causality = parameter, variability = fixed, start = D.spool.rate, unit = "N/m")]
     pub k_arc: f64,
     /// Coulomb friction of the spool F_fe, also its static friction (eq. 1)
-    #[variable(vr = 20, name = "F_fe", causality = parameter, variability = fixed, start = 0.25, unit = "N")]
+    #[variable(vr = 20, name = "F_fe", causality = parameter, variability = fixed, start = D.spool.friction, unit = "N")]
     pub f_fe: f64,
     /// Viscous friction coefficient of the spool
-    #[variable(vr = 21, causality = parameter, variability = fixed, start = 0.0, unit = "N.s/m")]
+    #[variable(vr = 21, causality = parameter, variability = fixed, start = D.spool.viscous, unit = "N.s/m")]
     pub c_fe: f64,
 
     /// Nominal opening z_n = d_n^2/(4 d_s) (eq. 9)
@@ -289,7 +292,7 @@ mod tests {
     }
 
     #[test]
-    fn defaults_are_valid_and_match_the_physics_defaults() {
+    fn the_start_values_are_the_default_design() {
         let v = valve();
         v.validate().unwrap();
         assert_eq!(v.params(), ValveParams::default());

@@ -43,9 +43,14 @@ pub struct LearningGains {
     pub secant: bool,
 }
 
+impl LearningGains {
+    /// The FMU's start values (assumptions, `parameters.md`).
+    pub const DEFAULT: Self = Self { lambda0: 1.0, grow: 1.5, shrink: 0.5, lambda_min: 0.1, lambda_max: 3.0, secant: false };
+}
+
 impl Default for LearningGains {
     fn default() -> Self {
-        Self { lambda0: 1.0, grow: 1.5, shrink: 0.5, lambda_min: 0.1, lambda_max: 3.0, secant: false }
+        Self::DEFAULT
     }
 }
 

@@ -51,9 +51,14 @@ pub struct PiGains {
     pub u_max: f64,
 }
 
+impl PiGains {
+    /// The FMU's start values (loop design: the FMU parameters' docs).
+    pub const DEFAULT: Self = Self { kp: 500.0, ki: 2e5, ts: 1e-3, u0: 5.0, u_min: 0.0, u_max: 10.0 };
+}
+
 impl Default for PiGains {
     fn default() -> Self {
-        Self { kp: 500.0, ki: 2e5, ts: 1e-3, u0: 5.0, u_min: 0.0, u_max: 10.0 }
+        Self::DEFAULT
     }
 }
 

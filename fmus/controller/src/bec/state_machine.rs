@@ -82,33 +82,38 @@ pub struct Settings {
     pub predictive_switch: bool,
 }
 
+impl Settings {
+    /// The paper's experiment (section 4; `parameters.md`): the only place
+    /// these numbers are written, the FMU's start values are read from here.
+    pub const PAPER: Self = Self {
+        ts: PiGains::DEFAULT.ts,
+        resolution: 0.025e-3,
+        y_p: 0.25,
+        y_r: 0.2,
+        y_f0: 0.22,
+        eq31: None,
+        y_limit: 0.49,
+        eps_p: 1e-3,
+        eps_piezo: 0.025e-3,
+        piezo_range: 0.35e-3,
+        learning: LearningGains::DEFAULT,
+        pi: PiGains::DEFAULT,
+        u_coil: 24.0,
+        max_trials: 10,
+        t_standstill: 0.03,
+        rest_band: 0.025e-3,
+        t_brake: 0.05,
+        t_settle: 0.1,
+        t_piezo_saturation: 0.1,
+        t_stall: 0.5,
+        t_timeout: 5.0,
+        predictive_switch: true,
+    };
+}
+
 impl Default for Settings {
-    /// The paper's experiment (section 4; `parameters.md`).
     fn default() -> Self {
-        Self {
-            ts: 1e-3,
-            resolution: 0.025e-3,
-            y_p: 0.25,
-            y_r: 0.2,
-            y_f0: 0.22,
-            eq31: None,
-            y_limit: 0.49,
-            eps_p: 1e-3,
-            eps_piezo: 0.025e-3,
-            piezo_range: 0.35e-3,
-            learning: LearningGains::default(),
-            pi: PiGains::default(),
-            u_coil: 24.0,
-            max_trials: 10,
-            t_standstill: 0.03,
-            rest_band: 0.025e-3,
-            t_brake: 0.05,
-            t_settle: 0.1,
-            t_piezo_saturation: 0.1,
-            t_stall: 0.5,
-            t_timeout: 5.0,
-            predictive_switch: true,
-        }
+        Self::PAPER
     }
 }
 

@@ -23,9 +23,9 @@ use super::spool::{Layout, Mode, Place, Spool};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Configuration {
     /// 0: 5/3 pressure centre, two solenoids (DPa).
-    FiveThree,
+    FiveThree = 0,
     /// 1: 3/2 single solenoid, spring return (DPf).
-    ThreeTwo,
+    ThreeTwo = 1,
 }
 
 /// Every parameter of the valve, SI.
@@ -37,39 +37,44 @@ pub struct ValveParams {
     pub metering: Metering,
 }
 
-impl Default for ValveParams {
+impl ValveParams {
     /// The default design (crate docs: how it gives t_1 ≈ 8 ms and full
-    /// opening ≈ 15 ms at 24 V). The FMU's start values are these numbers.
+    /// opening ≈ 15 ms at 24 V). The only place these numbers are written:
+    /// the FMU's start values are read from here.
+    pub const DEFAULT: Self = Self {
+        configuration: Configuration::FiveThree,
+        magnet: Electromagnet {
+            resistance: 116.0,
+            turns: 7350.0,
+            pole_area: 5.0e-5,
+            air_gap: 3.0e-3,
+            core_length: 50.0e-3,
+            mu_r: 1000.0,
+            mu_r_sat: 1.0,
+            b_sat: 0.7,
+            eddy: 0.2,
+        },
+        spool: Spool {
+            layout: Layout::Centred,
+            mass: 0.012,
+            preload: 1.7,
+            rate: 300.0,
+            friction: 0.25,
+            viscous: 0.0,
+            stroke: 1.6e-3,
+        },
+        metering: Metering {
+            nominal_diameter: 4.0e-3,
+            spool_diameter: 6.0e-3,
+            land_length: 1.0e-3,
+            port_length: 0.6e-3,
+        },
+    };
+}
+
+impl Default for ValveParams {
     fn default() -> Self {
-        Self {
-            configuration: Configuration::FiveThree,
-            magnet: Electromagnet {
-                resistance: 116.0,
-                turns: 7350.0,
-                pole_area: 5.0e-5,
-                air_gap: 3.0e-3,
-                core_length: 50.0e-3,
-                mu_r: 1000.0,
-                mu_r_sat: 1.0,
-                b_sat: 0.7,
-                eddy: 0.2,
-            },
-            spool: Spool {
-                layout: Layout::Centred,
-                mass: 0.012,
-                preload: 1.7,
-                rate: 300.0,
-                friction: 0.25,
-                viscous: 0.0,
-                stroke: 1.6e-3,
-            },
-            metering: Metering {
-                nominal_diameter: 4.0e-3,
-                spool_diameter: 6.0e-3,
-                land_length: 1.0e-3,
-                port_length: 0.6e-3,
-            },
-        }
+        Self::DEFAULT
     }
 }
 
