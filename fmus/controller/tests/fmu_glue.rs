@@ -34,6 +34,14 @@ fn interface_names_and_no_direct_feedthrough() {
 }
 
 #[test]
+fn the_start_values_map_back_onto_the_papers_settings() {
+    // The start values are read from Settings::PAPER; the FMU's settings()
+    // must put each one back where it came from (a parameter wired to the
+    // wrong setting fails here).
+    assert_eq!(Controller::start().settings(), controller::bec::Settings::PAPER);
+}
+
+#[test]
 fn a_step_samples_every_instant_in_it_with_y_held() {
     // Reference needs 30 samples at rest (t_standstill = 30 ms).
     let mut i = started(0.0);

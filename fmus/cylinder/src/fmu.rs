@@ -117,7 +117,7 @@ pub struct Cylinder {
     #[variable(vr = 26, causality = parameter, start = 1.4, unit = "1")]
     pub chi: f64,
     /// Gas constant of air
-    #[variable(vr = 27, name = "R", causality = parameter, start = 287.0, unit = "J/(kg.k)")]
+    #[variable(vr = 27, name = "R", causality = parameter, start = 287.0, unit = "J/(kg.K)")]
     pub r: f64,
     /// Air temperature T_a (the same along the whole flow path, as in the paper)
     #[variable(vr = 28, name = "T_a", causality = parameter, start = 293.0, unit = "K")]

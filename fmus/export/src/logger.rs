@@ -40,8 +40,10 @@ pub struct LogLine {
     pub message: String,
 }
 
-// The environment pointer is the host's; the host promises it may be used
-// from the thread that calls the instance, and instances never share it.
+// SAFETY: the only non-Send field is the environment pointer, which is the
+// host's; FMI 2.0 lets the host call an instance from any one thread at a
+// time, the logger passes the pointer back only on that thread, and
+// instances never share it.
 unsafe impl Send for Logger {}
 
 /// Index of `logAll` in [`LOG_CATEGORIES`].

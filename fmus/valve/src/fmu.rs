@@ -293,6 +293,9 @@ mod tests {
 
     #[test]
     fn the_start_values_are_the_default_design() {
+        // The start values are read from ValveParams::DEFAULT; params() must
+        // put each one back where it came from (a parameter wired to the
+        // wrong law fails here).
         let v = valve();
         v.validate().unwrap();
         assert_eq!(v.params(), ValveParams::default());
