@@ -11,6 +11,8 @@
 //! `fmi2Instantiate`, arrays of at least the given length). That one
 //! contract holds for every function, so it is said here once.
 #![allow(clippy::missing_safety_doc)]
+// Every unsafe operation stands in a block that says why it holds.
+#![deny(unsafe_op_in_unsafe_fn)]
 
 use std::any::Any;
 use std::ffi::{c_char, CStr};
@@ -36,29 +38,39 @@ fn panic_message(payload: &(dyn Any + Send)) -> String {
 }
 
 unsafe fn str_arg<'a>(p: fmi2String) -> Option<&'a str> {
-    if p.is_null() {
-        None
-    } else {
-        CStr::from_ptr(p).to_str().ok()
+    // SAFETY: non-null, and the host passes NUL-terminated strings that
+    // outlive the call (module contract).
+    unsafe {
+        if p.is_null() {
+            None
+        } else {
+            CStr::from_ptr(p).to_str().ok()
+        }
     }
 }
 
 /// Run `f` on the instance behind `c`, turning a panic into fmi2Fatal.
 unsafe fn with_instance<M: Model>(c: fmi2Component, func: &str, f: impl FnOnce(&mut Instance<M>) -> fmi2Status) -> fmi2Status {
-    if c.is_null() {
-        return fmi2Status::Error;
-    }
-    let inst = &mut *(c as *mut Instance<M>);
-    if inst.magic != INSTANCE_MAGIC {
-        return fmi2Status::Error;
-    }
-    match catch_unwind(AssertUnwindSafe(|| f(&mut *inst))) {
-        Ok(status) => status,
-        Err(payload) => {
-            inst.run.state = State::Fatal;
-            let msg = panic_message(&*payload);
-            inst.logger.fatal(&format!("{func}: panic in model code: {msg}; the instance is unusable (fmi2Fatal)"));
-            fmi2Status::Fatal
+    // SAFETY: non-null, and a non-null fmi2Component is one that
+    // fmi2Instantiate returned for this model and fmi2FreeInstance has not
+    // freed (module contract); the magic number catches a stale or foreign
+    // pointer before any field but `magic` is used.
+    unsafe {
+        if c.is_null() {
+            return fmi2Status::Error;
+        }
+        let inst = &mut *(c as *mut Instance<M>);
+        if inst.magic != INSTANCE_MAGIC {
+            return fmi2Status::Error;
+        }
+        match catch_unwind(AssertUnwindSafe(|| f(&mut *inst))) {
+            Ok(status) => status,
+            Err(payload) => {
+                inst.run.state = State::Fatal;
+                let msg = panic_message(&*payload);
+                inst.logger.fatal(&format!("{func}: panic in model code: {msg}; the instance is unusable (fmi2Fatal)"));
+                fmi2Status::Fatal
+            }
         }
     }
 }
@@ -66,22 +78,31 @@ unsafe fn with_instance<M: Model>(c: fmi2Component, func: &str, f: impl FnOnce(&
 /// Slices from a C array pair; `None` (an error) when a pointer is NULL
 /// with a non-zero length.
 unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
-    if n == 0 {
-        Some(&[])
-    } else if p.is_null() {
-        None
-    } else {
-        Some(std::slice::from_raw_parts(p, n))
+    // SAFETY: non-null, and the host passes at least n elements that
+    // outlive the call (module contract).
+    unsafe {
+        if n == 0 {
+            Some(&[])
+        } else if p.is_null() {
+            None
+        } else {
+            Some(std::slice::from_raw_parts(p, n))
+        }
     }
 }
 
 unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
-    if n == 0 {
-        Some(&mut [])
-    } else if p.is_null() {
-        None
-    } else {
-        Some(std::slice::from_raw_parts_mut(p, n))
+    // SAFETY: non-null, and the host passes at least n writable elements
+    // that outlive the call and that nothing else reads meanwhile (module
+    // contract).
+    unsafe {
+        if n == 0 {
+            Some(&mut [])
+        } else if p.is_null() {
+            None
+        } else {
+            Some(std::slice::from_raw_parts_mut(p, n))
+        }
     }
 }
 
@@ -106,84 +127,99 @@ pub unsafe fn instantiate<M: Model>(
     _visible: fmi2Boolean,
     logging_on: fmi2Boolean,
 ) -> fmi2Component {
-    if functions.is_null() {
-        return std::ptr::null_mut();
-    }
-    let functions = *functions;
-    let name = str_arg(instance_name);
-    let logger = Logger::new(functions.logger, functions.component_environment, name.unwrap_or(""), logging_on != FMI2_FALSE);
-    const F: &str = "fmi2Instantiate";
-    let result = catch_unwind(AssertUnwindSafe(|| -> Result<Box<Instance<M>>, String> {
-        let d = described().map_err(|e| format!("cannot generate the model description: {e}"))?;
-        let Some(name) = name else {
-            return Err("instanceName is NULL or not UTF-8".into());
-        };
-        if name.is_empty() {
-            return Err("instanceName is empty".into());
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        if functions.is_null() {
+            return std::ptr::null_mut();
         }
-        match fmu_type {
-            FMI2_CO_SIMULATION => {}
-            FMI2_MODEL_EXCHANGE => {
-                return Err(format!("fmuType fmi2ModelExchange is not supported: '{}' is a co-simulation FMU", M::MODEL_IDENTIFIER))
+        let functions = *functions;
+        let name = str_arg(instance_name);
+        let logger = Logger::new(functions.logger, functions.component_environment, name.unwrap_or(""), logging_on != FMI2_FALSE);
+        const F: &str = "fmi2Instantiate";
+        let result = catch_unwind(AssertUnwindSafe(|| -> Result<Box<Instance<M>>, String> {
+            let d = described().map_err(|e| format!("cannot generate the model description: {e}"))?;
+            let Some(name) = name else {
+                return Err("instanceName is NULL or not UTF-8".into());
+            };
+            if name.is_empty() {
+                return Err("instanceName is empty".into());
             }
-            other => return Err(format!("fmuType {other} is not a valid fmi2Type")),
-        }
-        let given = str_arg(guid).ok_or("fmuGUID is NULL or not UTF-8")?;
-        if given != d.guid {
-            return Err(format!(
-                "wrong GUID {given}: this binary of '{}' has GUID {} (modelDescription.xml and binary do not match)",
-                M::MODEL_IDENTIFIER,
-                d.guid
-            ));
-        }
-        // NULL resourceLocation is tolerated: these models need no files.
-        let resources = str_arg(resource_location).map(str::to_string);
-        Ok(Box::new(Instance::<M>::new(&d.guid, logger.clone(), resources)))
-    }));
-    match result {
-        Ok(Ok(inst)) => Box::into_raw(inst) as fmi2Component,
-        Ok(Err(message)) => {
-            logger.error(&format!("{F}: {message}"));
-            std::ptr::null_mut()
-        }
-        Err(payload) => {
-            logger.fatal(&format!("{F}: panic: {}", panic_message(&*payload)));
-            std::ptr::null_mut()
+            match fmu_type {
+                FMI2_CO_SIMULATION => {}
+                FMI2_MODEL_EXCHANGE => {
+                    return Err(format!("fmuType fmi2ModelExchange is not supported: '{}' is a co-simulation FMU", M::MODEL_IDENTIFIER))
+                }
+                other => return Err(format!("fmuType {other} is not a valid fmi2Type")),
+            }
+            let given = str_arg(guid).ok_or("fmuGUID is NULL or not UTF-8")?;
+            if given != d.guid {
+                return Err(format!(
+                    "wrong GUID {given}: this binary of '{}' has GUID {} (modelDescription.xml and binary do not match)",
+                    M::MODEL_IDENTIFIER,
+                    d.guid
+                ));
+            }
+            // NULL resourceLocation is tolerated: these models need no files.
+            let resources = str_arg(resource_location).map(str::to_string);
+            Ok(Box::new(Instance::<M>::new(&d.guid, logger.clone(), resources)))
+        }));
+        match result {
+            Ok(Ok(inst)) => Box::into_raw(inst) as fmi2Component,
+            Ok(Err(message)) => {
+                logger.error(&format!("{F}: {message}"));
+                std::ptr::null_mut()
+            }
+            Err(payload) => {
+                logger.fatal(&format!("{F}: panic: {}", panic_message(&*payload)));
+                std::ptr::null_mut()
+            }
         }
     }
 }
 
 pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
-    if c.is_null() {
-        return;
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        if c.is_null() {
+            return;
+        }
+        let inst = c as *mut Instance<M>;
+        if (*inst).magic != INSTANCE_MAGIC {
+            return;
+        }
+        if (*inst).check("fmi2FreeInstance", allowed::FREE_INSTANCE).is_err() {
+            return;
+        }
+        (*inst).magic = 0;
+        let boxed = Box::from_raw(inst);
+        // A panicking Drop of model code must not unwind into the host.
+        let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
     }
-    let inst = c as *mut Instance<M>;
-    if (*inst).magic != INSTANCE_MAGIC {
-        return;
-    }
-    if (*inst).check("fmi2FreeInstance", allowed::FREE_INSTANCE).is_err() {
-        return;
-    }
-    (*inst).magic = 0;
-    let boxed = Box::from_raw(inst);
-    // A panicking Drop of model code must not unwind into the host.
-    let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
 }
 
 pub unsafe fn set_debug_logging<M: Model>(c: fmi2Component, on: fmi2Boolean, n: usize, categories: *const fmi2String) -> fmi2Status {
-    with_instance::<M>(c, "fmi2SetDebugLogging", |inst| {
-        let Some(raw) = slice(categories, n) else {
-            return inst.fail("fmi2SetDebugLogging", "categories is NULL with nCategories > 0");
-        };
-        let mut names = Vec::with_capacity(n);
-        for p in raw {
-            match str_arg(*p) {
-                Some(s) => names.push(s),
-                None => return inst.fail("fmi2SetDebugLogging", "a category is NULL or not UTF-8"),
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2SetDebugLogging", |inst| {
+            let Some(raw) = slice(categories, n) else {
+                return inst.fail("fmi2SetDebugLogging", "categories is NULL with nCategories > 0");
+            };
+            let mut names = Vec::with_capacity(n);
+            for p in raw {
+                match str_arg(*p) {
+                    Some(s) => names.push(s),
+                    None => return inst.fail("fmi2SetDebugLogging", "a category is NULL or not UTF-8"),
+                }
             }
-        }
-        inst.set_debug_logging(on != FMI2_FALSE, &names)
-    })
+            inst.set_debug_logging(on != FMI2_FALSE, &names)
+        })
+    }
 }
 
 pub unsafe fn setup_experiment<M: Model>(
@@ -194,284 +230,439 @@ pub unsafe fn setup_experiment<M: Model>(
     stop_time_defined: fmi2Boolean,
     stop_time: f64,
 ) -> fmi2Status {
-    with_instance::<M>(c, "fmi2SetupExperiment", |inst| {
-        inst.setup_experiment(
-            (tolerance_defined != FMI2_FALSE).then_some(tolerance),
-            start_time,
-            (stop_time_defined != FMI2_FALSE).then_some(stop_time),
-        )
-    })
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2SetupExperiment", |inst| {
+            inst.setup_experiment(
+                (tolerance_defined != FMI2_FALSE).then_some(tolerance),
+                start_time,
+                (stop_time_defined != FMI2_FALSE).then_some(stop_time),
+            )
+        })
+    }
 }
 
 pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
-    with_instance::<M>(c, "fmi2EnterInitializationMode", |i| i.enter_initialization_mode())
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2EnterInitializationMode", |i| i.enter_initialization_mode())
+    }
 }
 
 pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
-    with_instance::<M>(c, "fmi2ExitInitializationMode", |i| i.exit_initialization_mode())
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2ExitInitializationMode", |i| i.exit_initialization_mode())
+    }
 }
 
 pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
-    with_instance::<M>(c, "fmi2Terminate", |i| i.terminate())
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2Terminate", |i| i.terminate())
+    }
 }
 
 pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
-    with_instance::<M>(c, "fmi2Reset", |i| i.reset())
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2Reset", |i| i.reset())
+    }
 }
 
 const NULL_ARRAYS: &str = "vr or value is NULL with nvr > 0";
 
 pub unsafe fn get_real<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *mut f64) -> fmi2Status {
-    with_instance::<M>(c, "fmi2GetReal", |inst| match (slice(vr, n), slice_mut(value, n)) {
-        (Some(vr), Some(v)) => inst.get_real(vr, v),
-        _ => inst.fail("fmi2GetReal", NULL_ARRAYS),
-    })
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2GetReal", |inst| match (slice(vr, n), slice_mut(value, n)) {
+            (Some(vr), Some(v)) => inst.get_real(vr, v),
+            _ => inst.fail("fmi2GetReal", NULL_ARRAYS),
+        })
+    }
 }
 
 pub unsafe fn get_integer<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *mut fmi2Integer) -> fmi2Status {
-    with_instance::<M>(c, "fmi2GetInteger", |inst| match (slice(vr, n), slice_mut(value, n)) {
-        (Some(vr), Some(v)) => inst.get_integer(vr, v),
-        _ => inst.fail("fmi2GetInteger", NULL_ARRAYS),
-    })
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2GetInteger", |inst| match (slice(vr, n), slice_mut(value, n)) {
+            (Some(vr), Some(v)) => inst.get_integer(vr, v),
+            _ => inst.fail("fmi2GetInteger", NULL_ARRAYS),
+        })
+    }
 }
 
 pub unsafe fn get_boolean<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *mut fmi2Boolean) -> fmi2Status {
-    with_instance::<M>(c, "fmi2GetBoolean", |inst| match (slice(vr, n), slice_mut(value, n)) {
-        (Some(vr), Some(out)) => {
-            let mut b = vec![false; n];
-            let s = inst.get_boolean(vr, &mut b);
-            if s == fmi2Status::OK {
-                for (o, x) in out.iter_mut().zip(b) {
-                    *o = if x { FMI2_TRUE } else { FMI2_FALSE };
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2GetBoolean", |inst| match (slice(vr, n), slice_mut(value, n)) {
+            (Some(vr), Some(out)) => {
+                let mut b = vec![false; n];
+                let s = inst.get_boolean(vr, &mut b);
+                if s == fmi2Status::OK {
+                    for (o, x) in out.iter_mut().zip(b) {
+                        *o = if x { FMI2_TRUE } else { FMI2_FALSE };
+                    }
                 }
+                s
             }
-            s
-        }
-        _ => inst.fail("fmi2GetBoolean", NULL_ARRAYS),
-    })
+            _ => inst.fail("fmi2GetBoolean", NULL_ARRAYS),
+        })
+    }
 }
 
 pub unsafe fn get_string<M: Model>(c: fmi2Component, vr: *const u32, n: usize, _value: *mut fmi2String) -> fmi2Status {
-    with_instance::<M>(c, "fmi2GetString", |inst| match slice(vr, n) {
-        Some(vr) => inst.get_or_set_string("fmi2GetString", vr),
-        None => inst.fail("fmi2GetString", NULL_ARRAYS),
-    })
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2GetString", |inst| match slice(vr, n) {
+            Some(vr) => inst.get_or_set_string("fmi2GetString", vr),
+            None => inst.fail("fmi2GetString", NULL_ARRAYS),
+        })
+    }
 }
 
 pub unsafe fn set_real<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *const f64) -> fmi2Status {
-    with_instance::<M>(c, "fmi2SetReal", |inst| match (slice(vr, n), slice(value, n)) {
-        (Some(vr), Some(v)) => inst.set_real(vr, v),
-        _ => inst.fail("fmi2SetReal", NULL_ARRAYS),
-    })
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2SetReal", |inst| match (slice(vr, n), slice(value, n)) {
+            (Some(vr), Some(v)) => inst.set_real(vr, v),
+            _ => inst.fail("fmi2SetReal", NULL_ARRAYS),
+        })
+    }
 }
 
 pub unsafe fn set_integer<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *const fmi2Integer) -> fmi2Status {
-    with_instance::<M>(c, "fmi2SetInteger", |inst| match (slice(vr, n), slice(value, n)) {
-        (Some(vr), Some(v)) => inst.set_integer(vr, v),
-        _ => inst.fail("fmi2SetInteger", NULL_ARRAYS),
-    })
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2SetInteger", |inst| match (slice(vr, n), slice(value, n)) {
+            (Some(vr), Some(v)) => inst.set_integer(vr, v),
+            _ => inst.fail("fmi2SetInteger", NULL_ARRAYS),
+        })
+    }
 }
 
 pub unsafe fn set_boolean<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *const fmi2Boolean) -> fmi2Status {
-    with_instance::<M>(c, "fmi2SetBoolean", |inst| match (slice(vr, n), slice(value, n)) {
-        (Some(vr), Some(v)) => {
-            let b: Vec<bool> = v.iter().map(|x| *x != FMI2_FALSE).collect();
-            inst.set_boolean(vr, &b)
-        }
-        _ => inst.fail("fmi2SetBoolean", NULL_ARRAYS),
-    })
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2SetBoolean", |inst| match (slice(vr, n), slice(value, n)) {
+            (Some(vr), Some(v)) => {
+                let b: Vec<bool> = v.iter().map(|x| *x != FMI2_FALSE).collect();
+                inst.set_boolean(vr, &b)
+            }
+            _ => inst.fail("fmi2SetBoolean", NULL_ARRAYS),
+        })
+    }
 }
 
 pub unsafe fn set_string<M: Model>(c: fmi2Component, vr: *const u32, n: usize, _value: *const fmi2String) -> fmi2Status {
-    with_instance::<M>(c, "fmi2SetString", |inst| match slice(vr, n) {
-        Some(vr) => inst.get_or_set_string("fmi2SetString", vr),
-        None => inst.fail("fmi2SetString", NULL_ARRAYS),
-    })
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2SetString", |inst| match slice(vr, n) {
+            Some(vr) => inst.get_or_set_string("fmi2SetString", vr),
+            None => inst.fail("fmi2SetString", NULL_ARRAYS),
+        })
+    }
 }
 
 /// The host's state pointer as one of our boxes, checked.
 unsafe fn state_ref<'a, M: Model>(inst: &Instance<M>, func: &str, p: fmi2FMUstate) -> Result<&'a mut StateBox<M>, fmi2Status> {
-    if p.is_null() {
-        return Err(inst.fail(func, "FMUstate is NULL"));
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        if p.is_null() {
+            return Err(inst.fail(func, "FMUstate is NULL"));
+        }
+        let b = &mut *(p as *mut StateBox<M>);
+        inst.check_box(func, b)?;
+        Ok(b)
     }
-    let b = &mut *(p as *mut StateBox<M>);
-    inst.check_box(func, b)?;
-    Ok(b)
 }
 
 pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    const F: &str = "fmi2GetFMUstate";
-    with_instance::<M>(c, F, |inst| {
-        if state.is_null() {
-            return inst.fail(F, "FMUstate is NULL");
-        }
-        let existing = if (*state).is_null() {
-            None
-        } else {
-            match state_ref::<M>(inst, F, *state) {
-                Ok(b) => Some(b),
-                Err(s) => return s,
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        const F: &str = "fmi2GetFMUstate";
+        with_instance::<M>(c, F, |inst| {
+            if state.is_null() {
+                return inst.fail(F, "FMUstate is NULL");
             }
-        };
-        match inst.get_fmu_state(existing) {
-            Ok(Some(b)) => {
-                *state = Box::into_raw(b) as fmi2FMUstate;
-                fmi2Status::OK
+            let existing = if (*state).is_null() {
+                None
+            } else {
+                match state_ref::<M>(inst, F, *state) {
+                    Ok(b) => Some(b),
+                    Err(s) => return s,
+                }
+            };
+            match inst.get_fmu_state(existing) {
+                Ok(Some(b)) => {
+                    *state = Box::into_raw(b) as fmi2FMUstate;
+                    fmi2Status::OK
+                }
+                Ok(None) => fmi2Status::OK,
+                Err(s) => s,
             }
-            Ok(None) => fmi2Status::OK,
-            Err(s) => s,
-        }
-    })
+        })
+    }
 }
 
 pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-    const F: &str = "fmi2SetFMUstate";
-    with_instance::<M>(c, F, |inst| match state_ref::<M>(inst, F, state) {
-        Ok(b) => inst.set_fmu_state(b),
-        Err(s) => s,
-    })
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        const F: &str = "fmi2SetFMUstate";
+        with_instance::<M>(c, F, |inst| match state_ref::<M>(inst, F, state) {
+            Ok(b) => inst.set_fmu_state(b),
+            Err(s) => s,
+        })
+    }
 }
 
 pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-    const F: &str = "fmi2FreeFMUstate";
-    with_instance::<M>(c, F, |inst| {
-        if state.is_null() || (*state).is_null() {
-            return fmi2Status::OK;
-        }
-        if let Err(s) = state_ref::<M>(inst, F, *state) {
-            return s;
-        }
-        let b = Box::from_raw(*state as *mut StateBox<M>);
-        *state = std::ptr::null_mut();
-        inst.free_fmu_state(b)
-    })
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        const F: &str = "fmi2FreeFMUstate";
+        with_instance::<M>(c, F, |inst| {
+            if state.is_null() || (*state).is_null() {
+                return fmi2Status::OK;
+            }
+            if let Err(s) = state_ref::<M>(inst, F, *state) {
+                return s;
+            }
+            let b = Box::from_raw(*state as *mut StateBox<M>);
+            *state = std::ptr::null_mut();
+            inst.free_fmu_state(b)
+        })
+    }
 }
 
 pub unsafe fn serialized_fmu_state_size<M: Model>(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
-    const F: &str = "fmi2SerializedFMUstateSize";
-    with_instance::<M>(c, F, |inst| {
-        if size.is_null() {
-            return inst.fail(F, "size is NULL");
-        }
-        match state_ref::<M>(inst, F, state).and_then(|b| inst.serialize_fmu_state(F, b)) {
-            Ok(bytes) => {
-                *size = bytes.len();
-                fmi2Status::OK
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        const F: &str = "fmi2SerializedFMUstateSize";
+        with_instance::<M>(c, F, |inst| {
+            if size.is_null() {
+                return inst.fail(F, "size is NULL");
             }
-            Err(s) => s,
-        }
-    })
+            match state_ref::<M>(inst, F, state).and_then(|b| inst.serialize_fmu_state(F, b)) {
+                Ok(bytes) => {
+                    *size = bytes.len();
+                    fmi2Status::OK
+                }
+                Err(s) => s,
+            }
+        })
+    }
 }
 
 pub unsafe fn serialize_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate, out: *mut fmi2Byte, size: usize) -> fmi2Status {
-    const F: &str = "fmi2SerializeFMUstate";
-    with_instance::<M>(c, F, |inst| {
-        let bytes = match state_ref::<M>(inst, F, state).and_then(|b| inst.serialize_fmu_state(F, b)) {
-            Ok(b) => b,
-            Err(s) => return s,
-        };
-        if bytes.len() > size {
-            return inst.fail(F, format!("buffer of {size} bytes, the state needs {} (ask fmi2SerializedFMUstateSize)", bytes.len()));
-        }
-        match slice_mut(out as *mut u8, bytes.len()) {
-            Some(dst) => {
-                dst.copy_from_slice(&bytes);
-                fmi2Status::OK
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        const F: &str = "fmi2SerializeFMUstate";
+        with_instance::<M>(c, F, |inst| {
+            let bytes = match state_ref::<M>(inst, F, state).and_then(|b| inst.serialize_fmu_state(F, b)) {
+                Ok(b) => b,
+                Err(s) => return s,
+            };
+            if bytes.len() > size {
+                return inst.fail(F, format!("buffer of {size} bytes, the state needs {} (ask fmi2SerializedFMUstateSize)", bytes.len()));
             }
-            None => inst.fail(F, "serializedState is NULL"),
-        }
-    })
+            match slice_mut(out as *mut u8, bytes.len()) {
+                Some(dst) => {
+                    dst.copy_from_slice(&bytes);
+                    fmi2Status::OK
+                }
+                None => inst.fail(F, "serializedState is NULL"),
+            }
+        })
+    }
 }
 
 pub unsafe fn deserialize_fmu_state<M: Model>(c: fmi2Component, bytes: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate) -> fmi2Status {
-    const F: &str = "fmi2DeSerializeFMUstate";
-    with_instance::<M>(c, F, |inst| {
-        if state.is_null() {
-            return inst.fail(F, "FMUstate is NULL");
-        }
-        let Some(bytes) = slice(bytes as *const u8, size) else {
-            return inst.fail(F, "serializedState is NULL");
-        };
-        // Always a new state (standard, 2.1.8): whatever *state held before
-        // is not ours to read; it may be an uninitialised variable.
-        match inst.deserialize_fmu_state(bytes) {
-            Ok(new) => {
-                *state = Box::into_raw(new) as fmi2FMUstate;
-                fmi2Status::OK
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        const F: &str = "fmi2DeSerializeFMUstate";
+        with_instance::<M>(c, F, |inst| {
+            if state.is_null() {
+                return inst.fail(F, "FMUstate is NULL");
             }
-            Err(s) => s,
-        }
-    })
+            let Some(bytes) = slice(bytes as *const u8, size) else {
+                return inst.fail(F, "serializedState is NULL");
+            };
+            // Always a new state (standard, 2.1.8): whatever *state held before
+            // is not ours to read; it may be an uninitialised variable.
+            match inst.deserialize_fmu_state(bytes) {
+                Ok(new) => {
+                    *state = Box::into_raw(new) as fmi2FMUstate;
+                    fmi2Status::OK
+                }
+                Err(s) => s,
+            }
+        })
+    }
 }
 
 pub unsafe fn get_directional_derivative<M: Model>(c: fmi2Component) -> fmi2Status {
-    const F: &str = "fmi2GetDirectionalDerivative";
-    with_instance::<M>(c, F, |i| i.unsupported(F, allowed::DIRECTIONAL_DERIVATIVE, "providesDirectionalDerivative is false"))
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        const F: &str = "fmi2GetDirectionalDerivative";
+        with_instance::<M>(c, F, |i| i.unsupported(F, allowed::DIRECTIONAL_DERIVATIVE, "providesDirectionalDerivative is false"))
+    }
 }
 
 pub unsafe fn set_real_input_derivatives<M: Model>(c: fmi2Component, n: usize) -> fmi2Status {
-    const F: &str = "fmi2SetRealInputDerivatives";
-    with_instance::<M>(c, F, |i| {
-        if n == 0 {
-            return i.check(F, allowed::SET_INPUT_DERIVATIVES).err().unwrap_or(fmi2Status::OK);
-        }
-        i.unsupported(F, allowed::SET_INPUT_DERIVATIVES, "canInterpolateInputs is false")
-    })
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        const F: &str = "fmi2SetRealInputDerivatives";
+        with_instance::<M>(c, F, |i| {
+            if n == 0 {
+                return i.check(F, allowed::SET_INPUT_DERIVATIVES).err().unwrap_or(fmi2Status::OK);
+            }
+            i.unsupported(F, allowed::SET_INPUT_DERIVATIVES, "canInterpolateInputs is false")
+        })
+    }
 }
 
 pub unsafe fn get_real_output_derivatives<M: Model>(c: fmi2Component, n: usize) -> fmi2Status {
-    const F: &str = "fmi2GetRealOutputDerivatives";
-    with_instance::<M>(c, F, |i| {
-        if n == 0 {
-            return i.check(F, allowed::GET_OUTPUT_DERIVATIVES).err().unwrap_or(fmi2Status::OK);
-        }
-        i.unsupported(F, allowed::GET_OUTPUT_DERIVATIVES, "maxOutputDerivativeOrder is 0")
-    })
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        const F: &str = "fmi2GetRealOutputDerivatives";
+        with_instance::<M>(c, F, |i| {
+            if n == 0 {
+                return i.check(F, allowed::GET_OUTPUT_DERIVATIVES).err().unwrap_or(fmi2Status::OK);
+            }
+            i.unsupported(F, allowed::GET_OUTPUT_DERIVATIVES, "maxOutputDerivativeOrder is 0")
+        })
+    }
 }
 
 pub unsafe fn do_step<M: Model>(c: fmi2Component, t: f64, h: f64, _no_set_prior: fmi2Boolean) -> fmi2Status {
-    with_instance::<M>(c, "fmi2DoStep", |i| i.do_step(t, h))
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2DoStep", |i| i.do_step(t, h))
+    }
 }
 
 pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
-    with_instance::<M>(c, "fmi2CancelStep", |i| i.cancel_step())
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2CancelStep", |i| i.cancel_step())
+    }
 }
 
 unsafe fn write_status<T>(inst: &Instance<impl Model>, func: &str, out: *mut T, r: Result<T, fmi2Status>) -> fmi2Status {
-    match r {
-        Ok(v) if !out.is_null() => {
-            *out = v;
-            fmi2Status::OK
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        match r {
+            Ok(v) if !out.is_null() => {
+                *out = v;
+                fmi2Status::OK
+            }
+            Ok(_) => inst.fail(func, "value is NULL"),
+            Err(s) => s,
         }
-        Ok(_) => inst.fail(func, "value is NULL"),
-        Err(s) => s,
     }
 }
 
 pub unsafe fn get_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
-    with_instance::<M>(c, "fmi2GetStatus", |i| write_status(i, "fmi2GetStatus", value, i.get_status(kind)))
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2GetStatus", |i| write_status(i, "fmi2GetStatus", value, i.get_status(kind)))
+    }
 }
 
 pub unsafe fn get_real_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, value: *mut f64) -> fmi2Status {
-    with_instance::<M>(c, "fmi2GetRealStatus", |i| write_status(i, "fmi2GetRealStatus", value, i.get_real_status(kind)))
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2GetRealStatus", |i| write_status(i, "fmi2GetRealStatus", value, i.get_real_status(kind)))
+    }
 }
 
 pub unsafe fn get_integer_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
-    with_instance::<M>(c, "fmi2GetIntegerStatus", |i| write_status(i, "fmi2GetIntegerStatus", value, i.get_integer_status(kind)))
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2GetIntegerStatus", |i| write_status(i, "fmi2GetIntegerStatus", value, i.get_integer_status(kind)))
+    }
 }
 
 pub unsafe fn get_boolean_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
-    with_instance::<M>(c, "fmi2GetBooleanStatus", |i| {
-        let r = i.get_boolean_status(kind).map(|b| if b { FMI2_TRUE } else { FMI2_FALSE });
-        write_status(i, "fmi2GetBooleanStatus", value, r)
-    })
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2GetBooleanStatus", |i| {
+            let r = i.get_boolean_status(kind).map(|b| if b { FMI2_TRUE } else { FMI2_FALSE });
+            write_status(i, "fmi2GetBooleanStatus", value, r)
+        })
+    }
 }
 
 pub unsafe fn get_string_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, _value: *mut fmi2String) -> fmi2Status {
-    with_instance::<M>(c, "fmi2GetStringStatus", |i| match i.get_string_status(kind) {
-        Ok(()) => fmi2Status::OK,
-        Err(s) => s,
-    })
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2GetStringStatus", |i| match i.get_string_status(kind) {
+            Ok(()) => fmi2Status::OK,
+            Err(s) => s,
+        })
+    }
 }
 
 /// `fmu_export_model_description`: the XML as a C string, NULL if it

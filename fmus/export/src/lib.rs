@@ -72,6 +72,10 @@ macro_rules! export_fmu {
                 D.get_or_init(|| $crate::describe::<M>()).as_ref().map_err(|e| e.as_str())
             }
 
+            // Each body hands the host's arguments to `ffi`, whose functions
+            // carry the one safety contract of the FMI standard (see the
+            // `ffi` module docs); nothing here dereferences anything.
+
             // Every definition has the signature of the standard's function
             // type (fmi2::c_api), the one the importer loads it as: a
             // mismatch is a compile error here, not a crash in a host.
