@@ -99,7 +99,8 @@ fn run(command: Command) -> Result<()> {
                         );
                     }
                 }
-                ws.fmus.retain(|f| packages.contains(&f.package) || packages.contains(&f.lib_name));
+                ws.fmus
+                    .retain(|f| packages.contains(&f.package) || packages.contains(&f.lib_name));
             }
             dist::run(&ws, profile)?;
         }

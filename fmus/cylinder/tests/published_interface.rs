@@ -5,8 +5,8 @@
 //! renumbered field fails here. Changing this list is changing the FMU's
 //! interface (say so in the changelog).
 
-use fmu_export::{Kind, ModelVariables};
 use cylinder::Cylinder;
+use fmu_export::{Kind, ModelVariables};
 
 const PUBLISHED: &[(u32, &str, Kind)] = &[
     (0, "section_supply_1", Kind::Real),
@@ -64,6 +64,9 @@ const PUBLISHED: &[(u32, &str, Kind)] = &[
 
 #[test]
 fn value_references_names_and_types_are_the_published_ones() {
-    let ours: Vec<(u32, &str, Kind)> = Cylinder::VARIABLES.iter().map(|v| (v.value_reference, v.name, v.kind)).collect();
+    let ours: Vec<(u32, &str, Kind)> = Cylinder::VARIABLES
+        .iter()
+        .map(|v| (v.value_reference, v.name, v.kind))
+        .collect();
     assert_eq!(ours, PUBLISHED);
 }

@@ -6,7 +6,12 @@ use fmu_export::{Kind, ModelVariables, Value};
 
 /// A model whose fields are declared out of value-reference order.
 #[derive(fmu_export::FmuModel)]
-#[fmu(model_identifier = "table", model_name = "Table", stop_time = 2.0, step_size = 0.5)]
+#[fmu(
+    model_identifier = "table",
+    model_name = "Table",
+    stop_time = 2.0,
+    step_size = 0.5
+)]
 #[allow(dead_code)]
 struct Table {
     /// Output fed through from u
@@ -34,8 +39,22 @@ fn spec(name: &str) -> &'static fmu_export::VariableSpec {
 
 #[test]
 fn the_table_is_sorted_by_value_reference_whatever_the_field_order() {
-    let vrs: Vec<(&str, u32)> = Table::VARIABLES.iter().map(|v| (v.name, v.value_reference)).collect();
-    assert_eq!(vrs, [("u", 0), ("R", 1), ("n", 2), ("y", 4), ("tau", 5), ("guess", 6), ("flag", 7)]);
+    let vrs: Vec<(&str, u32)> = Table::VARIABLES
+        .iter()
+        .map(|v| (v.name, v.value_reference))
+        .collect();
+    assert_eq!(
+        vrs,
+        [
+            ("u", 0),
+            ("R", 1),
+            ("n", 2),
+            ("y", 4),
+            ("tau", 5),
+            ("guess", 6),
+            ("flag", 7)
+        ]
+    );
     // Lookup by value reference works across the gap at 3.
     assert_eq!(Table::spec(4).map(|v| v.name), Some("y"));
     assert!(Table::spec(3).is_none());
@@ -46,8 +65,18 @@ fn the_table_is_sorted_by_value_reference_whatever_the_field_order() {
 fn name_renames_the_fmi_variable_only() {
     assert!(Table::spec_by_name("r").is_none());
     let r = spec("R");
-    assert_eq!((r.causality, r.variability, r.initial), (Causality::Parameter, Variability::Tunable, Some(Initial::Exact)));
-    assert_eq!((r.start, r.unit, r.min, r.max), (Some(Value::Real(2.5)), Some("Ohm"), Some(0.0), None));
+    assert_eq!(
+        (r.causality, r.variability, r.initial),
+        (
+            Causality::Parameter,
+            Variability::Tunable,
+            Some(Initial::Exact)
+        )
+    );
+    assert_eq!(
+        (r.start, r.unit, r.min, r.max),
+        (Some(Value::Real(2.5)), Some("Ohm"), Some(0.0), None)
+    );
     assert_eq!(r.description, "Gain of the paper, written R there");
     let mut t = Table::start();
     assert_eq!(t.r, 2.5);
@@ -58,16 +87,37 @@ fn name_renames_the_fmi_variable_only() {
 #[test]
 fn defaults_follow_the_fmi_table_of_causality_and_variability() {
     let u = spec("u");
-    assert_eq!((u.kind, u.variability, u.initial), (Kind::Real, Variability::Continuous, None));
+    assert_eq!(
+        (u.kind, u.variability, u.initial),
+        (Kind::Real, Variability::Continuous, None)
+    );
     let n = spec("n");
-    assert_eq!((n.kind, n.variability, n.start, n.min, n.max), (Kind::Integer, Variability::Discrete, Some(Value::Integer(3)), Some(0.0), Some(9.0)));
+    assert_eq!(
+        (n.kind, n.variability, n.start, n.min, n.max),
+        (
+            Kind::Integer,
+            Variability::Discrete,
+            Some(Value::Integer(3)),
+            Some(0.0),
+            Some(9.0)
+        )
+    );
     let y = spec("y");
-    assert_eq!((y.variability, y.initial, y.start), (Variability::Continuous, Some(Initial::Calculated), None));
+    assert_eq!(
+        (y.variability, y.initial, y.start),
+        (Variability::Continuous, Some(Initial::Calculated), None)
+    );
     let tau = spec("tau");
-    assert_eq!((tau.variability, tau.initial), (Variability::Fixed, Some(Initial::Calculated)));
+    assert_eq!(
+        (tau.variability, tau.initial),
+        (Variability::Fixed, Some(Initial::Calculated))
+    );
     assert_eq!(spec("guess").initial, Some(Initial::Approx));
     let flag = spec("flag");
-    assert_eq!((flag.kind, flag.variability), (Kind::Boolean, Variability::Discrete));
+    assert_eq!(
+        (flag.kind, flag.variability),
+        (Kind::Boolean, Variability::Discrete)
+    );
 }
 
 #[test]
@@ -93,7 +143,10 @@ fn accessors_dispatch_by_value_reference_and_type() {
 
 #[test]
 fn the_model_attributes_reach_the_constants() {
-    assert_eq!((Table::MODEL_IDENTIFIER, Table::MODEL_NAME), ("table", "Table"));
+    assert_eq!(
+        (Table::MODEL_IDENTIFIER, Table::MODEL_NAME),
+        ("table", "Table")
+    );
     assert_eq!(Table::DEFAULT_EXPERIMENT.stop_time, Some(2.0));
     assert_eq!(Table::DEFAULT_EXPERIMENT.step_size, Some(0.5));
     assert_eq!(Table::DEFAULT_EXPERIMENT.tolerance, None);

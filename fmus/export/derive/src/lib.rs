@@ -70,10 +70,15 @@ fn expand(input: &DeriveInput) -> syn::Result<TokenStream2> {
             (None, _) => quote! { #f: ::core::default::Default::default() },
         }
     });
-    let internal_fields = internal.iter().map(|f| quote! { #f: ::core::default::Default::default() });
+    let internal_fields = internal
+        .iter()
+        .map(|f| quote! { #f: ::core::default::Default::default() });
 
     let accessors = |kind: Kind, ty: TokenStream2, get: &str, set: &str| {
-        let (get, set) = (Ident::new(get, Span::call_site()), Ident::new(set, Span::call_site()));
+        let (get, set) = (
+            Ident::new(get, Span::call_site()),
+            Ident::new(set, Span::call_site()),
+        );
         let of_kind: Vec<&Var> = vars.iter().filter(|v| v.kind == kind).collect();
         let arms_get = of_kind.iter().map(|v| {
             let (vr, f) = (v.vr, &v.field);
@@ -97,12 +102,25 @@ fn expand(input: &DeriveInput) -> syn::Result<TokenStream2> {
     let integer = accessors(Kind::Integer, quote!(i32), "get_integer", "set_integer");
     let boolean = accessors(Kind::Boolean, quote!(bool), "get_boolean", "set_boolean");
 
-    let Info { model_identifier, model_name, description, start_time, stop_time, step_size, tolerance } = info;
+    let Info {
+        model_identifier,
+        model_name,
+        description,
+        start_time,
+        stop_time,
+        step_size,
+        tolerance,
+    } = info;
     let opt = |e: &Option<Expr>| match e {
         Some(e) => quote! { ::core::option::Option::Some((#e) as f64) },
         None => quote! { ::core::option::Option::None },
     };
-    let (start_time, stop_time, step_size, tolerance) = (opt(&start_time), opt(&stop_time), opt(&step_size), opt(&tolerance));
+    let (start_time, stop_time, step_size, tolerance) = (
+        opt(&start_time),
+        opt(&stop_time),
+        opt(&step_size),
+        opt(&tolerance),
+    );
 
     let (impl_generics, ty_generics, where_clause) = input.generics.split_for_impl();
     Ok(quote! {
@@ -157,9 +175,15 @@ fn spec_tokens(v: &Var, all: &[Var]) -> TokenStream2 {
         Some(Initial::Calculated) => quote!(::core::option::Option::Some(#md::Initial::Calculated)),
     };
     let start = match (&v.start, v.kind) {
-        (Some(e), Kind::Real) => quote!(::core::option::Option::Some(::fmu_export::Value::Real((#e) as f64))),
-        (Some(e), Kind::Integer) => quote!(::core::option::Option::Some(::fmu_export::Value::Integer((#e) as i32))),
-        (Some(e), Kind::Boolean) => quote!(::core::option::Option::Some(::fmu_export::Value::Boolean(#e))),
+        (Some(e), Kind::Real) => {
+            quote!(::core::option::Option::Some(::fmu_export::Value::Real((#e) as f64)))
+        }
+        (Some(e), Kind::Integer) => {
+            quote!(::core::option::Option::Some(::fmu_export::Value::Integer((#e) as i32)))
+        }
+        (Some(e), Kind::Boolean) => {
+            quote!(::core::option::Option::Some(::fmu_export::Value::Boolean(#e)))
+        }
         (None, _) => quote!(::core::option::Option::None),
     };
     let unit = match &v.unit {
@@ -172,7 +196,12 @@ fn spec_tokens(v: &Var, all: &[Var]) -> TokenStream2 {
     };
     let (min, max) = (bound(&v.min), bound(&v.max));
     // check_table made sure every name is an input of this table.
-    let deps = v.depends_on.iter().flatten().filter_map(|d| all.iter().find(|w| w.field == *d)).map(|w| w.vr);
+    let deps = v
+        .depends_on
+        .iter()
+        .flatten()
+        .filter_map(|d| all.iter().find(|w| w.field == *d))
+        .map(|w| w.vr);
     quote! {
         ::fmu_export::VariableSpec {
             name: #name,

@@ -67,21 +67,43 @@ impl Enumerated for Variability {
 
 impl Enumerated for Initial {
     const WHAT: &'static str = "initial";
-    const ALL: &'static [(&'static str, Self)] =
-        &[("exact", Self::Exact), ("approx", Self::Approx), ("calculated", Self::Calculated)];
+    const ALL: &'static [(&'static str, Self)] = &[
+        ("exact", Self::Exact),
+        ("approx", Self::Approx),
+        ("calculated", Self::Calculated),
+    ];
 }
 
 /// `key = ident` with the ident one of `E::ALL`; the error points at the
 /// identifier and names the field.
 fn enumerated<E: Enumerated>(meta: &ParseNestedMeta, field: &Ident) -> syn::Result<E> {
     let ident: Ident = meta.value()?.parse().map_err(|e| {
-        syn::Error::new(e.span(), format!("field `{field}`: {} takes an identifier, e.g. `{} = {}`", E::WHAT, E::WHAT, E::ALL[0].0))
+        syn::Error::new(
+            e.span(),
+            format!(
+                "field `{field}`: {} takes an identifier, e.g. `{} = {}`",
+                E::WHAT,
+                E::WHAT,
+                E::ALL[0].0
+            ),
+        )
     })?;
     let text = ident.to_string();
-    E::ALL.iter().find(|(n, _)| *n == text).map(|(_, v)| *v).ok_or_else(|| {
-        let names: Vec<&str> = E::ALL.iter().map(|(n, _)| *n).collect();
-        syn::Error::new(ident.span(), format!("field `{field}`: {} `{text}` is not one of {}", E::WHAT, names.join(", ")))
-    })
+    E::ALL
+        .iter()
+        .find(|(n, _)| *n == text)
+        .map(|(_, v)| *v)
+        .ok_or_else(|| {
+            let names: Vec<&str> = E::ALL.iter().map(|(n, _)| *n).collect();
+            syn::Error::new(
+                ident.span(),
+                format!(
+                    "field `{field}`: {} `{text}` is not one of {}",
+                    E::WHAT,
+                    names.join(", ")
+                ),
+            )
+        })
 }
 
 pub struct Info {
@@ -115,11 +137,12 @@ pub struct Var {
 impl Var {
     /// Variability after the FMI 2.0 defaults.
     pub fn effective_variability(&self) -> Variability {
-        self.variability.unwrap_or(match (self.causality, self.kind) {
-            (Causality::Parameter | Causality::CalculatedParameter, _) => Variability::Fixed,
-            (_, Kind::Real) => Variability::Continuous,
-            _ => Variability::Discrete,
-        })
+        self.variability
+            .unwrap_or(match (self.causality, self.kind) {
+                (Causality::Parameter | Causality::CalculatedParameter, _) => Variability::Fixed,
+                (_, Kind::Real) => Variability::Continuous,
+                _ => Variability::Discrete,
+            })
     }
 
     /// Initial after the FMI 2.0 defaults (`None` for inputs).
@@ -140,7 +163,11 @@ fn doc_string(attrs: &[syn::Attribute]) -> String {
     for a in attrs {
         if a.path().is_ident("doc") {
             if let syn::Meta::NameValue(nv) = &a.meta {
-                if let Expr::Lit(syn::ExprLit { lit: syn::Lit::Str(s), .. }) = &nv.value {
+                if let Expr::Lit(syn::ExprLit {
+                    lit: syn::Lit::Str(s),
+                    ..
+                }) = &nv.value
+                {
                     lines.push(s.value().trim().to_string());
                 }
             }
@@ -161,7 +188,12 @@ fn kind_of(field: &Ident, ty: &syn::Type) -> syn::Result<Kind> {
             }
         }
     }
-    Err(syn::Error::new_spanned(ty, format!("field `{field}`: an FMI variable must be f64 (Real), i32 (Integer) or bool (Boolean)")))
+    Err(syn::Error::new_spanned(
+        ty,
+        format!(
+            "field `{field}`: an FMI variable must be f64 (Real), i32 (Integer) or bool (Boolean)"
+        ),
+    ))
 }
 
 pub fn model_info(input: &DeriveInput) -> syn::Result<Info> {
@@ -178,9 +210,15 @@ pub fn model_info(input: &DeriveInput) -> syn::Result<Info> {
     let mut model_name = None;
     for a in input.attrs.iter().filter(|a| a.path().is_ident("fmu")) {
         a.parse_nested_meta(|meta| {
-            let key = meta.path.get_ident().map(|i| i.to_string()).unwrap_or_default();
+            let key = meta
+                .path
+                .get_ident()
+                .map(|i| i.to_string())
+                .unwrap_or_default();
             match key.as_str() {
-                "model_identifier" => model_identifier = Some(meta.value()?.parse::<LitStr>()?.value()),
+                "model_identifier" => {
+                    model_identifier = Some(meta.value()?.parse::<LitStr>()?.value())
+                }
                 "model_name" => model_name = Some(meta.value()?.parse::<LitStr>()?.value()),
                 "start_time" => info.start_time = Some(meta.value()?.parse()?),
                 "stop_time" => info.stop_time = Some(meta.value()?.parse()?),
@@ -191,8 +229,12 @@ pub fn model_info(input: &DeriveInput) -> syn::Result<Info> {
             Ok(())
         })?;
     }
-    info.model_identifier = model_identifier
-        .ok_or_else(|| syn::Error::new_spanned(&input.ident, "#[fmu(model_identifier = \"...\")] is required"))?;
+    info.model_identifier = model_identifier.ok_or_else(|| {
+        syn::Error::new_spanned(
+            &input.ident,
+            "#[fmu(model_identifier = \"...\")] is required",
+        )
+    })?;
     info.model_name = model_name.unwrap_or_else(|| info.model_identifier.clone());
     Ok(info)
 }
@@ -202,14 +244,26 @@ pub fn variables(input: &DeriveInput) -> syn::Result<(Vec<Var>, Vec<Ident>)> {
     let fields = match &input.data {
         Data::Struct(s) => match &s.fields {
             Fields::Named(n) => &n.named,
-            _ => return Err(syn::Error::new_spanned(&input.ident, "FmuModel needs a struct with named fields")),
+            _ => {
+                return Err(syn::Error::new_spanned(
+                    &input.ident,
+                    "FmuModel needs a struct with named fields",
+                ))
+            }
         },
-        _ => return Err(syn::Error::new_spanned(&input.ident, "FmuModel needs a struct")),
+        _ => {
+            return Err(syn::Error::new_spanned(
+                &input.ident,
+                "FmuModel needs a struct",
+            ))
+        }
     };
     let mut vars = Vec::new();
     let mut internal = Vec::new();
     for f in fields {
-        let Some(field) = f.ident.clone() else { continue };
+        let Some(field) = f.ident.clone() else {
+            continue;
+        };
         let Some(attr) = f.attrs.iter().find(|a| a.path().is_ident("variable")) else {
             internal.push(field);
             continue;
@@ -219,7 +273,12 @@ pub fn variables(input: &DeriveInput) -> syn::Result<(Vec<Var>, Vec<Ident>)> {
     Ok((vars, internal))
 }
 
-fn variable(field: &Ident, ty: &syn::Type, attrs: &[syn::Attribute], attr: &syn::Attribute) -> syn::Result<Var> {
+fn variable(
+    field: &Ident,
+    ty: &syn::Type,
+    attrs: &[syn::Attribute],
+    attr: &syn::Attribute,
+) -> syn::Result<Var> {
     let mut vr = None;
     let mut causality = None;
     let mut v = Var {
@@ -238,13 +297,20 @@ fn variable(field: &Ident, ty: &syn::Type, attrs: &[syn::Attribute], attr: &syn:
         depends_on: None,
     };
     attr.parse_nested_meta(|meta| {
-        let key = meta.path.get_ident().map(|i| i.to_string()).unwrap_or_default();
+        let key = meta
+            .path
+            .get_ident()
+            .map(|i| i.to_string())
+            .unwrap_or_default();
         match key.as_str() {
             "vr" => vr = Some(meta.value()?.parse::<LitInt>()?.base10_parse::<u32>()?),
             "name" => {
                 let lit = meta.value()?.parse::<LitStr>()?;
                 if lit.value().trim().is_empty() {
-                    return Err(syn::Error::new(lit.span(), format!("field `{field}`: name must not be empty")));
+                    return Err(syn::Error::new(
+                        lit.span(),
+                        format!("field `{field}`: name must not be empty"),
+                    ));
                 }
                 v.name = lit.value();
             }
@@ -262,13 +328,18 @@ fn variable(field: &Ident, ty: &syn::Type, attrs: &[syn::Attribute], attr: &syn:
                 let list = content.parse_terminated(Ident::parse, Token![,])?;
                 v.depends_on = Some(list.into_iter().collect());
             }
-            _ => return Err(meta.error(format!("field `{field}`: unknown #[variable] key '{key}'"))),
+            _ => {
+                return Err(meta.error(format!("field `{field}`: unknown #[variable] key '{key}'")))
+            }
         }
         Ok(())
     })?;
     let err = |m: String| syn::Error::new_spanned(attr, format!("field `{field}`: {m}"));
     let Some(vr) = vr else {
-        return Err(err("`vr = N` is required: the value reference is part of the FMU's published interface".into()));
+        return Err(err(
+            "`vr = N` is required: the value reference is part of the FMU's published interface"
+                .into(),
+        ));
     };
     let Some(causality) = causality else {
         return Err(err("`causality = ...` is required (parameter, calculatedParameter, input, output or local)".into()));
@@ -287,8 +358,10 @@ fn check_combination(v: &Var) -> Result<(), String> {
         if var == Variability::Continuous && v.kind != Kind::Real {
             return Err("only Real variables can be continuous".into());
         }
-        if matches!(causality, Causality::Parameter | Causality::CalculatedParameter)
-            && !matches!(var, Variability::Fixed | Variability::Tunable)
+        if matches!(
+            causality,
+            Causality::Parameter | Causality::CalculatedParameter
+        ) && !matches!(var, Variability::Fixed | Variability::Tunable)
         {
             return Err("a parameter must be fixed or tunable".into());
         }
@@ -302,7 +375,14 @@ fn check_combination(v: &Var) -> Result<(), String> {
         }
     }
     if matches!(causality, Causality::Parameter | Causality::Input) && v.start.is_none() {
-        return Err(format!("a{} needs a start value", if causality == Causality::Input { "n input" } else { " parameter" }));
+        return Err(format!(
+            "a{} needs a start value",
+            if causality == Causality::Input {
+                "n input"
+            } else {
+                " parameter"
+            }
+        ));
     }
     match (causality, &v.depends_on) {
         (Causality::Output, None) => {
@@ -327,20 +407,32 @@ pub fn check_table(vars: &[Var]) -> syn::Result<()> {
         if let Some(w) = vars[..i].iter().find(|w| w.vr == v.vr) {
             return Err(syn::Error::new_spanned(
                 &v.field,
-                format!("field `{}`: value reference {} is already the one of field `{}`", v.field, v.vr, w.field),
+                format!(
+                    "field `{}`: value reference {} is already the one of field `{}`",
+                    v.field, v.vr, w.field
+                ),
             ));
         }
         if let Some(w) = vars[..i].iter().find(|w| w.name == v.name) {
             return Err(syn::Error::new_spanned(
                 &v.field,
-                format!("field `{}`: FMI name \"{}\" is already the one of field `{}`", v.field, v.name, w.field),
+                format!(
+                    "field `{}`: FMI name \"{}\" is already the one of field `{}`",
+                    v.field, v.name, w.field
+                ),
             ));
         }
         for d in v.depends_on.iter().flatten() {
-            if !vars.iter().any(|w| w.field == *d && w.causality == Causality::Input) {
+            if !vars
+                .iter()
+                .any(|w| w.field == *d && w.causality == Causality::Input)
+            {
                 return Err(syn::Error::new_spanned(
                     d,
-                    format!("field `{}`: depends_on: `{d}` is not an input field of this model", v.field),
+                    format!(
+                        "field `{}`: depends_on: `{d}` is not an input field of this model",
+                        v.field
+                    ),
                 ));
             }
         }

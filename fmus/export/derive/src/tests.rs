@@ -14,7 +14,11 @@ fn rejected(source: &str) -> (String, String) {
         Err(e) => {
             let (start, end) = (e.span().start(), e.span().end());
             let lines: Vec<&str> = source.lines().collect();
-            let at = if start.line == end.line { &lines[start.line - 1][start.column..end.column] } else { "" };
+            let at = if start.line == end.line {
+                &lines[start.line - 1][start.column..end.column]
+            } else {
+                ""
+            };
             (e.to_string(), at.to_string())
         }
     }
@@ -51,7 +55,10 @@ fn a_misspelt_variability_or_initial_names_the_field() {
             y: f64,
         }
     });
-    assert_eq!(msg, "field `y`: initial `exactly` is not one of exact, approx, calculated");
+    assert_eq!(
+        msg,
+        "field `y`: initial `exactly` is not one of exact, approx, calculated"
+    );
 }
 
 #[test]
@@ -63,7 +70,10 @@ fn a_causality_as_a_string_is_refused_with_the_identifier_form() {
             u: f64,
         }
     });
-    assert_eq!(msg, "field `u`: causality takes an identifier, e.g. `causality = parameter`");
+    assert_eq!(
+        msg,
+        "field `u`: causality takes an identifier, e.g. `causality = parameter`"
+    );
 }
 
 #[test]
@@ -75,7 +85,10 @@ fn an_output_without_depends_on_is_refused() {
             y: f64,
         }
     });
-    assert!(msg.starts_with("field `y`: an output must state its direct dependencies"), "{msg}");
+    assert!(
+        msg.starts_with("field `y`: an output must state its direct dependencies"),
+        "{msg}"
+    );
     assert!(msg.contains("`depends_on = []` for none"), "{msg}");
 }
 
@@ -90,7 +103,10 @@ fn depends_on_must_name_an_input() {
             y: f64,
         }
     });
-    assert_eq!(msg, "field `y`: depends_on: `k` is not an input field of this model");
+    assert_eq!(
+        msg,
+        "field `y`: depends_on: `k` is not an input field of this model"
+    );
     assert_eq!(at, "k");
     let (msg, _) = rejected(stringify! {
         #[fmu(model_identifier = "m")]
@@ -125,7 +141,10 @@ fn a_value_reference_or_name_used_twice_names_both_fields() {
             v: f64,
         }
     });
-    assert_eq!(msg, "field `v`: value reference 3 is already the one of field `u`");
+    assert_eq!(
+        msg,
+        "field `v`: value reference 3 is already the one of field `u`"
+    );
     assert_eq!(at, "v");
     let (msg, _) = rejected(stringify! {
         #[fmu(model_identifier = "m")]
@@ -136,7 +155,10 @@ fn a_value_reference_or_name_used_twice_names_both_fields() {
             R: f64,
         }
     });
-    assert_eq!(msg, "field `R`: FMI name \"R\" is already the one of field `r`");
+    assert_eq!(
+        msg,
+        "field `R`: FMI name \"R\" is already the one of field `r`"
+    );
 }
 
 #[test]
@@ -144,27 +166,27 @@ fn forbidden_combinations_name_the_field() {
     let cases: [(&str, &str); 5] = [
         (
             stringify! { #[fmu(model_identifier = "m")] struct M {
-                #[variable(vr = 0, causality = parameter)] k: f64 } },
+            #[variable(vr = 0, causality = parameter)] k: f64 } },
             "field `k`: a parameter needs a start value",
         ),
         (
             stringify! { #[fmu(model_identifier = "m")] struct M {
-                #[variable(vr = 0, causality = parameter, variability = continuous, start = 1.0)] k: f64 } },
+            #[variable(vr = 0, causality = parameter, variability = continuous, start = 1.0)] k: f64 } },
             "field `k`: a parameter must be fixed or tunable",
         ),
         (
             stringify! { #[fmu(model_identifier = "m")] struct M {
-                #[variable(vr = 0, causality = input, initial = exact, start = 1.0)] u: f64 } },
+            #[variable(vr = 0, causality = input, initial = exact, start = 1.0)] u: f64 } },
             "field `u`: an input has no initial attribute (its start is used)",
         ),
         (
             stringify! { #[fmu(model_identifier = "m")] struct M {
-                #[variable(vr = 0, causality = local, variability = continuous)] n: i32 } },
+            #[variable(vr = 0, causality = local, variability = continuous)] n: i32 } },
             "field `n`: only Real variables can be continuous",
         ),
         (
             stringify! { #[fmu(model_identifier = "m")] struct M {
-                #[variable(vr = 0, causality = input, start = 1, unit = "m")] n: i32 } },
+            #[variable(vr = 0, causality = input, start = 1, unit = "m")] n: i32 } },
             "field `n`: only Real variables have a unit",
         ),
     ];
@@ -182,6 +204,9 @@ fn an_unsupported_field_type_names_the_field() {
             u: f32,
         }
     });
-    assert_eq!(msg, "field `u`: an FMI variable must be f64 (Real), i32 (Integer) or bool (Boolean)");
+    assert_eq!(
+        msg,
+        "field `u`: an FMI variable must be f64 (Real), i32 (Integer) or bool (Boolean)"
+    );
     assert_eq!(at, "f32");
 }

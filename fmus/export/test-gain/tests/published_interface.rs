@@ -17,6 +17,9 @@ const PUBLISHED: &[(u32, &str, Kind)] = &[
 
 #[test]
 fn value_references_names_and_types_are_the_published_ones() {
-    let ours: Vec<(u32, &str, Kind)> = Gain::VARIABLES.iter().map(|v| (v.value_reference, v.name, v.kind)).collect();
+    let ours: Vec<(u32, &str, Kind)> = Gain::VARIABLES
+        .iter()
+        .map(|v| (v.value_reference, v.name, v.kind))
+        .collect();
     assert_eq!(ours, PUBLISHED);
 }
