@@ -6,7 +6,9 @@
 //! - [`bec`]: the program itself, plain Rust (state machine, learning law,
 //!   PI, standstill detection, transducer quantisation, eq. 31);
 //! - [`clock`]: which sample instants fall in a communication step;
-//! - this file: the FMU variables and the thin glue to the export layer.
+//! - this file: the FMU variables and the thin glue to the export layer;
+//! - `fmu/`: the shell crate that exports it as the FMU (`export_fmu!`);
+//!   this crate itself is a plain library, linkable next to the others.
 //!
 //! Discrete time: the program runs at t_k = t0 + k·T_s. A `doStep(t, h)`
 //! runs every sample instant in [t, t + h) with the input `y` set before the

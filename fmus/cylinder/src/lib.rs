@@ -4,7 +4,9 @@
 //! the spring-applied brake.
 //!
 //! - [`physics`]: the laws, one module each, tested without FFI;
-//! - [`fmu`]: the variable table and the glue to the export layer.
+//! - [`fmu`]: the variable table and the glue to the export layer;
+//! - `fmu/`: the shell crate that exports it as the FMU (`export_fmu!`);
+//!   this crate itself is a plain library, linkable next to the others.
 
 pub mod fmu;
 pub mod physics;

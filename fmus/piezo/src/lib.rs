@@ -10,7 +10,9 @@
 //! - `physics/creep.rs`: optional creep;
 //! - `physics/stage.rs`: eq. 18 in the moving frame of the slide;
 //! - `physics/sep.rs`: the assembled ODE system;
-//! - `fmu.rs`: FMI variables and parameter checks (thin glue).
+//! - `fmu.rs`: FMI variables and parameter checks (thin glue);
+//! - `fmu/`: the shell crate that exports it as the FMU (`export_fmu!`);
+//!   this crate itself is a plain library, linkable next to the others.
 
 pub mod fmu;
 pub mod physics;

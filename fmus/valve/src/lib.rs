@@ -12,7 +12,9 @@
 //! - `physics/metering.rs`: eqs. 4-9, flow sections of the four edges;
 //! - `physics/valve.rs`: all of it as one ODE system with state events
 //!   (tests against the closed forms in `physics/valve/tests.rs`);
-//! - `fmu.rs`: the FMU variables and parameter checks (thin glue).
+//! - `fmu.rs`: the FMU variables and parameter checks (thin glue);
+//! - `fmu/`: the shell crate that exports it as the FMU (`export_fmu!`);
+//!   this crate itself is a plain library, linkable next to the others.
 //!
 //! # Default design: why t_1 ≈ 8 ms and full opening ≈ 15 ms at 24 V
 //!
