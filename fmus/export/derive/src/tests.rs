@@ -2,6 +2,11 @@
 //! `compile_error!`: the text (which names the field) and where it points.
 //! What it accepts is tested on the generated table, where it compiles:
 //! `fmus/export/tests/derive.rs`.
+//!
+//! Not trybuild: it compiles each case against fmu-export (and so diffsol)
+//! in a scratch target, minutes per run on this machine, to check the same
+//! thing; the `syn::Error` that `expand` returns is exactly what the
+//! compiler reports, message and span.
 
 use super::expand;
 
