@@ -340,7 +340,7 @@ impl<M: Model> Instance<M> {
             )),
             None => Err(self.fail(
                 func,
-                format!("unknown value reference {vr} ({} has value references 0..{})", M::MODEL_IDENTIFIER, M::VARIABLES.len()),
+                format!("unknown value reference {vr} (no variable of {} has it)", M::MODEL_IDENTIFIER),
             )),
         }
     }
@@ -470,17 +470,21 @@ impl<M: Model> Instance<M> {
         for (vr, v) in vrs.iter().zip(values) {
             T::set(&mut self.model, *vr, *v);
         }
-        let parameter_changed = vrs.iter().any(|vr| M::VARIABLES[*vr as usize].causality == Causality::Parameter);
+        let parameter_changed = vrs.iter().any(|vr| M::spec(*vr).is_some_and(|s| s.causality == Causality::Parameter));
         match self.run.state {
             State::Instantiated | State::InitializationMode => self.run.values_dirty = true,
             _ if !parameter_changed => self.run.outputs_dirty = true,
             // Inputs are bounded by min/max; only a tunable parameter change
             // asks the model (and costs a validation) on the stepping path.
             _ => {
-                if let Err(e) = self.model.validate() {
+                let accepted = self.model.validate().and_then(|()| self.model.parameters_changed());
+                if let Err(e) = accepted {
                     for (vr, v) in vrs.iter().zip(old) {
                         T::set(&mut self.model, *vr, v);
                     }
+                    // The previous values were accepted once: derive from
+                    // them again in case the refused ones got that far.
+                    let _ = self.model.parameters_changed();
                     return self.fail(func, format!("{e} (value refused, the previous one is kept)"));
                 }
                 self.run.outputs_dirty = true;

@@ -10,16 +10,14 @@
 //! - `physics/creep.rs`: optional creep;
 //! - `physics/stage.rs`: eq. 18 in the moving frame of the slide;
 //! - `physics/sep.rs`: the assembled ODE system;
-//! - `fmu.rs`: FMI variables and parameter checks (thin glue).
-
-#![allow(non_snake_case)] // FMI variable names follow the system interface (V_amp, I_max, ...)
+//! - `fmu.rs`: FMI variables and parameter checks (thin glue);
+//! - `fmu/`: the shell crate that exports it as the FMU (`export_fmu!`);
+//!   this crate itself is a plain library, linkable next to the others.
 
 pub mod fmu;
 pub mod physics;
 
 pub use fmu::Piezo;
-
-fmu_export::export_fmu!(Piezo);
 
 #[cfg(test)]
 mod tests;

@@ -13,22 +13,26 @@ use crate::{FmuModel, Instance, Logger, Model, ModelError, ModelVariables, StepC
 #[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
 #[fmu(model_identifier = "probe", stop_time = 1.0, step_size = 0.1)]
 struct Probe {
-    #[variable(causality = "input", start = 0.0, unit = "m", min = -1.0, max = 1.0)]
+    #[variable(vr = 0, causality = input, start = 0.0, unit = "m", min = -1.0, max = 1.0)]
     u: f64,
-    #[variable(causality = "input", start = 3, min = 0, max = 5)]
+    #[variable(vr = 1, causality = input, start = 3, min = 0, max = 5)]
     n: i32,
-    #[variable(causality = "input", start = false)]
+    #[variable(vr = 2, causality = input, start = false)]
     b: bool,
-    #[variable(causality = "parameter", start = 2.0)]
+    #[variable(vr = 3, causality = parameter, start = 2.0)]
     fixed_gain: f64,
-    #[variable(causality = "parameter", variability = "tunable", start = 1.0)]
+    #[variable(vr = 4, causality = parameter, variability = tunable, start = 1.0)]
     tunable_gain: f64,
-    #[variable(causality = "output", unit = "m")]
+    #[variable(vr = 5, causality = output, unit = "m", depends_on = [])]
     y: f64,
     /// Direct feedthrough of u
-    #[variable(causality = "output", depends_on = "u")]
+    #[variable(vr = 6, causality = output, depends_on = [u])]
     direct: f64,
     initialized_at: Option<f64>,
+    /// What the probe derives from tunable_gain (as a model precomputes
+    /// its laws), and how often it was derived.
+    derived_gain: f64,
+    derivations: u32,
 }
 
 impl Model for Probe {
@@ -43,6 +47,13 @@ impl Model for Probe {
         self.y = 10.0 * self.fixed_gain;
         self.direct = self.u;
         self.initialized_at = Some(t0);
+        self.derived_gain = self.tunable_gain;
+        Ok(())
+    }
+
+    fn parameters_changed(&mut self) -> Result<(), ModelError> {
+        self.derived_gain = self.tunable_gain;
+        self.derivations += 1;
         Ok(())
     }
 
@@ -53,7 +64,7 @@ impl Model for Probe {
         if self.b {
             return Err(ModelError::new("b is set: the probe refuses to step"));
         }
-        self.y += self.tunable_gain * self.u * h;
+        self.y += self.derived_gain * self.u * h;
         self.direct = self.u;
         Ok(StepOutcome::Completed)
     }
@@ -175,6 +186,20 @@ fn a_tunable_change_the_model_refuses_is_rolled_back() {
     let msg = last_error(&lines);
     assert!(msg.contains("parameter tunable_gain = -1: must be >= 0"), "{msg}");
     assert_eq!(i.model().tunable_gain, 1.0);
+    assert_eq!(i.model().derived_gain, 1.0, "derived again from the kept value");
+}
+
+#[test]
+fn an_accepted_tunable_change_is_derived_once_and_used_by_the_next_step() {
+    let (mut i, _lines) = started();
+    assert_eq!(i.model().derivations, 0, "initialize derives by itself");
+    assert_eq!(i.set_real(&[vr("u")], &[1.0]), OK);
+    assert_eq!(i.model().derivations, 0, "an input is no parameter change");
+    assert_eq!(i.set_real(&[vr("tunable_gain")], &[3.0]), OK);
+    assert_eq!((i.model().derivations, i.model().derived_gain), (1, 3.0));
+    let before = i.model().y;
+    assert_eq!(i.do_step(0.0, 0.5), OK);
+    assert_eq!(i.model().y - before, 3.0 * 1.0 * 0.5, "the step integrates the new gain");
 }
 
 #[test]
@@ -359,7 +384,7 @@ fn description_follows_the_variable_table() {
 #[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
 #[fmu(model_identifier = "imperial")]
 struct Imperial {
-    #[variable(causality = "output", unit = "furlong")]
+    #[variable(vr = 0, causality = output, unit = "furlong", depends_on = [])]
     distance: f64,
 }
 
