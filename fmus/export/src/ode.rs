@@ -13,11 +13,24 @@
 //! before the jump is worthless anyway. Restarting also keeps the whole
 //! integrator state in the model value (the last step size, see
 //! [`Integrator`]), which makes FMU-state snapshots exact.
+//!
+//! That is [`Method::DiffsolBdfRestart`], the default. It pays a solver
+//! set-up, a Jacobian and an LU at every communication step, so a model
+//! can select [`Method::Rosenbrock23`] instead ([`rosenbrock`]): a
+//! one-step stiff method whose step size and Jacobian persist across
+//! communication steps, restarted only where the dynamics jump (an event,
+//! or [`Integrator::reset`] from the model when an input stepped), and
+//! which skips a step whose states are at rest.
 
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
 use serde::{Deserialize, Serialize};
 
 use crate::model::{ModelError, StepContext, StepOutcome};
+
+mod dense;
+pub mod rosenbrock;
+
+pub use dense::MAX_N;
 
 /// What a model does after an event.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,8 +76,36 @@ pub trait OdeModel {
         nominal.fill(1.0);
     }
 
+    /// The Jacobian `∂f/∂x` at `(t, x)`, row-major (`jac[i * n + j] =
+    /// ∂f_i/∂x_j`). Return false (the default) to have it estimated by
+    /// difference quotients. Used by [`Method::Rosenbrock23`].
+    fn jacobian(&self, _t: f64, _x: &[f64], _jac: &mut [f64]) -> bool {
+        false
+    }
+
+    /// Whether, with the inputs held over a step, neither the derivatives
+    /// nor the event indicators depend on `t` itself (true of a model whose
+    /// time enters only through its inputs). Only then can one evaluation
+    /// prove a state at rest, and the time derivative be left out of a
+    /// Rosenbrock step. The safe default is false.
+    fn autonomous(&self) -> bool {
+        false
+    }
+
     /// The integrator's memory between steps, kept in the model value.
     fn integrator(&mut self) -> &mut Integrator;
+}
+
+/// Which integrator advances the model.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Method {
+    /// diffsol's BDF, built afresh for every communication step and after
+    /// every event, started from the last step size.
+    #[default]
+    DiffsolBdfRestart,
+    /// The L-stable Rosenbrock-W 2(3) method of [`rosenbrock`], for at most
+    /// [`MAX_N`] states: step size and Jacobian persist across steps.
+    Rosenbrock23,
 }
 
 /// What the integrator remembers between communication steps. Part of the
@@ -73,9 +114,35 @@ pub trait OdeModel {
 pub struct Integrator {
     /// Last internal step size, to start the next segment with.
     pub last_step: Option<f64>,
-    /// Statistics, for logs and benchmarks.
+    /// Statistics, for logs and benchmarks: accepted steps, events.
     pub steps: u64,
     pub events: u64,
+    /// The method; see [`Method`].
+    pub method: Method,
+    /// Statistics of [`Method::Rosenbrock23`]: rejected steps, Jacobians
+    /// evaluated, communication steps skipped at rest.
+    pub rejected: u64,
+    pub jacobians: u64,
+    pub quiet_steps: u64,
+    /// The persistent state of [`Method::Rosenbrock23`].
+    pub(crate) rosenbrock: rosenbrock::RosenbrockMemory,
+}
+
+impl Integrator {
+    /// A fresh integrator using `method`.
+    pub fn with_method(method: Method) -> Self {
+        Self { method, ..Self::default() }
+    }
+
+    /// Tell the integrator that the dynamics jumped between steps (an
+    /// input stepped, a parameter or a mode changed, a state was set from
+    /// outside): the next step starts afresh, with a new Jacobian and a
+    /// small first step. Smoothly changing inputs need no call. With
+    /// [`Method::DiffsolBdfRestart`], which starts afresh at every step
+    /// anyway, this changes nothing (its results stay as they were).
+    pub fn reset(&mut self) {
+        self.rosenbrock.reset();
+    }
 }
 
 /// Events in one communication step beyond which the model is considered
@@ -98,12 +165,7 @@ enum Segment {
 /// position by centimetres. For the unit vectors diffsol uses to build a
 /// dense Jacobian this is the classic column-wise difference quotient.
 fn jacobian_times<T: OdeModel + ?Sized>(m: &T, t: f64, x: &[f64], v: &[f64], nominal: &[f64], jv: &mut [f64]) {
-    let reach = x
-        .iter()
-        .zip(v)
-        .zip(nominal)
-        .map(|((xi, vi), ni)| vi.abs() / xi.abs().max(ni.abs()).max(f64::MIN_POSITIVE))
-        .fold(0.0f64, f64::max);
+    let reach = x.iter().zip(v).zip(nominal).map(|((xi, vi), ni)| vi.abs() / xi.abs().max(ni.abs()).max(f64::MIN_POSITIVE)).fold(0.0f64, f64::max);
     if reach == 0.0 {
         jv.fill(0.0);
         return;
@@ -175,13 +237,22 @@ fn segment<T: OdeModel + ?Sized>(m: &T, rtol: f64, t0: f64, t_end: f64, x0: &[f6
 }
 
 /// Advance a continuous model from `t0` to `t0 + h`, handling events on
-/// the way. Leaves the final states in the model.
+/// the way, with the model's [`Method`]. Leaves the final states in the
+/// model.
 pub fn integrate<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f64, h: f64) -> Result<StepOutcome, ModelError> {
-    let t_end = t0 + h;
-    let n = m.n_states();
-    if n == 0 {
+    if m.n_states() == 0 {
         return Ok(StepOutcome::Completed);
     }
+    match m.integrator().method {
+        Method::DiffsolBdfRestart => integrate_restarted(m, cx, t0, h),
+        Method::Rosenbrock23 => rosenbrock::integrate(m, cx, t0, h),
+    }
+}
+
+/// [`Method::DiffsolBdfRestart`]: a fresh diffsol BDF per segment.
+fn integrate_restarted<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f64, h: f64) -> Result<StepOutcome, ModelError> {
+    let t_end = t0 + h;
+    let n = m.n_states();
     let mut x = vec![0.0; n];
     m.states(&mut x);
     let mut t = t0;

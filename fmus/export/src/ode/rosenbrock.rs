@@ -1,0 +1,561 @@
+//! A persistent, L-stable one-step method for small stiff systems
+//! (n <= 16): the Rosenbrock-W pair of order 2(3) of Shampine and
+//! Reichelt's ode23s ("The MATLAB ODE Suite", SIAM J. Sci. Comput. 1997).
+//!
+//! Why this method: one-step, so nothing but the step size and the
+//! Jacobian (with the LU of `W = I - h d J`) needs to survive between
+//! communication steps, and all of it fits in the model value, which
+//! keeps FMU-state snapshots exact. Linearly implicit, so a step is three
+//! back-substitutions with one LU, no Newton iteration. L-stable (the
+//! cylinder's chambers are stiff), and a W-method: order 2 with any
+//! matrix in place of the Jacobian, so a Jacobian from an earlier step
+//! stays correct and is only refreshed when a step fails. The third-order
+//! companion gives the error estimate; the stages give a second-order
+//! dense output for locating events.
+//!
+//! Scratch lives on the stack; the memory kept between steps is allocated
+//! once, on the first step, so steady operation allocates nothing.
+
+// Index loops over several arrays of one length read like the formulas.
+#![allow(clippy::needless_range_loop)]
+// Comparisons are negated on purpose: a NaN must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use serde::{Deserialize, Serialize};
+
+use super::dense::{lu_factor, lu_solve, MAX_N};
+use super::{EventAction, Integrator, OdeModel, MAX_EVENTS_PER_STEP};
+use crate::model::{ModelError, StepContext, StepOutcome};
+
+/// Most event indicators the method handles (stack scratch size).
+pub const MAX_EVENT_INDICATORS: usize = 32;
+
+/// Accepted steps in one communication step beyond which integration is
+/// considered stuck.
+const MAX_STEPS_PER_CALL: u64 = 1_000_000;
+
+/// A state counts as at rest when the change of every component over the
+/// communication step, `h·|f_i|`, is below this fraction of its error
+/// tolerance: skipping the step then errs by less than one thousandth of
+/// what the error control would allow.
+pub const QUIET_FRACTION: f64 = 1e-3;
+
+/// `d = 1 / (2 + √2)`: the diagonal of the method, chosen for L-stability.
+const D: f64 = 0.292_893_218_813_452_5;
+/// `e32 = 6 + √2`.
+const E32: f64 = 7.414_213_562_373_095;
+
+/// What the method keeps between communication steps.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct RosenbrockMemory {
+    /// Step size to try next; `None`: choose one from the derivatives.
+    h: Option<f64>,
+    /// Row-major Jacobian (or difference quotient), valid if `jac_valid`.
+    jac: Vec<f64>,
+    jac_valid: bool,
+    /// LU factors of `W = I - lu_h·d·J`, valid if `lu_h` is some.
+    lu: Vec<f64>,
+    piv: Vec<u8>,
+    lu_h: Option<f64>,
+}
+
+impl RosenbrockMemory {
+    /// Forget the step size and the Jacobian: the dynamics jumped.
+    pub fn reset(&mut self) {
+        self.h = None;
+        self.jac_valid = false;
+        self.lu_h = None;
+    }
+
+    /// Size the storage for `n` states (allocates only when `n` grows).
+    fn fit(&mut self, n: usize) {
+        if self.jac.len() != n * n {
+            self.jac.resize(n * n, 0.0);
+            self.lu.resize(n * n, 0.0);
+            self.piv.resize(n, 0);
+            self.reset();
+        }
+    }
+}
+
+/// The fixed data of one call: sizes and tolerances.
+struct Setup {
+    n: usize,
+    ne: usize,
+    rtol: f64,
+    atol: [f64; MAX_N],
+    nominal: [f64; MAX_N],
+    autonomous: bool,
+}
+
+impl Setup {
+    /// Root-mean-square of `v_i / (atol_i + rtol·max(|a_i|, |b_i|))`.
+    fn norm(&self, v: &[f64], a: &[f64], b: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for i in 0..self.n {
+            let w = self.atol[i] + self.rtol * a[i].abs().max(b[i].abs());
+            let r = v[i] / w;
+            s += r * r;
+        }
+        (s / self.n as f64).sqrt()
+    }
+}
+
+/// The stages of one attempted step.
+struct Stages {
+    k1: [f64; MAX_N],
+    k2: [f64; MAX_N],
+    x: [f64; MAX_N],
+    f: [f64; MAX_N],
+}
+
+impl Stages {
+    fn new() -> Self {
+        Self { k1: [0.0; MAX_N], k2: [0.0; MAX_N], x: [0.0; MAX_N], f: [0.0; MAX_N] }
+    }
+
+    /// The dense output at `t + s·h` (second order, `0 <= s <= 1`).
+    fn interpolate(&self, n: usize, x0: &[f64], h: f64, s: f64, out: &mut [f64]) {
+        let c1 = s * (1.0 - s) / (1.0 - 2.0 * D);
+        let c2 = s * (s - 2.0 * D) / (1.0 - 2.0 * D);
+        for i in 0..n {
+            out[i] = x0[i] + h * (c1 * self.k1[i] + c2 * self.k2[i]);
+        }
+    }
+}
+
+/// Where the state is during a call.
+struct Point {
+    t: f64,
+    x: [f64; MAX_N],
+    /// `f(t, x)` with the current inputs (first same as last).
+    f: [f64; MAX_N],
+    /// `∂f/∂t` at `(t, x)`; zero for an autonomous model.
+    ft: [f64; MAX_N],
+    g: [f64; MAX_EVENT_INDICATORS],
+}
+
+impl Point {
+    fn at<T: OdeModel + ?Sized>(m: &T, s: &Setup, t: f64, x: &[f64]) -> Self {
+        let mut p = Point { t, x: [0.0; MAX_N], f: [0.0; MAX_N], ft: [0.0; MAX_N], g: [0.0; MAX_EVENT_INDICATORS] };
+        p.x[..s.n].copy_from_slice(&x[..s.n]);
+        m.derivatives(t, &p.x[..s.n], &mut p.f[..s.n]);
+        p.time_derivative(m, s, 0.0);
+        if s.ne > 0 {
+            m.event_indicators(t, &p.x[..s.n], &mut p.g[..s.ne]);
+        }
+        p
+    }
+
+    /// `∂f/∂t` by a forward difference, for models that use `t`.
+    fn time_derivative<T: OdeModel + ?Sized>(&mut self, m: &T, s: &Setup, h: f64) {
+        if s.autonomous {
+            return;
+        }
+        let dt = f64::EPSILON.sqrt() * (self.t.abs() + h).max(f64::EPSILON.sqrt());
+        let tp = self.t + dt;
+        let dt = tp - self.t;
+        m.derivatives(tp, &self.x[..s.n], &mut self.ft[..s.n]);
+        for i in 0..s.n {
+            self.ft[i] = (self.ft[i] - self.f[i]) / dt;
+        }
+    }
+}
+
+fn too_big(what: &str, n: usize, max: usize) -> ModelError {
+    ModelError::new(format!("the Rosenbrock integrator handles at most {max} {what}, the model has {n}: select Method::DiffsolBdfRestart"))
+}
+
+/// The Jacobian at `p`: the model's own if it has one, else forward
+/// difference quotients, column `j` perturbed by `√ε·max(|x_j|, nominal_j)`.
+fn jacobian<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, jac: &mut [f64]) {
+    let n = s.n;
+    if m.jacobian(p.t, &p.x[..n], &mut jac[..n * n]) {
+        return;
+    }
+    let mut xp = p.x;
+    let mut fp = [0.0; MAX_N];
+    for j in 0..n {
+        let sigma = f64::EPSILON.sqrt() * p.x[j].abs().max(s.nominal[j].abs()).max(f64::MIN_POSITIVE);
+        xp[j] = p.x[j] + sigma;
+        let sigma = xp[j] - p.x[j];
+        m.derivatives(p.t, &xp[..n], &mut fp[..n]);
+        for i in 0..n {
+            jac[i * n + j] = (fp[i] - p.f[i]) / sigma;
+        }
+        xp[j] = p.x[j];
+    }
+}
+
+/// Factor `W = I - h·d·J` into the memory; false if it is singular.
+fn factor(mem: &mut RosenbrockMemory, n: usize, h: f64) -> bool {
+    for i in 0..n {
+        for j in 0..n {
+            mem.lu[i * n + j] = -h * D * mem.jac[i * n + j] + if i == j { 1.0 } else { 0.0 };
+        }
+    }
+    let ok = lu_factor(&mut mem.lu, &mut mem.piv, n);
+    mem.lu_h = ok.then_some(h);
+    ok
+}
+
+/// Attempt one step of size `h` from `p` with the factored `W`; returns
+/// the scaled error estimate (infinite if the step produced non-numbers).
+fn attempt<T: OdeModel + ?Sized>(m: &T, s: &Setup, mem: &RosenbrockMemory, p: &Point, h: f64, st: &mut Stages) -> f64 {
+    let n = s.n;
+    let (lu, piv) = (&mem.lu[..], &mem.piv[..]);
+    let hd = h * D;
+    // k1 = W⁻¹ (f0 + h d f_t)
+    for i in 0..n {
+        st.k1[i] = p.f[i] + hd * p.ft[i];
+    }
+    lu_solve(lu, piv, n, &mut st.k1[..n]);
+    // f1 = f(t + h/2, x + h/2 k1); k2 = W⁻¹ (f1 - k1) + k1
+    let mut f1 = [0.0; MAX_N];
+    for i in 0..n {
+        st.x[i] = p.x[i] + 0.5 * h * st.k1[i];
+    }
+    m.derivatives(p.t + 0.5 * h, &st.x[..n], &mut f1[..n]);
+    for i in 0..n {
+        st.k2[i] = f1[i] - st.k1[i];
+    }
+    lu_solve(lu, piv, n, &mut st.k2[..n]);
+    for i in 0..n {
+        st.k2[i] += st.k1[i];
+        st.x[i] = p.x[i] + h * st.k2[i];
+    }
+    // f2 = f(t + h, x_new); k3 = W⁻¹ (f2 - e32 (k2 - f1) - 2 (k1 - f0) + h d f_t)
+    m.derivatives(p.t + h, &st.x[..n], &mut st.f[..n]);
+    let mut k3 = [0.0; MAX_N];
+    for i in 0..n {
+        k3[i] = st.f[i] - E32 * (st.k2[i] - f1[i]) - 2.0 * (st.k1[i] - p.f[i]) + hd * p.ft[i];
+    }
+    lu_solve(lu, piv, n, &mut k3[..n]);
+    let mut e = [0.0; MAX_N];
+    for i in 0..n {
+        e[i] = h / 6.0 * (st.k1[i] - 2.0 * st.k2[i] + k3[i]);
+    }
+    let err = s.norm(&e[..n], &p.x[..n], &st.x[..n]);
+    if err.is_finite() && st.x[..n].iter().all(|v| v.is_finite()) {
+        err
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// A first step size from the derivatives (Hairer, Nørsett and Wanner,
+/// Solving ODEs I, II.4), for a method of order 2.
+fn initial_step<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, remaining: f64) -> f64 {
+    let n = s.n;
+    let d0 = s.norm(&p.x[..n], &p.x[..n], &p.x[..n]);
+    let d1 = s.norm(&p.f[..n], &p.x[..n], &p.x[..n]);
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 }.min(remaining);
+    let mut x1 = [0.0; MAX_N];
+    let mut f1 = [0.0; MAX_N];
+    for i in 0..n {
+        x1[i] = p.x[i] + h0 * p.f[i];
+    }
+    m.derivatives(p.t + h0, &x1[..n], &mut f1[..n]);
+    for i in 0..n {
+        f1[i] -= p.f[i];
+    }
+    let d2 = s.norm(&f1[..n], &p.x[..n], &p.x[..n]) / h0;
+    let dm = d1.max(d2);
+    let h1 = if !dm.is_finite() {
+        h0 * 1e-3
+    } else if dm <= 1e-15 {
+        (h0 * 1e-3).max(1e-6)
+    } else {
+        (0.01 / dm).cbrt()
+    };
+    (100.0 * h0).min(h1).min(remaining)
+}
+
+/// Whether the step from `p` may be skipped: a model without explicit
+/// time dependence whose every state would change by less than
+/// [`QUIET_FRACTION`] of its tolerance over `h`, with no event indicator
+/// at zero or changing sign between `t` and `t + h` at the held state.
+fn at_rest<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, h: f64) -> bool {
+    if !s.autonomous {
+        return false;
+    }
+    for i in 0..s.n {
+        let w = s.atol[i] + s.rtol * p.x[i].abs();
+        if !(h * p.f[i].abs() <= QUIET_FRACTION * w) {
+            return false;
+        }
+    }
+    if s.ne > 0 {
+        let mut g = [0.0; MAX_EVENT_INDICATORS];
+        m.event_indicators(p.t + h, &p.x[..s.n], &mut g[..s.ne]);
+        for (a, b) in p.g[..s.ne].iter().zip(&g[..s.ne]) {
+            if !(*a != 0.0 && a.signum() == b.signum() && *b != 0.0) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Whether indicator `i` crossed zero from `before` to `after`. An
+/// indicator that starts at zero (just after its event) is not armed.
+fn crossed(before: f64, after: f64) -> bool {
+    before != 0.0 && (after == 0.0 || after.signum() != before.signum())
+}
+
+/// Locate the first zero of the crossing indicators on the dense output of
+/// the accepted step `[p.t, p.t + h]` (Illinois regula falsi). Returns the
+/// fraction `s` of the step (on the far side of the crossing) and the
+/// indicator, the lowest index on a tie.
+fn locate<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, st: &Stages, h: f64, g_new: &[f64]) -> Option<(f64, usize)> {
+    let mut first: Option<(f64, usize)> = None;
+    let t_tol = 4.0 * f64::EPSILON * p.t.abs().max((p.t + h).abs()).max(f64::MIN_POSITIVE);
+    let mut xs = [0.0; MAX_N];
+    let mut g = [0.0; MAX_EVENT_INDICATORS];
+    for i in 0..s.ne {
+        if !crossed(p.g[i], g_new[i]) {
+            continue;
+        }
+        let (mut a, mut ga, mut b, mut gb) = (0.0, p.g[i], 1.0, g_new[i]);
+        let mut kept = 0i8;
+        for _ in 0..200 {
+            if gb == 0.0 || (b - a) * h <= t_tol {
+                break;
+            }
+            let mut c = (a * gb - b * ga) / (gb - ga);
+            if !(c > a && c < b) {
+                c = 0.5 * (a + b);
+            }
+            st.interpolate(s.n, &p.x, h, c, &mut xs);
+            m.event_indicators(p.t + c * h, &xs[..s.n], &mut g[..s.ne]);
+            let gc = g[i];
+            if gc == 0.0 || gc.signum() == gb.signum() {
+                b = c;
+                gb = gc;
+                if kept == 1 {
+                    ga *= 0.5;
+                }
+                kept = 1;
+            } else {
+                a = c;
+                ga = gc;
+                if kept == -1 {
+                    gb *= 0.5;
+                }
+                kept = -1;
+            }
+        }
+        if first.is_none_or(|(sf, _)| b < sf) {
+            first = Some((b, i));
+        }
+    }
+    first
+}
+
+/// How a run of steps ended.
+enum Segment {
+    Reached,
+    Event { index: usize },
+}
+
+/// Step from `p` (updated in place) until `t_end` or the first event.
+fn segment<T: OdeModel + ?Sized>(m: &T, s: &Setup, ig: &mut Integrator, p: &mut Point, t_end: f64) -> Result<Segment, ModelError> {
+    let n = s.n;
+    let mut jac_here = false;
+    if !ig.rosenbrock.jac_valid {
+        jacobian(m, s, p, &mut ig.rosenbrock.jac);
+        ig.jacobians += 1;
+        ig.rosenbrock.jac_valid = true;
+        ig.rosenbrock.lu_h = None;
+        jac_here = true;
+    }
+    let mut st = Stages::new();
+    let mut g_new = [0.0; MAX_EVENT_INDICATORS];
+    let mut rejected = false;
+    let mut steps = 0u64;
+    loop {
+        let remaining = t_end - p.t;
+        let mut h = match ig.rosenbrock.h {
+            Some(h) => h,
+            None => initial_step(m, s, p, remaining),
+        };
+        // Land on t_end without leaving a sliver of a step behind.
+        let last = h >= remaining / 1.1;
+        if last {
+            h = remaining;
+        }
+        let h_min = 16.0 * f64::EPSILON * p.t.abs().max(t_end.abs()).max(1.0);
+        if !(h >= h_min) {
+            return Err(ModelError::new(format!(
+                "Rosenbrock integrator: step size {h:e} s too small near t = {} (the model may be singular or discontinuous there)",
+                p.t
+            )));
+        }
+        // The LU of W is reused while the step size stays put.
+        let reuse = ig.rosenbrock.lu_h.is_some_and(|hw| (h - hw).abs() <= 1e-8 * hw);
+        let err = if reuse || factor(&mut ig.rosenbrock, n, h) { attempt(m, s, &ig.rosenbrock, p, h, &mut st) } else { f64::INFINITY };
+        if !(err <= 1.0) {
+            ig.rejected += 1;
+            rejected = true;
+            let fac = if err.is_finite() { (0.9 * err.powf(-1.0 / 3.0)).max(0.2) } else { 0.25 };
+            ig.rosenbrock.h = Some(h * fac);
+            if !jac_here {
+                jacobian(m, s, p, &mut ig.rosenbrock.jac);
+                ig.jacobians += 1;
+                ig.rosenbrock.lu_h = None;
+                jac_here = true;
+            }
+            continue;
+        }
+        steps += 1;
+        ig.steps += 1;
+        if steps > MAX_STEPS_PER_CALL {
+            return Err(ModelError::new(format!(
+                "Rosenbrock integrator: more than {MAX_STEPS_PER_CALL} steps before t = {t_end}, stuck near t = {}",
+                p.t
+            )));
+        }
+        let mut fac = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0) };
+        if rejected {
+            fac = fac.min(1.0);
+        }
+        // Small growth is not worth a new LU.
+        if (1.0..=1.2).contains(&fac) {
+            fac = 1.0;
+        }
+        ig.rosenbrock.h = Some(h * fac);
+        let t_new = if last { t_end } else { p.t + h };
+        if s.ne > 0 {
+            m.event_indicators(t_new, &st.x[..n], &mut g_new[..s.ne]);
+            if let Some((frac, index)) = locate(m, s, p, &st, h, &g_new) {
+                step_to_event(m, s, ig, p, &st, h, frac, index, &g_new, t_new);
+                return Ok(Segment::Event { index });
+            }
+        }
+        p.t = t_new;
+        p.x = st.x;
+        p.f = st.f;
+        p.g = g_new;
+        p.time_derivative(m, s, 0.0);
+        rejected = false;
+        jac_here = false;
+        if last {
+            return Ok(Segment::Reached);
+        }
+    }
+}
+
+/// Move `p` to the event at fraction `frac` of the accepted step: by a
+/// step exactly to it, unless that lands short of the crossing (then the
+/// dense output, which is on the far side by construction).
+#[allow(clippy::too_many_arguments)]
+fn step_to_event<T: OdeModel + ?Sized>(
+    m: &T,
+    s: &Setup,
+    ig: &mut Integrator,
+    p: &mut Point,
+    st: &Stages,
+    h: f64,
+    frac: f64,
+    index: usize,
+    g_end: &[f64],
+    t_end_step: f64,
+) {
+    let n = s.n;
+    if frac == 1.0 {
+        p.t = t_end_step;
+        p.x = st.x;
+        p.g[..s.ne].copy_from_slice(&g_end[..s.ne]);
+        return;
+    }
+    let te = p.t + frac * h;
+    let he = te - p.t;
+    let mut exact = Stages::new();
+    let mut g = [0.0; MAX_EVENT_INDICATORS];
+    let mut ok = he > 0.0 && factor(&mut ig.rosenbrock, n, he) && attempt(m, s, &ig.rosenbrock, p, he, &mut exact).is_finite();
+    if ok {
+        m.event_indicators(te, &exact.x[..n], &mut g[..s.ne]);
+        ok = crossed(p.g[index], g[index]) || g[index] == 0.0;
+    }
+    if ok {
+        p.x = exact.x;
+    } else {
+        let mut xs = [0.0; MAX_N];
+        st.interpolate(n, &p.x, h, frac, &mut xs);
+        p.x = xs;
+    }
+    p.t = te;
+}
+
+/// Advance `m` from `t0` to `t0 + h` with the Rosenbrock method (see the
+/// module documentation); the caller has checked `n_states() > 0`.
+pub(super) fn integrate<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f64, h: f64) -> Result<StepOutcome, ModelError> {
+    let n = m.n_states();
+    let ne = m.n_events();
+    if n > MAX_N {
+        return Err(too_big("states", n, MAX_N));
+    }
+    if ne > MAX_EVENT_INDICATORS {
+        return Err(too_big("event indicators", ne, MAX_EVENT_INDICATORS));
+    }
+    let rtol = cx.tolerance;
+    let mut s = Setup { n, ne, rtol, atol: [0.0; MAX_N], nominal: [1.0; MAX_N], autonomous: m.autonomous() };
+    m.nominals(&mut s.nominal[..n]);
+    for i in 0..n {
+        s.atol[i] = rtol * s.nominal[i].abs().max(f64::MIN_POSITIVE);
+    }
+    // The memory is moved out for the call (an empty Integrator holds no
+    // heap memory) so that the model can be borrowed while it is updated.
+    let mut ig = std::mem::take(m.integrator());
+    ig.rosenbrock.fit(n);
+    let out = run(m, cx, &s, &mut ig, t0, h);
+    *m.integrator() = ig;
+    out
+}
+
+fn run<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, s: &Setup, ig: &mut Integrator, t0: f64, h: f64) -> Result<StepOutcome, ModelError> {
+    let n = s.n;
+    let t_end = t0 + h;
+    let mut x = [0.0; MAX_N];
+    m.states(&mut x[..n]);
+    let mut p = Point::at(m, s, t0, &x);
+    if at_rest(m, s, &p, h) {
+        ig.quiet_steps += 1;
+        return Ok(StepOutcome::Completed);
+    }
+    let mut events = 0;
+    loop {
+        match segment(m, s, ig, &mut p, t_end)? {
+            Segment::Reached => {
+                m.set_states(&p.x[..n]);
+                return Ok(StepOutcome::Completed);
+            }
+            Segment::Event { index } => {
+                events += 1;
+                ig.events += 1;
+                let te = p.t;
+                if events > MAX_EVENTS_PER_STEP {
+                    return Err(ModelError::new(format!(
+                        "more than {MAX_EVENTS_PER_STEP} events between t = {t0} and {t_end}: the model chatters (last: indicator {index} at t = {te})"
+                    )));
+                }
+                x = p.x;
+                m.set_states(&x[..n]);
+                cx.log_event(|| format!("state event: indicator {index} crossed zero at t = {te}"));
+                match m.on_event(cx, te, &mut x[..n], index) {
+                    EventAction::Continue => m.set_states(&x[..n]),
+                    EventAction::Terminate(reason) => return Ok(StepOutcome::Terminated { at: te, reason }),
+                }
+                // The dynamics jumped: a new Jacobian and a new first step.
+                ig.rosenbrock.reset();
+                if t_end - te <= 1e3 * f64::EPSILON * t_end.abs().max(1.0) {
+                    return Ok(StepOutcome::Completed);
+                }
+                p = Point::at(m, s, te, &x);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;
