@@ -397,7 +397,7 @@ fn segment<T: OdeModel + ?Sized>(m: &T, s: &Setup, ig: &mut Integrator, p: &mut 
         if !(err <= 1.0) {
             ig.rejected += 1;
             rejected = true;
-            let fac = if err.is_finite() { (0.9 * err.powf(-1.0 / 3.0)).max(0.2) } else { 0.25 };
+            let fac = if err.is_finite() { (0.9 / err.cbrt()).max(0.2) } else { 0.25 };
             ig.rosenbrock.h = Some(h * fac);
             if !jac_here {
                 jacobian(m, s, p, &mut ig.rosenbrock.jac);
@@ -415,7 +415,7 @@ fn segment<T: OdeModel + ?Sized>(m: &T, s: &Setup, ig: &mut Integrator, p: &mut 
                 p.t
             )));
         }
-        let mut fac = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0) };
+        let mut fac = if err == 0.0 { 5.0 } else { (0.9 / err.cbrt()).clamp(0.2, 5.0) };
         if rejected {
             fac = fac.min(1.0);
         }
