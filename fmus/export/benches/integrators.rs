@@ -7,7 +7,8 @@
 //! the whole run with the inputs read through a `Cell` (bench only: its
 //! history is private to diffsol and not serialisable, so it could not
 //! live in an FMU-state snapshot); the persistent Rosenbrock-W 2(3)
-//! (`Method::Rosenbrock23`). The table at the end times whole runs
+//! (`Method::Rosenbrock23`) and its order-3 sibling ROS34PW2
+//! (`Method::Rosenbrock34`). The table at the end times whole runs
 //! (median of 5) and gives the error at the communication points.
 
 use std::cell::Cell;
@@ -281,16 +282,18 @@ enum Runner {
     Restarted,
     PersistentBdf,
     Rosenbrock,
+    Rosenbrock34,
 }
 
 impl Runner {
-    const ALL: [Runner; 3] = [Runner::Restarted, Runner::PersistentBdf, Runner::Rosenbrock];
+    const ALL: [Runner; 4] = [Runner::Restarted, Runner::PersistentBdf, Runner::Rosenbrock, Runner::Rosenbrock34];
 
     fn name(self) -> &'static str {
         match self {
             Runner::Restarted => "diffsol BDF, restarted per step (today)",
             Runner::PersistentBdf => "diffsol BDF, persistent",
             Runner::Rosenbrock => "Rosenbrock-W 2(3), persistent",
+            Runner::Rosenbrock34 => "Rosenbrock-W ROS34PW2, persistent",
         }
     }
 
@@ -299,6 +302,7 @@ impl Runner {
             Runner::Restarted => run_integrator(&make(Method::DiffsolBdfRestart), steps, S::TOL, record),
             Runner::PersistentBdf => run_persistent_bdf(m0, steps, S::TOL, record),
             Runner::Rosenbrock => run_integrator(&make(Method::Rosenbrock23), steps, S::TOL, record),
+            Runner::Rosenbrock34 => run_integrator(&make(Method::Rosenbrock34), steps, S::TOL, record),
         }
     }
 }

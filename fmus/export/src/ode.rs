@@ -103,9 +103,13 @@ pub enum Method {
     /// every event, started from the last step size.
     #[default]
     DiffsolBdfRestart,
-    /// The L-stable Rosenbrock-W 2(3) method of [`rosenbrock`], for at most
-    /// [`MAX_N`] states: step size and Jacobian persist across steps.
+    /// The L-stable Rosenbrock-W 2(3) method of [`rosenbrock`] (ode23s),
+    /// for at most [`MAX_N`] states: step size and Jacobian persist across
+    /// steps.
     Rosenbrock23,
+    /// The same with the L-stable Rosenbrock-W method ROS34PW2 of order 3:
+    /// twice the derivatives per step, fewer steps at tight tolerances.
+    Rosenbrock34,
 }
 
 /// What the integrator remembers between communication steps. Part of the
@@ -245,7 +249,8 @@ pub fn integrate<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f64, h: 
     }
     match m.integrator().method {
         Method::DiffsolBdfRestart => integrate_restarted(m, cx, t0, h),
-        Method::Rosenbrock23 => rosenbrock::integrate(m, cx, t0, h),
+        Method::Rosenbrock23 => rosenbrock::integrate(m, cx, t0, h, rosenbrock::Scheme::W23),
+        Method::Rosenbrock34 => rosenbrock::integrate(m, cx, t0, h, rosenbrock::Scheme::W34),
     }
 }
 

@@ -87,30 +87,32 @@ impl OdeModel for Driven {
 fn steady_stepping_with_events_allocates_nothing() {
     let logger = Logger::silent();
     let cx = StepContext::new(1e-6, &logger);
-    let mut m = Driven { u: 0.0, x: [0.0; 3], crossings: 0, ig: Integrator::with_method(Method::Rosenbrock23) };
-    let h = 1e-3;
-    let step = |m: &mut Driven, k: usize| {
-        let t = k as f64 * h;
-        m.u = 0.5 + 0.4 * (2.0 * std::f64::consts::PI * 5.0 * t).sin();
-        assert_eq!(integrate(m, &cx, t, h).unwrap(), StepOutcome::Completed);
-    };
-    // The first step sizes the integrator's memory.
-    for k in 0..10 {
-        step(&mut m, k);
-    }
-    let before = allocations();
-    for k in 10..2010 {
-        step(&mut m, k);
-    }
-    let during = allocations() - before;
-    // 2 s of a 5 Hz sine: two crossings per period.
-    assert!(m.crossings >= 19, "{} crossings", m.crossings);
-    assert_eq!(during, 0, "{during} allocations in 2000 steps");
+    for method in [Method::Rosenbrock23, Method::Rosenbrock34] {
+        let mut m = Driven { u: 0.0, x: [0.0; 3], crossings: 0, ig: Integrator::with_method(method) };
+        let h = 1e-3;
+        let step = |m: &mut Driven, k: usize| {
+            let t = k as f64 * h;
+            m.u = 0.5 + 0.4 * (2.0 * std::f64::consts::PI * 5.0 * t).sin();
+            assert_eq!(integrate(m, &cx, t, h).unwrap(), StepOutcome::Completed);
+        };
+        // The first step sizes the integrator's memory.
+        for k in 0..10 {
+            step(&mut m, k);
+        }
+        let before = allocations();
+        for k in 10..2010 {
+            step(&mut m, k);
+        }
+        let during = allocations() - before;
+        // 2 s of a 5 Hz sine: two crossings per period.
+        assert!(m.crossings >= 19, "{method:?}: {} crossings", m.crossings);
+        assert_eq!(during, 0, "{method:?}: {during} allocations in 2000 steps");
 
-    // The counter does count: the restarted diffsol BDF builds a solver
-    // on the heap at every step.
-    m.ig = Integrator::default();
-    let before = allocations();
-    step(&mut m, 2010);
-    assert!(allocations() > before);
+        // The counter does count: the restarted diffsol BDF builds a solver
+        // on the heap at every step.
+        m.ig = Integrator::default();
+        let before = allocations();
+        step(&mut m, 2010);
+        assert!(allocations() > before);
+    }
 }

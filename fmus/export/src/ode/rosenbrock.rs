@@ -45,6 +45,46 @@ const D: f64 = 0.292_893_218_813_452_5;
 /// `e32 = 6 + √2`.
 const E32: f64 = 7.414_213_562_373_095;
 
+/// ROS34PW2 (Rang and Angermann, BIT 45, 2005): a 4-stage Rosenbrock-W
+/// method of order 3 with an embedded order-2 solution, L-stable and
+/// stiffly accurate. Hairer-Wanner form: `(I - hγJ) k_i = h f(x +
+/// Σ α_ij k_j) + h J Σ γ_ij k_j + h² γ_i f_t`, `x₁ = x + Σ b_i k_i`.
+mod ros34pw2 {
+    pub const GAMMA: f64 = 0.435_866_521_508_459;
+    pub const ALPHA: [[f64; 3]; 4] =
+        [[0.0; 3], [0.871_733_043_016_918, 0.0, 0.0], [0.844_570_600_153_694_2, -0.112_990_642_364_841_9, 0.0], [0.0, 0.0, 1.0]];
+    /// The sub-diagonal of Γ.
+    pub const GAMMAS: [[f64; 3]; 4] = [
+        [0.0; 3],
+        [-0.871_733_043_016_918, 0.0, 0.0],
+        [-0.903_380_570_130_440_8, 0.054_180_672_388_095_33, 0.0],
+        [0.242_123_807_060_953_5, -1.223_250_583_904_514_7, 0.545_260_255_335_102_1],
+    ];
+    pub const B: [f64; 4] = [0.242_123_807_060_953_5, -1.223_250_583_904_514_7, 1.545_260_255_335_102, 0.435_866_521_508_459];
+    pub const B_HAT: [f64; 4] = [0.378_109_031_458_193_7, -0.096_042_292_212_423_18, 0.5, 0.217_933_260_754_229_5];
+}
+
+/// Which Rosenbrock-W scheme a call uses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Scheme {
+    /// ode23s: order 2, two new derivatives per step, second-order dense
+    /// output from its stages.
+    W23,
+    /// ROS34PW2: order 3, four new derivatives per step, cubic Hermite
+    /// dense output.
+    W34,
+}
+
+impl Scheme {
+    /// The diagonal of the method: `W = I - h·γ·J`.
+    fn gamma(self) -> f64 {
+        match self {
+            Scheme::W23 => D,
+            Scheme::W34 => ros34pw2::GAMMA,
+        }
+    }
+}
+
 /// What the method keeps between communication steps.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct RosenbrockMemory {
@@ -53,10 +93,11 @@ pub struct RosenbrockMemory {
     /// Row-major Jacobian (or difference quotient), valid if `jac_valid`.
     jac: Vec<f64>,
     jac_valid: bool,
-    /// LU factors of `W = I - lu_h·d·J`, valid if `lu_h` is some.
+    /// LU factors of `W = I - lu_hg·J` (`lu_hg` = step size times the
+    /// method's diagonal), valid if `lu_hg` is some.
     lu: Vec<f64>,
     piv: Vec<u8>,
-    lu_h: Option<f64>,
+    lu_hg: Option<f64>,
 }
 
 impl RosenbrockMemory {
@@ -64,7 +105,7 @@ impl RosenbrockMemory {
     pub fn reset(&mut self) {
         self.h = None;
         self.jac_valid = false;
-        self.lu_h = None;
+        self.lu_hg = None;
     }
 
     /// Size the storage for `n` states (allocates only when `n` grows).
@@ -86,6 +127,7 @@ struct Setup {
     atol: [f64; MAX_N],
     nominal: [f64; MAX_N],
     autonomous: bool,
+    scheme: Scheme,
 }
 
 impl Setup {
@@ -105,6 +147,7 @@ impl Setup {
 struct Stages {
     k1: [f64; MAX_N],
     k2: [f64; MAX_N],
+    /// The new state and the derivative there.
     x: [f64; MAX_N],
     f: [f64; MAX_N],
 }
@@ -114,12 +157,28 @@ impl Stages {
         Self { k1: [0.0; MAX_N], k2: [0.0; MAX_N], x: [0.0; MAX_N], f: [0.0; MAX_N] }
     }
 
-    /// The dense output at `t + s·h` (second order, `0 <= s <= 1`).
-    fn interpolate(&self, n: usize, x0: &[f64], h: f64, s: f64, out: &mut [f64]) {
-        let c1 = s * (1.0 - s) / (1.0 - 2.0 * D);
-        let c2 = s * (s - 2.0 * D) / (1.0 - 2.0 * D);
-        for i in 0..n {
-            out[i] = x0[i] + h * (c1 * self.k1[i] + c2 * self.k2[i]);
+    /// The dense output at `t + θ·h` (`0 <= θ <= 1`) of the step from `p`.
+    fn interpolate(&self, s: &Setup, p: &Point, h: f64, theta: f64, out: &mut [f64]) {
+        match s.scheme {
+            // ode23s's own, second order.
+            Scheme::W23 => {
+                let c1 = theta * (1.0 - theta) / (1.0 - 2.0 * D);
+                let c2 = theta * (theta - 2.0 * D) / (1.0 - 2.0 * D);
+                for i in 0..s.n {
+                    out[i] = p.x[i] + h * (c1 * self.k1[i] + c2 * self.k2[i]);
+                }
+            }
+            // Cubic Hermite on the states and derivatives at both ends.
+            Scheme::W34 => {
+                let (t2, u) = (theta * theta, 1.0 - theta);
+                let h00 = (1.0 + 2.0 * theta) * u * u;
+                let h10 = theta * u * u;
+                let h01 = t2 * (3.0 - 2.0 * theta);
+                let h11 = -t2 * u;
+                for i in 0..s.n {
+                    out[i] = h00 * p.x[i] + h10 * h * p.f[i] + h01 * self.x[i] + h11 * h * self.f[i];
+                }
+            }
         }
     }
 }
@@ -187,21 +246,88 @@ fn jacobian<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, jac: &mut [f64]) 
     }
 }
 
-/// Factor `W = I - h·d·J` into the memory; false if it is singular.
-fn factor(mem: &mut RosenbrockMemory, n: usize, h: f64) -> bool {
+/// Factor `W = I - hg·J` into the memory; false if it is singular.
+fn factor(mem: &mut RosenbrockMemory, n: usize, hg: f64) -> bool {
     for i in 0..n {
         for j in 0..n {
-            mem.lu[i * n + j] = -h * D * mem.jac[i * n + j] + if i == j { 1.0 } else { 0.0 };
+            mem.lu[i * n + j] = -hg * mem.jac[i * n + j] + if i == j { 1.0 } else { 0.0 };
         }
     }
     let ok = lu_factor(&mut mem.lu, &mut mem.piv, n);
-    mem.lu_h = ok.then_some(h);
+    mem.lu_hg = ok.then_some(hg);
     ok
 }
 
 /// Attempt one step of size `h` from `p` with the factored `W`; returns
 /// the scaled error estimate (infinite if the step produced non-numbers).
 fn attempt<T: OdeModel + ?Sized>(m: &T, s: &Setup, mem: &RosenbrockMemory, p: &Point, h: f64, st: &mut Stages) -> f64 {
+    match s.scheme {
+        Scheme::W23 => attempt23(m, s, mem, p, h, st),
+        Scheme::W34 => attempt34(m, s, mem, p, h, st),
+    }
+}
+
+/// A step of ROS34PW2; the derivative at the new state is evaluated for
+/// the dense output and the next step.
+fn attempt34<T: OdeModel + ?Sized>(m: &T, s: &Setup, mem: &RosenbrockMemory, p: &Point, h: f64, st: &mut Stages) -> f64 {
+    use ros34pw2::*;
+    let n = s.n;
+    let (lu, piv, jac) = (&mem.lu[..], &mem.piv[..], &mem.jac[..]);
+    let mut k = [[0.0; MAX_N]; 4];
+    let mut xs = [0.0; MAX_N];
+    let mut fs = [0.0; MAX_N];
+    let mut v = [0.0; MAX_N];
+    for i in 0..4 {
+        let mut alpha = 0.0;
+        let mut gamma_i = GAMMA;
+        for r in 0..n {
+            xs[r] = p.x[r];
+            v[r] = 0.0;
+        }
+        for j in 0..i {
+            alpha += ALPHA[i][j];
+            gamma_i += GAMMAS[i][j];
+            for r in 0..n {
+                xs[r] += ALPHA[i][j] * k[j][r];
+                v[r] += GAMMAS[i][j] * k[j][r];
+            }
+        }
+        if i == 0 {
+            fs[..n].copy_from_slice(&p.f[..n]);
+        } else {
+            m.derivatives(p.t + alpha * h, &xs[..n], &mut fs[..n]);
+        }
+        let ki = &mut k[i];
+        for r in 0..n {
+            let mut jv = 0.0;
+            for c in 0..n {
+                jv += jac[r * n + c] * v[c];
+            }
+            ki[r] = h * (fs[r] + jv) + h * h * gamma_i * p.ft[r];
+        }
+        lu_solve(lu, piv, n, &mut ki[..n]);
+    }
+    let mut e = [0.0; MAX_N];
+    for r in 0..n {
+        let mut x1 = p.x[r];
+        for i in 0..4 {
+            x1 += B[i] * k[i][r];
+            e[r] += (B[i] - B_HAT[i]) * k[i][r];
+        }
+        st.x[r] = x1;
+    }
+    m.derivatives(p.t + h, &st.x[..n], &mut st.f[..n]);
+    let err = s.norm(&e[..n], &p.x[..n], &st.x[..n]);
+    if err.is_finite() && st.x[..n].iter().chain(&st.f[..n]).all(|v| v.is_finite()) {
+        err
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// A step of ode23s; its error estimate needs the derivative at the new
+/// state, which the next step reuses.
+fn attempt23<T: OdeModel + ?Sized>(m: &T, s: &Setup, mem: &RosenbrockMemory, p: &Point, h: f64, st: &mut Stages) -> f64 {
     let n = s.n;
     let (lu, piv) = (&mem.lu[..], &mem.piv[..]);
     let hd = h * D;
@@ -326,7 +452,7 @@ fn locate<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, st: &Stages, h: f64
             if !(c > a && c < b) {
                 c = 0.5 * (a + b);
             }
-            st.interpolate(s.n, &p.x, h, c, &mut xs);
+            st.interpolate(s, p, h, c, &mut xs);
             m.event_indicators(p.t + c * h, &xs[..s.n], &mut g[..s.ne]);
             let gc = g[i];
             if gc == 0.0 || gc.signum() == gb.signum() {
@@ -366,7 +492,7 @@ fn segment<T: OdeModel + ?Sized>(m: &T, s: &Setup, ig: &mut Integrator, p: &mut 
         jacobian(m, s, p, &mut ig.rosenbrock.jac);
         ig.jacobians += 1;
         ig.rosenbrock.jac_valid = true;
-        ig.rosenbrock.lu_h = None;
+        ig.rosenbrock.lu_hg = None;
         jac_here = true;
     }
     let mut st = Stages::new();
@@ -392,8 +518,9 @@ fn segment<T: OdeModel + ?Sized>(m: &T, s: &Setup, ig: &mut Integrator, p: &mut 
             )));
         }
         // The LU of W is reused while the step size stays put.
-        let reuse = ig.rosenbrock.lu_h.is_some_and(|hw| (h - hw).abs() <= 1e-8 * hw);
-        let err = if reuse || factor(&mut ig.rosenbrock, n, h) { attempt(m, s, &ig.rosenbrock, p, h, &mut st) } else { f64::INFINITY };
+        let hg = h * s.scheme.gamma();
+        let reuse = ig.rosenbrock.lu_hg.is_some_and(|w| (hg - w).abs() <= 1e-8 * w);
+        let err = if reuse || factor(&mut ig.rosenbrock, n, hg) { attempt(m, s, &ig.rosenbrock, p, h, &mut st) } else { f64::INFINITY };
         if !(err <= 1.0) {
             ig.rejected += 1;
             rejected = true;
@@ -402,7 +529,7 @@ fn segment<T: OdeModel + ?Sized>(m: &T, s: &Setup, ig: &mut Integrator, p: &mut 
             if !jac_here {
                 jacobian(m, s, p, &mut ig.rosenbrock.jac);
                 ig.jacobians += 1;
-                ig.rosenbrock.lu_h = None;
+                ig.rosenbrock.lu_hg = None;
                 jac_here = true;
             }
             continue;
@@ -472,7 +599,7 @@ fn step_to_event<T: OdeModel + ?Sized>(
     let he = te - p.t;
     let mut exact = Stages::new();
     let mut g = [0.0; MAX_EVENT_INDICATORS];
-    let mut ok = he > 0.0 && factor(&mut ig.rosenbrock, n, he) && attempt(m, s, &ig.rosenbrock, p, he, &mut exact).is_finite();
+    let mut ok = he > 0.0 && factor(&mut ig.rosenbrock, n, he * s.scheme.gamma()) && attempt(m, s, &ig.rosenbrock, p, he, &mut exact).is_finite();
     if ok {
         m.event_indicators(te, &exact.x[..n], &mut g[..s.ne]);
         ok = crossed(p.g[index], g[index]) || g[index] == 0.0;
@@ -481,7 +608,7 @@ fn step_to_event<T: OdeModel + ?Sized>(
         p.x = exact.x;
     } else {
         let mut xs = [0.0; MAX_N];
-        st.interpolate(n, &p.x, h, frac, &mut xs);
+        st.interpolate(s, p, h, frac, &mut xs);
         p.x = xs;
     }
     p.t = te;
@@ -489,7 +616,7 @@ fn step_to_event<T: OdeModel + ?Sized>(
 
 /// Advance `m` from `t0` to `t0 + h` with the Rosenbrock method (see the
 /// module documentation); the caller has checked `n_states() > 0`.
-pub(super) fn integrate<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f64, h: f64) -> Result<StepOutcome, ModelError> {
+pub(super) fn integrate<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f64, h: f64, scheme: Scheme) -> Result<StepOutcome, ModelError> {
     let n = m.n_states();
     let ne = m.n_events();
     if n > MAX_N {
@@ -499,7 +626,7 @@ pub(super) fn integrate<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f
         return Err(too_big("event indicators", ne, MAX_EVENT_INDICATORS));
     }
     let rtol = cx.tolerance;
-    let mut s = Setup { n, ne, rtol, atol: [0.0; MAX_N], nominal: [1.0; MAX_N], autonomous: m.autonomous() };
+    let mut s = Setup { n, ne, rtol, atol: [0.0; MAX_N], nominal: [1.0; MAX_N], autonomous: m.autonomous(), scheme };
     m.nominals(&mut s.nominal[..n]);
     for i in 0..n {
         s.atol[i] = rtol * s.nominal[i].abs().max(f64::MIN_POSITIVE);

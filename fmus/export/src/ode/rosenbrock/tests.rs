@@ -8,6 +8,9 @@ use super::*;
 use crate::ode::{integrate, Method};
 use crate::Logger;
 
+/// Both Rosenbrock-W schemes.
+const METHODS: [Method; 2] = [Method::Rosenbrock23, Method::Rosenbrock34];
+
 fn cx(logger: &Logger, rtol: f64) -> StepContext<'_> {
     StepContext::new(rtol, logger)
 }
@@ -57,21 +60,23 @@ fn stiff_exact(x0: [f64; 2], t: f64) -> [f64; 2] {
 fn a_stiff_linear_system_matches_its_closed_form_in_few_steps() {
     let logger = Logger::silent();
     let x0 = [1.0, 0.2];
-    let mut m = Stiff { x: x0, ig: Integrator::with_method(Method::Rosenbrock23) };
-    for k in 0..1000 {
-        assert_eq!(integrate(&mut m, &cx(&logger, 1e-8), k as f64 * 1e-3, 1e-3).unwrap(), StepOutcome::Completed);
+    for method in METHODS {
+        let mut m = Stiff { x: x0, ig: Integrator::with_method(method) };
+        for k in 0..1000 {
+            assert_eq!(integrate(&mut m, &cx(&logger, 1e-8), k as f64 * 1e-3, 1e-3).unwrap(), StepOutcome::Completed);
+        }
+        let want = stiff_exact(x0, 1.0);
+        for (got, want) in m.x.iter().zip(want) {
+            assert!((got - want).abs() < 1e-7 * want.abs(), "{method:?}: {got} vs {want}");
+        }
+        // The fast mode alone would hold an explicit method to h < 2e-4,
+        // 5000 steps; here the step is bounded by the communication step.
+        assert!(m.ig.steps < 1500, "{} steps", m.ig.steps);
+        // A linear system: the first Jacobian serves the whole run.
+        assert_eq!(m.ig.jacobians, 1);
+        // At most the first guess of a step size is rejected.
+        assert!(m.ig.rejected <= 1, "{} rejected", m.ig.rejected);
     }
-    let want = stiff_exact(x0, 1.0);
-    for (got, want) in m.x.iter().zip(want) {
-        assert!((got - want).abs() < 1e-7 * want.abs(), "{got} vs {want}");
-    }
-    // The fast mode alone would hold an explicit method to h < 2e-4,
-    // 5000 steps; here the step is bounded by the communication step.
-    assert!(m.ig.steps < 1500, "{} steps", m.ig.steps);
-    // A linear system: the first Jacobian serves the whole run.
-    assert_eq!(m.ig.jacobians, 1);
-    // At most the first guess of a step size is rejected.
-    assert!(m.ig.rejected <= 1, "{} rejected", m.ig.rejected);
 }
 
 #[test]
@@ -79,17 +84,19 @@ fn it_is_l_stable_a_huge_step_kills_the_fast_mode() {
     // One step of 1 s on the fast mode: h·λ = -1e4; an A- but not
     // L-stable method (trapezoidal rule) would leave (1 + hλ/2)/(1 - hλ/2)
     // ≈ -1 of it.
-    let s = Setup { n: 2, ne: 0, rtol: 1e-6, atol: [1e-6; MAX_N], nominal: [1.0; MAX_N], autonomous: true };
-    let m = Stiff { x: [0.5, 0.5], ig: Integrator::default() };
-    let p = Point::at(&m, &s, 0.0, &m.x);
-    let mut mem = RosenbrockMemory::default();
-    mem.fit(2);
-    jacobian(&m, &s, &p, &mut mem.jac);
-    assert!(factor(&mut mem, 2, 1.0));
-    let mut st = Stages::new();
-    attempt(&m, &s, &mem, &p, 1.0, &mut st);
-    // The slow mode is zero for this start, the fast one started at 0.5.
-    assert!(st.x[0].abs() < 1e-3 && st.x[1].abs() < 1e-3, "{:?}", &st.x[..2]);
+    for scheme in [Scheme::W23, Scheme::W34] {
+        let s = Setup { n: 2, ne: 0, rtol: 1e-6, atol: [1e-6; MAX_N], nominal: [1.0; MAX_N], autonomous: true, scheme };
+        let m = Stiff { x: [0.5, 0.5], ig: Integrator::default() };
+        let p = Point::at(&m, &s, 0.0, &m.x);
+        let mut mem = RosenbrockMemory::default();
+        mem.fit(2);
+        jacobian(&m, &s, &p, &mut mem.jac);
+        assert!(factor(&mut mem, 2, 1.0 * scheme.gamma()));
+        let mut st = Stages::new();
+        attempt(&m, &s, &mem, &p, 1.0, &mut st);
+        // The slow mode is zero for this start, the fast one started at 0.5.
+        assert!(st.x[0].abs() < 1e-3 && st.x[1].abs() < 1e-3, "{scheme:?}: {:?}", &st.x[..2]);
+    }
 }
 
 /// `x' = -x² + cos t`, nonlinear and time-dependent, for the order.
@@ -111,8 +118,8 @@ impl OdeModel for Riccati {
 
 /// Integrate Riccati over [0, 1] from x = 1 in `k` fixed steps, with the
 /// Jacobian scaled by `jac_scale` (1: exact).
-fn riccati_fixed(k: usize, jac_scale: f64) -> f64 {
-    let s = Setup { n: 1, ne: 0, rtol: 1.0, atol: [1.0; MAX_N], nominal: [1.0; MAX_N], autonomous: false };
+fn riccati_fixed(k: usize, jac_scale: f64, scheme: Scheme) -> f64 {
+    let s = Setup { n: 1, ne: 0, rtol: 1.0, atol: [1.0; MAX_N], nominal: [1.0; MAX_N], autonomous: false, scheme };
     let h = 1.0 / k as f64;
     let mut x = [1.0];
     let mut mem = RosenbrockMemory::default();
@@ -120,7 +127,7 @@ fn riccati_fixed(k: usize, jac_scale: f64) -> f64 {
     for i in 0..k {
         let p = Point::at(&Riccati, &s, i as f64 * h, &x);
         mem.jac[0] = -2.0 * x[0] * jac_scale;
-        assert!(factor(&mut mem, 1, h));
+        assert!(factor(&mut mem, 1, h * scheme.gamma()));
         let mut st = Stages::new();
         attempt(&Riccati, &s, &mem, &p, h, &mut st);
         x[0] = st.x[0];
@@ -129,13 +136,17 @@ fn riccati_fixed(k: usize, jac_scale: f64) -> f64 {
 }
 
 #[test]
-fn the_global_error_falls_with_the_square_of_the_step_even_with_a_wrong_jacobian() {
-    let exact = riccati_fixed(20_000, 1.0);
-    for jac_scale in [1.0, 0.3] {
-        let e: Vec<f64> = [25, 50, 100].iter().map(|&k| (riccati_fixed(k, jac_scale) - exact).abs()).collect();
-        for w in e.windows(2) {
-            let ratio = w[0] / w[1];
-            assert!((3.6..4.4).contains(&ratio), "J scaled by {jac_scale}: errors {e:?}, ratio {ratio}");
+fn the_global_error_falls_with_the_order_even_with_a_wrong_jacobian() {
+    // Halving the step divides the error by 2^order.
+    for (scheme, order) in [(Scheme::W23, 2), (Scheme::W34, 3)] {
+        let exact = riccati_fixed(20_000, 1.0, Scheme::W34);
+        let want = 2f64.powi(order);
+        for jac_scale in [1.0, 0.3] {
+            let e: Vec<f64> = [25, 50, 100].iter().map(|&k| (riccati_fixed(k, jac_scale, scheme) - exact).abs()).collect();
+            for w in e.windows(2) {
+                let ratio = w[0] / w[1];
+                assert!((0.9 * want..1.1 * want).contains(&ratio), "{scheme:?}, J scaled by {jac_scale}: errors {e:?}, ratio {ratio}");
+            }
         }
     }
 }
@@ -144,17 +155,19 @@ fn the_global_error_falls_with_the_square_of_the_step_even_with_a_wrong_jacobian
 fn the_error_estimate_is_third_order() {
     // The estimate of one step from the same point must fall by 2³ when
     // the step halves.
-    let s = Setup { n: 1, ne: 0, rtol: 0.0, atol: [1.0; MAX_N], nominal: [1.0; MAX_N], autonomous: false };
-    let p = Point::at(&Riccati, &s, 0.0, &[1.0]);
-    let est = |h: f64| {
-        let mut mem = RosenbrockMemory::default();
-        mem.fit(1);
-        mem.jac[0] = -2.0;
-        assert!(factor(&mut mem, 1, h));
-        attempt(&Riccati, &s, &mem, &p, h, &mut Stages::new())
-    };
-    let ratio = est(0.02) / est(0.01);
-    assert!((7.0..9.0).contains(&ratio), "ratio {ratio}");
+    for scheme in [Scheme::W23, Scheme::W34] {
+        let s = Setup { n: 1, ne: 0, rtol: 0.0, atol: [1.0; MAX_N], nominal: [1.0; MAX_N], autonomous: false, scheme };
+        let p = Point::at(&Riccati, &s, 0.0, &[1.0]);
+        let est = |h: f64| {
+            let mut mem = RosenbrockMemory::default();
+            mem.fit(1);
+            mem.jac[0] = -2.0;
+            assert!(factor(&mut mem, 1, h * scheme.gamma()));
+            attempt(&Riccati, &s, &mem, &p, h, &mut Stages::new())
+        };
+        let ratio = est(0.02) / est(0.01);
+        assert!((7.0..9.0).contains(&ratio), "{scheme:?}: ratio {ratio}");
+    }
 }
 
 /// The lag of the test FMU: `y' = (k u - y)/τ`, event where `y` crosses
@@ -173,7 +186,11 @@ struct Lag {
 
 impl Lag {
     fn new(y: f64, u: f64) -> Self {
-        Lag { u, tau: 0.1, threshold: 0.5, y, crossings: vec![], rhs_calls: Cell::new(0), ig: Integrator::with_method(Method::Rosenbrock23) }
+        Self::with(Method::Rosenbrock23, y, u)
+    }
+
+    fn with(method: Method, y: f64, u: f64) -> Self {
+        Lag { u, tau: 0.1, threshold: 0.5, y, crossings: vec![], rhs_calls: Cell::new(0), ig: Integrator::with_method(method) }
     }
 }
 
@@ -212,8 +229,8 @@ impl OdeModel for Lag {
 #[test]
 fn a_threshold_crossing_is_located_to_1e_10_of_its_closed_form_time() {
     let logger = Logger::silent();
-    for h in [1e-3, 0.05] {
-        let mut m = Lag::new(0.0, 1.0);
+    for (h, method) in [1e-3, 0.05].into_iter().flat_map(|h| METHODS.map(|me| (h, me))) {
+        let mut m = Lag::with(method, 0.0, 1.0);
         let mut t = 0.0;
         while t < 0.2 {
             integrate(&mut m, &cx(&logger, 1e-13), t, h).unwrap();
@@ -221,13 +238,13 @@ fn a_threshold_crossing_is_located_to_1e_10_of_its_closed_form_time() {
         }
         // y = 1 - exp(-t/τ) = 0.5 at t = τ ln 2.
         let want = 0.1 * 2f64.ln();
-        assert_eq!(m.crossings.len(), 1, "h = {h}: {:?}", m.crossings);
-        assert!((m.crossings[0] - want).abs() < 1e-10, "h = {h}: {} vs {want}", m.crossings[0]);
+        assert_eq!(m.crossings.len(), 1, "h = {h}, {method:?}: {:?}", m.crossings);
+        assert!((m.crossings[0] - want).abs() < 1e-10, "h = {h}, {method:?}: {} vs {want}", m.crossings[0]);
         // The lag contracts, so the global error is at most the sum of
         // the local errors, each below the tolerance (atol = 1e-13 here).
         let y_end = 1.0 - (-t / 0.1f64).exp();
         let bound = m.ig.steps as f64 * 1e-13;
-        assert!((m.y - y_end).abs() < bound, "h = {h}: {} vs {y_end}, bound {bound}", m.y);
+        assert!((m.y - y_end).abs() < bound, "h = {h}, {method:?}: {} vs {y_end}, bound {bound}", m.y);
     }
 }
 
@@ -283,19 +300,21 @@ impl OdeModel for Ball {
 fn bounces_inside_one_step_are_events_and_the_third_terminates() {
     let logger = Logger::silent();
     let e = 0.5;
-    let mut ball = Ball { e, x: [1.0, 0.0], bounces: vec![], ig: Integrator::with_method(Method::Rosenbrock23) };
-    let out = integrate(&mut ball, &cx(&logger, 1e-10), 0.0, 5.0).unwrap();
-    let t1 = (2.0 / G).sqrt();
-    let v1 = G * t1;
-    let t2 = t1 + 2.0 * e * v1 / G;
-    let t3 = t2 + 2.0 * e * e * v1 / G;
-    assert_eq!(ball.bounces.len(), 3);
-    // A quadratic path: the second-order method is exact up to rounding.
-    for (got, want) in ball.bounces.iter().zip([t1, t2, t3]) {
-        assert!((got - want).abs() < 1e-12, "bounce at {got}, expected {want}");
+    for method in METHODS {
+        let mut ball = Ball { e, x: [1.0, 0.0], bounces: vec![], ig: Integrator::with_method(method) };
+        let out = integrate(&mut ball, &cx(&logger, 1e-10), 0.0, 5.0).unwrap();
+        let t1 = (2.0 / G).sqrt();
+        let v1 = G * t1;
+        let t2 = t1 + 2.0 * e * v1 / G;
+        let t3 = t2 + 2.0 * e * e * v1 / G;
+        assert_eq!(ball.bounces.len(), 3);
+        // A quadratic path: the second-order method is exact up to rounding.
+        for (got, want) in ball.bounces.iter().zip([t1, t2, t3]) {
+            assert!((got - want).abs() < 1e-12, "bounce at {got}, expected {want}");
+        }
+        assert_eq!(out, StepOutcome::Terminated { at: ball.bounces[2], reason: "third bounce".into() });
+        assert_eq!(ball.ig.events, 3);
     }
-    assert_eq!(out, StepOutcome::Terminated { at: ball.bounces[2], reason: "third bounce".into() });
-    assert_eq!(ball.ig.events, 3);
 }
 
 #[test]
@@ -398,20 +417,22 @@ fn restore_then_continue_is_bit_identical_to_continuing() {
             integrate(m, &cx(&logger, 1e-8), t, 1e-3).unwrap();
         }
     };
-    let mut straight = Lag::new(0.0, 1.0);
-    drive(&mut straight, 0, 120);
-    let snapshot = postcard::to_stdvec(&straight).unwrap();
-    drive(&mut straight, 120, 400);
+    for method in METHODS {
+        let mut straight = Lag::with(method, 0.0, 1.0);
+        drive(&mut straight, 0, 120);
+        let snapshot = postcard::to_stdvec(&straight).unwrap();
+        drive(&mut straight, 120, 400);
 
-    let mut restored: Lag = postcard::from_bytes(&snapshot).unwrap();
-    drive(&mut restored, 120, 400);
-    assert_eq!(restored.y.to_bits(), straight.y.to_bits());
-    assert_eq!(restored.crossings.len(), 2);
-    assert_eq!(
-        restored.crossings.iter().map(|t| t.to_bits()).collect::<Vec<_>>(),
-        straight.crossings.iter().map(|t| t.to_bits()).collect::<Vec<_>>()
-    );
-    assert_eq!(restored.ig, straight.ig);
+        let mut restored: Lag = postcard::from_bytes(&snapshot).unwrap();
+        drive(&mut restored, 120, 400);
+        assert_eq!(restored.y.to_bits(), straight.y.to_bits());
+        assert_eq!(restored.crossings.len(), 2);
+        assert_eq!(
+            restored.crossings.iter().map(|t| t.to_bits()).collect::<Vec<_>>(),
+            straight.crossings.iter().map(|t| t.to_bits()).collect::<Vec<_>>()
+        );
+        assert_eq!(restored.ig, straight.ig);
+    }
 }
 
 /// The lag with its Jacobian given.
