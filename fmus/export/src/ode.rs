@@ -16,11 +16,11 @@
 //!
 //! That is [`Method::DiffsolBdfRestart`], the default. It pays a solver
 //! set-up, a Jacobian and an LU at every communication step, so a model
-//! can select [`Method::Rosenbrock23`] instead ([`rosenbrock`]): a
-//! one-step stiff method whose step size and Jacobian persist across
-//! communication steps, restarted only where the dynamics jump (an event,
-//! or [`Integrator::reset`] from the model when an input stepped), and
-//! which skips a step whose states are at rest.
+//! can select [`Method::Rosenbrock34`] or [`Method::Rosenbrock23`] instead
+//! ([`rosenbrock`]): one-step stiff methods whose step size and Jacobian
+//! persist across communication steps, restarted only where the dynamics
+//! jump (an event, or [`Integrator::reset`] from the model when an input
+//! stepped), and which skip a step whose states are at rest.
 
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
 use serde::{Deserialize, Serialize};
@@ -78,7 +78,8 @@ pub trait OdeModel {
 
     /// The Jacobian `∂f/∂x` at `(t, x)`, row-major (`jac[i * n + j] =
     /// ∂f_i/∂x_j`). Return false (the default) to have it estimated by
-    /// difference quotients. Used by [`Method::Rosenbrock23`].
+    /// difference quotients. Used by the Rosenbrock methods, evaluated
+    /// when they start, after an event and when a step fails.
     fn jacobian(&self, _t: f64, _x: &[f64], _jac: &mut [f64]) -> bool {
         false
     }
@@ -123,12 +124,12 @@ pub struct Integrator {
     pub events: u64,
     /// The method; see [`Method`].
     pub method: Method,
-    /// Statistics of [`Method::Rosenbrock23`]: rejected steps, Jacobians
+    /// Statistics of the Rosenbrock methods: rejected steps, Jacobians
     /// evaluated, communication steps skipped at rest.
     pub rejected: u64,
     pub jacobians: u64,
     pub quiet_steps: u64,
-    /// The persistent state of [`Method::Rosenbrock23`].
+    /// The persistent state of the Rosenbrock methods.
     pub(crate) rosenbrock: rosenbrock::RosenbrockMemory,
 }
 

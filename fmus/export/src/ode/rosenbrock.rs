@@ -1,17 +1,25 @@
-//! A persistent, L-stable one-step method for small stiff systems
-//! (n <= 16): the Rosenbrock-W pair of order 2(3) of Shampine and
-//! Reichelt's ode23s ("The MATLAB ODE Suite", SIAM J. Sci. Comput. 1997).
+//! Persistent, L-stable one-step methods for small stiff systems
+//! (n <= 16): two Rosenbrock-W schemes, the pair of order 2(3) of
+//! Shampine and Reichelt's ode23s ("The MATLAB ODE Suite", SIAM J. Sci.
+//! Comput. 1997) and ROS34PW2 of order 3(2) (Rang and Angermann, BIT 45,
+//! 2005).
 //!
-//! Why this method: one-step, so nothing but the step size and the
-//! Jacobian (with the LU of `W = I - h d J`) needs to survive between
+//! Why these methods: one-step, so nothing but the step size and the
+//! Jacobian (with the LU of `W = I - h γ J`) needs to survive between
 //! communication steps, and all of it fits in the model value, which
-//! keeps FMU-state snapshots exact. Linearly implicit, so a step is three
+//! keeps FMU-state snapshots exact. Linearly implicit, so a step is a few
 //! back-substitutions with one LU, no Newton iteration. L-stable (the
-//! cylinder's chambers are stiff), and a W-method: order 2 with any
-//! matrix in place of the Jacobian, so a Jacobian from an earlier step
-//! stays correct and is only refreshed when a step fails. The third-order
-//! companion gives the error estimate; the stages give a second-order
-//! dense output for locating events.
+//! cylinder's chambers are stiff), and W-methods: their order holds with
+//! any matrix in place of the Jacobian, so a Jacobian from an earlier step
+//! stays correct and is only refreshed when a step fails. The embedded
+//! solution gives the error estimate; a dense output (ode23s's own, or
+//! cubic Hermite for ROS34PW2) locates events, and a step then goes
+//! exactly to the event.
+//!
+//! Measured (`cargo bench -p fmu-export`): at a tolerance of 1e-8 the
+//! order-2 pair errs about 100 times its tolerance (an order-2 method
+//! needs many steps there, and the local errors add up); ROS34PW2 stays
+//! within it at about the same cost.
 //!
 //! Scratch lives on the stack; the memory kept between steps is allocated
 //! once, on the first step, so steady operation allocates nothing.
