@@ -48,6 +48,9 @@ const MAX_STEPS_PER_CALL: u64 = 1_000_000;
 /// what the error control would allow.
 pub const QUIET_FRACTION: f64 = 1e-3;
 
+/// The error below which the step-size factor is capped at 5: (0.9/5)³.
+const GROWTH_LIMIT_ERR: f64 = 0.005_832;
+
 /// `d = 1 / (2 + √2)`: the diagonal of the method, chosen for L-stability.
 const D: f64 = 0.292_893_218_813_452_5;
 /// `e32 = 6 + √2`.
@@ -550,7 +553,9 @@ fn segment<T: OdeModel + ?Sized>(m: &T, s: &Setup, ig: &mut Integrator, p: &mut 
                 p.t
             )));
         }
-        let mut fac = if err == 0.0 { 5.0 } else { (0.9 / err.cbrt()).clamp(0.2, 5.0) };
+        // 0.9·err^(-1/3) >= 5 below this: no cube root needed (it is a
+        // large share of a small system's step).
+        let mut fac = if err <= GROWTH_LIMIT_ERR { 5.0 } else { (0.9 / err.cbrt()).clamp(0.2, 5.0) };
         if rejected {
             fac = fac.min(1.0);
         }
@@ -568,9 +573,11 @@ fn segment<T: OdeModel + ?Sized>(m: &T, s: &Setup, ig: &mut Integrator, p: &mut 
             }
         }
         p.t = t_new;
-        p.x = st.x;
-        p.f = st.f;
-        p.g = g_new;
+        // Only the live parts: copying whole scratch arrays shows in the
+        // profile of a one-state model.
+        p.x[..n].copy_from_slice(&st.x[..n]);
+        p.f[..n].copy_from_slice(&st.f[..n]);
+        p.g[..s.ne].copy_from_slice(&g_new[..s.ne]);
         p.time_derivative(m, s, 0.0);
         rejected = false;
         jac_here = false;
