@@ -641,6 +641,9 @@ pub(super) fn integrate<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f
         return Err(too_big("event indicators", ne, MAX_EVENT_INDICATORS));
     }
     let rtol = cx.tolerance;
+    if !(rtol > 0.0 && rtol.is_finite()) {
+        return Err(ModelError::new(format!("the Rosenbrock integrator needs a relative tolerance > 0, got {rtol}")));
+    }
     let mut s = Setup { n, ne, rtol, atol: [0.0; MAX_N], nominal: [1.0; MAX_N], autonomous: m.autonomous(), scheme };
     m.nominals(&mut s.nominal[..n]);
     for i in 0..n {

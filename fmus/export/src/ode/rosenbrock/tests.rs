@@ -478,3 +478,12 @@ fn an_analytic_jacobian_replaces_the_difference_quotients() {
     assert!((an.0.y - want).abs() < 1e-8, "{} vs {want}", an.0.y);
     assert!((an.0.y - fd.y).abs() < 1e-12);
 }
+
+#[test]
+fn a_tolerance_that_is_not_positive_is_refused() {
+    let logger = Logger::silent();
+    for rtol in [0.0, -1e-6, f64::NAN] {
+        let err = integrate(&mut Lag::new(0.0, 1.0), &cx(&logger, rtol), 0.0, 1e-3).unwrap_err();
+        assert!(err.0.contains("relative tolerance > 0"), "{err}");
+    }
+}
