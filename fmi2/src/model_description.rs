@@ -20,34 +20,78 @@ pub struct ModelDescription {
     pub model_name: String,
     #[serde(rename = "@guid")]
     pub guid: String,
-    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@description",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub description: Option<String>,
     #[serde(rename = "@author", default, skip_serializing_if = "Option::is_none")]
     pub author: Option<String>,
     #[serde(rename = "@version", default, skip_serializing_if = "Option::is_none")]
     pub version: Option<String>,
-    #[serde(rename = "@copyright", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@copyright",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub copyright: Option<String>,
     #[serde(rename = "@license", default, skip_serializing_if = "Option::is_none")]
     pub license: Option<String>,
-    #[serde(rename = "@generationTool", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@generationTool",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub generation_tool: Option<String>,
-    #[serde(rename = "@generationDateAndTime", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@generationDateAndTime",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub generation_date_and_time: Option<String>,
-    #[serde(rename = "@variableNamingConvention", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@variableNamingConvention",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub variable_naming_convention: Option<String>,
-    #[serde(rename = "@numberOfEventIndicators", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@numberOfEventIndicators",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub number_of_event_indicators: Option<u32>,
 
-    #[serde(rename = "ModelExchange", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "ModelExchange",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub model_exchange: Option<ModelExchange>,
-    #[serde(rename = "CoSimulation", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "CoSimulation",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub co_simulation: Option<CoSimulation>,
-    #[serde(rename = "UnitDefinitions", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "UnitDefinitions",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub unit_definitions: Option<UnitDefinitions>,
-    #[serde(rename = "LogCategories", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "LogCategories",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub log_categories: Option<LogCategories>,
-    #[serde(rename = "DefaultExperiment", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "DefaultExperiment",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub default_experiment: Option<DefaultExperiment>,
     #[serde(rename = "ModelVariables", default)]
     pub model_variables: ModelVariables,
@@ -124,9 +168,19 @@ pub struct BaseUnit {
     pub cd: Option<i32>,
     #[serde(rename = "@rad", default, skip_serializing_if = "Option::is_none")]
     pub rad: Option<i32>,
-    #[serde(rename = "@factor", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
+    #[serde(
+        rename = "@factor",
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "xml_f64::option"
+    )]
     pub factor: Option<f64>,
-    #[serde(rename = "@offset", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
+    #[serde(
+        rename = "@offset",
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "xml_f64::option"
+    )]
     pub offset: Option<f64>,
 }
 
@@ -140,19 +194,43 @@ pub struct LogCategories {
 pub struct Category {
     #[serde(rename = "@name")]
     pub name: String,
-    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@description",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub description: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct DefaultExperiment {
-    #[serde(rename = "@startTime", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
+    #[serde(
+        rename = "@startTime",
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "xml_f64::option"
+    )]
     pub start_time: Option<f64>,
-    #[serde(rename = "@stopTime", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
+    #[serde(
+        rename = "@stopTime",
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "xml_f64::option"
+    )]
     pub stop_time: Option<f64>,
-    #[serde(rename = "@tolerance", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
+    #[serde(
+        rename = "@tolerance",
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "xml_f64::option"
+    )]
     pub tolerance: Option<f64>,
-    #[serde(rename = "@stepSize", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
+    #[serde(
+        rename = "@stepSize",
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "xml_f64::option"
+    )]
     pub step_size: Option<f64>,
 }
 
@@ -200,7 +278,11 @@ pub struct ScalarVariable {
     pub name: String,
     #[serde(rename = "@valueReference")]
     pub value_reference: u32,
-    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@description",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub description: Option<String>,
     #[serde(rename = "@causality", default)]
     pub causality: Causality,
@@ -219,7 +301,11 @@ pub struct ScalarVariable {
     pub boolean: Option<BooleanType>,
     #[serde(rename = "String", default, skip_serializing_if = "Option::is_none")]
     pub string: Option<StringType>,
-    #[serde(rename = "Enumeration", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "Enumeration",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub enumeration: Option<EnumerationType>,
 }
 
@@ -255,25 +341,57 @@ impl ScalarVariable {
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct RealType {
-    #[serde(rename = "@declaredType", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@declaredType",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub declared_type: Option<String>,
     #[serde(rename = "@unit", default, skip_serializing_if = "Option::is_none")]
     pub unit: Option<String>,
-    #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
+    #[serde(
+        rename = "@min",
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "xml_f64::option"
+    )]
     pub min: Option<f64>,
-    #[serde(rename = "@max", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
+    #[serde(
+        rename = "@max",
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "xml_f64::option"
+    )]
     pub max: Option<f64>,
-    #[serde(rename = "@nominal", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
+    #[serde(
+        rename = "@nominal",
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "xml_f64::option"
+    )]
     pub nominal: Option<f64>,
-    #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none", serialize_with = "xml_f64::option")]
+    #[serde(
+        rename = "@start",
+        default,
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "xml_f64::option"
+    )]
     pub start: Option<f64>,
-    #[serde(rename = "@derivative", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@derivative",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub derivative: Option<u32>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct IntegerType {
-    #[serde(rename = "@declaredType", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@declaredType",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub declared_type: Option<String>,
     #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
     pub min: Option<i32>,
@@ -285,7 +403,11 @@ pub struct IntegerType {
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct BooleanType {
-    #[serde(rename = "@declaredType", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@declaredType",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub declared_type: Option<String>,
     #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
     pub start: Option<bool>,
@@ -293,7 +415,11 @@ pub struct BooleanType {
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct StringType {
-    #[serde(rename = "@declaredType", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@declaredType",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub declared_type: Option<String>,
     #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
     pub start: Option<String>,
@@ -316,9 +442,17 @@ pub struct EnumerationType {
 pub struct ModelStructure {
     #[serde(rename = "Outputs", default, skip_serializing_if = "Option::is_none")]
     pub outputs: Option<UnknownList>,
-    #[serde(rename = "Derivatives", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "Derivatives",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub derivatives: Option<UnknownList>,
-    #[serde(rename = "InitialUnknowns", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "InitialUnknowns",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub initial_unknowns: Option<UnknownList>,
 }
 
@@ -334,7 +468,11 @@ pub struct UnknownList {
 pub struct Unknown {
     #[serde(rename = "@index")]
     pub index: u32,
-    #[serde(rename = "@dependencies", default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        rename = "@dependencies",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
     pub dependencies: Option<String>,
 }
 
@@ -344,7 +482,10 @@ impl Unknown {
     pub fn dependency_indices(&self) -> Option<Result<Vec<u32>, String>> {
         self.dependencies.as_ref().map(|d| {
             d.split_whitespace()
-                .map(|s| s.parse().map_err(|_| format!("bad index '{s}' in dependencies")))
+                .map(|s| {
+                    s.parse()
+                        .map_err(|_| format!("bad index '{s}' in dependencies"))
+                })
                 .collect()
         })
     }
@@ -413,12 +554,17 @@ impl ModelDescription {
             .map_err(|e| XmlError(e.to_string()))?;
         ser.indent(' ', 2);
         self.serialize(ser).map_err(|e| XmlError(e.to_string()))?;
-        Ok(format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"))
+        Ok(format!(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"
+        ))
     }
 
     /// A variable by name.
     pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
-        self.model_variables.variables.iter().find(|v| v.name == name)
+        self.model_variables
+            .variables
+            .iter()
+            .find(|v| v.name == name)
     }
 }
 

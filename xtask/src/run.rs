@@ -42,7 +42,14 @@ pub fn run(master_args: &[OsString]) -> Result<()> {
     std::fs::create_dir_all(&out)?;
     let mut reference = cmd::cargo();
     reference
-        .args(["run", "--release", "--quiet", "-p", "pneutronic-reference", "--"])
+        .args([
+            "run",
+            "--release",
+            "--quiet",
+            "-p",
+            "pneutronic-reference",
+            "--",
+        ])
         .arg(out.join("reference.json"));
     if let Some(s) = option(master_args, "--scenario") {
         reference.arg("--scenario").arg(s);
@@ -50,7 +57,15 @@ pub fn run(master_args: &[OsString]) -> Result<()> {
     cmd::run(reference.current_dir(&ws.root))?;
     cmd::run(
         cmd::cargo()
-            .args(["run", "--release", "--quiet", "-p", "pneutronic-cli", "--", "run"])
+            .args([
+                "run",
+                "--release",
+                "--quiet",
+                "-p",
+                "pneutronic-cli",
+                "--",
+                "run",
+            ])
             .args(master_args)
             .current_dir(&ws.root),
     )
@@ -67,14 +82,28 @@ mod tests {
     #[test]
     fn output_dir_follows_the_master_arguments() {
         assert_eq!(output_dir(&args(&[])), PathBuf::from("out"));
-        assert_eq!(output_dir(&args(&["--scenario", "paper-simulation", "--output-dir", "o2"])), PathBuf::from("o2"));
+        assert_eq!(
+            output_dir(&args(&[
+                "--scenario",
+                "paper-simulation",
+                "--output-dir",
+                "o2"
+            ])),
+            PathBuf::from("o2")
+        );
         assert_eq!(output_dir(&args(&["--output-dir=o3"])), PathBuf::from("o3"));
     }
 
     #[test]
     fn the_scenario_is_found_in_either_spelling() {
         assert_eq!(option(&args(&["--quiet"]), "--scenario"), None);
-        assert_eq!(option(&args(&["--scenario", "paper-simulation"]), "--scenario"), Some("paper-simulation".into()));
-        assert_eq!(option(&args(&["--scenario=paper-simulation"]), "--scenario"), Some("paper-simulation".into()));
+        assert_eq!(
+            option(&args(&["--scenario", "paper-simulation"]), "--scenario"),
+            Some("paper-simulation".into())
+        );
+        assert_eq!(
+            option(&args(&["--scenario=paper-simulation"]), "--scenario"),
+            Some("paper-simulation".into())
+        );
     }
 }

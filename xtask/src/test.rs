@@ -57,7 +57,14 @@ pub fn run(options: &Options) -> Result<()> {
         step("cargo clippy");
         cmd::run(
             cmd::cargo()
-                .args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"])
+                .args([
+                    "clippy",
+                    "--workspace",
+                    "--all-targets",
+                    "--",
+                    "-D",
+                    "warnings",
+                ])
                 .current_dir(&ws.root),
         )?;
     }

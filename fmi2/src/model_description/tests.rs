@@ -48,22 +48,46 @@ fn reads_a_foreign_description_leniently() {
     let md = ModelDescription::from_xml(FOREIGN).expect("lenient read");
     assert_eq!(md.model_name, "BouncingBall");
     let cs = md.co_simulation.as_ref().unwrap();
-    assert!(cs.can_handle_variable_communication_step_size, "'1' is xs:boolean true");
-    assert!(!cs.can_be_instantiated_only_once_per_process, "absent flag is false");
+    assert!(
+        cs.can_handle_variable_communication_step_size,
+        "'1' is xs:boolean true"
+    );
+    assert!(
+        !cs.can_be_instantiated_only_once_per_process,
+        "absent flag is false"
+    );
     assert_eq!(md.model_variables.variables.len(), 5);
     let h = md.variable("h").unwrap();
     assert_eq!(h.causality, Causality::Output);
     assert_eq!(h.initial, Some(Initial::Exact));
     assert_eq!(h.kind(), Some(VariableKind::Real));
     assert_eq!(h.real.as_ref().unwrap().start, Some(1.0));
-    assert_eq!(md.variable("n").unwrap().integer.as_ref().unwrap().start, Some(3));
-    assert_eq!(md.variable("on").unwrap().boolean.as_ref().unwrap().start, Some(false));
-    assert_eq!(md.variable("label").unwrap().kind(), Some(VariableKind::String));
+    assert_eq!(
+        md.variable("n").unwrap().integer.as_ref().unwrap().start,
+        Some(3)
+    );
+    assert_eq!(
+        md.variable("on").unwrap().boolean.as_ref().unwrap().start,
+        Some(false)
+    );
+    assert_eq!(
+        md.variable("label").unwrap().kind(),
+        Some(VariableKind::String)
+    );
     let outs = md.model_structure.outputs.as_ref().unwrap();
-    assert_eq!(outs.unknowns[0].dependency_indices().unwrap().unwrap(), Vec::<u32>::new());
+    assert_eq!(
+        outs.unknowns[0].dependency_indices().unwrap().unwrap(),
+        Vec::<u32>::new()
+    );
     let init = md.model_structure.initial_unknowns.as_ref().unwrap();
-    assert!(init.unknowns[0].dependency_indices().is_none(), "absent = depends on all");
-    assert_eq!(md.default_experiment.as_ref().unwrap().step_size, Some(0.01));
+    assert!(
+        init.unknowns[0].dependency_indices().is_none(),
+        "absent = depends on all"
+    );
+    assert_eq!(
+        md.default_experiment.as_ref().unwrap().step_size,
+        Some(0.01)
+    );
 }
 
 #[test]
@@ -76,7 +100,10 @@ fn refuses_fmi_1_and_3() {
 #[test]
 fn reports_broken_xml_with_file_name() {
     let err = ModelDescription::from_xml("<fmiModelDescription fmiVersion=").unwrap_err();
-    assert!(err.to_string().starts_with("modelDescription.xml:"), "{err}");
+    assert!(
+        err.to_string().starts_with("modelDescription.xml:"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -92,7 +119,10 @@ fn written_description_reads_back_equal() {
 fn writes_elements_in_schema_order_and_empty_dependencies() {
     let md = ModelDescription::from_xml(FOREIGN).unwrap();
     let xml = md.to_xml().unwrap();
-    let pos = |s: &str| xml.find(s).unwrap_or_else(|| panic!("{s} missing in\n{xml}"));
+    let pos = |s: &str| {
+        xml.find(s)
+            .unwrap_or_else(|| panic!("{s} missing in\n{xml}"))
+    };
     assert!(pos("<ModelExchange") < pos("<CoSimulation"));
     assert!(pos("<CoSimulation") < pos("<UnitDefinitions"));
     assert!(pos("<UnitDefinitions") < pos("<LogCategories"));
@@ -100,14 +130,21 @@ fn writes_elements_in_schema_order_and_empty_dependencies() {
     assert!(pos("<DefaultExperiment") < pos("<ModelVariables"));
     assert!(pos("<ModelVariables") < pos("<ModelStructure"));
     assert!(xml.contains(r#"dependencies="""#), "{xml}");
-    assert!(!xml.contains("VendorAnnotations"), "unknown parts are not carried over");
+    assert!(
+        !xml.contains("VendorAnnotations"),
+        "unknown parts are not carried over"
+    );
 }
 
 #[test]
 fn reals_are_written_short_and_exact() {
     for x in [1e-9, 0.1, 2.5e5, 1e20, -3.25e-7, 0.0, 123.456] {
         let f = xml_f64::format(x);
-        assert_eq!(f.parse::<f64>().unwrap().to_bits(), x.to_bits(), "{x} -> {f}");
+        assert_eq!(
+            f.parse::<f64>().unwrap().to_bits(),
+            x.to_bits(),
+            "{x} -> {f}"
+        );
     }
     assert_eq!(xml_f64::format(1e-9), "1e-9");
     assert_eq!(xml_f64::format(0.1), "0.1");

@@ -86,7 +86,11 @@ mod tests {
             let h = 0.37e-3 * (1 + i % 5) as f64;
             for k in c.take_until(t + h) {
                 let tk = c.time(k);
-                assert!(tk >= t - 1e-12 && tk < t + h, "sample {k} at {tk} outside [{t}, {})", t + h);
+                assert!(
+                    tk >= t - 1e-12 && tk < t + h,
+                    "sample {k} at {tk} outside [{t}, {})",
+                    t + h
+                );
                 all.push(k);
             }
             t += h;

@@ -34,7 +34,12 @@ const S: Settings = Settings::PAPER;
 
 /// Electronic control block BEC: iterative learning of the braking start (pneumatic stage) and PI on the piezo amplifier input (pneutronic).
 #[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
-#[fmu(model_identifier = "controller", model_name = "BEC controller", stop_time = 1.0, step_size = 1e-3)]
+#[fmu(
+    model_identifier = "controller",
+    model_name = "BEC controller",
+    stop_time = 1.0,
+    step_size = 1e-3
+)]
 pub struct Controller {
     // ---- input ---------------------------------------------------------
     /// Load position from the transducer Tp (quantised inside to `resolution`)
@@ -259,7 +264,9 @@ impl Controller {
 
 impl Model for Controller {
     fn validate(&self) -> Result<(), ModelError> {
-        self.settings().validate().map_err(|(name, value, why)| ModelError::parameter(name, value, &why))
+        self.settings()
+            .validate()
+            .map_err(|(name, value, why)| ModelError::parameter(name, value, &why))
     }
 
     fn initialize(&mut self, _cx: &StepContext, t0: f64) -> Result<(), ModelError> {
@@ -290,4 +297,3 @@ impl Model for Controller {
         Ok(StepOutcome::Completed)
     }
 }
-

@@ -8,7 +8,9 @@ use fmu_export::fmi2::model_description::Causality;
 use fmu_export::{Instance, Logger, ModelVariables};
 
 fn vr(name: &str) -> u32 {
-    Controller::spec_by_name(name).unwrap_or_else(|| panic!("no variable {name}")).value_reference
+    Controller::spec_by_name(name)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+        .value_reference
 }
 
 fn started(y: f64) -> Instance<Controller> {
@@ -24,12 +26,20 @@ fn started(y: f64) -> Instance<Controller> {
 
 #[test]
 fn interface_names_and_no_direct_feedthrough() {
-    for name in ["u1", "u2", "u3", "u_a", "phase", "trial", "y_f", "epsilon", "done"] {
+    for name in [
+        "u1", "u2", "u3", "u_a", "phase", "trial", "y_f", "epsilon", "done",
+    ] {
         let spec = Controller::spec_by_name(name).unwrap();
         assert_eq!(spec.causality, Causality::Output, "{name}");
-        assert!(spec.depends_on.is_empty(), "{name} must not depend on y directly");
+        assert!(
+            spec.depends_on.is_empty(),
+            "{name} must not depend on y directly"
+        );
     }
-    assert_eq!(Controller::spec_by_name("y").unwrap().causality, Causality::Input);
+    assert_eq!(
+        Controller::spec_by_name("y").unwrap().causality,
+        Causality::Input
+    );
     assert_eq!(Controller::MODEL_IDENTIFIER, "controller");
 }
 
@@ -38,7 +48,10 @@ fn the_start_values_map_back_onto_the_papers_settings() {
     // The start values are read from Settings::PAPER; the FMU's settings()
     // must put each one back where it came from (a parameter wired to the
     // wrong setting fails here).
-    assert_eq!(Controller::start().settings(), controller::bec::Settings::PAPER);
+    assert_eq!(
+        Controller::start().settings(),
+        controller::bec::Settings::PAPER
+    );
 }
 
 #[test]
@@ -72,7 +85,11 @@ fn outputs_change_only_at_samples() {
     assert_eq!(i.set_real(&[vr("y")], &[0.221]), OK);
     assert_eq!(i.model().phase, 1, "setting y changes no output");
     assert_eq!(i.do_step(0.030, 0.001), OK);
-    assert_eq!(i.model().phase, 2, "the sample at t = 30 ms sees y past y_f: AL");
+    assert_eq!(
+        i.model().phase,
+        2,
+        "the sample at t = 30 ms sees y past y_f: AL"
+    );
 }
 
 #[test]
@@ -81,7 +98,10 @@ fn one_huge_step_ends_in_failed_quickly_and_stays() {
     let wall = std::time::Instant::now();
     assert_eq!(i.do_step(0.0, 1e6), OK);
     assert_eq!(i.model().phase, 7, "a slide that never moves stalls");
-    assert!(wall.elapsed().as_secs_f64() < 1.0, "terminal phases skip their samples");
+    assert!(
+        wall.elapsed().as_secs_f64() < 1.0,
+        "terminal phases skip their samples"
+    );
     assert_eq!(i.do_step(1e6, 1.0), OK);
     assert_eq!(i.model().phase, 7);
 }

@@ -53,7 +53,10 @@ fn table_1_signals_in_every_phase() {
                 let held = *u_a_done.get_or_insert(s.u_a);
                 assert_eq!(s.u_a, held, "Done holds the last u_a of the PI");
                 let last_step = (s.u_a - u_a_piezo_last.unwrap()).abs();
-                assert!(last_step < 0.05, "the PI's last step is small: {last_step} V");
+                assert!(
+                    last_step < 0.05,
+                    "the PI's last step is small: {last_step} V"
+                );
             }
             Failed => unreachable!(),
         }
@@ -69,7 +72,10 @@ fn phase_order_of_fig_3() {
     // d = 20 mm: trial 1 from the origin stops at 240 mm (ε = +10 mm), the
     // learned y_f = 230 mm lands on 250 mm in trial 2, then the piezo.
     let r = run(settings(), Plant::new(0.0, 0.02), 5.0);
-    assert_eq!(r.phases(), [Reference, Ar, Al, S, Rr, S, Ar, Al, S, Piezo, Done]);
+    assert_eq!(
+        r.phases(),
+        [Reference, Ar, Al, S, Rr, S, Ar, Al, S, Piezo, Done]
+    );
     assert_eq!(r.last().trial, 2);
 }
 
@@ -91,7 +97,12 @@ fn every_transition_is_one_of_fig_3_and_4() {
         let r = run(settings(), Plant::new(0.0, d).with_noise(0.45, 7), 10.0);
         let p = r.phases();
         for w in p.windows(2) {
-            assert!(allowed.contains(&(w[0], w[1])), "d = {d}: {:?} -> {:?} in {p:?}", w[0], w[1]);
+            assert!(
+                allowed.contains(&(w[0], w[1])),
+                "d = {d}: {:?} -> {:?} in {p:?}",
+                w[0],
+                w[1]
+            );
         }
         // S after RR always leads to AR, S after AL never does.
         for w in p.windows(3) {
@@ -110,14 +121,27 @@ fn learned_braking_start_converges_within_5_trials_for_d_from_5_to_40_mm() {
         for seed in 1..=3 {
             let r = run(settings(), Plant::new(0.0, d).with_noise(0.45, seed), 10.0);
             let last = r.last();
-            assert_eq!(last.phase, Done, "d = {d_mm} mm, seed {seed}: {:?}", r.warnings());
+            assert_eq!(
+                last.phase,
+                Done,
+                "d = {d_mm} mm, seed {seed}: {:?}",
+                r.warnings()
+            );
             assert!(last.trial <= 5, "d = {d_mm} mm: {} trials", last.trial);
             worst_trials = worst_trials.max(last.trial);
             // the learned y_f is within ε_p of the one that lands on y_p
-            assert!((last.y_f - (Y_P - d)).abs() <= 1e-3, "d = {d_mm} mm: y_f = {}", last.y_f);
+            assert!(
+                (last.y_f - (Y_P - d)).abs() <= 1e-3,
+                "d = {d_mm} mm: y_f = {}",
+                last.y_f
+            );
             // the gross error of the accepted trial, and the final error
             assert!(last.epsilon.abs() <= 0.35e-3, "ε = {}", last.epsilon);
-            assert!((last.load - Y_P).abs() <= 1.5 * RES, "d = {d_mm} mm: final error {}", last.load - Y_P);
+            assert!(
+                (last.load - Y_P).abs() <= 1.5 * RES,
+                "d = {d_mm} mm: final error {}",
+                last.load - Y_P
+            );
         }
     }
     // A stop that does not depend on y_f is learned exactly by λ_0 = 1: one update.
@@ -176,11 +200,19 @@ fn stall_in_ar_ends_in_failed() {
     p.stuck_ar = true;
     let r = run(settings(), p, 10.0);
     assert_eq!(r.last().phase, Failed);
-    assert!(r.warnings().iter().any(|w| w.contains("stall in AR")), "{:?}", r.warnings());
+    assert!(
+        r.warnings().iter().any(|w| w.contains("stall in AR")),
+        "{:?}",
+        r.warnings()
+    );
     // rest (30 ms) + t_stall (0.5 s)
     assert!(r.last().t < 0.6, "gave up only at {}", r.last().t);
     let s = r.last().signals;
-    assert_eq!((s.u1, s.u2, s.u3, s.u_a), (0.0, 0.0, 0.0, 5.0), "Failed clamps the brake");
+    assert_eq!(
+        (s.u1, s.u2, s.u3, s.u_a),
+        (0.0, 0.0, 0.0, 5.0),
+        "Failed clamps the brake"
+    );
 }
 
 #[test]
@@ -189,7 +221,11 @@ fn stall_in_rr_ends_in_failed() {
     p.stuck_rr = true;
     let r = run(settings(), p, 10.0);
     assert_eq!(r.last().phase, Failed);
-    assert!(r.warnings().iter().any(|w| w.contains("stall in RR")), "{:?}", r.warnings());
+    assert!(
+        r.warnings().iter().any(|w| w.contains("stall in RR")),
+        "{:?}",
+        r.warnings()
+    );
 }
 
 #[test]
@@ -197,7 +233,11 @@ fn overshoot_past_the_stroke_ends_in_failed() {
     let r = run(settings(), Plant::new(0.0, 0.3), 10.0);
     assert_eq!(r.last().phase, Failed);
     assert_eq!(r.phases(), [Reference, Ar, Al, Failed]);
-    assert!(r.warnings().iter().any(|w| w.contains("overshoot")), "{:?}", r.warnings());
+    assert!(
+        r.warnings().iter().any(|w| w.contains("overshoot")),
+        "{:?}",
+        r.warnings()
+    );
 }
 
 #[test]
@@ -208,7 +248,11 @@ fn more_trials_than_the_maximum_end_in_failed() {
     let r = run(settings(), p, 30.0);
     assert_eq!(r.last().phase, Failed);
     assert_eq!(r.last().trial, 10);
-    assert!(r.warnings().iter().any(|w| w.contains("max_trials")), "{:?}", r.warnings());
+    assert!(
+        r.warnings().iter().any(|w| w.contains("max_trials")),
+        "{:?}",
+        r.warnings()
+    );
 }
 
 #[test]
@@ -220,9 +264,15 @@ fn a_gross_error_within_eps_p_but_beyond_the_piezo_range_takes_another_trial() {
     p.stop = Box::new(|y_f, k, _| y_f + 0.02 - if k == 2 { 0.6e-3 } else { 0.0 });
     let r = run(settings(), p, 10.0);
     let trial = [Rr, S, Ar, Al, S];
-    let expected: Vec<_> = [Reference, Ar, Al, S].into_iter().chain(trial.repeat(3)).chain([Piezo, Done]).collect();
+    let expected: Vec<_> = [Reference, Ar, Al, S]
+        .into_iter()
+        .chain(trial.repeat(3))
+        .chain([Piezo, Done])
+        .collect();
     assert_eq!(r.phases(), expected);
-    assert!(r.notes.iter().any(|n| matches!(n, controller::bec::Note::Event(m) if m.contains("beyond the piezo's range"))));
+    assert!(r.notes.iter().any(
+        |n| matches!(n, controller::bec::Note::Event(m) if m.contains("beyond the piezo's range"))
+    ));
 }
 
 #[test]
@@ -255,7 +305,12 @@ fn a_start_beyond_the_braking_start_retracts_first() {
 fn eq_31_gives_the_first_braking_start_when_asked() {
     use controller::bec::state_machine::CoastData;
     let mut s = settings();
-    s.eq31 = Some(CoastData { m_r: 3.0, c_eta: 60.0, f_resist: 20.0, v_f: 0.8 });
+    s.eq31 = Some(CoastData {
+        m_r: 3.0,
+        c_eta: 60.0,
+        f_resist: 20.0,
+        v_f: 0.8,
+    });
     let y_f = s.y_f_start();
     assert!((0.2..0.25).contains(&y_f), "{y_f}");
     // The plant whose coast is exactly eq. 31's distance lands in trial 1.
@@ -330,14 +385,25 @@ fn predictive_switch_centres_and_halves_the_switch_scatter() {
     let half = 0.5 * v * 1e-3;
     let (plain, _) = switch_scatter(false, v);
     let (pred, outcomes) = switch_scatter(true, v);
-    let range = |x: &[f64]| (x.iter().cloned().fold(f64::INFINITY, f64::min), x.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+    let range = |x: &[f64]| {
+        (
+            x.iter().cloned().fold(f64::INFINITY, f64::min),
+            x.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        )
+    };
     let (lo, hi) = range(&plain);
     println!("first sample past y_f: switch at y_f + [{lo}, {hi}] m");
     assert!(lo >= -RES && hi <= 2.0 * half + RES, "[{lo}, {hi}]");
-    assert!(hi > 1.2 * half, "the plain rule scatters over more than half a sample of travel: {hi}");
+    assert!(
+        hi > 1.2 * half,
+        "the plain rule scatters over more than half a sample of travel: {hi}"
+    );
     let (lo, hi) = range(&pred);
     println!("nearest sample: switch at y_f + [{lo}, {hi}] m");
-    assert!(lo >= -half - 2.0 * RES && hi <= half + 2.0 * RES, "[{lo}, {hi}]");
+    assert!(
+        lo >= -half - 2.0 * RES && hi <= half + 2.0 * RES,
+        "[{lo}, {hi}]"
+    );
     // And the jittery slide still lands: every run ends Done.
     let trials: Vec<u32> = outcomes.iter().map(|o| o.0).collect();
     println!("trials to Done with the switch scatter: {trials:?}");

@@ -2,8 +2,8 @@
 //! checks, and the hand-over of [`crate::physics::system`] to the export
 //! layer's stiff integrator.
 
-use fmu_export::ode::{self, EventAction, Integrator, OdeModel};
 use fmu_export::checks::{non_negative, positive};
+use fmu_export::ode::{self, EventAction, Integrator, OdeModel};
 use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
@@ -203,7 +203,6 @@ pub struct Cylinder {
     integrator: Integrator,
 }
 
-
 impl Cylinder {
     /// The laws as initialization (or the last parameter change) derived
     /// them: lets a host couple the same equations without FMI (the
@@ -214,14 +213,30 @@ impl Cylinder {
 
     /// The laws for the present parameter values.
     fn derive_params(&self) -> Params {
-        let shape = if self.flow_law == 1 { Shape::Iso6358 } else { Shape::SaintVenant };
+        let shape = if self.flow_law == 1 {
+            Shape::Iso6358
+        } else {
+            Shape::SaintVenant
+        };
         Params {
-            geometry: Geometry { area: self.s_p, stroke: self.stroke, dead_volume: self.v_p0 },
-            air: Air { chi: self.chi, r: self.r, t_a: self.t_a },
+            geometry: Geometry {
+                area: self.s_p,
+                stroke: self.stroke,
+                dead_volume: self.v_p0,
+            },
+            air: Air {
+                chi: self.chi,
+                r: self.r,
+                t_a: self.t_a,
+            },
             law: FlowLaw::new(shape, self.k, self.b, self.b_lam, self.chi, self.t_a),
             p_0: self.p_0,
             throttle: [self.section_throttle_1, self.section_throttle_2],
-            slide: Slide { mass: self.m_r, c_eta: self.c_eta, stroke: self.stroke },
+            slide: Slide {
+                mass: self.m_r,
+                c_eta: self.c_eta,
+                stroke: self.stroke,
+            },
             friction: Friction {
                 enabled: self.friction_on,
                 coulomb: self.f_coulomb,
@@ -248,7 +263,13 @@ impl Cylinder {
     }
 
     pub fn state(&self) -> State {
-        State { y: self.y, v: self.v, p: [self.p1, self.p2], m: [self.m1, self.m2], brake: self.brake_pressure }
+        State {
+            y: self.y,
+            v: self.v,
+            p: [self.p1, self.p2],
+            m: [self.m1, self.m2],
+            brake: self.brake_pressure,
+        }
     }
 
     fn set_state(&mut self, s: &State) {
@@ -296,12 +317,20 @@ impl Model for Cylinder {
         if !(self.f_static >= self.f_coulomb && self.f_static.is_finite()) {
             // Kinetic above static would break away into deceleration and
             // stick again at once: a Zeno chatter.
-            return Err(ModelError::parameter("F_static", self.f_static, "must be finite and >= F_coulomb"));
+            return Err(ModelError::parameter(
+                "F_static",
+                self.f_static,
+                "must be finite and >= F_coulomb",
+            ));
         }
         positive("v_stribeck", self.v_stribeck)?;
         non_negative("F_brake_hold", self.f_brake_hold)?;
         if !(self.f_brake_slip >= 0.0 && self.f_brake_slip <= self.f_brake_hold) {
-            return Err(ModelError::parameter("F_brake_slip", self.f_brake_slip, "must be in [0, F_brake_hold]"));
+            return Err(ModelError::parameter(
+                "F_brake_slip",
+                self.f_brake_slip,
+                "must be in [0, F_brake_hold]",
+            ));
         }
         positive("t_brake_engage", self.t_brake_engage)?;
         positive("t_brake_release", self.t_brake_release)?;
@@ -309,13 +338,21 @@ impl Model for Cylinder {
         positive("section_throttle_2", self.section_throttle_2)?;
         positive("K", self.k)?;
         if !(self.chi > 1.0 && self.chi.is_finite()) {
-            return Err(ModelError::parameter("chi", self.chi, "must be > 1 (adiabatic exponent)"));
+            return Err(ModelError::parameter(
+                "chi",
+                self.chi,
+                "must be > 1 (adiabatic exponent)",
+            ));
         }
         if !(self.b > 0.0 && self.b < 1.0) {
             return Err(ModelError::parameter("b", self.b, "must be in (0, 1)"));
         }
         if !(self.b_lam > self.b && self.b_lam < 1.0) {
-            return Err(ModelError::parameter("b_lam", self.b_lam, "must be in (b, 1)"));
+            return Err(ModelError::parameter(
+                "b_lam",
+                self.b_lam,
+                "must be in (b, 1)",
+            ));
         }
         let b_crit = critical_ratio(self.chi);
         if self.flow_law == 0 && self.b < b_crit - 1e-3 {
@@ -329,10 +366,18 @@ impl Model for Cylinder {
         positive("T_a", self.t_a)?;
         positive("P_0", self.p_0)?;
         if !(self.y_start >= 0.0 && self.y_start <= self.stroke) {
-            return Err(ModelError::parameter("y_start", self.y_start, "must be within the stroke [0, stroke]"));
+            return Err(ModelError::parameter(
+                "y_start",
+                self.y_start,
+                "must be within the stroke [0, stroke]",
+            ));
         }
         if !self.v_start.is_finite() {
-            return Err(ModelError::parameter("v_start", self.v_start, "must be finite"));
+            return Err(ModelError::parameter(
+                "v_start",
+                self.v_start,
+                "must be finite",
+            ));
         }
         positive("P1_start", self.p1_start)?;
         positive("P2_start", self.p2_start)?;
@@ -353,7 +398,10 @@ impl Model for Cylinder {
             // Assumption: the brake chamber starts in equilibrium with its valve.
             brake: self.brake_opening,
         };
-        let mut modes = Modes { motion: Motion::Free, brake_engaged: Brake::engaged_at_rest(s.brake) };
+        let mut modes = Modes {
+            motion: Motion::Free,
+            brake_engaged: Brake::engaged_at_rest(s.brake),
+        };
         p.settle(&u, &mut modes, &mut s);
         self.modes = modes;
         self.set_state(&s);
@@ -376,7 +424,12 @@ impl Model for Cylinder {
         let (mut s, mut modes) = (self.state(), self.modes);
         p.settle(&u, &mut modes, &mut s);
         if modes != self.modes {
-            cx.log_event(|| format!("t = {t}: mode {:?} -> {:?} after new inputs", self.modes, modes));
+            cx.log_event(|| {
+                format!(
+                    "t = {t}: mode {:?} -> {:?} after new inputs",
+                    self.modes, modes
+                )
+            });
         }
         self.modes = modes;
         self.set_state(&s);
@@ -405,7 +458,9 @@ impl OdeModel for Cylinder {
 
     fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
         let s = State::from_scaled(x);
-        self.params.derivatives(&self.inputs(), &self.modes, &s).to_scaled(dx);
+        self.params
+            .derivatives(&self.inputs(), &self.modes, &s)
+            .to_scaled(dx);
     }
 
     fn event_indicators(&self, _t: f64, x: &[f64], g: &mut [f64]) {
@@ -416,10 +471,14 @@ impl OdeModel for Cylinder {
     fn on_event(&mut self, cx: &StepContext, t: f64, x: &mut [f64], index: usize) -> EventAction {
         let mut s = State::from_scaled(x);
         let before = self.modes;
-        self.params.on_event(&self.inputs(), &mut self.modes, &mut s, index);
+        self.params
+            .on_event(&self.inputs(), &mut self.modes, &mut s, index);
         s.to_scaled(x);
         cx.log_event(|| {
-            format!("t = {t}: {} at y = {} m: {:?} -> {:?}", EVENT_NAMES[index], s.y, before, self.modes)
+            format!(
+                "t = {t}: {} at y = {} m: {:?} -> {:?}",
+                EVENT_NAMES[index], s.y, before, self.modes
+            )
         });
         EventAction::Continue
     }

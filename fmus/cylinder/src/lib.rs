@@ -12,4 +12,3 @@ pub mod fmu;
 pub mod physics;
 
 pub use fmu::Cylinder;
-

@@ -33,7 +33,10 @@ fn sealed_braked_chambers_keep_their_air_for_10_s() {
     assert!(r.c.brake_engaged);
     r.steps(1000, 0.01);
     for (m, m_start) in [r.c.m1, r.c.m2].iter().zip(m0) {
-        assert!((m / m_start - 1.0).abs() < 1e-12, "air mass {m} vs {m_start}");
+        assert!(
+            (m / m_start - 1.0).abs() < 1e-12,
+            "air mass {m} vs {m_start}"
+        );
     }
     assert!((r.c.p1 - p0[0]).abs() < 1e-6 && (r.c.p2 - p0[1]).abs() < 1e-6);
     assert_eq!(r.c.y, y0);
@@ -66,7 +69,13 @@ fn sealed_chambers_under_motion_keep_their_air_and_are_isentropic() {
         y_max = y_max.max(r.c.y);
         let i = inv(&r.c);
         for k in 0..2 {
-            assert!((i[k] / i0[k] - 1.0).abs() < 1e-5, "t = {}: P V^chi of chamber {} off by {}", r.t, k + 1, i[k] / i0[k] - 1.0);
+            assert!(
+                (i[k] / i0[k] - 1.0).abs() < 1e-5,
+                "t = {}: P V^chi of chamber {} off by {}",
+                r.t,
+                k + 1,
+                i[k] / i0[k] - 1.0
+            );
         }
     }
     assert!(y_max - y_min > 0.1, "the slide moved {} m", y_max - y_min);
@@ -108,11 +117,18 @@ fn choked_filling_time_matches_the_closed_form() {
         assert!(r.t < 1.0, "never filled");
     };
     println!("choked filling to {target} Pa: {measured:.6} s, closed form {expected:.6} s");
-    assert!((measured / expected - 1.0).abs() < 0.01, "{measured} vs {expected}");
+    assert!(
+        (measured / expected - 1.0).abs() < 0.01,
+        "{measured} vs {expected}"
+    );
     // mass balance of the adiabatic filling: ΔP·V = χ·R·T_a·Δm
     let dm = r.c.m1 - P0 * v1 / (R * T_A);
     let dp_v = (r.c.p1 - P0) * v1;
-    assert!((dp_v / (CHI * R * T_A * dm) - 1.0).abs() < 1e-6, "{dp_v} vs {}", CHI * R * T_A * dm);
+    assert!(
+        (dp_v / (CHI * R * T_A * dm) - 1.0).abs() < 1e-6,
+        "{dp_v} vs {}",
+        CHI * R * T_A * dm
+    );
     assert_eq!(r.c.y, y, "the brake held");
 }
 
@@ -191,12 +207,21 @@ fn static_friction_holds_just_below_and_lets_go_just_above() {
         let held = pushed(sign * (f_s - 0.01));
         assert_eq!(held.c.y, 0.25, "held at {} N", sign * (f_s - 0.01));
         assert_eq!(held.c.v, 0.0);
-        assert!((held.c.f_friction + sign * (f_s - 0.01)).abs() < 1e-9, "friction balances the push: {}", held.c.f_friction);
+        assert!(
+            (held.c.f_friction + sign * (f_s - 0.01)).abs() < 1e-9,
+            "friction balances the push: {}",
+            held.c.f_friction
+        );
         // 0.01 N above breakaway the slide creeps (the viscous term
         // balances the excess at ~0.01/60 m/s until Stribeck lets go):
         // ~30 µm in 0.2 s, sliding all the while.
         let released = pushed(sign * (f_s + 0.01));
-        assert!(sign * (released.c.y - 0.25) > 1e-5, "moved only {} m at {} N", released.c.y - 0.25, sign * (f_s + 0.01));
+        assert!(
+            sign * (released.c.y - 0.25) > 1e-5,
+            "moved only {} m at {} N",
+            released.c.y - 0.25,
+            sign * (f_s + 0.01)
+        );
         assert_eq!(released.c.motion_mode, if sign > 0.0 { 4 } else { 5 });
         assert!(sign * released.c.v > 0.0);
     }
@@ -223,10 +248,16 @@ fn a_force_rising_within_a_step_breaks_away_where_it_crosses_static_friction() {
         if r.c.y > 0.25 {
             // broke away during this step: the pressure difference then
             // was between the values at the two ends of the step
-            assert!(dp_prev < breakaway_dp, "{dp_prev} >= {breakaway_dp}: it broke away late");
+            assert!(
+                dp_prev < breakaway_dp,
+                "{dp_prev} >= {breakaway_dp}: it broke away late"
+            );
             break;
         }
-        assert!(dp < breakaway_dp + 1e-6, "still stuck at {dp} Pa > {breakaway_dp} Pa");
+        assert!(
+            dp < breakaway_dp + 1e-6,
+            "still stuck at {dp} Pa > {breakaway_dp} Pa"
+        );
         dp_prev = dp;
         assert!(r.t < 5.0);
     }

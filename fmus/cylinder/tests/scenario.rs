@@ -18,14 +18,32 @@ fn ideal_valve_cycle_reaches_a_plateau_and_stops_near_the_target() {
         cy.y_end,
         r.c.integrator_steps()
     );
-    assert!(cy.plateau > 0.7 && cy.plateau < 0.95, "plateau {} m/s", cy.plateau);
+    assert!(
+        cy.plateau > 0.7 && cy.plateau < 0.95,
+        "plateau {} m/s",
+        cy.plateau
+    );
     // A plateau: at the end of AR the speed is within 10 % of its peak.
-    assert!(cy.v_al > 0.9 * cy.plateau, "{} vs peak {}", cy.v_al, cy.plateau);
-    assert!(cy.y_end > 0.235 && cy.y_end < 0.265, "stop at {} m", cy.y_end);
+    assert!(
+        cy.v_al > 0.9 * cy.plateau,
+        "{} vs peak {}",
+        cy.v_al,
+        cy.plateau
+    );
+    assert!(
+        cy.y_end > 0.235 && cy.y_end < 0.265,
+        "stop at {} m",
+        cy.y_end
+    );
     // Braked and at rest at the end, pressures back at supply.
     assert!(r.c.brake_engaged);
     assert_eq!(r.c.v, 0.0);
-    assert!((r.c.p1 - 7e5).abs() < 10.0 && (r.c.p2 - 7e5).abs() < 10.0, "{} {}", r.c.p1, r.c.p2);
+    assert!(
+        (r.c.p1 - 7e5).abs() < 10.0 && (r.c.p2 - 7e5).abs() < 10.0,
+        "{} {}",
+        r.c.p1,
+        r.c.p2
+    );
 }
 
 #[test]
@@ -33,9 +51,18 @@ fn a_millisecond_step_stops_where_a_tenth_of_it_does() {
     // Same switching times for both (multiples of 1 ms), so only the
     // communication step differs.
     let (_, coarse) = ideal_cycle(cylinder(|_| {}), 1e-3, 0.220, None, None);
-    let (_, fine) = ideal_cycle(cylinder(|_| {}), 1e-4, 0.220, Some(coarse.t_al), Some(coarse.t_stop));
+    let (_, fine) = ideal_cycle(
+        cylinder(|_| {}),
+        1e-4,
+        0.220,
+        Some(coarse.t_al),
+        Some(coarse.t_stop),
+    );
     let d = (fine.y_end - coarse.y_end).abs();
-    println!("stop at {:.7} m (h = 1 ms) vs {:.7} m (h = 0.1 ms): difference {:.3e} m", coarse.y_end, fine.y_end, d);
+    println!(
+        "stop at {:.7} m (h = 1 ms) vs {:.7} m (h = 0.1 ms): difference {:.3e} m",
+        coarse.y_end, fine.y_end, d
+    );
     // Far below the transducer's 25 µm resolution.
     assert!(d < 1e-6, "difference {d} m");
 }

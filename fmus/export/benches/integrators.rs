@@ -52,7 +52,13 @@ impl OdeModel for Lag {
     fn event_indicators(&self, _t: f64, x: &[f64], g: &mut [f64]) {
         g[0] = x[0] - 0.5;
     }
-    fn on_event(&mut self, _cx: &StepContext, _t: f64, _x: &mut [f64], _index: usize) -> EventAction {
+    fn on_event(
+        &mut self,
+        _cx: &StepContext,
+        _t: f64,
+        _x: &mut [f64],
+        _index: usize,
+    ) -> EventAction {
         EventAction::Continue
     }
     fn autonomous(&self) -> bool {
@@ -149,7 +155,11 @@ impl Cylinder {
     fn new(method: Method) -> Self {
         // Both chambers at the load equilibrium's mean, piston mid-stroke.
         let p0 = 0.5 * (cyl::PS + cyl::PA);
-        Cylinder { u: Cell::new(0.0), x: [0.0, 0.0, p0, p0, 0.5 * cyl::STROKE, 0.0, 0.0], ig: Integrator::with_method(method) }
+        Cylinder {
+            u: Cell::new(0.0),
+            x: [0.0, 0.0, p0, p0, 0.5 * cyl::STROKE, 0.0, 0.0],
+            ig: Integrator::with_method(method),
+        }
     }
 }
 
@@ -227,7 +237,11 @@ fn run_persistent_bdf<S: System>(m0: &S, steps: usize, tol: f64, record: bool) -
             |x: &[f64], _p: &[f64], t: f64, dx: &mut [f64]| mr.derivatives(t, x, dx),
             |x: &[f64], _p: &[f64], t: f64, v: &[f64], jv: &mut [f64]| {
                 // Forward difference, as ode.rs does.
-                let scale = x.iter().zip(v).map(|(a, b)| b.abs() / a.abs().max(1e-300)).fold(0.0, f64::max);
+                let scale = x
+                    .iter()
+                    .zip(v)
+                    .map(|(a, b)| b.abs() / a.abs().max(1e-300))
+                    .fold(0.0, f64::max);
                 if scale == 0.0 {
                     jv.fill(0.0);
                     return;
@@ -242,7 +256,10 @@ fn run_persistent_bdf<S: System>(m0: &S, steps: usize, tol: f64, record: bool) -
                 }
             },
         )
-        .init(move |_p: &[f64], _t: f64, x: &mut [f64]| x.copy_from_slice(&x0), n)
+        .init(
+            move |_p: &[f64], _t: f64, x: &mut [f64]| x.copy_from_slice(&x0),
+            n,
+        )
         .root(
             |x: &[f64], _p: &[f64], t: f64, g: &mut [f64]| {
                 if ne == 0 {
@@ -286,7 +303,12 @@ enum Runner {
 }
 
 impl Runner {
-    const ALL: [Runner; 4] = [Runner::Restarted, Runner::PersistentBdf, Runner::Rosenbrock, Runner::Rosenbrock34];
+    const ALL: [Runner; 4] = [
+        Runner::Restarted,
+        Runner::PersistentBdf,
+        Runner::Rosenbrock,
+        Runner::Rosenbrock34,
+    ];
 
     fn name(self) -> &'static str {
         match self {
@@ -297,23 +319,47 @@ impl Runner {
         }
     }
 
-    fn run<S: System>(self, m0: &S, make: impl Fn(Method) -> S, steps: usize, record: bool) -> Vec<Vec<f64>> {
+    fn run<S: System>(
+        self,
+        m0: &S,
+        make: impl Fn(Method) -> S,
+        steps: usize,
+        record: bool,
+    ) -> Vec<Vec<f64>> {
         match self {
-            Runner::Restarted => run_integrator(&make(Method::DiffsolBdfRestart), steps, S::TOL, record),
+            Runner::Restarted => {
+                run_integrator(&make(Method::DiffsolBdfRestart), steps, S::TOL, record)
+            }
             Runner::PersistentBdf => run_persistent_bdf(m0, steps, S::TOL, record),
-            Runner::Rosenbrock => run_integrator(&make(Method::Rosenbrock23), steps, S::TOL, record),
-            Runner::Rosenbrock34 => run_integrator(&make(Method::Rosenbrock34), steps, S::TOL, record),
+            Runner::Rosenbrock => {
+                run_integrator(&make(Method::Rosenbrock23), steps, S::TOL, record)
+            }
+            Runner::Rosenbrock34 => {
+                run_integrator(&make(Method::Rosenbrock34), steps, S::TOL, record)
+            }
         }
     }
 }
 
 fn lag(method: Method, y0: f64) -> Lag {
-    Lag { u: Cell::new(1.0), y: y0, ig: Integrator::with_method(method) }
+    Lag {
+        u: Cell::new(1.0),
+        y: y0,
+        ig: Integrator::with_method(method),
+    }
 }
 
 /// Largest error over the run, per component relative to `scale`.
 fn max_error(run: &[Vec<f64>], reference: &[Vec<f64>], scale: &[f64]) -> f64 {
-    run.iter().zip(reference).flat_map(|(a, b)| a.iter().zip(b).zip(scale).map(|((a, b), s)| (a - b).abs() / s)).fold(0.0, f64::max)
+    run.iter()
+        .zip(reference)
+        .flat_map(|(a, b)| {
+            a.iter()
+                .zip(b)
+                .zip(scale)
+                .map(|((a, b), s)| (a - b).abs() / s)
+        })
+        .fold(0.0, f64::max)
 }
 
 /// Median wall time of `f` over 5 runs, per communication step, in µs.
@@ -339,14 +385,21 @@ struct Row {
 fn table() -> Vec<Row> {
     let mut rows = Vec::new();
     // The lag driven from 0 towards u = 1: closed form y = 1 - exp(-t/τ).
-    let exact: Vec<Vec<f64>> = (1..=Lag::STEPS).map(|k| vec![1.0 - (-(k as f64) * H / TAU).exp()]).collect();
+    let exact: Vec<Vec<f64>> = (1..=Lag::STEPS)
+        .map(|k| vec![1.0 - (-(k as f64) * H / TAU).exp()])
+        .collect();
     for r in Runner::ALL {
         let m0 = lag(Method::DiffsolBdfRestart, 0.0);
         let out = r.run(&m0, |me| lag(me, 0.0), Lag::STEPS, true);
         let us = median_us_per_step(Lag::STEPS, || {
             black_box(r.run(&m0, |me| lag(me, 0.0), Lag::STEPS, false));
         });
-        rows.push(Row { system: "lag, driven", method: r.name(), us, error: format!("{:.1e}", max_error(&out, &exact, &[1.0])) });
+        rows.push(Row {
+            system: "lag, driven",
+            method: r.name(),
+            us,
+            error: format!("{:.1e}", max_error(&out, &exact, &[1.0])),
+        });
     }
     for r in Runner::ALL {
         let m0 = lag(Method::DiffsolBdfRestart, 1.0);
@@ -355,7 +408,12 @@ fn table() -> Vec<Row> {
             black_box(r.run(&m0, |me| lag(me, 1.0), Lag::STEPS, false));
         });
         let drift = out.iter().map(|y| (y[0] - 1.0).abs()).fold(0.0, f64::max);
-        rows.push(Row { system: "lag, at rest", method: r.name(), us, error: format!("{drift:.1e}") });
+        rows.push(Row {
+            system: "lag, at rest",
+            method: r.name(),
+            us,
+            error: format!("{drift:.1e}"),
+        });
     }
     // The cylinder against the restarted BDF at a 1e4 times tighter
     // tolerance, errors relative to the nominals.
@@ -364,14 +422,24 @@ fn table() -> Vec<Row> {
         Cylinder::new(Method::DiffsolBdfRestart).nominals(&mut s);
         s
     };
-    let reference = run_integrator(&Cylinder::new(Method::DiffsolBdfRestart), Cylinder::STEPS, Cylinder::TOL * 1e-4, true);
+    let reference = run_integrator(
+        &Cylinder::new(Method::DiffsolBdfRestart),
+        Cylinder::STEPS,
+        Cylinder::TOL * 1e-4,
+        true,
+    );
     for r in Runner::ALL {
         let m0 = Cylinder::new(Method::DiffsolBdfRestart);
         let out = r.run(&m0, Cylinder::new, Cylinder::STEPS, true);
         let us = median_us_per_step(Cylinder::STEPS, || {
             black_box(r.run(&m0, Cylinder::new, Cylinder::STEPS, false));
         });
-        rows.push(Row { system: "cylinder-like, driven", method: r.name(), us, error: format!("{:.1e}", max_error(&out, &reference, &nominal)) });
+        rows.push(Row {
+            system: "cylinder-like, driven",
+            method: r.name(),
+            us,
+            error: format!("{:.1e}", max_error(&out, &reference, &nominal)),
+        });
     }
     rows
 }
@@ -381,14 +449,18 @@ fn criterion_runs(c: &mut Criterion) {
     g.sample_size(10);
     for r in Runner::ALL {
         let m0 = lag(Method::DiffsolBdfRestart, 0.0);
-        g.bench_function(r.name(), |b| b.iter(|| r.run(&m0, |me| lag(me, 0.0), Lag::STEPS, false)));
+        g.bench_function(r.name(), |b| {
+            b.iter(|| r.run(&m0, |me| lag(me, 0.0), Lag::STEPS, false))
+        });
     }
     g.finish();
     let mut g = c.benchmark_group("cylinder-like 500 x 1 ms");
     g.sample_size(10);
     for r in Runner::ALL {
         let m0 = Cylinder::new(Method::DiffsolBdfRestart);
-        g.bench_function(r.name(), |b| b.iter(|| r.run(&m0, Cylinder::new, Cylinder::STEPS, false)));
+        g.bench_function(r.name(), |b| {
+            b.iter(|| r.run(&m0, Cylinder::new, Cylinder::STEPS, false))
+        });
     }
     g.finish();
 }
@@ -399,10 +471,18 @@ fn main() {
     benches();
     Criterion::default().configure_from_args().final_summary();
     let rows = table();
-    println!("\n{:<24} {:<42} {:>12} {:>10}", "system", "method", "µs / 1 ms step", "max error");
+    println!(
+        "\n{:<24} {:<42} {:>12} {:>10}",
+        "system", "method", "µs / 1 ms step", "max error"
+    );
     for r in rows {
-        println!("{:<24} {:<42} {:>12.3} {:>10}", r.system, r.method, r.us, r.error);
+        println!(
+            "{:<24} {:<42} {:>12.3} {:>10}",
+            r.system, r.method, r.us, r.error
+        );
     }
-    println!("(lag: tolerance 1e-8, error against the closed form; at rest: largest drift from rest;");
+    println!(
+        "(lag: tolerance 1e-8, error against the closed form; at rest: largest drift from rest;"
+    );
     println!(" cylinder-like: tolerance 1e-6, error against the restarted BDF at 1e-10, relative to the nominals)");
 }

@@ -33,7 +33,10 @@ mod tests {
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
             assert!(positive("m", bad).is_err(), "{bad}");
         }
-        assert_eq!(non_negative("c", -2.0).unwrap_err().0, "parameter c = -2: must be >= 0");
+        assert_eq!(
+            non_negative("c", -2.0).unwrap_err().0,
+            "parameter c = -2: must be >= 0"
+        );
         assert!(non_negative("c", f64::NAN).is_err());
     }
 }

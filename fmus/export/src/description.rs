@@ -91,8 +91,12 @@ fn build<M: Model>() -> Result<md::ModelDescription, String> {
         if units.iter().any(|x| x.name == u) {
             continue;
         }
-        let base = fmi2::units::base_unit(u).ok_or_else(|| format!("unit '{u}' is not in fmi2::units (interfaces are SI)"))?;
-        units.push(md::Unit { name: u.to_string(), base_unit: Some(base) });
+        let base = fmi2::units::base_unit(u)
+            .ok_or_else(|| format!("unit '{u}' is not in fmi2::units (interfaces are SI)"))?;
+        units.push(md::Unit {
+            name: u.to_string(),
+            base_unit: Some(base),
+        });
     }
     // <ModelStructure> names a variable by its 1-based position in
     // <ModelVariables>, not by its value reference.
@@ -102,17 +106,31 @@ fn build<M: Model>() -> Result<md::ModelDescription, String> {
         .filter(|v| v.causality == md::Causality::Output)
         .map(|v| md::Unknown {
             index: index(v.value_reference),
-            dependencies: Some(v.depends_on.iter().map(|d| index(*d).to_string()).collect::<Vec<_>>().join(" ")),
+            dependencies: Some(
+                v.depends_on
+                    .iter()
+                    .map(|d| index(*d).to_string())
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            ),
         })
         .collect();
     // Outputs and calculated parameters computed during initialization.
     let initial_unknowns: Vec<md::Unknown> = vars
         .iter()
         .filter(|v| {
-            matches!(v.causality, md::Causality::Output | md::Causality::CalculatedParameter)
-                && matches!(v.initial, Some(md::Initial::Approx) | Some(md::Initial::Calculated))
+            matches!(
+                v.causality,
+                md::Causality::Output | md::Causality::CalculatedParameter
+            ) && matches!(
+                v.initial,
+                Some(md::Initial::Approx) | Some(md::Initial::Calculated)
+            )
         })
-        .map(|v| md::Unknown { index: index(v.value_reference), dependencies: None })
+        .map(|v| md::Unknown {
+            index: index(v.value_reference),
+            dependencies: None,
+        })
         .collect();
     let de = M::DEFAULT_EXPERIMENT;
     Ok(md::ModelDescription {
@@ -142,7 +160,10 @@ fn build<M: Model>() -> Result<md::ModelDescription, String> {
         log_categories: Some(md::LogCategories {
             categories: LOG_CATEGORIES
                 .iter()
-                .map(|(n, d)| md::Category { name: n.to_string(), description: Some(d.to_string()) })
+                .map(|(n, d)| md::Category {
+                    name: n.to_string(),
+                    description: Some(d.to_string()),
+                })
                 .collect(),
         }),
         default_experiment: Some(md::DefaultExperiment {
@@ -151,11 +172,15 @@ fn build<M: Model>() -> Result<md::ModelDescription, String> {
             tolerance: de.tolerance,
             step_size: de.step_size,
         }),
-        model_variables: md::ModelVariables { variables: vars.iter().map(scalar_variable).collect() },
+        model_variables: md::ModelVariables {
+            variables: vars.iter().map(scalar_variable).collect(),
+        },
         model_structure: md::ModelStructure {
             outputs: (!outputs.is_empty()).then_some(md::UnknownList { unknowns: outputs }),
             derivatives: None,
-            initial_unknowns: (!initial_unknowns.is_empty()).then_some(md::UnknownList { unknowns: initial_unknowns }),
+            initial_unknowns: (!initial_unknowns.is_empty()).then_some(md::UnknownList {
+                unknowns: initial_unknowns,
+            }),
         },
         ..Default::default()
     })
@@ -165,7 +190,14 @@ fn build<M: Model>() -> Result<md::ModelDescription, String> {
 fn guid_of(xml: &str) -> String {
     let h = Sha256::digest(xml.as_bytes());
     let x: String = h[..16].iter().map(|b| format!("{b:02x}")).collect();
-    format!("{{{}-{}-{}-{}-{}}}", &x[0..8], &x[8..12], &x[12..16], &x[16..20], &x[20..32])
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &x[0..8],
+        &x[8..12],
+        &x[12..16],
+        &x[16..20],
+        &x[20..32]
+    )
 }
 
 /// The complete description of `M`, with its GUID.
@@ -176,5 +208,10 @@ pub fn describe<M: Model>() -> Result<Described, String> {
     let xml = description.to_xml().map_err(|e| e.to_string())?;
     let xml_c = CString::new(xml.clone()).map_err(|_| "description contains NUL".to_string())?;
     let guid = description.guid.clone();
-    Ok(Described { description, xml, xml_c, guid })
+    Ok(Described {
+        description,
+        xml,
+        xml_c,
+        guid,
+    })
 }

@@ -50,7 +50,11 @@ unsafe fn str_arg<'a>(p: fmi2String) -> Option<&'a str> {
 }
 
 /// Run `f` on the instance behind `c`, turning a panic into fmi2Fatal.
-unsafe fn with_instance<M: Model>(c: fmi2Component, func: &str, f: impl FnOnce(&mut Instance<M>) -> fmi2Status) -> fmi2Status {
+unsafe fn with_instance<M: Model>(
+    c: fmi2Component,
+    func: &str,
+    f: impl FnOnce(&mut Instance<M>) -> fmi2Status,
+) -> fmi2Status {
     // SAFETY: non-null, and a non-null fmi2Component is one that
     // fmi2Instantiate returned for this model and fmi2FreeInstance has not
     // freed (module contract); the magic number catches a stale or foreign
@@ -68,7 +72,9 @@ unsafe fn with_instance<M: Model>(c: fmi2Component, func: &str, f: impl FnOnce(&
             Err(payload) => {
                 inst.run.state = State::Fatal;
                 let msg = panic_message(&*payload);
-                inst.logger.fatal(&format!("{func}: panic in model code: {msg}; the instance is unusable (fmi2Fatal)"));
+                inst.logger.fatal(&format!(
+                    "{func}: panic in model code: {msg}; the instance is unusable (fmi2Fatal)"
+                ));
                 fmi2Status::Fatal
             }
         }
@@ -136,10 +142,16 @@ pub unsafe fn instantiate<M: Model>(
         }
         let functions = *functions;
         let name = str_arg(instance_name);
-        let logger = Logger::new(functions.logger, functions.component_environment, name.unwrap_or(""), logging_on != FMI2_FALSE);
+        let logger = Logger::new(
+            functions.logger,
+            functions.component_environment,
+            name.unwrap_or(""),
+            logging_on != FMI2_FALSE,
+        );
         const F: &str = "fmi2Instantiate";
         let result = catch_unwind(AssertUnwindSafe(|| -> Result<Box<Instance<M>>, String> {
-            let d = described().map_err(|e| format!("cannot generate the model description: {e}"))?;
+            let d =
+                described().map_err(|e| format!("cannot generate the model description: {e}"))?;
             let Some(name) = name else {
                 return Err("instanceName is NULL or not UTF-8".into());
             };
@@ -149,7 +161,10 @@ pub unsafe fn instantiate<M: Model>(
             match fmu_type {
                 FMI2_CO_SIMULATION => {}
                 FMI2_MODEL_EXCHANGE => {
-                    return Err(format!("fmuType fmi2ModelExchange is not supported: '{}' is a co-simulation FMU", M::MODEL_IDENTIFIER))
+                    return Err(format!(
+                        "fmuType fmi2ModelExchange is not supported: '{}' is a co-simulation FMU",
+                        M::MODEL_IDENTIFIER
+                    ))
                 }
                 other => return Err(format!("fmuType {other} is not a valid fmi2Type")),
             }
@@ -163,7 +178,11 @@ pub unsafe fn instantiate<M: Model>(
             }
             // NULL resourceLocation is tolerated: these models need no files.
             let resources = str_arg(resource_location).map(str::to_string);
-            Ok(Box::new(Instance::<M>::new(&d.guid, logger.clone(), resources)))
+            Ok(Box::new(Instance::<M>::new(
+                &d.guid,
+                logger.clone(),
+                resources,
+            )))
         }));
         match result {
             Ok(Ok(inst)) => Box::into_raw(inst) as fmi2Component,
@@ -191,7 +210,10 @@ pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
         if (*inst).magic != INSTANCE_MAGIC {
             return;
         }
-        if (*inst).check("fmi2FreeInstance", allowed::FREE_INSTANCE).is_err() {
+        if (*inst)
+            .check("fmi2FreeInstance", allowed::FREE_INSTANCE)
+            .is_err()
+        {
             return;
         }
         (*inst).magic = 0;
@@ -201,20 +223,30 @@ pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
     }
 }
 
-pub unsafe fn set_debug_logging<M: Model>(c: fmi2Component, on: fmi2Boolean, n: usize, categories: *const fmi2String) -> fmi2Status {
+pub unsafe fn set_debug_logging<M: Model>(
+    c: fmi2Component,
+    on: fmi2Boolean,
+    n: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
     unsafe {
         with_instance::<M>(c, "fmi2SetDebugLogging", |inst| {
             let Some(raw) = slice(categories, n) else {
-                return inst.fail("fmi2SetDebugLogging", "categories is NULL with nCategories > 0");
+                return inst.fail(
+                    "fmi2SetDebugLogging",
+                    "categories is NULL with nCategories > 0",
+                );
             };
             let mut names = Vec::with_capacity(n);
             for p in raw {
                 match str_arg(*p) {
                     Some(s) => names.push(s),
-                    None => return inst.fail("fmi2SetDebugLogging", "a category is NULL or not UTF-8"),
+                    None => {
+                        return inst.fail("fmi2SetDebugLogging", "a category is NULL or not UTF-8")
+                    }
                 }
             }
             inst.set_debug_logging(on != FMI2_FALSE, &names)
@@ -249,7 +281,9 @@ pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Statu
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
     unsafe {
-        with_instance::<M>(c, "fmi2EnterInitializationMode", |i| i.enter_initialization_mode())
+        with_instance::<M>(c, "fmi2EnterInitializationMode", |i| {
+            i.enter_initialization_mode()
+        })
     }
 }
 
@@ -258,7 +292,9 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
     unsafe {
-        with_instance::<M>(c, "fmi2ExitInitializationMode", |i| i.exit_initialization_mode())
+        with_instance::<M>(c, "fmi2ExitInitializationMode", |i| {
+            i.exit_initialization_mode()
+        })
     }
 }
 
@@ -266,68 +302,90 @@ pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
-    unsafe {
-        with_instance::<M>(c, "fmi2Terminate", |i| i.terminate())
-    }
+    unsafe { with_instance::<M>(c, "fmi2Terminate", |i| i.terminate()) }
 }
 
 pub unsafe fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
-    unsafe {
-        with_instance::<M>(c, "fmi2Reset", |i| i.reset())
-    }
+    unsafe { with_instance::<M>(c, "fmi2Reset", |i| i.reset()) }
 }
 
 const NULL_ARRAYS: &str = "vr or value is NULL with nvr > 0";
 
-pub unsafe fn get_real<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *mut f64) -> fmi2Status {
+pub unsafe fn get_real<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *mut f64,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
     unsafe {
-        with_instance::<M>(c, "fmi2GetReal", |inst| match (slice(vr, n), slice_mut(value, n)) {
-            (Some(vr), Some(v)) => inst.get_real(vr, v),
-            _ => inst.fail("fmi2GetReal", NULL_ARRAYS),
-        })
-    }
-}
-
-pub unsafe fn get_integer<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *mut fmi2Integer) -> fmi2Status {
-    // SAFETY: the module contract: `c` (if not NULL) came from
-    // fmi2Instantiate of this model, array arguments have the given
-    // lengths, pointers to results are writable.
-    unsafe {
-        with_instance::<M>(c, "fmi2GetInteger", |inst| match (slice(vr, n), slice_mut(value, n)) {
-            (Some(vr), Some(v)) => inst.get_integer(vr, v),
-            _ => inst.fail("fmi2GetInteger", NULL_ARRAYS),
-        })
-    }
-}
-
-pub unsafe fn get_boolean<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *mut fmi2Boolean) -> fmi2Status {
-    // SAFETY: the module contract: `c` (if not NULL) came from
-    // fmi2Instantiate of this model, array arguments have the given
-    // lengths, pointers to results are writable.
-    unsafe {
-        with_instance::<M>(c, "fmi2GetBoolean", |inst| match (slice(vr, n), slice_mut(value, n)) {
-            (Some(vr), Some(out)) => {
-                let mut b = vec![false; n];
-                let s = inst.get_boolean(vr, &mut b);
-                if s == fmi2Status::OK {
-                    for (o, x) in out.iter_mut().zip(b) {
-                        *o = if x { FMI2_TRUE } else { FMI2_FALSE };
-                    }
-                }
-                s
+        with_instance::<M>(c, "fmi2GetReal", |inst| {
+            match (slice(vr, n), slice_mut(value, n)) {
+                (Some(vr), Some(v)) => inst.get_real(vr, v),
+                _ => inst.fail("fmi2GetReal", NULL_ARRAYS),
             }
-            _ => inst.fail("fmi2GetBoolean", NULL_ARRAYS),
         })
     }
 }
 
-pub unsafe fn get_string<M: Model>(c: fmi2Component, vr: *const u32, n: usize, _value: *mut fmi2String) -> fmi2Status {
+pub unsafe fn get_integer<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2GetInteger", |inst| {
+            match (slice(vr, n), slice_mut(value, n)) {
+                (Some(vr), Some(v)) => inst.get_integer(vr, v),
+                _ => inst.fail("fmi2GetInteger", NULL_ARRAYS),
+            }
+        })
+    }
+}
+
+pub unsafe fn get_boolean<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2GetBoolean", |inst| {
+            match (slice(vr, n), slice_mut(value, n)) {
+                (Some(vr), Some(out)) => {
+                    let mut b = vec![false; n];
+                    let s = inst.get_boolean(vr, &mut b);
+                    if s == fmi2Status::OK {
+                        for (o, x) in out.iter_mut().zip(b) {
+                            *o = if x { FMI2_TRUE } else { FMI2_FALSE };
+                        }
+                    }
+                    s
+                }
+                _ => inst.fail("fmi2GetBoolean", NULL_ARRAYS),
+            }
+        })
+    }
+}
+
+pub unsafe fn get_string<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    n: usize,
+    _value: *mut fmi2String,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
@@ -339,46 +397,72 @@ pub unsafe fn get_string<M: Model>(c: fmi2Component, vr: *const u32, n: usize, _
     }
 }
 
-pub unsafe fn set_real<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *const f64) -> fmi2Status {
+pub unsafe fn set_real<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *const f64,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
     unsafe {
-        with_instance::<M>(c, "fmi2SetReal", |inst| match (slice(vr, n), slice(value, n)) {
-            (Some(vr), Some(v)) => inst.set_real(vr, v),
-            _ => inst.fail("fmi2SetReal", NULL_ARRAYS),
-        })
-    }
-}
-
-pub unsafe fn set_integer<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *const fmi2Integer) -> fmi2Status {
-    // SAFETY: the module contract: `c` (if not NULL) came from
-    // fmi2Instantiate of this model, array arguments have the given
-    // lengths, pointers to results are writable.
-    unsafe {
-        with_instance::<M>(c, "fmi2SetInteger", |inst| match (slice(vr, n), slice(value, n)) {
-            (Some(vr), Some(v)) => inst.set_integer(vr, v),
-            _ => inst.fail("fmi2SetInteger", NULL_ARRAYS),
-        })
-    }
-}
-
-pub unsafe fn set_boolean<M: Model>(c: fmi2Component, vr: *const u32, n: usize, value: *const fmi2Boolean) -> fmi2Status {
-    // SAFETY: the module contract: `c` (if not NULL) came from
-    // fmi2Instantiate of this model, array arguments have the given
-    // lengths, pointers to results are writable.
-    unsafe {
-        with_instance::<M>(c, "fmi2SetBoolean", |inst| match (slice(vr, n), slice(value, n)) {
-            (Some(vr), Some(v)) => {
-                let b: Vec<bool> = v.iter().map(|x| *x != FMI2_FALSE).collect();
-                inst.set_boolean(vr, &b)
+        with_instance::<M>(c, "fmi2SetReal", |inst| {
+            match (slice(vr, n), slice(value, n)) {
+                (Some(vr), Some(v)) => inst.set_real(vr, v),
+                _ => inst.fail("fmi2SetReal", NULL_ARRAYS),
             }
-            _ => inst.fail("fmi2SetBoolean", NULL_ARRAYS),
         })
     }
 }
 
-pub unsafe fn set_string<M: Model>(c: fmi2Component, vr: *const u32, n: usize, _value: *const fmi2String) -> fmi2Status {
+pub unsafe fn set_integer<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2SetInteger", |inst| {
+            match (slice(vr, n), slice(value, n)) {
+                (Some(vr), Some(v)) => inst.set_integer(vr, v),
+                _ => inst.fail("fmi2SetInteger", NULL_ARRAYS),
+            }
+        })
+    }
+}
+
+pub unsafe fn set_boolean<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, array arguments have the given
+    // lengths, pointers to results are writable.
+    unsafe {
+        with_instance::<M>(c, "fmi2SetBoolean", |inst| {
+            match (slice(vr, n), slice(value, n)) {
+                (Some(vr), Some(v)) => {
+                    let b: Vec<bool> = v.iter().map(|x| *x != FMI2_FALSE).collect();
+                    inst.set_boolean(vr, &b)
+                }
+                _ => inst.fail("fmi2SetBoolean", NULL_ARRAYS),
+            }
+        })
+    }
+}
+
+pub unsafe fn set_string<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    n: usize,
+    _value: *const fmi2String,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
@@ -391,7 +475,11 @@ pub unsafe fn set_string<M: Model>(c: fmi2Component, vr: *const u32, n: usize, _
 }
 
 /// The host's state pointer as one of our boxes, checked.
-unsafe fn state_ref<'a, M: Model>(inst: &Instance<M>, func: &str, p: fmi2FMUstate) -> Result<&'a mut StateBox<M>, fmi2Status> {
+unsafe fn state_ref<'a, M: Model>(
+    inst: &Instance<M>,
+    func: &str,
+    p: fmi2FMUstate,
+) -> Result<&'a mut StateBox<M>, fmi2Status> {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
@@ -468,7 +556,11 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstat
     }
 }
 
-pub unsafe fn serialized_fmu_state_size<M: Model>(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+pub unsafe fn serialized_fmu_state_size<M: Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
@@ -489,17 +581,23 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(c: fmi2Component, state: fmi2F
     }
 }
 
-pub unsafe fn serialize_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate, out: *mut fmi2Byte, size: usize) -> fmi2Status {
+pub unsafe fn serialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    out: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
     unsafe {
         const F: &str = "fmi2SerializeFMUstate";
         with_instance::<M>(c, F, |inst| {
-            let bytes = match state_ref::<M>(inst, F, state).and_then(|b| inst.serialize_fmu_state(F, b)) {
-                Ok(b) => b,
-                Err(s) => return s,
-            };
+            let bytes =
+                match state_ref::<M>(inst, F, state).and_then(|b| inst.serialize_fmu_state(F, b)) {
+                    Ok(b) => b,
+                    Err(s) => return s,
+                };
             if bytes.len() > size {
                 return inst.fail(F, format!("buffer of {size} bytes, the state needs {} (ask fmi2SerializedFMUstateSize)", bytes.len()));
             }
@@ -514,7 +612,12 @@ pub unsafe fn serialize_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstat
     }
 }
 
-pub unsafe fn deserialize_fmu_state<M: Model>(c: fmi2Component, bytes: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    bytes: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
@@ -546,7 +649,13 @@ pub unsafe fn get_directional_derivative<M: Model>(c: fmi2Component) -> fmi2Stat
     // lengths, pointers to results are writable.
     unsafe {
         const F: &str = "fmi2GetDirectionalDerivative";
-        with_instance::<M>(c, F, |i| i.unsupported(F, allowed::DIRECTIONAL_DERIVATIVE, "providesDirectionalDerivative is false"))
+        with_instance::<M>(c, F, |i| {
+            i.unsupported(
+                F,
+                allowed::DIRECTIONAL_DERIVATIVE,
+                "providesDirectionalDerivative is false",
+            )
+        })
     }
 }
 
@@ -558,9 +667,16 @@ pub unsafe fn set_real_input_derivatives<M: Model>(c: fmi2Component, n: usize) -
         const F: &str = "fmi2SetRealInputDerivatives";
         with_instance::<M>(c, F, |i| {
             if n == 0 {
-                return i.check(F, allowed::SET_INPUT_DERIVATIVES).err().unwrap_or(fmi2Status::OK);
+                return i
+                    .check(F, allowed::SET_INPUT_DERIVATIVES)
+                    .err()
+                    .unwrap_or(fmi2Status::OK);
             }
-            i.unsupported(F, allowed::SET_INPUT_DERIVATIVES, "canInterpolateInputs is false")
+            i.unsupported(
+                F,
+                allowed::SET_INPUT_DERIVATIVES,
+                "canInterpolateInputs is false",
+            )
         })
     }
 }
@@ -573,32 +689,45 @@ pub unsafe fn get_real_output_derivatives<M: Model>(c: fmi2Component, n: usize) 
         const F: &str = "fmi2GetRealOutputDerivatives";
         with_instance::<M>(c, F, |i| {
             if n == 0 {
-                return i.check(F, allowed::GET_OUTPUT_DERIVATIVES).err().unwrap_or(fmi2Status::OK);
+                return i
+                    .check(F, allowed::GET_OUTPUT_DERIVATIVES)
+                    .err()
+                    .unwrap_or(fmi2Status::OK);
             }
-            i.unsupported(F, allowed::GET_OUTPUT_DERIVATIVES, "maxOutputDerivativeOrder is 0")
+            i.unsupported(
+                F,
+                allowed::GET_OUTPUT_DERIVATIVES,
+                "maxOutputDerivativeOrder is 0",
+            )
         })
     }
 }
 
-pub unsafe fn do_step<M: Model>(c: fmi2Component, t: f64, h: f64, _no_set_prior: fmi2Boolean) -> fmi2Status {
+pub unsafe fn do_step<M: Model>(
+    c: fmi2Component,
+    t: f64,
+    h: f64,
+    _no_set_prior: fmi2Boolean,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
-    unsafe {
-        with_instance::<M>(c, "fmi2DoStep", |i| i.do_step(t, h))
-    }
+    unsafe { with_instance::<M>(c, "fmi2DoStep", |i| i.do_step(t, h)) }
 }
 
 pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
-    unsafe {
-        with_instance::<M>(c, "fmi2CancelStep", |i| i.cancel_step())
-    }
+    unsafe { with_instance::<M>(c, "fmi2CancelStep", |i| i.cancel_step()) }
 }
 
-unsafe fn write_status<T>(inst: &Instance<impl Model>, func: &str, out: *mut T, r: Result<T, fmi2Status>) -> fmi2Status {
+unsafe fn write_status<T>(
+    inst: &Instance<impl Model>,
+    func: &str,
+    out: *mut T,
+    r: Result<T, fmi2Status>,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
@@ -614,60 +743,92 @@ unsafe fn write_status<T>(inst: &Instance<impl Model>, func: &str, out: *mut T, 
     }
 }
 
-pub unsafe fn get_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
+pub unsafe fn get_status<M: Model>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Status,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
     unsafe {
-        with_instance::<M>(c, "fmi2GetStatus", |i| write_status(i, "fmi2GetStatus", value, i.get_status(kind)))
+        with_instance::<M>(c, "fmi2GetStatus", |i| {
+            write_status(i, "fmi2GetStatus", value, i.get_status(kind))
+        })
     }
 }
 
-pub unsafe fn get_real_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, value: *mut f64) -> fmi2Status {
+pub unsafe fn get_real_status<M: Model>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut f64,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
     unsafe {
-        with_instance::<M>(c, "fmi2GetRealStatus", |i| write_status(i, "fmi2GetRealStatus", value, i.get_real_status(kind)))
+        with_instance::<M>(c, "fmi2GetRealStatus", |i| {
+            write_status(i, "fmi2GetRealStatus", value, i.get_real_status(kind))
+        })
     }
 }
 
-pub unsafe fn get_integer_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
+pub unsafe fn get_integer_status<M: Model>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
     unsafe {
-        with_instance::<M>(c, "fmi2GetIntegerStatus", |i| write_status(i, "fmi2GetIntegerStatus", value, i.get_integer_status(kind)))
+        with_instance::<M>(c, "fmi2GetIntegerStatus", |i| {
+            write_status(i, "fmi2GetIntegerStatus", value, i.get_integer_status(kind))
+        })
     }
 }
 
-pub unsafe fn get_boolean_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe fn get_boolean_status<M: Model>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
     unsafe {
         with_instance::<M>(c, "fmi2GetBooleanStatus", |i| {
-            let r = i.get_boolean_status(kind).map(|b| if b { FMI2_TRUE } else { FMI2_FALSE });
+            let r = i
+                .get_boolean_status(kind)
+                .map(|b| if b { FMI2_TRUE } else { FMI2_FALSE });
             write_status(i, "fmi2GetBooleanStatus", value, r)
         })
     }
 }
 
-pub unsafe fn get_string_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, _value: *mut fmi2String) -> fmi2Status {
+pub unsafe fn get_string_status<M: Model>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    _value: *mut fmi2String,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
     unsafe {
-        with_instance::<M>(c, "fmi2GetStringStatus", |i| match i.get_string_status(kind) {
-            Ok(()) => fmi2Status::OK,
-            Err(s) => s,
+        with_instance::<M>(c, "fmi2GetStringStatus", |i| {
+            match i.get_string_status(kind) {
+                Ok(()) => fmi2Status::OK,
+                Err(s) => s,
+            }
         })
     }
 }
 
 /// `fmu_export_model_description`: the XML as a C string, NULL if it
 /// cannot be generated.
-pub fn model_description_c(described: fn() -> Result<&'static Described, &'static str>) -> *const c_char {
+pub fn model_description_c(
+    described: fn() -> Result<&'static Described, &'static str>,
+) -> *const c_char {
     match catch_unwind(described) {
         Ok(Ok(d)) => d.xml_c.as_ptr(),
         _ => std::ptr::null(),

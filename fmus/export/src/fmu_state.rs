@@ -38,7 +38,9 @@ fn build_fingerprint<M: Model>() -> u64 {
         std::mem::align_of::<Snapshot<M>>(),
         env!("CARGO_PKG_VERSION")
     );
-    text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+    text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 #[derive(Clone, Serialize, Deserialize)]
@@ -58,36 +60,58 @@ pub struct StateBox<M: Model> {
 
 impl<M: Model> Instance<M> {
     fn snapshot(&self) -> Snapshot<M> {
-        Snapshot { run: self.run.clone(), model: self.model.clone() }
+        Snapshot {
+            run: self.run.clone(),
+            model: self.model.clone(),
+        }
     }
 
     /// `fmi2GetFMUstate`: into `existing` if the host hands one back,
     /// else a new box.
-    pub fn get_fmu_state(&self, existing: Option<&mut StateBox<M>>) -> Result<Option<Box<StateBox<M>>>, fmi2Status> {
+    pub fn get_fmu_state(
+        &self,
+        existing: Option<&mut StateBox<M>>,
+    ) -> Result<Option<Box<StateBox<M>>>, fmi2Status> {
         self.check("fmi2GetFMUstate", allowed::FMU_STATE)?;
         match existing {
             Some(b) => {
                 b.snapshot = self.snapshot();
                 Ok(None)
             }
-            None => Ok(Some(Box::new(StateBox { magic: MAGIC_U64, guid: self.guid, snapshot: self.snapshot() }))),
+            None => Ok(Some(Box::new(StateBox {
+                magic: MAGIC_U64,
+                guid: self.guid,
+                snapshot: self.snapshot(),
+            }))),
         }
     }
 
     /// Is this box one of ours, of this FMU?
     pub(crate) fn check_box(&self, func: &str, b: &StateBox<M>) -> Result<(), fmi2Status> {
         if b.magic != MAGIC_U64 {
-            return Err(self.fail(func, "the FMU state was not made by this FMU (or was freed)"));
+            return Err(self.fail(
+                func,
+                "the FMU state was not made by this FMU (or was freed)",
+            ));
         }
         if b.guid != self.guid {
-            return Err(self.fail(func, format!("the FMU state belongs to GUID {}, this FMU is {}", b.guid, self.guid)));
+            return Err(self.fail(
+                func,
+                format!(
+                    "the FMU state belongs to GUID {}, this FMU is {}",
+                    b.guid, self.guid
+                ),
+            ));
         }
         Ok(())
     }
 
     pub fn set_fmu_state(&mut self, b: &StateBox<M>) -> fmi2Status {
         const F: &str = "fmi2SetFMUstate";
-        if let Err(s) = self.check(F, allowed::FMU_STATE).and_then(|_| self.check_box(F, b)) {
+        if let Err(s) = self
+            .check(F, allowed::FMU_STATE)
+            .and_then(|_| self.check_box(F, b))
+        {
             return s;
         }
         self.run = b.snapshot.run.clone();
@@ -98,7 +122,10 @@ impl<M: Model> Instance<M> {
     /// Free a box (ownership comes back from the host).
     pub fn free_fmu_state(&self, b: Box<StateBox<M>>) -> fmi2Status {
         const F: &str = "fmi2FreeFMUstate";
-        if let Err(s) = self.check(F, allowed::FMU_STATE).and_then(|_| self.check_box(F, &b)) {
+        if let Err(s) = self
+            .check(F, allowed::FMU_STATE)
+            .and_then(|_| self.check_box(F, &b))
+        {
             // Not ours: leak it rather than free foreign memory.
             std::mem::forget(b);
             return s;
@@ -112,7 +139,8 @@ impl<M: Model> Instance<M> {
     pub fn serialize_fmu_state(&self, func: &str, b: &StateBox<M>) -> Result<Vec<u8>, fmi2Status> {
         self.check(func, allowed::FMU_STATE)?;
         self.check_box(func, b)?;
-        let payload = postcard::to_stdvec(&b.snapshot).map_err(|e| self.fail(func, format!("cannot serialize the state: {e}")))?;
+        let payload = postcard::to_stdvec(&b.snapshot)
+            .map_err(|e| self.fail(func, format!("cannot serialize the state: {e}")))?;
         let mut out = Vec::with_capacity(payload.len() + 64);
         out.extend_from_slice(MAGIC);
         out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -142,7 +170,9 @@ impl<M: Model> Instance<M> {
         }
         let version = u32::from_le_bytes(take(4, "format version")?.try_into().unwrap());
         if version != FORMAT_VERSION {
-            return Err(bad(format!("format version {version}, this build reads version {FORMAT_VERSION}")));
+            return Err(bad(format!(
+                "format version {version}, this build reads version {FORMAT_VERSION}"
+            )));
         }
         let guid_len = u32::from_le_bytes(take(4, "GUID length")?.try_into().unwrap()) as usize;
         let guid = take(guid_len, "GUID")?;
@@ -165,7 +195,12 @@ impl<M: Model> Instance<M> {
         if !rest.is_empty() {
             return Err(bad(format!("{} bytes beyond the payload", rest.len())));
         }
-        let snapshot: Snapshot<M> = postcard::from_bytes(payload).map_err(|e| bad(format!("payload does not decode: {e}")))?;
-        Ok(Box::new(StateBox { magic: MAGIC_U64, guid: self.guid, snapshot }))
+        let snapshot: Snapshot<M> = postcard::from_bytes(payload)
+            .map_err(|e| bad(format!("payload does not decode: {e}")))?;
+        Ok(Box::new(StateBox {
+            magic: MAGIC_U64,
+            guid: self.guid,
+            snapshot,
+        }))
     }
 }

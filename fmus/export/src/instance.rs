@@ -112,7 +112,8 @@ impl<M: Model> Instance<M> {
 
     /// The state-machine check every function starts with.
     pub(crate) fn check(&self, func: &str, mask: Mask) -> Result<(), fmi2Status> {
-        self.logger.trace(|| format!("{func} in state {:?}", self.run.state));
+        self.logger
+            .trace(|| format!("{func} in state {:?}", self.run.state));
         if mask.contains(self.run.state) {
             Ok(())
         } else {
@@ -122,14 +123,21 @@ impl<M: Model> Instance<M> {
                 format!(
                     "illegal call sequence: called in state {:?}, allowed in: {}",
                     self.run.state,
-                    if allowed.is_empty() { "none (this FMU never steps asynchronously)".into() } else { allowed }
+                    if allowed.is_empty() {
+                        "none (this FMU never steps asynchronously)".into()
+                    } else {
+                        allowed
+                    }
                 ),
             ))
         }
     }
 
     fn tolerance(&self) -> f64 {
-        self.run.tolerance.or(M::DEFAULT_EXPERIMENT.tolerance).unwrap_or(1e-6)
+        self.run
+            .tolerance
+            .or(M::DEFAULT_EXPERIMENT.tolerance)
+            .unwrap_or(1e-6)
     }
 
     // ---- logging -------------------------------------------------------
@@ -147,7 +155,12 @@ impl<M: Model> Instance<M> {
 
     // ---- life cycle ----------------------------------------------------
 
-    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start_time: f64, stop_time: Option<f64>) -> fmi2Status {
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> fmi2Status {
         const F: &str = "fmi2SetupExperiment";
         if let Err(s) = self.check(F, allowed::SETUP_EXPERIMENT) {
             return s;
@@ -162,7 +175,10 @@ impl<M: Model> Instance<M> {
         }
         if let Some(stop) = stop_time {
             if !(stop.is_finite() && stop >= start_time) {
-                return self.fail(F, format!("stopTime = {stop} must be finite and >= startTime = {start_time}"));
+                return self.fail(
+                    F,
+                    format!("stopTime = {stop} must be finite and >= startTime = {start_time}"),
+                );
             }
         }
         self.run.tolerance = tolerance;
@@ -173,7 +189,10 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn enter_initialization_mode(&mut self) -> fmi2Status {
-        if let Err(s) = self.check("fmi2EnterInitializationMode", allowed::ENTER_INITIALIZATION_MODE) {
+        if let Err(s) = self.check(
+            "fmi2EnterInitializationMode",
+            allowed::ENTER_INITIALIZATION_MODE,
+        ) {
             return s;
         }
         self.run.state = State::InitializationMode;
@@ -253,7 +272,10 @@ impl<M: Model> Instance<M> {
         }
         if let Some(stop) = self.run.stop_time {
             if t + h > stop && !same_time(t + h, stop) {
-                return self.fail(F, format!("the step to {} goes past stopTime = {stop}", t + h));
+                return self.fail(
+                    F,
+                    format!("the step to {} goes past stopTime = {stop}", t + h),
+                );
             }
         }
         let cx = StepContext::new(self.tolerance(), &self.logger);
@@ -270,7 +292,9 @@ impl<M: Model> Instance<M> {
                 self.run.last_successful_time = at;
                 self.run.terminated = true;
                 self.run.state = State::StepFailed;
-                self.logger.discard(&format!("{F}: the model cannot go on past t = {at}: {reason}"));
+                self.logger.discard(&format!(
+                    "{F}: the model cannot go on past t = {at}: {reason}"
+                ));
                 fmi2Status::Discard
             }
             Err(e) => {
@@ -336,11 +360,19 @@ impl<M: Model> Instance<M> {
             Some(s) if s.kind == kind => Ok(s),
             Some(s) => Err(self.fail(
                 func,
-                format!("value reference {vr} is '{}', a {}, not a {}", s.name, s.kind.name(), kind.name()),
+                format!(
+                    "value reference {vr} is '{}', a {}, not a {}",
+                    s.name,
+                    s.kind.name(),
+                    kind.name()
+                ),
             )),
             None => Err(self.fail(
                 func,
-                format!("unknown value reference {vr} (no variable of {} has it)", M::MODEL_IDENTIFIER),
+                format!(
+                    "unknown value reference {vr} (no variable of {} has it)",
+                    M::MODEL_IDENTIFIER
+                ),
             )),
         }
     }
@@ -379,7 +411,12 @@ impl<M: Model> Instance<M> {
         }
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
             match self.spec(F, *vr, Kind::Integer) {
-                Ok(_) => *out = self.model.get_integer(*vr).expect("table and dispatch agree"),
+                Ok(_) => {
+                    *out = self
+                        .model
+                        .get_integer(*vr)
+                        .expect("table and dispatch agree")
+                }
                 Err(s) => return s,
             }
         }
@@ -393,7 +430,12 @@ impl<M: Model> Instance<M> {
         }
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
             match self.spec(F, *vr, Kind::Boolean) {
-                Ok(_) => *out = self.model.get_boolean(*vr).expect("table and dispatch agree"),
+                Ok(_) => {
+                    *out = self
+                        .model
+                        .get_boolean(*vr)
+                        .expect("table and dispatch agree")
+                }
                 Err(s) => return s,
             }
         }
@@ -403,13 +445,23 @@ impl<M: Model> Instance<M> {
     /// This layer's models have no String variables: any value reference
     /// is unknown.
     pub fn get_or_set_string(&mut self, func: &str, vrs: &[u32]) -> fmi2Status {
-        let mask = if func == "fmi2GetString" { allowed::GET } else { allowed::SET };
+        let mask = if func == "fmi2GetString" {
+            allowed::GET
+        } else {
+            allowed::SET
+        };
         if let Err(s) = self.check(func, mask) {
             return s;
         }
         match vrs.first() {
             None => fmi2Status::OK,
-            Some(vr) => self.fail(func, format!("unknown value reference {vr}: {} has no String variables", M::MODEL_IDENTIFIER)),
+            Some(vr) => self.fail(
+                func,
+                format!(
+                    "unknown value reference {vr}: {} has no String variables",
+                    M::MODEL_IDENTIFIER
+                ),
+            ),
         }
     }
 
@@ -426,21 +478,37 @@ impl<M: Model> Instance<M> {
             State::Instantiated | State::InitializationMode => "",
             _ => " after initialization",
         };
-        Err(self.fail(func, format!("'{}' is a {} and cannot be set{when}", spec.name, spec.role())))
+        Err(self.fail(
+            func,
+            format!(
+                "'{}' is a {} and cannot be set{when}",
+                spec.name,
+                spec.role()
+            ),
+        ))
     }
 
     fn check_bounds(&self, func: &str, spec: &VariableSpec, v: f64) -> Result<(), fmi2Status> {
         if !v.is_finite() {
-            return Err(self.fail(func, format!("'{}' = {v}: the value must be finite", spec.name)));
+            return Err(self.fail(
+                func,
+                format!("'{}' = {v}: the value must be finite", spec.name),
+            ));
         }
         if let Some(min) = spec.min {
             if v < min {
-                return Err(self.fail(func, format!("'{}' = {v} is below its min = {min}", spec.name)));
+                return Err(self.fail(
+                    func,
+                    format!("'{}' = {v} is below its min = {min}", spec.name),
+                ));
             }
         }
         if let Some(max) = spec.max {
             if v > max {
-                return Err(self.fail(func, format!("'{}' = {v} is above its max = {max}", spec.name)));
+                return Err(self.fail(
+                    func,
+                    format!("'{}' = {v} is above its max = {max}", spec.name),
+                ));
             }
         }
         Ok(())
@@ -466,18 +534,26 @@ impl<M: Model> Instance<M> {
                 }
             }
         }
-        let old: Vec<T> = vrs.iter().map(|vr| T::get(&self.model, *vr).expect("checked above")).collect();
+        let old: Vec<T> = vrs
+            .iter()
+            .map(|vr| T::get(&self.model, *vr).expect("checked above"))
+            .collect();
         for (vr, v) in vrs.iter().zip(values) {
             T::set(&mut self.model, *vr, *v);
         }
-        let parameter_changed = vrs.iter().any(|vr| M::spec(*vr).is_some_and(|s| s.causality == Causality::Parameter));
+        let parameter_changed = vrs
+            .iter()
+            .any(|vr| M::spec(*vr).is_some_and(|s| s.causality == Causality::Parameter));
         match self.run.state {
             State::Instantiated | State::InitializationMode => self.run.values_dirty = true,
             _ if !parameter_changed => self.run.outputs_dirty = true,
             // Inputs are bounded by min/max; only a tunable parameter change
             // asks the model (and costs a validation) on the stepping path.
             _ => {
-                let accepted = self.model.validate().and_then(|()| self.model.parameters_changed());
+                let accepted = self
+                    .model
+                    .validate()
+                    .and_then(|()| self.model.parameters_changed());
                 if let Err(e) = accepted {
                     for (vr, v) in vrs.iter().zip(old) {
                         T::set(&mut self.model, *vr, v);
@@ -485,7 +561,10 @@ impl<M: Model> Instance<M> {
                     // The previous values were accepted once: derive from
                     // them again in case the refused ones got that far.
                     let _ = self.model.parameters_changed();
-                    return self.fail(func, format!("{e} (value refused, the previous one is kept)"));
+                    return self.fail(
+                        func,
+                        format!("{e} (value refused, the previous one is kept)"),
+                    );
                 }
                 self.run.outputs_dirty = true;
             }

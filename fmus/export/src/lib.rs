@@ -68,8 +68,11 @@ macro_rules! export_fmu {
             /// The description, generated once per process: the GUID that
             /// fmi2Instantiate checks is the one in the shipped XML.
             fn described() -> ::core::result::Result<&'static $crate::Described, &'static str> {
-                static D: ::std::sync::OnceLock<::core::result::Result<$crate::Described, String>> = ::std::sync::OnceLock::new();
-                D.get_or_init(|| $crate::describe::<M>()).as_ref().map_err(|e| e.as_str())
+                static D: ::std::sync::OnceLock<::core::result::Result<$crate::Described, String>> =
+                    ::std::sync::OnceLock::new();
+                D.get_or_init(|| $crate::describe::<M>())
+                    .as_ref()
+                    .map_err(|e| e.as_str())
             }
 
             // Each body hands the host's arguments to `ffi`, whose functions
@@ -127,7 +130,12 @@ macro_rules! export_fmu {
                 ffi::get_version()
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2SetDebugLogging(
+                c: fmi2Component,
+                on: fmi2Boolean,
+                n: usize,
+                cats: *const fmi2String,
+            ) -> fmi2StatusRaw {
                 ffi::set_debug_logging::<M>(c, on, n, cats) as fmi2StatusRaw
             }
             #[no_mangle]
@@ -140,18 +148,30 @@ macro_rules! export_fmu {
                 visible: fmi2Boolean,
                 logging_on: fmi2Boolean,
             ) -> fmi2Component {
-                ffi::instantiate::<M>(described, name, fmu_type, guid, resources, functions, visible, logging_on)
+                ffi::instantiate::<M>(
+                    described, name, fmu_type, guid, resources, functions, visible, logging_on,
+                )
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
                 ffi::free_instance::<M>(c)
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetupExperiment(c: fmi2Component, tol_defined: fmi2Boolean, tol: fmi2Real, start: fmi2Real, stop_defined: fmi2Boolean, stop: fmi2Real) -> fmi2StatusRaw {
-                ffi::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop) as fmi2StatusRaw
+            pub unsafe extern "C" fn fmi2SetupExperiment(
+                c: fmi2Component,
+                tol_defined: fmi2Boolean,
+                tol: fmi2Real,
+                start: fmi2Real,
+                stop_defined: fmi2Boolean,
+                stop: fmi2Real,
+            ) -> fmi2StatusRaw {
+                ffi::setup_experiment::<M>(c, tol_defined, tol, start, stop_defined, stop)
+                    as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2EnterInitializationMode(
+                c: fmi2Component,
+            ) -> fmi2StatusRaw {
                 ffi::enter_initialization_mode::<M>(c) as fmi2StatusRaw
             }
             #[no_mangle]
@@ -167,59 +187,122 @@ macro_rules! export_fmu {
                 ffi::reset::<M>(c) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2GetReal(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Real,
+            ) -> fmi2StatusRaw {
                 ffi::get_real::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2GetInteger(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Integer,
+            ) -> fmi2StatusRaw {
                 ffi::get_integer::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2GetBoolean(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Boolean,
+            ) -> fmi2StatusRaw {
                 ffi::get_boolean::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2GetString(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2String,
+            ) -> fmi2StatusRaw {
                 ffi::get_string::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2SetReal(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Real,
+            ) -> fmi2StatusRaw {
                 ffi::set_real::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2SetInteger(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Integer,
+            ) -> fmi2StatusRaw {
                 ffi::set_integer::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2SetBoolean(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Boolean,
+            ) -> fmi2StatusRaw {
                 ffi::set_boolean::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2SetString(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2String,
+            ) -> fmi2StatusRaw {
                 ffi::set_string::<M>(c, vr, n, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2GetFMUstate(
+                c: fmi2Component,
+                s: *mut fmi2FMUstate,
+            ) -> fmi2StatusRaw {
                 ffi::get_fmu_state::<M>(c, s) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2SetFMUstate(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+            ) -> fmi2StatusRaw {
                 ffi::set_fmu_state::<M>(c, s) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2FreeFMUstate(
+                c: fmi2Component,
+                s: *mut fmi2FMUstate,
+            ) -> fmi2StatusRaw {
                 ffi::free_fmu_state::<M>(c, s) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+                size: *mut usize,
+            ) -> fmi2StatusRaw {
                 ffi::serialized_fmu_state_size::<M>(c, s, size) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+                bytes: *mut fmi2Byte,
+                size: usize,
+            ) -> fmi2StatusRaw {
                 ffi::serialize_fmu_state::<M>(c, s, bytes, size) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, bytes: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+                c: fmi2Component,
+                bytes: *const fmi2Byte,
+                size: usize,
+                s: *mut fmi2FMUstate,
+            ) -> fmi2StatusRaw {
                 ffi::deserialize_fmu_state::<M>(c, bytes, size, s) as fmi2StatusRaw
             }
             #[no_mangle]
@@ -235,15 +318,32 @@ macro_rules! export_fmu {
                 ffi::get_directional_derivative::<M>(c) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _order: *const fmi2Integer, _v: *const fmi2Real) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                n: usize,
+                _order: *const fmi2Integer,
+                _v: *const fmi2Real,
+            ) -> fmi2StatusRaw {
                 ffi::set_real_input_derivatives::<M>(c, n) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _order: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                n: usize,
+                _order: *const fmi2Integer,
+                _v: *mut fmi2Real,
+            ) -> fmi2StatusRaw {
                 ffi::get_real_output_derivatives::<M>(c, n) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, no_set_prior: fmi2Boolean) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2DoStep(
+                c: fmi2Component,
+                t: fmi2Real,
+                h: fmi2Real,
+                no_set_prior: fmi2Boolean,
+            ) -> fmi2StatusRaw {
                 ffi::do_step::<M>(c, t, h, no_set_prior) as fmi2StatusRaw
             }
             #[no_mangle]
@@ -251,25 +351,45 @@ macro_rules! export_fmu {
                 ffi::cancel_step::<M>(c) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2StatusRaw) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2GetStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2StatusRaw,
+            ) -> fmi2StatusRaw {
                 // fmi2Status is repr(C) with the size of a C int: writing one
                 // into the host's int is writing that int.
                 ffi::get_status::<M>(c, k, v.cast()) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Real) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2GetRealStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2Real,
+            ) -> fmi2StatusRaw {
                 ffi::get_real_status::<M>(c, k, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Integer) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2Integer,
+            ) -> fmi2StatusRaw {
                 ffi::get_integer_status::<M>(c, k, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2Boolean,
+            ) -> fmi2StatusRaw {
                 ffi::get_boolean_status::<M>(c, k, v) as fmi2StatusRaw
             }
             #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2String) -> fmi2StatusRaw {
+            pub unsafe extern "C" fn fmi2GetStringStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2String,
+            ) -> fmi2StatusRaw {
                 ffi::get_string_status::<M>(c, k, v) as fmi2StatusRaw
             }
         }

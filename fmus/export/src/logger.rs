@@ -11,7 +11,10 @@ use fmi2::c_api::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2Status};
 
 /// The categories this layer logs in, as `(name, description)`.
 pub const LOG_CATEGORIES: [(&str, &str); 6] = [
-    ("logEvents", "Events located during a step: state events, mode changes"),
+    (
+        "logEvents",
+        "Events located during a step: state events, mode changes",
+    ),
     ("logStatusWarning", "Calls that returned fmi2Warning"),
     ("logStatusDiscard", "Calls that returned fmi2Discard"),
     ("logStatusError", "Calls that returned fmi2Error"),
@@ -54,7 +57,12 @@ fn category_index(name: &str) -> Option<usize> {
 }
 
 impl Logger {
-    pub fn new(callback: fmi2CallbackLogger, environment: fmi2ComponentEnvironment, instance_name: &str, logging_on: bool) -> Self {
+    pub fn new(
+        callback: fmi2CallbackLogger,
+        environment: fmi2ComponentEnvironment,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Self {
         Self {
             callback,
             environment,
@@ -102,7 +110,8 @@ impl Logger {
 
     /// Checked on hot paths (every call traces): the cheap test first.
     fn debug_enabled(&self, category: &str) -> bool {
-        self.debug_logging && (self.enabled[LOG_ALL] || category_index(category).is_some_and(|i| self.enabled[i]))
+        self.debug_logging
+            && (self.enabled[LOG_ALL] || category_index(category).is_some_and(|i| self.enabled[i]))
     }
 
     /// Deliver one message. `%` is doubled because the host's logger is a
@@ -110,16 +119,29 @@ impl Logger {
     pub fn log(&self, status: fmi2Status, category: &str, message: &str) {
         if let Some(record) = &self.record {
             if let Ok(mut lines) = record.lock() {
-                lines.push(LogLine { status, category: category.to_string(), message: message.to_string() });
+                lines.push(LogLine {
+                    status,
+                    category: category.to_string(),
+                    message: message.to_string(),
+                });
             }
         }
-        let Some(callback) = self.callback else { return };
+        let Some(callback) = self.callback else {
+            return;
+        };
         let category = CString::new(category).unwrap_or_default();
-        let message = CString::new(message.replace('%', "%%").replace('\0', " ")).unwrap_or_default();
+        let message =
+            CString::new(message.replace('%', "%%").replace('\0', " ")).unwrap_or_default();
         // SAFETY: the callback comes from the host's fmi2CallbackFunctions
         // and takes NUL-terminated strings that live for the call.
         unsafe {
-            callback(self.environment, self.instance_name.as_ptr(), status, category.as_ptr(), message.as_ptr());
+            callback(
+                self.environment,
+                self.instance_name.as_ptr(),
+                status,
+                category.as_ptr(),
+                message.as_ptr(),
+            );
         }
     }
 
@@ -172,7 +194,12 @@ mod tests {
         l.set_debug_logging(true, &["logEvents"]).unwrap();
         l.event(|| "loud".into());
         l.trace(|| "trace is logAll, not enabled".into());
-        let got: Vec<_> = lines.lock().unwrap().iter().map(|x| x.message.clone()).collect();
+        let got: Vec<_> = lines
+            .lock()
+            .unwrap()
+            .iter()
+            .map(|x| x.message.clone())
+            .collect();
         assert_eq!(got, ["e", "loud"]);
         assert!(l.set_debug_logging(true, &["bogus"]).is_err());
         l.event(|| "still on after a refused call".into());

@@ -67,7 +67,13 @@ pub trait OdeModel {
     fn event_indicators(&self, _t: f64, _x: &[f64], _g: &mut [f64]) {}
 
     /// Handle the event of indicator `index` at time `t`; `x` may be reset.
-    fn on_event(&mut self, _cx: &StepContext, _t: f64, _x: &mut [f64], _index: usize) -> EventAction {
+    fn on_event(
+        &mut self,
+        _cx: &StepContext,
+        _t: f64,
+        _x: &mut [f64],
+        _index: usize,
+    ) -> EventAction {
         EventAction::Continue
     }
 
@@ -136,7 +142,10 @@ pub struct Integrator {
 impl Integrator {
     /// A fresh integrator using `method`.
     pub fn with_method(method: Method) -> Self {
-        Self { method, ..Self::default() }
+        Self {
+            method,
+            ..Self::default()
+        }
     }
 
     /// Tell the integrator that the dynamics jumped between steps (an
@@ -159,8 +168,18 @@ type LS = NalgebraLU<f64>;
 
 /// How a segment of integration ended.
 enum Segment {
-    Reached { x: Vec<f64>, h_last: f64, steps: u64 },
-    Event { t: f64, x: Vec<f64>, index: usize, h_last: f64, steps: u64 },
+    Reached {
+        x: Vec<f64>,
+        h_last: f64,
+        steps: u64,
+    },
+    Event {
+        t: f64,
+        x: Vec<f64>,
+        index: usize,
+        h_last: f64,
+        steps: u64,
+    },
 }
 
 /// Jacobian-vector product by a forward difference, `J v ≈ (f(x + σv) -
@@ -169,8 +188,20 @@ enum Segment {
 /// pressure of 7e5 Pa next to a position of 0.2 m does not push the
 /// position by centimetres. For the unit vectors diffsol uses to build a
 /// dense Jacobian this is the classic column-wise difference quotient.
-fn jacobian_times<T: OdeModel + ?Sized>(m: &T, t: f64, x: &[f64], v: &[f64], nominal: &[f64], jv: &mut [f64]) {
-    let reach = x.iter().zip(v).zip(nominal).map(|((xi, vi), ni)| vi.abs() / xi.abs().max(ni.abs()).max(f64::MIN_POSITIVE)).fold(0.0f64, f64::max);
+fn jacobian_times<T: OdeModel + ?Sized>(
+    m: &T,
+    t: f64,
+    x: &[f64],
+    v: &[f64],
+    nominal: &[f64],
+    jv: &mut [f64],
+) {
+    let reach = x
+        .iter()
+        .zip(v)
+        .zip(nominal)
+        .map(|((xi, vi), ni)| vi.abs() / xi.abs().max(ni.abs()).max(f64::MIN_POSITIVE))
+        .fold(0.0f64, f64::max);
     if reach == 0.0 {
         jv.fill(0.0);
         return;
@@ -190,12 +221,22 @@ fn solver_error(t: f64, e: impl std::fmt::Display) -> ModelError {
 }
 
 /// Integrate from `t0`, state `x0`, until `t_end` or the first event.
-fn segment<T: OdeModel + ?Sized>(m: &T, rtol: f64, t0: f64, t_end: f64, x0: &[f64], h0: f64) -> Result<Segment, ModelError> {
+fn segment<T: OdeModel + ?Sized>(
+    m: &T,
+    rtol: f64,
+    t0: f64,
+    t_end: f64,
+    x0: &[f64],
+    h0: f64,
+) -> Result<Segment, ModelError> {
     let n = x0.len();
     let n_roots = m.n_events();
     let mut nominal = vec![1.0; n];
     m.nominals(&mut nominal);
-    let atol: Vec<f64> = nominal.iter().map(|s| rtol * s.abs().max(f64::MIN_POSITIVE)).collect();
+    let atol: Vec<f64> = nominal
+        .iter()
+        .map(|s| rtol * s.abs().max(f64::MIN_POSITIVE))
+        .collect();
     let nominal = &nominal;
     let x_init = x0.to_vec();
     let problem = OdeBuilder::<M>::new()
@@ -205,9 +246,14 @@ fn segment<T: OdeModel + ?Sized>(m: &T, rtol: f64, t0: f64, t_end: f64, x0: &[f6
         .atol(atol)
         .rhs_implicit(
             |x: &[f64], _p: &[f64], t: f64, dx: &mut [f64]| m.derivatives(t, x, dx),
-            |x: &[f64], _p: &[f64], t: f64, v: &[f64], jv: &mut [f64]| jacobian_times(m, t, x, v, nominal, jv),
+            |x: &[f64], _p: &[f64], t: f64, v: &[f64], jv: &mut [f64]| {
+                jacobian_times(m, t, x, v, nominal, jv)
+            },
         )
-        .init(move |_p: &[f64], _t: f64, x: &mut [f64]| x.copy_from_slice(&x_init), n)
+        .init(
+            move |_p: &[f64], _t: f64, x: &mut [f64]| x.copy_from_slice(&x_init),
+            n,
+        )
         // diffsol wants at least one root function; a constant one never fires.
         .root(
             |x: &[f64], _p: &[f64], t: f64, g: &mut [f64]| {
@@ -222,20 +268,37 @@ fn segment<T: OdeModel + ?Sized>(m: &T, rtol: f64, t0: f64, t_end: f64, x0: &[f6
         .build()
         .map_err(|e| solver_error(t0, e))?;
     let mut solver = problem.bdf::<LS>().map_err(|e| solver_error(t0, e))?;
-    solver.set_stop_time(t_end).map_err(|e| solver_error(t0, e))?;
+    solver
+        .set_stop_time(t_end)
+        .map_err(|e| solver_error(t0, e))?;
     let mut steps = 0;
     loop {
-        let reason = solver.step().map_err(|e| solver_error(solver.state().t, e))?;
+        let reason = solver
+            .step()
+            .map_err(|e| solver_error(solver.state().t, e))?;
         steps += 1;
         let h_last = solver.state().h.abs();
         match reason {
             OdeSolverStopReason::InternalTimestep => {}
             OdeSolverStopReason::TstopReached => {
-                return Ok(Segment::Reached { x: solver.state().y.clone_as_vec(), h_last, steps });
+                return Ok(Segment::Reached {
+                    x: solver.state().y.clone_as_vec(),
+                    h_last,
+                    steps,
+                });
             }
             OdeSolverStopReason::RootFound(t, index) => {
-                let x = solver.interpolate(t).map_err(|e| solver_error(t, e))?.clone_as_vec();
-                return Ok(Segment::Event { t, x, index, h_last, steps });
+                let x = solver
+                    .interpolate(t)
+                    .map_err(|e| solver_error(t, e))?
+                    .clone_as_vec();
+                return Ok(Segment::Event {
+                    t,
+                    x,
+                    index,
+                    h_last,
+                    steps,
+                });
             }
         }
     }
@@ -244,7 +307,12 @@ fn segment<T: OdeModel + ?Sized>(m: &T, rtol: f64, t0: f64, t_end: f64, x0: &[f6
 /// Advance a continuous model from `t0` to `t0 + h`, handling events on
 /// the way, with the model's [`Method`]. Leaves the final states in the
 /// model.
-pub fn integrate<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f64, h: f64) -> Result<StepOutcome, ModelError> {
+pub fn integrate<T: OdeModel + ?Sized>(
+    m: &mut T,
+    cx: &StepContext,
+    t0: f64,
+    h: f64,
+) -> Result<StepOutcome, ModelError> {
     if m.n_states() == 0 {
         return Ok(StepOutcome::Completed);
     }
@@ -256,7 +324,12 @@ pub fn integrate<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f64, h: 
 }
 
 /// [`Method::DiffsolBdfRestart`]: a fresh diffsol BDF per segment.
-fn integrate_restarted<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f64, h: f64) -> Result<StepOutcome, ModelError> {
+fn integrate_restarted<T: OdeModel + ?Sized>(
+    m: &mut T,
+    cx: &StepContext,
+    t0: f64,
+    h: f64,
+) -> Result<StepOutcome, ModelError> {
     let t_end = t0 + h;
     let n = m.n_states();
     let mut x = vec![0.0; n];
@@ -265,16 +338,31 @@ fn integrate_restarted<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f6
     let mut events = 0;
     loop {
         let remaining = t_end - t;
-        let h0 = m.integrator().last_step.unwrap_or(remaining * 1e-3).min(remaining).max(remaining * 1e-9);
+        let h0 = m
+            .integrator()
+            .last_step
+            .unwrap_or(remaining * 1e-3)
+            .min(remaining)
+            .max(remaining * 1e-9);
         match segment(m, cx.tolerance, t, t_end, &x, h0)? {
-            Segment::Reached { x: xe, h_last, steps } => {
+            Segment::Reached {
+                x: xe,
+                h_last,
+                steps,
+            } => {
                 let ig = m.integrator();
                 ig.last_step = Some(h_last);
                 ig.steps += steps;
                 m.set_states(&xe);
                 return Ok(StepOutcome::Completed);
             }
-            Segment::Event { t: te, x: xe, index, h_last, steps } => {
+            Segment::Event {
+                t: te,
+                x: xe,
+                index,
+                h_last,
+                steps,
+            } => {
                 events += 1;
                 {
                     let ig = m.integrator();
@@ -292,7 +380,9 @@ fn integrate_restarted<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f6
                 cx.log_event(|| format!("state event: indicator {index} crossed zero at t = {te}"));
                 match m.on_event(cx, te, &mut x, index) {
                     EventAction::Continue => m.set_states(&x),
-                    EventAction::Terminate(reason) => return Ok(StepOutcome::Terminated { at: te, reason }),
+                    EventAction::Terminate(reason) => {
+                        return Ok(StepOutcome::Terminated { at: te, reason })
+                    }
                 }
                 t = te;
                 if t_end - t <= 1e3 * f64::EPSILON * t_end.abs().max(1.0) {

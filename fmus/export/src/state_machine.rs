@@ -48,11 +48,19 @@ impl Mask {
 
     pub fn describe(self) -> String {
         use State::*;
-        let names: Vec<String> = [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error, Fatal]
-            .into_iter()
-            .filter(|s| self.contains(*s))
-            .map(|s| format!("{s:?}"))
-            .collect();
+        let names: Vec<String> = [
+            Instantiated,
+            InitializationMode,
+            StepComplete,
+            StepFailed,
+            Terminated,
+            Error,
+            Fatal,
+        ]
+        .into_iter()
+        .filter(|s| self.contains(*s))
+        .map(|s| format!("{s:?}"))
+        .collect();
         names.join(", ")
     }
 }
@@ -64,19 +72,62 @@ use State::*;
 /// fmi2Fatal too, so a host can release the memory.
 pub mod allowed {
     use super::*;
-    pub const SET_DEBUG_LOGGING: Mask = Mask::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+    pub const SET_DEBUG_LOGGING: Mask = Mask::of(&[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+    ]);
     pub const SETUP_EXPERIMENT: Mask = Mask::of(&[Instantiated]);
     pub const ENTER_INITIALIZATION_MODE: Mask = Mask::of(&[Instantiated]);
     pub const EXIT_INITIALIZATION_MODE: Mask = Mask::of(&[InitializationMode]);
     pub const TERMINATE: Mask = Mask::of(&[StepComplete, StepFailed]);
-    pub const RESET: Mask = Mask::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
-    pub const FREE_INSTANCE: Mask = Mask::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error, Fatal]);
-    pub const GET: Mask = Mask::of(&[InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+    pub const RESET: Mask = Mask::of(&[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+    ]);
+    pub const FREE_INSTANCE: Mask = Mask::of(&[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+        Fatal,
+    ]);
+    pub const GET: Mask = Mask::of(&[
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+    ]);
     pub const SET: Mask = Mask::of(&[Instantiated, InitializationMode, StepComplete]);
-    pub const FMU_STATE: Mask = Mask::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
-    pub const DIRECTIONAL_DERIVATIVE: Mask = Mask::of(&[InitializationMode, StepComplete, StepFailed, Terminated, Error]);
-    pub const SET_INPUT_DERIVATIVES: Mask = Mask::of(&[Instantiated, InitializationMode, StepComplete]);
-    pub const GET_OUTPUT_DERIVATIVES: Mask = Mask::of(&[StepComplete, StepFailed, Terminated, Error]);
+    pub const FMU_STATE: Mask = Mask::of(&[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+    ]);
+    pub const DIRECTIONAL_DERIVATIVE: Mask = Mask::of(&[
+        InitializationMode,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+    ]);
+    pub const SET_INPUT_DERIVATIVES: Mask =
+        Mask::of(&[Instantiated, InitializationMode, StepComplete]);
+    pub const GET_OUTPUT_DERIVATIVES: Mask =
+        Mask::of(&[StepComplete, StepFailed, Terminated, Error]);
     pub const DO_STEP: Mask = Mask::of(&[StepComplete]);
     /// Only in stepInProgress, which this synchronous FMU never enters.
     pub const CANCEL_STEP: Mask = Mask::of(&[]);
@@ -90,14 +141,24 @@ mod tests {
     #[test]
     fn do_step_only_when_stepping() {
         assert!(allowed::DO_STEP.contains(StepComplete));
-        for s in [Instantiated, InitializationMode, StepFailed, Terminated, Error, Fatal] {
+        for s in [
+            Instantiated,
+            InitializationMode,
+            StepFailed,
+            Terminated,
+            Error,
+            Fatal,
+        ] {
             assert!(!allowed::DO_STEP.contains(s), "{s:?}");
         }
     }
 
     #[test]
     fn describe_lists_states() {
-        assert_eq!(allowed::EXIT_INITIALIZATION_MODE.describe(), "InitializationMode");
+        assert_eq!(
+            allowed::EXIT_INITIALIZATION_MODE.describe(),
+            "InitializationMode"
+        );
         assert_eq!(allowed::CANCEL_STEP.describe(), "");
     }
 }

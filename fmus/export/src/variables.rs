@@ -81,7 +81,11 @@ impl VariableSpec {
         match self.causality {
             Causality::Parameter => format!(
                 "{} {causality}",
-                if self.variability == Variability::Tunable { "tunable" } else { "fixed" }
+                if self.variability == Variability::Tunable {
+                    "tunable"
+                } else {
+                    "fixed"
+                }
             ),
             _ => causality.to_string(),
         }
@@ -128,7 +132,9 @@ pub trait ModelVariables: Sized {
 
     /// Where the variable of a value reference is in [`Self::VARIABLES`].
     fn position(vr: u32) -> Option<usize> {
-        Self::VARIABLES.binary_search_by_key(&vr, |v| v.value_reference).ok()
+        Self::VARIABLES
+            .binary_search_by_key(&vr, |v| v.value_reference)
+            .ok()
     }
 
     /// The variable of a name.

@@ -71,7 +71,13 @@ impl OdeModel for Driven {
     fn event_indicators(&self, _t: f64, x: &[f64], g: &mut [f64]) {
         g[0] = x[0] - 0.5;
     }
-    fn on_event(&mut self, _cx: &StepContext, _t: f64, _x: &mut [f64], _index: usize) -> EventAction {
+    fn on_event(
+        &mut self,
+        _cx: &StepContext,
+        _t: f64,
+        _x: &mut [f64],
+        _index: usize,
+    ) -> EventAction {
         self.crossings += 1;
         EventAction::Continue
     }
@@ -88,7 +94,12 @@ fn steady_stepping_with_events_allocates_nothing() {
     let logger = Logger::silent();
     let cx = StepContext::new(1e-6, &logger);
     for method in [Method::Rosenbrock23, Method::Rosenbrock34] {
-        let mut m = Driven { u: 0.0, x: [0.0; 3], crossings: 0, ig: Integrator::with_method(method) };
+        let mut m = Driven {
+            u: 0.0,
+            x: [0.0; 3],
+            crossings: 0,
+            ig: Integrator::with_method(method),
+        };
         let h = 1e-3;
         let step = |m: &mut Driven, k: usize| {
             let t = k as f64 * h;

@@ -1,8 +1,8 @@
 //! The FMU glue: variables, parameter checks, and the hand-over of the
 //! SEP system (`physics::sep`) to the export layer's integrator.
 
-use fmu_export::ode::{self, Integrator, OdeModel};
 use fmu_export::checks::{non_negative, positive};
+use fmu_export::ode::{self, Integrator, OdeModel};
 use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
@@ -14,7 +14,13 @@ use crate::physics::stage::Stage;
 
 /// Piezoelectric compensator SEP (pneutronic): E-472 amplifier, P-287 lever-amplified stack with Bouc-Wen or Prandtl-Ishlinskii hysteresis, leaf-spring stage on the pneumatic slide (eqs. 16-18).
 #[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
-#[fmu(model_identifier = "piezo", model_name = "Piezo", stop_time = 0.05, step_size = 1e-4, tolerance = 1e-6)]
+#[fmu(
+    model_identifier = "piezo",
+    model_name = "Piezo",
+    stop_time = 0.05,
+    step_size = 1e-4,
+    tolerance = 1e-6
+)]
 pub struct Piezo {
     // ---- inputs ----
     /// Amplifier control voltage (0..10 V, 5 V nominal)
@@ -144,11 +150,14 @@ pub struct Piezo {
     integrator: Integrator,
 }
 
-
 impl Piezo {
     fn kind(&self) -> Result<Kind, ModelError> {
         Kind::from_index(self.hysteresis).ok_or_else(|| {
-            ModelError::parameter("hysteresis", self.hysteresis, "must be 0 (Bouc-Wen), 1 (Prandtl-Ishlinskii) or 2 (none)")
+            ModelError::parameter(
+                "hysteresis",
+                self.hysteresis,
+                "must be 0 (Bouc-Wen), 1 (Prandtl-Ishlinskii) or 2 (none)",
+            )
         })
     }
 
@@ -156,7 +165,13 @@ impl Piezo {
     fn build(&self) -> Result<Sep, ModelError> {
         let hysteresis = match self.kind()? {
             Kind::BoucWen => {
-                let bw = BoucWen::calibrated(self.bw_alpha, self.bw_beta, self.bw_gamma, self.stroke, self.v_nominal);
+                let bw = BoucWen::calibrated(
+                    self.bw_alpha,
+                    self.bw_beta,
+                    self.bw_gamma,
+                    self.stroke,
+                    self.v_nominal,
+                );
                 if !(bw.d > 0.0 && bw.d.is_finite()) {
                     return Err(ModelError::parameter(
                         "bw_alpha",
@@ -166,19 +181,34 @@ impl Piezo {
                 }
                 Hysteresis::BoucWen(bw)
             }
-            Kind::PrandtlIshlinskii => Hysteresis::PrandtlIshlinskii(PrandtlIshlinskii::calibrated(
-                self.pi_operators as usize,
-                self.pi_threshold_step,
-                self.pi_weight_ratio,
-                self.stroke,
-                self.v_nominal,
-            )),
-            Kind::None => Hysteresis::Linear { d: self.stroke / self.v_nominal },
+            Kind::PrandtlIshlinskii => {
+                Hysteresis::PrandtlIshlinskii(PrandtlIshlinskii::calibrated(
+                    self.pi_operators as usize,
+                    self.pi_threshold_step,
+                    self.pi_weight_ratio,
+                    self.stroke,
+                    self.v_nominal,
+                ))
+            }
+            Kind::None => Hysteresis::Linear {
+                d: self.stroke / self.v_nominal,
+            },
         };
         Ok(Sep {
-            amplifier: Amplifier::new(self.gain, self.v_amp_min, self.v_amp_max, self.bandwidth, self.i_max, self.c_s),
+            amplifier: Amplifier::new(
+                self.gain,
+                self.v_amp_min,
+                self.v_amp_max,
+                self.bandwidth,
+                self.i_max,
+                self.c_s,
+            ),
             stack: Stack::new(self.beta, self.stroke, self.v_nominal, self.c_s),
-            stage: Stage { m: self.m, c: self.c, k: self.k },
+            stage: Stage {
+                m: self.m,
+                c: self.c,
+                k: self.k,
+            },
             hysteresis,
             creep: self.creep.then_some(self.creep_per_decade),
         })
@@ -215,7 +245,11 @@ impl Model for Piezo {
     fn validate(&self) -> Result<(), ModelError> {
         positive("gain", self.gain)?;
         if !(self.v_amp_max > self.v_amp_min) {
-            return Err(ModelError::parameter("V_amp_max", self.v_amp_max, "must be above V_amp_min"));
+            return Err(ModelError::parameter(
+                "V_amp_max",
+                self.v_amp_max,
+                "must be above V_amp_min",
+            ));
         }
         positive("bandwidth", self.bandwidth)?;
         positive("I_max", self.i_max)?;
@@ -234,18 +268,34 @@ impl Model for Piezo {
         match self.kind()? {
             Kind::BoucWen => {
                 if !(self.bw_alpha > 0.0 && self.bw_alpha < 1.0) {
-                    return Err(ModelError::parameter("bw_alpha", self.bw_alpha, "must be in (0, 1)"));
+                    return Err(ModelError::parameter(
+                        "bw_alpha",
+                        self.bw_alpha,
+                        "must be in (0, 1)",
+                    ));
                 }
                 if !(self.bw_beta + self.bw_gamma > 0.0 && self.bw_beta.is_finite()) {
-                    return Err(ModelError::parameter("bw_beta", self.bw_beta, "bw_beta + bw_gamma must be > 0 (bounded loop)"));
+                    return Err(ModelError::parameter(
+                        "bw_beta",
+                        self.bw_beta,
+                        "bw_beta + bw_gamma must be > 0 (bounded loop)",
+                    ));
                 }
                 if !(self.bw_gamma.abs() <= self.bw_beta) {
-                    return Err(ModelError::parameter("bw_gamma", self.bw_gamma, "|bw_gamma| must not exceed bw_beta (clockwise loop)"));
+                    return Err(ModelError::parameter(
+                        "bw_gamma",
+                        self.bw_gamma,
+                        "|bw_gamma| must not exceed bw_beta (clockwise loop)",
+                    ));
                 }
             }
             Kind::PrandtlIshlinskii => {
                 if !(1..=1000).contains(&self.pi_operators) {
-                    return Err(ModelError::parameter("pi_operators", self.pi_operators, "must be in 1..1000"));
+                    return Err(ModelError::parameter(
+                        "pi_operators",
+                        self.pi_operators,
+                        "must be in 1..1000",
+                    ));
                 }
                 positive("pi_threshold_step", self.pi_threshold_step)?;
                 non_negative("pi_weight_ratio", self.pi_weight_ratio)?;
@@ -253,7 +303,11 @@ impl Model for Piezo {
             Kind::None => {}
         }
         if !(self.creep_per_decade >= 0.0 && self.creep_per_decade < 1.0) {
-            return Err(ModelError::parameter("creep_per_decade", self.creep_per_decade, "must be in [0, 1)"));
+            return Err(ModelError::parameter(
+                "creep_per_decade",
+                self.creep_per_decade,
+                "must be in [0, 1)",
+            ));
         }
         positive("m", self.m)?;
         non_negative("c", self.c)?;
@@ -309,7 +363,8 @@ impl OdeModel for Piezo {
     }
 
     fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
-        self.sep.derivatives(x, self.u, self.a_base, &self.memory, dx);
+        self.sep
+            .derivatives(x, self.u, self.a_base, &self.memory, dx);
     }
 
     fn nominals(&self, nominal: &mut [f64]) {

@@ -15,14 +15,17 @@ fn model(edit: impl FnOnce(&mut Piezo)) -> Piezo {
     edit(&mut p);
     p.validate().expect("valid parameters");
     let logger = Logger::silent();
-    p.initialize(&StepContext::new(TOL, &logger), 0.0).expect("initialized");
+    p.initialize(&StepContext::new(TOL, &logger), 0.0)
+        .expect("initialized");
     p
 }
 
 /// Step from `t` by `h` with the inputs as they are.
 fn step(p: &mut Piezo, t: f64, h: f64) {
     let logger = Logger::silent();
-    let outcome = p.do_step(&StepContext::new(TOL, &logger), t, h).expect("step");
+    let outcome = p
+        .do_step(&StepContext::new(TOL, &logger), t, h)
+        .expect("step");
     assert_eq!(outcome, fmu_export::StepOutcome::Completed);
 }
 
@@ -49,8 +52,16 @@ fn static_full_scale_is_700_um_at_rest() {
         let mut p = model(|p| p.hysteresis = hysteresis);
         run(&mut p, 400, 1e-3, |_| 10.0);
         let closed = p.stroke * p.beta / (p.beta + p.k);
-        assert!((p.x - NOMINAL).abs() < 0.02 * NOMINAL, "hysteresis {hysteresis}: x = {} m", p.x);
-        assert!((p.x - closed).abs() < 1e-4 * closed, "hysteresis {hysteresis}: x = {} vs {closed}", p.x);
+        assert!(
+            (p.x - NOMINAL).abs() < 0.02 * NOMINAL,
+            "hysteresis {hysteresis}: x = {} m",
+            p.x
+        );
+        assert!(
+            (p.x - closed).abs() < 1e-4 * closed,
+            "hysteresis {hysteresis}: x = {} vs {closed}",
+            p.x
+        );
         assert!((p.v_amp - 1000.0).abs() < 1e-6);
         assert!(p.k < p.beta / 10.0);
         assert!((p.x_static - closed).abs() < 1e-15);
@@ -67,12 +78,20 @@ fn triangle_loop(hysteresis: i32) -> (f64, f64, f64) {
         10.0 * (if k <= half { k } else { 2 * half - k }) as f64 / half as f64
     };
     let rows = run(&mut p, 2 * half as usize + 1, 1e-3, tri);
-    let rising: Vec<(f64, f64)> = rows[..half as usize].iter().map(|(u, s)| (*u, s.x)).collect();
-    let mut falling: Vec<(f64, f64)> = rows[half as usize..].iter().map(|(u, s)| (*u, s.x)).collect();
+    let rising: Vec<(f64, f64)> = rows[..half as usize]
+        .iter()
+        .map(|(u, s)| (*u, s.x))
+        .collect();
+    let mut falling: Vec<(f64, f64)> = rows[half as usize..]
+        .iter()
+        .map(|(u, s)| (*u, s.x))
+        .collect();
     falling.reverse(); // ascending in u
     let travel = rising.last().unwrap().1 - 0.0;
     let at = |branch: &[(f64, f64)], u: f64| -> f64 {
-        let i = branch.partition_point(|(b, _)| *b < u).clamp(1, branch.len() - 1);
+        let i = branch
+            .partition_point(|(b, _)| *b < u)
+            .clamp(1, branch.len() - 1);
         let ((u0, x0), (u1, x1)) = (branch[i - 1], branch[i]);
         x0 + (x1 - x0) * (u - u0) / (u1 - u0)
     };
@@ -97,12 +116,19 @@ fn quasi_static_width(hysteresis: i32) -> f64 {
             let bw = BoucWen::calibrated(p.bw_alpha, p.bw_beta, p.bw_gamma, p.stroke, p.v_nominal);
             for i in 0..=n {
                 let v = 1000.0 * i as f64 / n as f64;
-                let gap = bw.output(v, bw.sweep(-bw.h_ref, v - 1000.0)) - bw.output(v, bw.sweep(bw.h_ref, v));
+                let gap = bw.output(v, bw.sweep(-bw.h_ref, v - 1000.0))
+                    - bw.output(v, bw.sweep(bw.h_ref, v));
                 widest = widest.max(gap);
             }
         }
         _ => {
-            let pi = PrandtlIshlinskii::calibrated(10, p.pi_threshold_step, p.pi_weight_ratio, p.stroke, p.v_nominal);
+            let pi = PrandtlIshlinskii::calibrated(
+                10,
+                p.pi_threshold_step,
+                p.pi_weight_ratio,
+                p.stroke,
+                p.v_nominal,
+            );
             let top = pi.rest_memory(1000.0);
             for i in 0..=n {
                 let v = 1000.0 * i as f64 / n as f64;
@@ -121,10 +147,22 @@ fn triangle_gives_a_clockwise_loop_of_10_to_15_percent() {
         let (widest, narrowest, remanence) = triangle_loop(hysteresis);
         let expected = quasi_static_width(hysteresis);
         println!("hysteresis {hysteresis}: widest gap {widest:.4} (quasi-static {expected:.4}), narrowest {narrowest:.2e}, remanence {remanence:.2e}");
-        assert!((0.10..=0.15).contains(&widest), "hysteresis {hysteresis}: widest gap {widest}");
-        assert!((widest - expected).abs() < 0.003, "hysteresis {hysteresis}: {widest} vs quasi-static {expected}");
-        assert!(narrowest > -1e-3, "hysteresis {hysteresis}: falling branch below rising by {narrowest}");
-        assert!(remanence.abs() < 2e-3, "hysteresis {hysteresis}: loop open at 0 V by {remanence}");
+        assert!(
+            (0.10..=0.15).contains(&widest),
+            "hysteresis {hysteresis}: widest gap {widest}"
+        );
+        assert!(
+            (widest - expected).abs() < 0.003,
+            "hysteresis {hysteresis}: {widest} vs quasi-static {expected}"
+        );
+        assert!(
+            narrowest > -1e-3,
+            "hysteresis {hysteresis}: falling branch below rising by {narrowest}"
+        );
+        assert!(
+            remanence.abs() < 2e-3,
+            "hysteresis {hysteresis}: loop open at 0 V by {remanence}"
+        );
     }
     // Without hysteresis the two branches coincide: the loop above is the
     // stack's, not a lag of amplifier or stage.
@@ -156,7 +194,10 @@ fn small_signal_resonance_is_sqrt_k_total_over_m() {
     let f_measured = periods / (crossings.last().unwrap() - crossings[0]);
     let f_expected = ((p.k + p.beta) / p.m).sqrt() / (2.0 * std::f64::consts::PI);
     println!("resonance {f_measured:.2} Hz vs {f_expected:.2} Hz");
-    assert!((f_measured / f_expected - 1.0).abs() < 0.02, "{f_measured} vs {f_expected}");
+    assert!(
+        (f_measured / f_expected - 1.0).abs() < 0.02,
+        "{f_measured} vs {f_expected}"
+    );
     assert!((p.f_stage - f_expected).abs() < 1e-12);
 }
 
@@ -171,7 +212,12 @@ fn full_range_step_is_slew_limited_by_the_current_limit() {
         let t = (i + 1) as f64 * h;
         // Until the set point is within slew·tau of V, V is the ramp.
         if t < 0.95 * t_slew {
-            assert!((s.v_amp - slew * t).abs() < 1e-3 * slew * t, "t = {t}: V = {} vs {}", s.v_amp, slew * t);
+            assert!(
+                (s.v_amp - slew * t).abs() < 1e-3 * slew * t,
+                "t = {t}: V = {} vs {}",
+                s.v_amp,
+                slew * t
+            );
         }
         // Never faster than the current limit allows.
         let v_prev = if i == 0 { 0.0 } else { rows[i - 1].1.v_amp };
@@ -179,12 +225,19 @@ fn full_range_step_is_slew_limited_by_the_current_limit() {
     }
     // 99 % of the range 1/(2π f_bw)·ln(...) after the ramp: within 2 % of C_s·ΔV/I_max.
     let t99 = rows.iter().position(|(_, s)| s.v_amp >= 990.0).unwrap() as f64 * h + h;
-    assert!((t99 / (0.99 * t_slew) - 1.0).abs() < 0.02, "t99 = {t99}, predicted {}", 0.99 * t_slew);
+    assert!(
+        (t99 / (0.99 * t_slew) - 1.0).abs() < 0.02,
+        "t99 = {t99}, predicted {}",
+        0.99 * t_slew
+    );
     // The stack draws I_max during the ramp (eq. 17 with the motional part):
     // mean current over the first 10 ms within 3 % of the limit.
     let n10 = (0.01 / h) as usize;
     let mean_i = rows[..n10].iter().map(|(_, s)| s.i_stack).sum::<f64>() / n10 as f64;
-    assert!((mean_i / p.i_max - 1.0).abs() < 0.03, "mean current {mean_i}");
+    assert!(
+        (mean_i / p.i_max - 1.0).abs() < 0.03,
+        "mean current {mean_i}"
+    );
 }
 
 #[test]
@@ -193,7 +246,11 @@ fn base_acceleration_deflects_the_stage_by_m_a_over_k_total() {
     p.a_base = 50.0;
     run(&mut p, 400, 1e-3, |_| 0.0);
     let closed = -p.m * 50.0 / (p.k + p.beta);
-    assert!((p.x - closed).abs() < 1e-3 * closed.abs(), "{} vs {closed}", p.x);
+    assert!(
+        (p.x - closed).abs() < 1e-3 * closed.abs(),
+        "{} vs {closed}",
+        p.x
+    );
 }
 
 #[test]
@@ -216,7 +273,10 @@ fn creep_adds_about_gamma_per_decade() {
     let x10 = rows[999].1.x; // t = 10 s
     let x_static = p.x_static;
     let per_decade = (x10 - x1) / x_static;
-    assert!((per_decade / p.creep_per_decade - 1.0).abs() < 0.1, "{per_decade}");
+    assert!(
+        (per_decade / p.creep_per_decade - 1.0).abs() < 0.1,
+        "{per_decade}"
+    );
     // Off by default.
     assert!(!Piezo::start().creep);
 }
@@ -231,10 +291,13 @@ fn refuses_non_physical_parameters() {
         ("V_amp_max", Box::new(|p| p.v_amp_max = -1.0)),
         ("hysteresis", Box::new(|p| p.hysteresis = 5)),
         ("bw_gamma", Box::new(|p| p.bw_gamma = 0.01)),
-        ("pi_threshold_step", Box::new(|p| {
-            p.hysteresis = 1;
-            p.pi_threshold_step = 0.0
-        })),
+        (
+            "pi_threshold_step",
+            Box::new(|p| {
+                p.hysteresis = 1;
+                p.pi_threshold_step = 0.0
+            }),
+        ),
         ("I_max", Box::new(|p| p.i_max = f64::NAN)),
     ];
     for (name, edit) in cases {

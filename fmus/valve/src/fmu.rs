@@ -1,8 +1,8 @@
 //! The FMU: variables (the single source of the modelDescription), parameter
 //! checks, and the hand-over to the physics in [`crate::physics`].
 
-use fmu_export::ode;
 use fmu_export::checks::{non_negative, positive};
+use fmu_export::ode;
 use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
@@ -17,7 +17,13 @@ const D: ValveParams = ValveParams::DEFAULT;
 /// Solenoid directional valve (pneutronic DPa / DPf): electromagnet(s),
 /// spool and metering edges; outputs the flow sections the cylinder needs.
 #[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
-#[fmu(model_identifier = "valve", model_name = "Valve", stop_time = 0.1, step_size = 1e-4, tolerance = 1e-7)]
+#[fmu(
+    model_identifier = "valve",
+    model_name = "Valve",
+    stop_time = 0.1,
+    step_size = 1e-4,
+    tolerance = 1e-7
+)]
 pub struct Valve {
     /// Voltage of coil 1 (5/3: supply to port 1 and port 2 to exhaust; 3/2: the only coil)
     #[variable(vr = 0, causality = input, start = 0.0, unit = "V", min = 0.0, max = 30.0)]
@@ -144,10 +150,13 @@ pub struct Valve {
     physics: Physics,
 }
 
-
 impl Valve {
     fn params(&self) -> ValveParams {
-        let configuration = if self.configuration == 1 { Configuration::ThreeTwo } else { Configuration::FiveThree };
+        let configuration = if self.configuration == 1 {
+            Configuration::ThreeTwo
+        } else {
+            Configuration::FiveThree
+        };
         ValveParams {
             configuration,
             magnet: Electromagnet {
@@ -173,7 +182,12 @@ impl Valve {
                 viscous: self.c_fe,
                 stroke: self.z_max,
             },
-            metering: Metering { nominal_diameter: self.d_n, spool_diameter: self.d_s, land_length: self.l_s, port_length: self.l_a },
+            metering: Metering {
+                nominal_diameter: self.d_n,
+                spool_diameter: self.d_s,
+                land_length: self.l_s,
+                port_length: self.l_a,
+            },
         }
     }
 
@@ -207,7 +221,11 @@ impl Valve {
 impl Model for Valve {
     fn validate(&self) -> Result<(), ModelError> {
         if !(0..=1).contains(&self.configuration) {
-            return Err(ModelError::parameter("configuration", self.configuration, "must be 0 (5/3) or 1 (3/2)"));
+            return Err(ModelError::parameter(
+                "configuration",
+                self.configuration,
+                "must be 0 (5/3) or 1 (3/2)",
+            ));
         }
         for (name, value) in [
             ("d_n", self.d_n),
@@ -237,10 +255,18 @@ impl Model for Valve {
             non_negative(name, value)?;
         }
         if self.mu_r_sat > self.mu_r {
-            return Err(ModelError::parameter("mu_r_sat", self.mu_r_sat, "the saturation zone cannot be steeper than the linear zone (mu_r)"));
+            return Err(ModelError::parameter(
+                "mu_r_sat",
+                self.mu_r_sat,
+                "the saturation zone cannot be steeper than the linear zone (mu_r)",
+            ));
         }
         if self.z_max >= self.d {
-            return Err(ModelError::parameter("z_max", self.z_max, &format!("the stroke must stay below the air gap d = {} m", self.d)));
+            return Err(ModelError::parameter(
+                "z_max",
+                self.z_max,
+                &format!("the stroke must stay below the air gap d = {} m", self.d),
+            ));
         }
         let m = self.params().metering;
         if m.overlap() >= self.z_max {
@@ -315,15 +341,18 @@ mod tests {
             ("m_r", |v| v.m_r = 0.0),
             ("F_fe", |v| v.f_fe = -0.1),
             ("configuration", |v| v.configuration = 2),
-            ("z_max", |v| v.z_max = 3.5e-3),  // beyond the air gap d
-            ("l_s", |v| v.l_s = 3.0e-3),      // overlap (l_s + l_a)/2 beyond the stroke
-            ("d_n", |v| v.d_n = 8.0e-3),      // z_n beyond the stroke
+            ("z_max", |v| v.z_max = 3.5e-3), // beyond the air gap d
+            ("l_s", |v| v.l_s = 3.0e-3),     // overlap (l_s + l_a)/2 beyond the stroke
+            ("d_n", |v| v.d_n = 8.0e-3),     // z_n beyond the stroke
         ];
         for (name, edit) in cases {
             let mut v = valve();
             edit(&mut v);
             let e = v.validate().expect_err(name);
-            assert!(e.0.starts_with(&format!("parameter {name} = ")), "{name}: {e}");
+            assert!(
+                e.0.starts_with(&format!("parameter {name} = ")),
+                "{name}: {e}"
+            );
         }
     }
 }

@@ -62,4 +62,3 @@ pub mod fmu;
 pub mod physics;
 
 pub use fmu::Valve;
-

@@ -70,10 +70,17 @@ mod tests {
 
     #[test]
     fn coast_distance_matches_integration_of_eq_15() {
-        for (m, c, f, v) in [(3.0, 60.0, 20.0, 0.8), (1.0, 10.0, 50.0, 0.3), (10.0, 200.0, 5.0, 1.2)] {
+        for (m, c, f, v) in [
+            (3.0, 60.0, 20.0, 0.8),
+            (1.0, 10.0, 50.0, 0.3),
+            (10.0, 200.0, 5.0, 1.2),
+        ] {
             let s = coast_distance(m, c, f, v);
             let num = integrate(m, c, f, v);
-            assert!((s - num).abs() < 1e-6 * num.max(1e-3), "m={m} c={c} F={f} v={v}: {s} vs {num}");
+            assert!(
+                (s - num).abs() < 1e-6 * num.max(1e-3),
+                "m={m} c={c} F={f} v={v}: {s} vs {num}"
+            );
         }
     }
 

@@ -45,7 +45,14 @@ pub struct LearningGains {
 
 impl LearningGains {
     /// The FMU's start values (assumptions, `parameters.md`).
-    pub const DEFAULT: Self = Self { lambda0: 1.0, grow: 1.5, shrink: 0.5, lambda_min: 0.1, lambda_max: 3.0, secant: false };
+    pub const DEFAULT: Self = Self {
+        lambda0: 1.0,
+        grow: 1.5,
+        shrink: 0.5,
+        lambda_min: 0.1,
+        lambda_max: 3.0,
+        secant: false,
+    };
 }
 
 impl Default for LearningGains {
@@ -77,12 +84,21 @@ pub enum Rule {
 
 impl Learning {
     pub fn new(gains: &LearningGains) -> Self {
-        Self { lambda: gains.lambda0, last: None }
+        Self {
+            lambda: gains.lambda0,
+            last: None,
+        }
     }
 
     /// The next braking start from the current one `y_f` and the error
     /// `eps` = y_p - y_k it produced; `resolution` is one transducer count.
-    pub fn update(&mut self, gains: &LearningGains, y_f: f64, eps: f64, resolution: f64) -> (f64, Rule) {
+    pub fn update(
+        &mut self,
+        gains: &LearningGains,
+        y_f: f64,
+        eps: f64,
+        resolution: f64,
+    ) -> (f64, Rule) {
         let mut rule = Rule::Lambda;
         let mut next = None;
         if let Some((eps_prev, y_f_prev)) = self.last {
@@ -121,7 +137,10 @@ mod tests {
         let (next, _) = l.update(&g, 0.22, 0.01, RES);
         assert!(next > 0.22, "ε > 0 (short) must move y_f later, got {next}");
         let (next, _) = l.update(&g, 0.23, -0.004, RES);
-        assert!(next < 0.23, "ε < 0 (past the target) must move y_f earlier, got {next}");
+        assert!(
+            next < 0.23,
+            "ε < 0 (past the target) must move y_f earlier, got {next}"
+        );
     }
 
     #[test]
@@ -157,7 +176,10 @@ mod tests {
             printed -= 1.0 * (y_p - stop(printed, d0, 0.0));
             corrected += 1.0 * (y_p - stop(corrected, d0, 0.0));
         }
-        assert!((y_p - stop(printed, d0, 0.0)).abs() > 0.1, "printed sign should run away");
+        assert!(
+            (y_p - stop(printed, d0, 0.0)).abs() > 0.1,
+            "printed sign should run away"
+        );
         assert!((y_p - stop(corrected, d0, 0.0)).abs() < 1e-12);
     }
 
@@ -179,7 +201,11 @@ mod tests {
     fn lambda_adaptation_converges_on_a_slide_whose_stop_grows_with_y_f() {
         // s = 1: a fixed λ = 1 alternates for ever (ε_k+1 = -ε_k); the
         // adaptation halves λ at the first alternation and lands.
-        let fixed = LearningGains { grow: 1.0, shrink: 1.0, ..LearningGains::default() };
+        let fixed = LearningGains {
+            grow: 1.0,
+            shrink: 1.0,
+            ..LearningGains::default()
+        };
         assert_eq!(trials_to_converge(fixed, 1.0), usize::MAX);
         assert!(trials_to_converge(LearningGains::default(), 1.0) <= 5);
         assert!(trials_to_converge(LearningGains::default(), 0.5) <= 5);
@@ -187,7 +213,10 @@ mod tests {
 
     #[test]
     fn secant_update_lands_in_two_updates_on_a_linear_plant() {
-        let gains = LearningGains { secant: true, ..LearningGains::default() };
+        let gains = LearningGains {
+            secant: true,
+            ..LearningGains::default()
+        };
         for s in [0.3, 1.0, 2.0] {
             let n = trials_to_converge(gains, s);
             assert!(n <= 3, "s = {s}: {n} trials");
@@ -195,6 +224,9 @@ mod tests {
         let mut l = Learning::new(&gains);
         l.update(&gains, 0.22, 0.01, RES);
         let (_, rule) = l.update(&gains, 0.23, -0.01, RES);
-        assert!(matches!(rule, Rule::Secant { slope } if (slope - 2.0).abs() < 1e-9), "{rule:?}");
+        assert!(
+            matches!(rule, Rule::Secant { slope } if (slope - 2.0).abs() < 1e-9),
+            "{rule:?}"
+        );
     }
 }

@@ -53,7 +53,14 @@ pub struct PiGains {
 
 impl PiGains {
     /// The FMU's start values (loop design: the FMU parameters' docs).
-    pub const DEFAULT: Self = Self { kp: 500.0, ki: 2e5, ts: 1e-3, u0: 5.0, u_min: 0.0, u_max: 10.0 };
+    pub const DEFAULT: Self = Self {
+        kp: 500.0,
+        ki: 2e5,
+        ts: 1e-3,
+        u0: 5.0,
+        u_min: 0.0,
+        u_max: 10.0,
+    };
 }
 
 impl Default for PiGains {
@@ -131,11 +138,25 @@ mod tests {
         for e0 in [0.3e-3, -0.3e-3, 0.1e-3, -0.04e-3] {
             for tau in [0.2e-3, 1e-3, 3e-3] {
                 let (errs, _) = close_loop(e0, tau, 400);
-                let first_inside = errs.iter().position(|e| e.abs() <= RES).expect("never inside one count");
-                assert!(first_inside < 200, "e0 = {e0}, tau = {tau}: inside one count only after {first_inside} samples");
-                let worst_after = errs[first_inside + 50..].iter().fold(0.0f64, |m, e| m.max(e.abs()));
-                assert!(worst_after <= RES, "e0 = {e0}, tau = {tau}: left the band: {worst_after}");
-                assert!(errs.last().unwrap().abs() <= RES / 2.0 + 1e-12, "rests within half a count");
+                let first_inside = errs
+                    .iter()
+                    .position(|e| e.abs() <= RES)
+                    .expect("never inside one count");
+                assert!(
+                    first_inside < 200,
+                    "e0 = {e0}, tau = {tau}: inside one count only after {first_inside} samples"
+                );
+                let worst_after = errs[first_inside + 50..]
+                    .iter()
+                    .fold(0.0f64, |m, e| m.max(e.abs()));
+                assert!(
+                    worst_after <= RES,
+                    "e0 = {e0}, tau = {tau}: left the band: {worst_after}"
+                );
+                assert!(
+                    errs.last().unwrap().abs() <= RES / 2.0 + 1e-12,
+                    "rests within half a count"
+                );
             }
         }
     }

@@ -31,7 +31,10 @@ mod tests {
         for i in 0..10_000 {
             let y = 0.2 + i as f64 * 1.234_567e-6;
             let q = position(count(y, RES), RES);
-            assert!((q - y).abs() <= RES / 2.0 * (1.0 + 1e-9), "y = {y}: q = {q}");
+            assert!(
+                (q - y).abs() <= RES / 2.0 * (1.0 + 1e-9),
+                "y = {y}: q = {q}"
+            );
         }
     }
 

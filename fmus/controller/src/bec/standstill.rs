@@ -114,7 +114,10 @@ mod tests {
         // 1 count every 5 samples (5 mm/s at 1 ms, 0.025 mm): 6 counts per window.
         s.reset();
         for i in 0..300 {
-            assert!(!s.push(i / 5, 30, 1), "slow motion taken for rest at sample {i}");
+            assert!(
+                !s.push(i / 5, 30, 1),
+                "slow motion taken for rest at sample {i}"
+            );
         }
     }
 
@@ -137,7 +140,11 @@ mod tests {
         assert_eq!(p.push(10, Direction::Forward), 0);
         assert_eq!(p.push(11, Direction::Forward), 0);
         assert_eq!(p.push(10, Direction::Forward), 1);
-        assert_eq!(p.push(11, Direction::Forward), 2, "noise back to the old maximum is no progress");
+        assert_eq!(
+            p.push(11, Direction::Forward),
+            2,
+            "noise back to the old maximum is no progress"
+        );
         assert_eq!(p.push(12, Direction::Forward), 0);
         p.reset();
         assert_eq!(p.push(10, Direction::Backward), 0);

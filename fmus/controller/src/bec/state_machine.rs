@@ -166,23 +166,50 @@ impl Settings {
         ] {
             positive(name, t)?;
             if t / self.ts > 1e9 {
-                return Err((name, t, format!("is more than 1e9 samples of T_s = {}", self.ts)));
+                return Err((
+                    name,
+                    t,
+                    format!("is more than 1e9 samples of T_s = {}", self.ts),
+                ));
             }
         }
         if self.samples(self.t_standstill) < 2 {
-            return Err(("t_standstill", self.t_standstill, format!("must span at least 2 samples of T_s = {}", self.ts)));
+            return Err((
+                "t_standstill",
+                self.t_standstill,
+                format!("must span at least 2 samples of T_s = {}", self.ts),
+            ));
         }
         if !(self.rest_band >= 0.0 && self.rest_band / self.resolution < 1e6) {
-            return Err(("rest_band", self.rest_band, "must be >= 0 (0: the count must not change at all)".into()));
+            return Err((
+                "rest_band",
+                self.rest_band,
+                "must be >= 0 (0: the count must not change at all)".into(),
+            ));
         }
         if self.eps_piezo >= self.eps_p {
-            return Err(("eps_piezo", self.eps_piezo, format!("must be below eps_p = {}", self.eps_p)));
+            return Err((
+                "eps_piezo",
+                self.eps_piezo,
+                format!("must be below eps_p = {}", self.eps_p),
+            ));
         }
         if !(self.y_r < self.y_p) {
-            return Err(("y_r", self.y_r, format!("the retract position must lie before the target y_p = {}", self.y_p)));
+            return Err((
+                "y_r",
+                self.y_r,
+                format!(
+                    "the retract position must lie before the target y_p = {}",
+                    self.y_p
+                ),
+            ));
         }
         if !(self.y_p < self.y_limit) {
-            return Err(("y_limit", self.y_limit, format!("must lie beyond the target y_p = {}", self.y_p)));
+            return Err((
+                "y_limit",
+                self.y_limit,
+                format!("must lie beyond the target y_p = {}", self.y_p),
+            ));
         }
         if let Some(c) = self.eq31 {
             positive("m_r", c.m_r)?;
@@ -190,7 +217,14 @@ impl Settings {
                 return Err(("v_f", c.v_f, "must be > 0".into()));
             }
             if !(c.c_eta >= 0.0 && c.f_resist >= 0.0 && c.c_eta + c.f_resist > 0.0) {
-                return Err(("c_eta", c.c_eta, format!("c_eta and F_resist (= {}) must be >= 0 and not both 0", c.f_resist)));
+                return Err((
+                    "c_eta",
+                    c.c_eta,
+                    format!(
+                        "c_eta and F_resist (= {}) must be >= 0 and not both 0",
+                        c.f_resist
+                    ),
+                ));
             }
         }
         let y_f = self.y_f_start();
@@ -199,20 +233,48 @@ impl Settings {
                 Some(c) => ("v_f", c.v_f),
                 None => ("y_f0", self.y_f0),
             };
-            return Err((name, v, format!("the braking start y_f,0 = {y_f} must lie between y_r = {} and y_p = {}", self.y_r, self.y_p)));
+            return Err((
+                name,
+                v,
+                format!(
+                    "the braking start y_f,0 = {y_f} must lie between y_r = {} and y_p = {}",
+                    self.y_r, self.y_p
+                ),
+            ));
         }
         let l = &self.learning;
-        for (name, v) in [("lambda0", l.lambda0), ("lambda_min", l.lambda_min), ("lambda_max", l.lambda_max), ("lambda_grow", l.grow), ("lambda_shrink", l.shrink)] {
+        for (name, v) in [
+            ("lambda0", l.lambda0),
+            ("lambda_min", l.lambda_min),
+            ("lambda_max", l.lambda_max),
+            ("lambda_grow", l.grow),
+            ("lambda_shrink", l.shrink),
+        ] {
             positive(name, v)?;
         }
         if !(l.lambda_min <= l.lambda0 && l.lambda0 <= l.lambda_max) {
-            return Err(("lambda0", l.lambda0, format!("must lie in [lambda_min, lambda_max] = [{}, {}]", l.lambda_min, l.lambda_max)));
+            return Err((
+                "lambda0",
+                l.lambda0,
+                format!(
+                    "must lie in [lambda_min, lambda_max] = [{}, {}]",
+                    l.lambda_min, l.lambda_max
+                ),
+            ));
         }
         if l.grow < 1.0 {
-            return Err(("lambda_grow", l.grow, "λ must grow while the sign of ε stays: needs >= 1".into()));
+            return Err((
+                "lambda_grow",
+                l.grow,
+                "λ must grow while the sign of ε stays: needs >= 1".into(),
+            ));
         }
         if l.shrink > 1.0 {
-            return Err(("lambda_shrink", l.shrink, "λ must shrink when the sign of ε alternates: needs <= 1".into()));
+            return Err((
+                "lambda_shrink",
+                l.shrink,
+                "λ must shrink when the sign of ε alternates: needs <= 1".into(),
+            ));
         }
         let p = &self.pi;
         if !(p.kp.is_finite() && p.kp >= 0.0) {
@@ -220,10 +282,21 @@ impl Settings {
         }
         positive("ki_piezo", p.ki)?;
         if !(p.u_min < p.u_max) {
-            return Err(("u_a_max", p.u_max, format!("must exceed u_a_min = {}", p.u_min)));
+            return Err((
+                "u_a_max",
+                p.u_max,
+                format!("must exceed u_a_min = {}", p.u_min),
+            ));
         }
         if !(p.u_min <= p.u0 && p.u0 <= p.u_max) {
-            return Err(("u_a_nominal", p.u0, format!("must lie in [u_a_min, u_a_max] = [{}, {}]", p.u_min, p.u_max)));
+            return Err((
+                "u_a_nominal",
+                p.u0,
+                format!(
+                    "must lie in [u_a_min, u_a_max] = [{}, {}]",
+                    p.u_min, p.u_max
+                ),
+            ));
         }
         if self.max_trials < 1 {
             return Err(("max_trials", self.max_trials as f64, "must be >= 1".into()));
@@ -348,11 +421,18 @@ impl Bec {
             return notes;
         }
         if self.in_phase > s.samples(s.t_timeout) {
-            let why = format!("timeout: phase {:?} lasted longer than t_timeout = {} s (trial {}, y = {y_q} m)", self.phase, s.t_timeout, self.trial);
+            let why = format!(
+                "timeout: phase {:?} lasted longer than t_timeout = {} s (trial {}, y = {y_q} m)",
+                self.phase, s.t_timeout, self.trial
+            );
             self.fail(&mut notes, why);
             return notes;
         }
-        let (n_rest, n_stall, band) = (s.samples(s.t_standstill), s.samples(s.t_stall), s.rest_band_counts());
+        let (n_rest, n_stall, band) = (
+            s.samples(s.t_standstill),
+            s.samples(s.t_stall),
+            s.rest_band_counts(),
+        );
         match self.phase {
             Phase::Reference => {
                 if self.rest.push(self.count, n_rest, band) {
@@ -436,7 +516,10 @@ impl Bec {
 
     fn enter(&mut self, phase: Phase, notes: &mut Vec<Note>) {
         let y_q = self.y_q();
-        notes.push(Note::Event(format!("{:?} -> {phase:?} at y = {y_q} m (trial {}, y_f = {} m)", self.phase, self.trial, self.y_f)));
+        notes.push(Note::Event(format!(
+            "{:?} -> {phase:?} at y = {y_q} m (trial {}, y_f = {} m)",
+            self.phase, self.trial, self.y_f
+        )));
         self.phase = phase;
         self.in_phase = 0;
         self.rest.reset();
@@ -466,7 +549,10 @@ impl Bec {
         let s = &self.settings;
         let (y_q, eps) = (self.y_q(), s.y_p - self.y_q());
         self.epsilon = eps;
-        notes.push(Note::Event(format!("trial {}: at rest at y = {y_q} m, ε = {eps} m", self.trial)));
+        notes.push(Note::Event(format!(
+            "trial {}: at rest at y = {y_q} m, ε = {eps} m",
+            self.trial
+        )));
         if self.within(eps, s.eps_p) {
             if self.within(eps, s.piezo_range) {
                 self.enter(Phase::Piezo, notes);
@@ -485,11 +571,18 @@ impl Bec {
     fn learn_and_retract(&mut self, notes: &mut Vec<Note>) {
         let s = &self.settings;
         if self.trial >= s.max_trials {
-            let why = format!("no convergence: |ε| = {} m after max_trials = {} trials (y_f = {} m)", self.epsilon.abs(), s.max_trials, self.y_f);
+            let why = format!(
+                "no convergence: |ε| = {} m after max_trials = {} trials (y_f = {} m)",
+                self.epsilon.abs(),
+                s.max_trials,
+                self.y_f
+            );
             self.fail(notes, why);
             return;
         }
-        let (raw, rule) = self.learning.update(&s.learning, self.y_f, self.epsilon, s.resolution);
+        let (raw, rule) = self
+            .learning
+            .update(&s.learning, self.y_f, self.epsilon, s.resolution);
         // The braking start stays between y_r (an AR must happen) and y_p
         // (the AL coast always goes forward, braking past y_p cannot help).
         let (lo, hi) = (s.y_r + s.resolution, s.y_p);
@@ -498,8 +591,15 @@ impl Bec {
             Rule::Lambda => format!("λ = {}", self.learning.lambda),
             Rule::Secant { slope } => format!("secant, slope {slope}"),
         };
-        let clamp_note = if next != raw { format!(", clamped from {raw} m to [{lo}, {hi}]") } else { String::new() };
-        notes.push(Note::Event(format!("learning (eq. 32): y_f {} m -> {next} m ({how}{clamp_note})", self.y_f)));
+        let clamp_note = if next != raw {
+            format!(", clamped from {raw} m to [{lo}, {hi}]")
+        } else {
+            String::new()
+        };
+        notes.push(Note::Event(format!(
+            "learning (eq. 32): y_f {} m -> {next} m ({how}{clamp_note})",
+            self.y_f
+        )));
         self.y_f = next;
         self.enter(Phase::Rr, notes);
     }
@@ -514,7 +614,12 @@ impl Bec {
         let stuck = !inside && self.pi.saturated();
         self.saturated = if stuck { self.saturated + 1 } else { 0 };
         if self.settle >= s.samples(s.t_settle) {
-            notes.push(Note::Event(format!("positioned: |ε| = {} m <= eps_piezo = {} m held {} s, u_a = {u} V", e.abs(), s.eps_piezo, s.t_settle)));
+            notes.push(Note::Event(format!(
+                "positioned: |ε| = {} m <= eps_piezo = {} m held {} s, u_a = {u} V",
+                e.abs(),
+                s.eps_piezo,
+                s.t_settle
+            )));
             self.enter(Phase::Done, notes);
         } else if self.saturated >= s.samples(s.t_piezo_saturation) {
             notes.push(Note::Event(format!("piezo saturated at u_a = {u} V with ε = {e} m: beyond its range, back to a pneumatic trial")));

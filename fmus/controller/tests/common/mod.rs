@@ -114,7 +114,11 @@ impl Plant {
                 _ => {
                     let stop = (self.stop)(y_f, trial, self.slide);
                     let gap = stop - self.slide;
-                    let decel = if gap > 0.0 { self.v * self.v / (2.0 * gap) } else { f64::INFINITY };
+                    let decel = if gap > 0.0 {
+                        self.v * self.v / (2.0 * gap)
+                    } else {
+                        f64::INFINITY
+                    };
                     Mode::Al { stop, decel }
                 }
             },
@@ -221,5 +225,10 @@ pub fn run(settings: Settings, mut plant: Plant, t_max: f64) -> Run {
         }
         plant.step(bec.signals(), bec.y_f(), bec.trial(), ts);
     }
-    Run { rows, notes, bec, plant }
+    Run {
+        rows,
+        notes,
+        bec,
+        plant,
+    }
 }

@@ -42,7 +42,11 @@ impl Brake {
         // Filling and venting have their own times; the rate is zero at
         // p = opening from either side, so the switch between the two is
         // continuous.
-        let t = if opening > p { self.t_release } else { self.t_engage };
+        let t = if opening > p {
+            self.t_release
+        } else {
+            self.t_engage
+        };
         (opening - p) * (1.0 / ENGAGE_BELOW).ln() / t
     }
 
@@ -94,7 +98,12 @@ impl Brake {
 mod tests {
     use super::*;
 
-    const B: Brake = Brake { holding: 900.0, sliding: 900.0, t_engage: 0.02, t_release: 0.03 };
+    const B: Brake = Brake {
+        holding: 900.0,
+        sliding: 900.0,
+        t_engage: 0.02,
+        t_release: 0.03,
+    };
 
     /// Time until the switch after a full step of the opening, explicit Euler.
     fn switch_time(engaged: bool, p0: f64, opening: f64) -> f64 {

@@ -42,7 +42,10 @@ pub struct Geometry {
 impl Geometry {
     /// Volumes [V1, V2] [m³] at slide position `y` [m].
     pub fn volumes(&self, y: f64) -> [f64; 2] {
-        [self.dead_volume + self.area * y, self.dead_volume + self.area * (self.stroke - y)]
+        [
+            self.dead_volume + self.area * y,
+            self.dead_volume + self.area * (self.stroke - y),
+        ]
     }
 
     /// Volume rates [dV1/dt, dV2/dt] [m³/s] at slide velocity `v` [m/s].
@@ -65,7 +68,13 @@ pub struct Air {
 impl Air {
     /// dP/dt [Pa/s] of a chamber of `volume` [m³] changing at `volume_rate`
     /// [m³/s], at `pressure` [Pa], with `mass_flow_in` [kg/s] entering.
-    pub fn pressure_rate(&self, volume: f64, volume_rate: f64, pressure: f64, mass_flow_in: f64) -> f64 {
+    pub fn pressure_rate(
+        &self,
+        volume: f64,
+        volume_rate: f64,
+        pressure: f64,
+        mass_flow_in: f64,
+    ) -> f64 {
         self.chi / volume * (mass_flow_in * self.r * self.t_a - pressure * volume_rate)
     }
 
@@ -84,8 +93,16 @@ impl Air {
 mod tests {
     use super::*;
 
-    const GEO: Geometry = Geometry { area: 4.9087e-4, stroke: 0.5, dead_volume: 1e-5 };
-    const AIR: Air = Air { chi: 1.4, r: 287.0, t_a: 293.0 };
+    const GEO: Geometry = Geometry {
+        area: 4.9087e-4,
+        stroke: 0.5,
+        dead_volume: 1e-5,
+    };
+    const AIR: Air = Air {
+        chi: 1.4,
+        r: 287.0,
+        t_a: 293.0,
+    };
 
     #[test]
     fn volumes_add_up_and_rates_are_their_derivatives() {
@@ -115,7 +132,10 @@ mod tests {
                 let rate = |y: f64, p: [f64; 2]| {
                     let vol = GEO.volumes(y);
                     let dv = GEO.volume_rates(v);
-                    [AIR.pressure_rate(vol[0], dv[0], p[0], 0.0), AIR.pressure_rate(vol[1], dv[1], p[1], 0.0)]
+                    [
+                        AIR.pressure_rate(vol[0], dv[0], p[0], 0.0),
+                        AIR.pressure_rate(vol[1], dv[1], p[1], 0.0),
+                    ]
                 };
                 let k = rate(y, p);
                 let pm = [p[0] + 0.5 * dt * k[0], p[1] + 0.5 * dt * k[1]];
@@ -125,7 +145,12 @@ mod tests {
             }
             let end = inv(y, p);
             for i in 0..2 {
-                assert!((end[i] / start[i] - 1.0).abs() < 1e-6, "v = {v}, chamber {}: {}", i + 1, end[i] / start[i]);
+                assert!(
+                    (end[i] / start[i] - 1.0).abs() < 1e-6,
+                    "v = {v}, chamber {}: {}",
+                    i + 1,
+                    end[i] / start[i]
+                );
             }
             // chamber 2 is compressed when y grows
             assert_eq!(p[1] > 5e5, v > 0.0);

@@ -52,7 +52,12 @@ impl Friction {
 mod tests {
     use super::*;
 
-    const F: Friction = Friction { enabled: true, coulomb: 20.0, breakaway: 30.0, stribeck_velocity: 0.01 };
+    const F: Friction = Friction {
+        enabled: true,
+        coulomb: 20.0,
+        breakaway: 30.0,
+        stribeck_velocity: 0.01,
+    };
 
     #[test]
     fn stribeck_curve_joins_static_and_coulomb_levels() {
@@ -69,7 +74,10 @@ mod tests {
 
     #[test]
     fn switched_off_it_is_gone() {
-        let off = Friction { enabled: false, ..F };
+        let off = Friction {
+            enabled: false,
+            ..F
+        };
         assert_eq!(off.static_limit(), 0.0);
         assert_eq!(off.sliding(0.0), 0.0);
         assert_eq!(off.sliding(0.5), 0.0);

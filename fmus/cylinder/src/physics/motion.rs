@@ -138,13 +138,28 @@ impl Slide {
     /// Indicators [breakaway +, breakaway -, velocity reversal, lower stop,
     /// upper stop]: each crosses zero when the mode must change and is
     /// negative (or a constant -1 when it does not apply) while it holds.
-    pub fn indicators(&self, motion: Motion, y: f64, v: f64, drive: f64, static_limit: f64) -> [f64; 5] {
+    pub fn indicators(
+        &self,
+        motion: Motion,
+        y: f64,
+        v: f64,
+        drive: f64,
+        static_limit: f64,
+    ) -> [f64; 5] {
         let threshold = static_limit + BREAKAWAY_MARGIN;
         let off = -1.0;
         match motion {
             Motion::Stuck(contact) => [
-                if contact == Contact::Upper { off } else { drive - threshold },
-                if contact == Contact::Lower { off } else { -drive - threshold },
+                if contact == Contact::Upper {
+                    off
+                } else {
+                    drive - threshold
+                },
+                if contact == Contact::Lower {
+                    off
+                } else {
+                    -drive - threshold
+                },
                 off,
                 off,
                 off,
@@ -186,7 +201,11 @@ pub fn eq31_as_printed(m: f64, c_eta: f64, f: f64, v_f: f64) -> f64 {
 mod tests {
     use super::*;
 
-    const S: Slide = Slide { mass: 3.0, c_eta: 60.0, stroke: 0.5 };
+    const S: Slide = Slide {
+        mass: 3.0,
+        c_eta: 60.0,
+        stroke: 0.5,
+    };
 
     #[test]
     fn rest_holds_within_the_static_limit() {
@@ -219,7 +238,11 @@ mod tests {
             }
         }
         // No static limit, no force, at rest; free at rest: still not zero.
-        for (m, v) in [(Motion::Stuck(Contact::None), 0.0), (Motion::Free, 0.0), (Motion::Free, 0.1)] {
+        for (m, v) in [
+            (Motion::Stuck(Contact::None), 0.0),
+            (Motion::Free, 0.0),
+            (Motion::Free, 0.1),
+        ] {
             for g in S.indicators(m, 0.2, v, 0.0, 0.0) {
                 assert!(g < 0.0, "{m:?}: indicator {g}");
             }
@@ -230,7 +253,10 @@ mod tests {
     fn sliding_friction_opposes_the_direction() {
         assert!(S.acceleration(Motion::Sliding(1), 0.1, 0.0, 20.0) < 0.0);
         assert!(S.acceleration(Motion::Sliding(-1), -0.1, 0.0, 20.0) > 0.0);
-        assert_eq!(S.acceleration(Motion::Stuck(Contact::None), 0.0, 500.0, 20.0), 0.0);
+        assert_eq!(
+            S.acceleration(Motion::Stuck(Contact::None), 0.0, 500.0, 20.0),
+            0.0
+        );
     }
 
     #[test]

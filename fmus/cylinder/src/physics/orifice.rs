@@ -60,7 +60,15 @@ impl FlowLaw {
     /// `k` is eq. 11's K [√K·s/m] (0.04042 for air), `t_a` the air
     /// temperature [K] (the paper assumes the same T_a along the whole path).
     pub fn new(shape: Shape, k: f64, b: f64, b_lam: f64, chi: f64, t_a: f64) -> Self {
-        let mut law = Self { shape, b, b_lam, chi, k_over_sqrt_t: k / t_a.sqrt(), inv_psi_b: 1.0, n_lam: 1.0 };
+        let mut law = Self {
+            shape,
+            b,
+            b_lam,
+            chi,
+            k_over_sqrt_t: k / t_a.sqrt(),
+            inv_psi_b: 1.0,
+            n_lam: 1.0,
+        };
         law.inv_psi_b = 1.0 / law.psi(b);
         law.n_lam = law.subsonic(b_lam);
         law
@@ -105,7 +113,11 @@ impl FlowLaw {
         if s <= 0.0 || p_a == p_b {
             return 0.0;
         }
-        let (hi, lo, sign) = if p_a > p_b { (p_a, p_b, 1.0) } else { (p_b, p_a, -1.0) };
+        let (hi, lo, sign) = if p_a > p_b {
+            (p_a, p_b, 1.0)
+        } else {
+            (p_b, p_a, -1.0)
+        };
         sign * self.k_over_sqrt_t * s * hi * self.n(lo / hi)
     }
 
@@ -151,11 +163,19 @@ mod tests {
 
     #[test]
     fn flow_function_is_continuous_at_b_and_at_b_lam() {
-        for (shape, b) in [(Shape::SaintVenant, 0.528), (Shape::Iso6358, 0.528), (Shape::Iso6358, 0.3)] {
+        for (shape, b) in [
+            (Shape::SaintVenant, 0.528),
+            (Shape::Iso6358, 0.528),
+            (Shape::Iso6358, 0.3),
+        ] {
             let l = law(shape, b);
             // The choked and subsonic formulas agree at b itself (the
             // joint at b_lam: the next test)...
-            assert!((l.subsonic(b) - 1.0).abs() < 1e-12, "{shape:?}: N(b) from the subsonic side = {}", l.subsonic(b));
+            assert!(
+                (l.subsonic(b) - 1.0).abs() < 1e-12,
+                "{shape:?}: N(b) from the subsonic side = {}",
+                l.subsonic(b)
+            );
             // ...and N has no jump at either joint (a step of 2e-9 in x moves N by
             // no more than the slope allows).
             for delta in [1e-4, 1e-7, 1e-10] {
@@ -182,7 +202,11 @@ mod tests {
     #[test]
     fn the_laminar_branch_meets_the_subsonic_curve_at_b_lam_from_both_sides() {
         let b_lam = 0.999;
-        for (shape, b) in [(Shape::SaintVenant, 0.528), (Shape::Iso6358, 0.528), (Shape::Iso6358, 0.3)] {
+        for (shape, b) in [
+            (Shape::SaintVenant, 0.528),
+            (Shape::Iso6358, 0.528),
+            (Shape::Iso6358, 0.3),
+        ] {
             let l = law(shape, b);
             let expected = subsonic_by_formula(shape, b, 1.4, b_lam);
             // From the left, N at b_lam is still the subsonic curve.
@@ -199,7 +223,10 @@ mod tests {
             }
             // The line ends at N(1) = 0: its slope is N(b_lam)/(1 - b_lam).
             let slope = (l.n(x1) - l.n(x2)) / (x2 - x1);
-            assert!((slope - expected / (1.0 - b_lam)).abs() <= 1e-6 * slope, "{shape:?}: slope {slope}");
+            assert!(
+                (slope - expected / (1.0 - b_lam)).abs() <= 1e-6 * slope,
+                "{shape:?}: slope {slope}"
+            );
         }
     }
 
@@ -211,7 +238,12 @@ mod tests {
         let (s, pa) = (12.6e-6, 7e5);
         for x0 in [0.528, 0.999] {
             for delta in [100.0, 1.0, 1e-4] {
-                assert_continuous(|pb| l.mass_flow(s, pa, pb), x0 * pa, delta, &format!("qm at p_b = {x0} p_a"));
+                assert_continuous(
+                    |pb| l.mass_flow(s, pa, pb),
+                    x0 * pa,
+                    delta,
+                    &format!("qm at p_b = {x0} p_a"),
+                );
             }
         }
     }
@@ -248,7 +280,10 @@ mod tests {
                 let pb = 1e5 + 6e5 * i as f64 / 2000.0;
                 let q = l.mass_flow(s, 7e5, pb);
                 assert_eq!(q, -l.mass_flow(s, pb, 7e5));
-                assert!(q <= last + 1e-18, "{shape:?}: flow rises with the downstream pressure at {pb}");
+                assert!(
+                    q <= last + 1e-18,
+                    "{shape:?}: flow rises with the downstream pressure at {pb}"
+                );
                 last = q;
             }
         }

@@ -43,7 +43,10 @@ pub fn series_flow(law: &FlowLaw, s_1: f64, s_2: f64, p_1: f64, p_2: f64) -> Ser
         // A closed section stops the flow; the middle takes the pressure of
         // the side it is still open to (irrelevant for the flow).
         let p_mid = if s_1 <= 0.0 { p_2 } else { p_1 };
-        return SeriesFlow { mass_flow: 0.0, p_mid };
+        return SeriesFlow {
+            mass_flow: 0.0,
+            p_mid,
+        };
     }
     // g(p_m) = flow in through s_1 minus flow out through s_2: decreasing.
     let g = |pm: f64| law.mass_flow(s_1, p_1, pm) - law.mass_flow(s_2, pm, p_2);
@@ -62,7 +65,11 @@ pub fn series_flow(law: &FlowLaw, s_1: f64, s_2: f64, p_1: f64, p_2: f64) -> Ser
         let c = b - fb * (b - a) / (fb - fa);
         // Regula falsi stays inside the bracket in exact arithmetic; guard
         // against rounding at convergence.
-        let c = if (c - a) * (c - b) > 0.0 { 0.5 * (a + b) } else { c };
+        let c = if (c - a) * (c - b) > 0.0 {
+            0.5 * (a + b)
+        } else {
+            c
+        };
         let fc = g(c);
         if fc * fb < 0.0 {
             a = b;
@@ -103,13 +110,26 @@ mod tests {
     #[test]
     fn both_sections_pass_the_same_flow() {
         let l = law();
-        for (s1, s2) in [(12.6e-6, 2e-6), (2e-6, 12.6e-6), (5e-6, 5e-6), (50e-6, 2e-6), (0.3e-6, 2e-6)] {
+        for (s1, s2) in [
+            (12.6e-6, 2e-6),
+            (2e-6, 12.6e-6),
+            (5e-6, 5e-6),
+            (50e-6, 2e-6),
+            (0.3e-6, 2e-6),
+        ] {
             for p1 in [1.02e5, 1.1e5, 2e5, 4e5, 7e5, 1.2e6] {
                 let r = series_flow(&l, s1, s2, p1, P0);
                 let q1 = l.mass_flow(s1, p1, r.p_mid);
                 let q2 = l.mass_flow(s2, r.p_mid, P0);
-                assert!(r.p_mid > P0 && r.p_mid < p1, "p_mid {} outside ({P0}, {p1})", r.p_mid);
-                assert!((q1 - q2).abs() <= 1e-9 * q1.abs(), "s = {s1}, {s2}, p1 = {p1}: {q1} vs {q2}");
+                assert!(
+                    r.p_mid > P0 && r.p_mid < p1,
+                    "p_mid {} outside ({P0}, {p1})",
+                    r.p_mid
+                );
+                assert!(
+                    (q1 - q2).abs() <= 1e-9 * q1.abs(),
+                    "s = {s1}, {s2}, p1 = {p1}: {q1} vs {q2}"
+                );
                 assert!((r.mass_flow - q1).abs() <= 1e-9 * q1.abs());
             }
         }
@@ -124,7 +144,11 @@ mod tests {
         let p1 = 5e5;
         let r = series_flow(&l, 12.6e-6, 2e-6, p1, P0);
         let choked = l.choked_flow(2e-6, r.p_mid);
-        assert!((r.mass_flow - choked).abs() < 1e-12 * choked, "the throttle is choked: {} vs {choked}", r.mass_flow);
+        assert!(
+            (r.mass_flow - choked).abs() < 1e-12 * choked,
+            "the throttle is choked: {} vs {choked}",
+            r.mass_flow
+        );
         assert!(r.p_mid / p1 > 0.99, "valve edge ratio {}", r.p_mid / p1);
         let alone = l.choked_flow(2e-6, p1);
         assert!(r.mass_flow < alone && r.mass_flow > 0.99 * alone);
@@ -136,7 +160,11 @@ mod tests {
         for p1 in [1.2e5, 3e5, 7e5] {
             let r = series_flow(&l, 5e-6, 1.0, p1, P0);
             let single = l.mass_flow(5e-6, p1, P0);
-            assert!((r.mass_flow - single).abs() < 1e-6 * single, "p1 = {p1}: {} vs {single}", r.mass_flow);
+            assert!(
+                (r.mass_flow - single).abs() < 1e-6 * single,
+                "p1 = {p1}: {} vs {single}",
+                r.mass_flow
+            );
         }
     }
 
@@ -191,10 +219,16 @@ mod effective_section {
                 let quad = 1.0 / (1.0 / (s1 * s1) + 1.0 / (s2 * s2)).sqrt();
                 let cube = 1.0 / (1.0 / (s1 * s1 * s1) + 1.0 / (s2 * s2 * s2)).cbrt();
                 let e = [quad, cube].map(|s| l.mass_flow(s, p1, 1.013e5) / exact - 1.0);
-                println!("S = {s1:e}, {s2:e}, p1 = {p1}: 1/S^2 rule {:+.4}, 1/S^3 rule {:+.4}", e[0], e[1]);
+                println!(
+                    "S = {s1:e}, {s2:e}, p1 = {p1}: 1/S^2 rule {:+.4}, 1/S^3 rule {:+.4}",
+                    e[0], e[1]
+                );
                 worst = [worst[0].max(e[0].abs()), worst[1].max(e[1].abs())];
                 if s1 == 12.6e-6 {
-                    worst_default = [worst_default[0].max(e[0].abs()), worst_default[1].max(e[1].abs())];
+                    worst_default = [
+                        worst_default[0].max(e[0].abs()),
+                        worst_default[1].max(e[1].abs()),
+                    ];
                 }
             }
         }

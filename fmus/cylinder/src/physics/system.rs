@@ -83,7 +83,9 @@ pub const SCALE: [f64; N_STATES] = [0.1, 1.0, 1e5, 1e5, 1e-4, 1e-4, 1.0];
 
 impl State {
     pub fn to_scaled(&self, x: &mut [f64]) {
-        let raw = [self.y, self.v, self.p[0], self.p[1], self.m[0], self.m[1], self.brake];
+        let raw = [
+            self.y, self.v, self.p[0], self.p[1], self.m[0], self.m[1], self.brake,
+        ];
         for ((x, r), s) in x.iter_mut().zip(raw).zip(SCALE) {
             *x = r / s;
         }
@@ -91,7 +93,13 @@ impl State {
 
     pub fn from_scaled(x: &[f64]) -> Self {
         let r: Vec<f64> = x.iter().zip(SCALE).map(|(x, s)| x * s).collect();
-        Self { y: r[0], v: r[1], p: [r[2], r[3]], m: [r[4], r[5]], brake: r[6] }
+        Self {
+            y: r[0],
+            v: r[1],
+            p: [r[2], r[3]],
+            m: [r[4], r[5]],
+            brake: r[6],
+        }
     }
 }
 
@@ -115,8 +123,14 @@ pub struct Flows {
 
 /// Number of event indicators: brake switch, then the five of the slide.
 pub const N_EVENTS: usize = 6;
-pub const EVENT_NAMES: [&str; N_EVENTS] =
-    ["brake switch", "breakaway +", "breakaway -", "velocity reversal", "lower end stop", "upper end stop"];
+pub const EVENT_NAMES: [&str; N_EVENTS] = [
+    "brake switch",
+    "breakaway +",
+    "breakaway -",
+    "velocity reversal",
+    "lower end stop",
+    "upper end stop",
+];
 
 /// Outputs that follow from state, modes and inputs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -131,14 +145,21 @@ pub struct Outputs {
 impl Params {
     pub fn flows(&self, u: &Inputs, s: &State) -> Flows {
         let mut supply = [0.0; 2];
-        let mut exhaust = [SeriesFlow { mass_flow: 0.0, p_mid: self.p_0 }; 2];
+        let mut exhaust = [SeriesFlow {
+            mass_flow: 0.0,
+            p_mid: self.p_0,
+        }; 2];
         let mut net = [0.0; 2];
         for i in 0..2 {
             supply[i] = self.law.mass_flow(u.supply[i], u.p_a, s.p[i]);
             exhaust[i] = series_flow(&self.law, u.exhaust[i], self.throttle[i], s.p[i], self.p_0);
             net[i] = supply[i] - exhaust[i].mass_flow;
         }
-        Flows { supply, exhaust, net }
+        Flows {
+            supply,
+            exhaust,
+            net,
+        }
     }
 
     /// Dry force held at rest now: friction plus engaged brake [N].
@@ -162,19 +183,40 @@ impl Params {
         let v = if moving { s.v } else { 0.0 };
         let vol = self.geometry.volumes(s.y);
         let dvol = self.geometry.volume_rates(v);
-        let dv = self.slide.acceleration(modes.motion, v, self.drive(u, s), self.dry_sliding(modes, v.abs()));
+        let dv = self.slide.acceleration(
+            modes.motion,
+            v,
+            self.drive(u, s),
+            self.dry_sliding(modes, v.abs()),
+        );
         State {
             y: v,
             v: dv,
-            p: [0, 1].map(|i| self.air.pressure_rate(vol[i], dvol[i], s.p[i], flows.net[i])),
+            p: [0, 1].map(|i| {
+                self.air
+                    .pressure_rate(vol[i], dvol[i], s.p[i], flows.net[i])
+            }),
             m: flows.net,
             brake: self.brake.pressure_rate(u.brake_opening, s.brake),
         }
     }
 
     pub fn indicators(&self, u: &Inputs, modes: &Modes, s: &State) -> [f64; N_EVENTS] {
-        let m = self.slide.indicators(modes.motion, s.y, s.v, self.drive(u, s), self.static_limit(modes));
-        [Brake::switch_indicator(modes.brake_engaged, s.brake), m[0], m[1], m[2], m[3], m[4]]
+        let m = self.slide.indicators(
+            modes.motion,
+            s.y,
+            s.v,
+            self.drive(u, s),
+            self.static_limit(modes),
+        );
+        [
+            Brake::switch_indicator(modes.brake_engaged, s.brake),
+            m[0],
+            m[1],
+            m[2],
+            m[3],
+            m[4],
+        ]
     }
 
     /// Handle the event of indicator `index`: switch modes, reset the
@@ -185,16 +227,24 @@ impl Params {
                 modes.brake_engaged = Brake::engaged_after(modes.brake_engaged, s.brake);
                 self.settle(u, modes, s);
             }
-            1 | 2 => modes.motion = self.slide.at_rest(s.y, self.drive(u, s), self.static_limit(modes)),
+            1 | 2 => {
+                modes.motion = self
+                    .slide
+                    .at_rest(s.y, self.drive(u, s), self.static_limit(modes))
+            }
             3 => {
                 s.v = 0.0;
-                modes.motion = self.slide.at_rest(s.y, self.drive(u, s), self.static_limit(modes));
+                modes.motion = self
+                    .slide
+                    .at_rest(s.y, self.drive(u, s), self.static_limit(modes));
             }
             4 | 5 => {
                 // Plastic impact on the stop.
                 s.y = if index == 4 { 0.0 } else { self.slide.stroke };
                 s.v = 0.0;
-                modes.motion = self.slide.at_rest(s.y, self.drive(u, s), self.static_limit(modes));
+                modes.motion = self
+                    .slide
+                    .at_rest(s.y, self.drive(u, s), self.static_limit(modes));
             }
             _ => unreachable!("no event indicator {index}"),
         }
@@ -233,12 +283,18 @@ impl Params {
         let limit = self.static_limit(modes);
         let f_friction = match modes.motion {
             Motion::Free => -self.slide.c_eta * s.v,
-            Motion::Sliding(d) => -self.slide.c_eta * s.v - f64::from(d) * self.dry_sliding(modes, s.v.abs()),
+            Motion::Sliding(d) => {
+                -self.slide.c_eta * s.v - f64::from(d) * self.dry_sliding(modes, s.v.abs())
+            }
             // Into a stop the stop reacts; otherwise friction and brake hold.
             Motion::Stuck(Contact::Lower) if drive < 0.0 => 0.0,
             Motion::Stuck(Contact::Upper) if drive > 0.0 => 0.0,
             Motion::Stuck(_) => -drive.clamp(-limit, limit),
         };
-        Outputs { flows, a: rate.v, f_friction }
+        Outputs {
+            flows,
+            a: rate.v,
+            f_friction,
+        }
     }
 }

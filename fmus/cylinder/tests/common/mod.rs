@@ -16,7 +16,8 @@ pub fn cylinder(f: impl FnOnce(&mut Cylinder)) -> Cylinder {
     f(&mut c);
     c.validate().expect("parameters valid");
     let logger = Logger::silent();
-    c.initialize(&StepContext::new(TOL, &logger), 0.0).expect("initialize");
+    c.initialize(&StepContext::new(TOL, &logger), 0.0)
+        .expect("initialize");
     c
 }
 
@@ -29,12 +30,19 @@ pub struct Run {
 
 impl Run {
     pub fn new(c: Cylinder) -> Self {
-        Self { c, t: 0.0, logger: Logger::silent() }
+        Self {
+            c,
+            t: 0.0,
+            logger: Logger::silent(),
+        }
     }
 
     pub fn step(&mut self, h: f64) {
         let cx = StepContext::new(TOL, &self.logger);
-        let out = self.c.do_step(&cx, self.t, h).unwrap_or_else(|e| panic!("step at t = {}: {e}", self.t));
+        let out = self
+            .c
+            .do_step(&cx, self.t, h)
+            .unwrap_or_else(|e| panic!("step at t = {}: {e}", self.t));
         assert_eq!(out, StepOutcome::Completed);
         self.t += h;
     }
@@ -65,7 +73,13 @@ pub struct Cycle {
     pub y_end: f64,
 }
 
-pub fn ideal_cycle(c: Cylinder, h: f64, y_al: f64, t_al: Option<f64>, t_stop: Option<f64>) -> (Run, Cycle) {
+pub fn ideal_cycle(
+    c: Cylinder,
+    h: f64,
+    y_al: f64,
+    t_al: Option<f64>,
+    t_stop: Option<f64>,
+) -> (Run, Cycle) {
     let mut r = Run::new(c);
     r.c.section_supply_1 = S_NOMINAL;
     r.c.section_2_exhaust = S_NOMINAL;
@@ -106,5 +120,15 @@ pub fn ideal_cycle(c: Cylinder, h: f64, y_al: f64, t_al: Option<f64>, t_stop: Op
     let n = (0.3 / h).round() as usize;
     r.steps(n, h);
     let y_end = r.c.y;
-    (r, Cycle { plateau, t_al: t_switch, y_al: y_switch, v_al: v_switch, t_stop: t_standstill, y_end })
+    (
+        r,
+        Cycle {
+            plateau,
+            t_al: t_switch,
+            y_al: y_switch,
+            v_al: v_switch,
+            t_stop: t_standstill,
+            y_end,
+        },
+    )
 }

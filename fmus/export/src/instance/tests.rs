@@ -7,7 +7,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::logger::LogLine;
 use crate::state_machine::State;
-use crate::{FmuModel, Instance, Logger, Model, ModelError, ModelVariables, StepContext, StepOutcome};
+use crate::{
+    FmuModel, Instance, Logger, Model, ModelError, ModelVariables, StepContext, StepOutcome,
+};
 
 /// Probe: integrates gain·u by Euler (exact for constant u), gives up at t = 10.
 #[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
@@ -38,7 +40,11 @@ struct Probe {
 impl Model for Probe {
     fn validate(&self) -> Result<(), ModelError> {
         if self.tunable_gain < 0.0 {
-            return Err(ModelError::parameter("tunable_gain", self.tunable_gain, "must be >= 0"));
+            return Err(ModelError::parameter(
+                "tunable_gain",
+                self.tunable_gain,
+                "must be >= 0",
+            ));
         }
         Ok(())
     }
@@ -59,7 +65,10 @@ impl Model for Probe {
 
     fn do_step(&mut self, _cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
         if t + h > 10.0 {
-            return Ok(StepOutcome::Terminated { at: 10.0, reason: "end of the probe's world".into() });
+            return Ok(StepOutcome::Terminated {
+                at: 10.0,
+                reason: "end of the probe's world".into(),
+            });
         }
         if self.b {
             return Err(ModelError::new("b is set: the probe refuses to step"));
@@ -100,7 +109,11 @@ fn started() -> (Instance<Probe>, Arc<Mutex<Vec<LogLine>>>) {
 
 fn last_error(lines: &Arc<Mutex<Vec<LogLine>>>) -> String {
     let lines = lines.lock().unwrap();
-    let l = lines.iter().rev().find(|l| l.status == ERR).expect("an error was logged");
+    let l = lines
+        .iter()
+        .rev()
+        .find(|l| l.status == ERR)
+        .expect("an error was logged");
     assert_eq!(l.category, "logStatusError");
     l.message.clone()
 }
@@ -116,9 +129,19 @@ fn do_step_before_initialization_is_an_illegal_call_sequence() {
     let (mut i, lines) = fresh();
     assert_eq!(i.do_step(0.0, 0.1), ERR);
     let msg = last_error(&lines);
-    assert!(msg.starts_with("fmi2DoStep: illegal call sequence"), "{msg}");
-    assert!(msg.contains("Instantiated") && msg.contains("StepComplete"), "{msg}");
-    assert_eq!(i.state(), State::Instantiated, "a refused call changes nothing");
+    assert!(
+        msg.starts_with("fmi2DoStep: illegal call sequence"),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("Instantiated") && msg.contains("StepComplete"),
+        "{msg}"
+    );
+    assert_eq!(
+        i.state(),
+        State::Instantiated,
+        "a refused call changes nothing"
+    );
     assert_eq!(i.exit_initialization_mode(), ERR);
 }
 
@@ -142,7 +165,11 @@ fn unknown_value_reference_is_named() {
     assert!(last_error(&lines).contains("999"));
     let mut b = [false];
     assert_eq!(i.get_boolean(&[vr("u")], &mut b), ERR);
-    assert!(last_error(&lines).contains("'u', a Real, not a Boolean"), "{}", last_error(&lines));
+    assert!(
+        last_error(&lines).contains("'u', a Real, not a Boolean"),
+        "{}",
+        last_error(&lines)
+    );
 }
 
 #[test]
@@ -154,9 +181,17 @@ fn non_finite_and_out_of_range_values_are_refused_and_not_stored() {
         assert!(last_error(&lines).contains("'u'"), "{}", last_error(&lines));
     }
     assert_eq!(i.set_real(&[vr("u")], &[1.5]), ERR);
-    assert!(last_error(&lines).contains("'u' = 1.5 is above its max = 1"), "{}", last_error(&lines));
+    assert!(
+        last_error(&lines).contains("'u' = 1.5 is above its max = 1"),
+        "{}",
+        last_error(&lines)
+    );
     assert_eq!(i.set_integer(&[vr("n")], &[-1]), ERR);
-    assert!(last_error(&lines).contains("below its min = 0"), "{}", last_error(&lines));
+    assert!(
+        last_error(&lines).contains("below its min = 0"),
+        "{}",
+        last_error(&lines)
+    );
     // The whole call is refused: the good first value is not written either.
     assert_eq!(i.set_real(&[vr("u"), vr("u")], &[0.25, f64::NAN]), ERR);
     assert_eq!(i.model().u, 0.5);
@@ -168,12 +203,17 @@ fn causality_and_variability_rules() {
     let (mut i, lines) = started();
     assert_eq!(i.set_real(&[vr("fixed_gain")], &[5.0]), ERR);
     assert!(
-        last_error(&lines).contains("'fixed_gain' is a fixed parameter and cannot be set after initialization"),
+        last_error(&lines)
+            .contains("'fixed_gain' is a fixed parameter and cannot be set after initialization"),
         "{}",
         last_error(&lines)
     );
     assert_eq!(i.set_real(&[vr("y")], &[5.0]), ERR);
-    assert!(last_error(&lines).contains("'y' is a output"), "{}", last_error(&lines));
+    assert!(
+        last_error(&lines).contains("'y' is a output"),
+        "{}",
+        last_error(&lines)
+    );
     assert_eq!(i.set_real(&[vr("tunable_gain")], &[2.0]), OK);
     assert_eq!(i.set_integer(&[vr("n")], &[4]), OK);
     assert_eq!(i.set_boolean(&[vr("b")], &[true]), OK);
@@ -184,9 +224,16 @@ fn a_tunable_change_the_model_refuses_is_rolled_back() {
     let (mut i, lines) = started();
     assert_eq!(i.set_real(&[vr("tunable_gain")], &[-1.0]), ERR);
     let msg = last_error(&lines);
-    assert!(msg.contains("parameter tunable_gain = -1: must be >= 0"), "{msg}");
+    assert!(
+        msg.contains("parameter tunable_gain = -1: must be >= 0"),
+        "{msg}"
+    );
     assert_eq!(i.model().tunable_gain, 1.0);
-    assert_eq!(i.model().derived_gain, 1.0, "derived again from the kept value");
+    assert_eq!(
+        i.model().derived_gain,
+        1.0,
+        "derived again from the kept value"
+    );
 }
 
 #[test]
@@ -199,13 +246,21 @@ fn an_accepted_tunable_change_is_derived_once_and_used_by_the_next_step() {
     assert_eq!((i.model().derivations, i.model().derived_gain), (1, 3.0));
     let before = i.model().y;
     assert_eq!(i.do_step(0.0, 0.5), OK);
-    assert_eq!(i.model().y - before, 3.0 * 1.0 * 0.5, "the step integrates the new gain");
+    assert_eq!(
+        i.model().y - before,
+        3.0 * 1.0 * 0.5,
+        "the step integrates the new gain"
+    );
 }
 
 #[test]
 fn invalid_parameters_are_refused_when_initialization_ends() {
     let (mut i, lines) = fresh();
-    assert_eq!(i.set_real(&[vr("tunable_gain")], &[-3.0]), OK, "not checked before init ends");
+    assert_eq!(
+        i.set_real(&[vr("tunable_gain")], &[-3.0]),
+        OK,
+        "not checked before init ends"
+    );
     assert_eq!(i.enter_initialization_mode(), OK);
     assert_eq!(i.exit_initialization_mode(), ERR);
     assert!(last_error(&lines).contains("tunable_gain"));
@@ -220,7 +275,9 @@ fn communication_points_and_step_sizes_are_checked() {
     assert_eq!(i.do_step(0.0, -0.1), ERR);
     assert_eq!(i.do_step(0.0, f64::NAN), ERR);
     assert_eq!(i.do_step(0.5, 0.1), ERR);
-    assert!(last_error(&lines).contains("currentCommunicationPoint = 0.5 is not the last communication point reached, 0"));
+    assert!(last_error(&lines).contains(
+        "currentCommunicationPoint = 0.5 is not the last communication point reached, 0"
+    ));
     assert_eq!(i.do_step(0.0, 0.1), OK);
     // t0 + n*h and the accumulated time may differ by rounding: accepted.
     let mut t = 0.1;
@@ -256,7 +313,10 @@ fn a_model_that_cannot_go_on_discards_and_reports_terminated() {
     assert_eq!(i.get_real_status(FMI2_LAST_SUCCESSFUL_TIME), Ok(10.0));
     assert_eq!(i.state(), State::StepFailed);
     let l = lines.lock().unwrap().last().cloned().unwrap();
-    assert_eq!((l.status, l.category.as_str()), (fmi2Status::Discard, "logStatusDiscard"));
+    assert_eq!(
+        (l.status, l.category.as_str()),
+        (fmi2Status::Discard, "logStatusDiscard")
+    );
     drop(l);
     assert_eq!(i.do_step(10.0, 1.0), ERR, "no stepping after a discard");
     assert_eq!(i.terminate(), OK);
@@ -324,7 +384,9 @@ fn fmu_state_round_trip_is_bit_exact() {
     assert_eq!(i.set_fmu_state(&saved), OK);
     assert_eq!(run(&mut i), first);
 
-    let bytes = i.serialize_fmu_state("fmi2SerializeFMUstate", &saved).unwrap();
+    let bytes = i
+        .serialize_fmu_state("fmi2SerializeFMUstate", &saved)
+        .unwrap();
     let back = i.deserialize_fmu_state(&bytes).unwrap();
     assert_eq!(i.set_fmu_state(&back), OK);
     assert_eq!(run(&mut i), first);
@@ -336,17 +398,27 @@ fn foreign_or_broken_serialized_states_are_refused() {
     let saved = i.get_fmu_state(None).unwrap().unwrap();
     let bytes = i.serialize_fmu_state("x", &saved).unwrap();
 
-    assert!(i.deserialize_fmu_state(b"not a state at all, just bytes").is_err());
+    assert!(i
+        .deserialize_fmu_state(b"not a state at all, just bytes")
+        .is_err());
     assert!(last_error(&lines).contains("wrong magic number"));
 
     assert!(i.deserialize_fmu_state(&bytes[..bytes.len() - 1]).is_err());
-    assert!(last_error(&lines).contains("end before the payload"), "{}", last_error(&lines));
+    assert!(
+        last_error(&lines).contains("end before the payload"),
+        "{}",
+        last_error(&lines)
+    );
 
     let mut other_build = bytes.clone();
     let fingerprint_at = 16 + i.guid.len();
     other_build[fingerprint_at] ^= 0xff;
     assert!(i.deserialize_fmu_state(&other_build).is_err());
-    assert!(last_error(&lines).contains("another build of this FMU"), "{}", last_error(&lines));
+    assert!(
+        last_error(&lines).contains("another build of this FMU"),
+        "{}",
+        last_error(&lines)
+    );
 
     let mut other_version = bytes.clone();
     other_version[8] = 99;
@@ -371,13 +443,26 @@ fn description_follows_the_variable_table() {
     assert_eq!(outputs[0].dependencies.as_deref(), Some(""));
     assert_eq!(outputs[1].dependencies.as_deref(), Some("1"));
     let direct = md.variable("direct").unwrap();
-    assert_eq!(direct.description.as_deref(), Some("Direct feedthrough of u"));
-    let units: Vec<_> = md.unit_definitions.as_ref().unwrap().units.iter().map(|u| u.name.as_str()).collect();
+    assert_eq!(
+        direct.description.as_deref(),
+        Some("Direct feedthrough of u")
+    );
+    let units: Vec<_> = md
+        .unit_definitions
+        .as_ref()
+        .unwrap()
+        .units
+        .iter()
+        .map(|u| u.name.as_str())
+        .collect();
     assert_eq!(units, ["m"]);
     // The GUID is a hash of the description: stable, and in the XML.
     assert_eq!(crate::describe::<Probe>().unwrap().guid, d.guid);
     assert!(d.xml.contains(&format!("guid=\"{}\"", d.guid)));
-    assert_eq!(fmi2::ModelDescription::from_xml(&d.xml).unwrap(), d.description);
+    assert_eq!(
+        fmi2::ModelDescription::from_xml(&d.xml).unwrap(),
+        d.description
+    );
 }
 
 /// A model with a unit that is not SI: describing it fails with the name.

@@ -62,17 +62,35 @@ const E32: f64 = 7.414_213_562_373_095;
 /// Σ α_ij k_j) + h J Σ γ_ij k_j + h² γ_i f_t`, `x₁ = x + Σ b_i k_i`.
 mod ros34pw2 {
     pub const GAMMA: f64 = 0.435_866_521_508_459;
-    pub const ALPHA: [[f64; 3]; 4] =
-        [[0.0; 3], [0.871_733_043_016_918, 0.0, 0.0], [0.844_570_600_153_694_2, -0.112_990_642_364_841_9, 0.0], [0.0, 0.0, 1.0]];
+    pub const ALPHA: [[f64; 3]; 4] = [
+        [0.0; 3],
+        [0.871_733_043_016_918, 0.0, 0.0],
+        [0.844_570_600_153_694_2, -0.112_990_642_364_841_9, 0.0],
+        [0.0, 0.0, 1.0],
+    ];
     /// The sub-diagonal of Γ.
     pub const GAMMAS: [[f64; 3]; 4] = [
         [0.0; 3],
         [-0.871_733_043_016_918, 0.0, 0.0],
         [-0.903_380_570_130_440_8, 0.054_180_672_388_095_33, 0.0],
-        [0.242_123_807_060_953_5, -1.223_250_583_904_514_7, 0.545_260_255_335_102_1],
+        [
+            0.242_123_807_060_953_5,
+            -1.223_250_583_904_514_7,
+            0.545_260_255_335_102_1,
+        ],
     ];
-    pub const B: [f64; 4] = [0.242_123_807_060_953_5, -1.223_250_583_904_514_7, 1.545_260_255_335_102, 0.435_866_521_508_459];
-    pub const B_HAT: [f64; 4] = [0.378_109_031_458_193_7, -0.096_042_292_212_423_18, 0.5, 0.217_933_260_754_229_5];
+    pub const B: [f64; 4] = [
+        0.242_123_807_060_953_5,
+        -1.223_250_583_904_514_7,
+        1.545_260_255_335_102,
+        0.435_866_521_508_459,
+    ];
+    pub const B_HAT: [f64; 4] = [
+        0.378_109_031_458_193_7,
+        -0.096_042_292_212_423_18,
+        0.5,
+        0.217_933_260_754_229_5,
+    ];
 }
 
 /// Which Rosenbrock-W scheme a call uses.
@@ -165,7 +183,12 @@ struct Stages {
 
 impl Stages {
     fn new() -> Self {
-        Self { k1: [0.0; MAX_N], k2: [0.0; MAX_N], x: [0.0; MAX_N], f: [0.0; MAX_N] }
+        Self {
+            k1: [0.0; MAX_N],
+            k2: [0.0; MAX_N],
+            x: [0.0; MAX_N],
+            f: [0.0; MAX_N],
+        }
     }
 
     /// The dense output at `t + θ·h` (`0 <= θ <= 1`) of the step from `p`.
@@ -187,7 +210,8 @@ impl Stages {
                 let h01 = t2 * (3.0 - 2.0 * theta);
                 let h11 = -t2 * u;
                 for i in 0..s.n {
-                    out[i] = h00 * p.x[i] + h10 * h * p.f[i] + h01 * self.x[i] + h11 * h * self.f[i];
+                    out[i] =
+                        h00 * p.x[i] + h10 * h * p.f[i] + h01 * self.x[i] + h11 * h * self.f[i];
                 }
             }
         }
@@ -207,7 +231,13 @@ struct Point {
 
 impl Point {
     fn at<T: OdeModel + ?Sized>(m: &T, s: &Setup, t: f64, x: &[f64]) -> Self {
-        let mut p = Point { t, x: [0.0; MAX_N], f: [0.0; MAX_N], ft: [0.0; MAX_N], g: [0.0; MAX_EVENT_INDICATORS] };
+        let mut p = Point {
+            t,
+            x: [0.0; MAX_N],
+            f: [0.0; MAX_N],
+            ft: [0.0; MAX_N],
+            g: [0.0; MAX_EVENT_INDICATORS],
+        };
         p.x[..s.n].copy_from_slice(&x[..s.n]);
         m.derivatives(t, &p.x[..s.n], &mut p.f[..s.n]);
         p.time_derivative(m, s, 0.0);
@@ -246,7 +276,8 @@ fn jacobian<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, jac: &mut [f64]) 
     let mut xp = p.x;
     let mut fp = [0.0; MAX_N];
     for j in 0..n {
-        let sigma = f64::EPSILON.sqrt() * p.x[j].abs().max(s.nominal[j].abs()).max(f64::MIN_POSITIVE);
+        let sigma =
+            f64::EPSILON.sqrt() * p.x[j].abs().max(s.nominal[j].abs()).max(f64::MIN_POSITIVE);
         xp[j] = p.x[j] + sigma;
         let sigma = xp[j] - p.x[j];
         m.derivatives(p.t, &xp[..n], &mut fp[..n]);
@@ -271,7 +302,14 @@ fn factor(mem: &mut RosenbrockMemory, n: usize, hg: f64) -> bool {
 
 /// Attempt one step of size `h` from `p` with the factored `W`; returns
 /// the scaled error estimate (infinite if the step produced non-numbers).
-fn attempt<T: OdeModel + ?Sized>(m: &T, s: &Setup, mem: &RosenbrockMemory, p: &Point, h: f64, st: &mut Stages) -> f64 {
+fn attempt<T: OdeModel + ?Sized>(
+    m: &T,
+    s: &Setup,
+    mem: &RosenbrockMemory,
+    p: &Point,
+    h: f64,
+    st: &mut Stages,
+) -> f64 {
     match s.scheme {
         Scheme::W23 => attempt23(m, s, mem, p, h, st),
         Scheme::W34 => attempt34(m, s, mem, p, h, st),
@@ -280,7 +318,14 @@ fn attempt<T: OdeModel + ?Sized>(m: &T, s: &Setup, mem: &RosenbrockMemory, p: &P
 
 /// A step of ROS34PW2; the derivative at the new state is evaluated for
 /// the dense output and the next step.
-fn attempt34<T: OdeModel + ?Sized>(m: &T, s: &Setup, mem: &RosenbrockMemory, p: &Point, h: f64, st: &mut Stages) -> f64 {
+fn attempt34<T: OdeModel + ?Sized>(
+    m: &T,
+    s: &Setup,
+    mem: &RosenbrockMemory,
+    p: &Point,
+    h: f64,
+    st: &mut Stages,
+) -> f64 {
     use ros34pw2::*;
     let n = s.n;
     let (lu, piv, jac) = (&mem.lu[..], &mem.piv[..], &mem.jac[..]);
@@ -338,7 +383,14 @@ fn attempt34<T: OdeModel + ?Sized>(m: &T, s: &Setup, mem: &RosenbrockMemory, p: 
 
 /// A step of ode23s; its error estimate needs the derivative at the new
 /// state, which the next step reuses.
-fn attempt23<T: OdeModel + ?Sized>(m: &T, s: &Setup, mem: &RosenbrockMemory, p: &Point, h: f64, st: &mut Stages) -> f64 {
+fn attempt23<T: OdeModel + ?Sized>(
+    m: &T,
+    s: &Setup,
+    mem: &RosenbrockMemory,
+    p: &Point,
+    h: f64,
+    st: &mut Stages,
+) -> f64 {
     let n = s.n;
     let (lu, piv) = (&mem.lu[..], &mem.piv[..]);
     let hd = h * D;
@@ -386,7 +438,12 @@ fn initial_step<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, remaining: f6
     let n = s.n;
     let d0 = s.norm(&p.x[..n], &p.x[..n], &p.x[..n]);
     let d1 = s.norm(&p.f[..n], &p.x[..n], &p.x[..n]);
-    let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 }.min(remaining);
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6
+    } else {
+        0.01 * d0 / d1
+    }
+    .min(remaining);
     let mut x1 = [0.0; MAX_N];
     let mut f1 = [0.0; MAX_N];
     for i in 0..n {
@@ -444,7 +501,14 @@ fn crossed(before: f64, after: f64) -> bool {
 /// the accepted step `[p.t, p.t + h]` (Illinois regula falsi). Returns the
 /// fraction `s` of the step (on the far side of the crossing) and the
 /// indicator, the lowest index on a tie.
-fn locate<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, st: &Stages, h: f64, g_new: &[f64]) -> Option<(f64, usize)> {
+fn locate<T: OdeModel + ?Sized>(
+    m: &T,
+    s: &Setup,
+    p: &Point,
+    st: &Stages,
+    h: f64,
+    g_new: &[f64],
+) -> Option<(f64, usize)> {
     let mut first: Option<(f64, usize)> = None;
     let t_tol = 4.0 * f64::EPSILON * p.t.abs().max((p.t + h).abs()).max(f64::MIN_POSITIVE);
     let mut xs = [0.0; MAX_N];
@@ -496,7 +560,13 @@ enum Segment {
 }
 
 /// Step from `p` (updated in place) until `t_end` or the first event.
-fn segment<T: OdeModel + ?Sized>(m: &T, s: &Setup, ig: &mut Integrator, p: &mut Point, t_end: f64) -> Result<Segment, ModelError> {
+fn segment<T: OdeModel + ?Sized>(
+    m: &T,
+    s: &Setup,
+    ig: &mut Integrator,
+    p: &mut Point,
+    t_end: f64,
+) -> Result<Segment, ModelError> {
     let n = s.n;
     let mut jac_here = false;
     if !ig.rosenbrock.jac_valid {
@@ -530,12 +600,23 @@ fn segment<T: OdeModel + ?Sized>(m: &T, s: &Setup, ig: &mut Integrator, p: &mut 
         }
         // The LU of W is reused while the step size stays put.
         let hg = h * s.scheme.gamma();
-        let reuse = ig.rosenbrock.lu_hg.is_some_and(|w| (hg - w).abs() <= 1e-8 * w);
-        let err = if reuse || factor(&mut ig.rosenbrock, n, hg) { attempt(m, s, &ig.rosenbrock, p, h, &mut st) } else { f64::INFINITY };
+        let reuse = ig
+            .rosenbrock
+            .lu_hg
+            .is_some_and(|w| (hg - w).abs() <= 1e-8 * w);
+        let err = if reuse || factor(&mut ig.rosenbrock, n, hg) {
+            attempt(m, s, &ig.rosenbrock, p, h, &mut st)
+        } else {
+            f64::INFINITY
+        };
         if !(err <= 1.0) {
             ig.rejected += 1;
             rejected = true;
-            let fac = if err.is_finite() { (0.9 / err.cbrt()).max(0.2) } else { 0.25 };
+            let fac = if err.is_finite() {
+                (0.9 / err.cbrt()).max(0.2)
+            } else {
+                0.25
+            };
             ig.rosenbrock.h = Some(h * fac);
             if !jac_here {
                 jacobian(m, s, p, &mut ig.rosenbrock.jac);
@@ -555,7 +636,11 @@ fn segment<T: OdeModel + ?Sized>(m: &T, s: &Setup, ig: &mut Integrator, p: &mut 
         }
         // 0.9·err^(-1/3) >= 5 below this: no cube root needed (it is a
         // large share of a small system's step).
-        let mut fac = if err <= GROWTH_LIMIT_ERR { 5.0 } else { (0.9 / err.cbrt()).clamp(0.2, 5.0) };
+        let mut fac = if err <= GROWTH_LIMIT_ERR {
+            5.0
+        } else {
+            (0.9 / err.cbrt()).clamp(0.2, 5.0)
+        };
         if rejected {
             fac = fac.min(1.0);
         }
@@ -614,7 +699,9 @@ fn step_to_event<T: OdeModel + ?Sized>(
     let he = te - p.t;
     let mut exact = Stages::new();
     let mut g = [0.0; MAX_EVENT_INDICATORS];
-    let mut ok = he > 0.0 && factor(&mut ig.rosenbrock, n, he * s.scheme.gamma()) && attempt(m, s, &ig.rosenbrock, p, he, &mut exact).is_finite();
+    let mut ok = he > 0.0
+        && factor(&mut ig.rosenbrock, n, he * s.scheme.gamma())
+        && attempt(m, s, &ig.rosenbrock, p, he, &mut exact).is_finite();
     if ok {
         m.event_indicators(te, &exact.x[..n], &mut g[..s.ne]);
         ok = crossed(p.g[index], g[index]) || g[index] == 0.0;
@@ -631,7 +718,13 @@ fn step_to_event<T: OdeModel + ?Sized>(
 
 /// Advance `m` from `t0` to `t0 + h` with the Rosenbrock method (see the
 /// module documentation); the caller has checked `n_states() > 0`.
-pub(super) fn integrate<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f64, h: f64, scheme: Scheme) -> Result<StepOutcome, ModelError> {
+pub(super) fn integrate<T: OdeModel + ?Sized>(
+    m: &mut T,
+    cx: &StepContext,
+    t0: f64,
+    h: f64,
+    scheme: Scheme,
+) -> Result<StepOutcome, ModelError> {
     let n = m.n_states();
     let ne = m.n_events();
     if n > MAX_N {
@@ -642,9 +735,19 @@ pub(super) fn integrate<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f
     }
     let rtol = cx.tolerance;
     if !(rtol > 0.0 && rtol.is_finite()) {
-        return Err(ModelError::new(format!("the Rosenbrock integrator needs a relative tolerance > 0, got {rtol}")));
+        return Err(ModelError::new(format!(
+            "the Rosenbrock integrator needs a relative tolerance > 0, got {rtol}"
+        )));
     }
-    let mut s = Setup { n, ne, rtol, atol: [0.0; MAX_N], nominal: [1.0; MAX_N], autonomous: m.autonomous(), scheme };
+    let mut s = Setup {
+        n,
+        ne,
+        rtol,
+        atol: [0.0; MAX_N],
+        nominal: [1.0; MAX_N],
+        autonomous: m.autonomous(),
+        scheme,
+    };
     m.nominals(&mut s.nominal[..n]);
     for i in 0..n {
         s.atol[i] = rtol * s.nominal[i].abs().max(f64::MIN_POSITIVE);
@@ -658,7 +761,14 @@ pub(super) fn integrate<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, t0: f
     out
 }
 
-fn run<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, s: &Setup, ig: &mut Integrator, t0: f64, h: f64) -> Result<StepOutcome, ModelError> {
+fn run<T: OdeModel + ?Sized>(
+    m: &mut T,
+    cx: &StepContext,
+    s: &Setup,
+    ig: &mut Integrator,
+    t0: f64,
+    h: f64,
+) -> Result<StepOutcome, ModelError> {
     let n = s.n;
     let t_end = t0 + h;
     let mut x = [0.0; MAX_N];
@@ -689,7 +799,9 @@ fn run<T: OdeModel + ?Sized>(m: &mut T, cx: &StepContext, s: &Setup, ig: &mut In
                 cx.log_event(|| format!("state event: indicator {index} crossed zero at t = {te}"));
                 match m.on_event(cx, te, &mut x[..n], index) {
                     EventAction::Continue => m.set_states(&x[..n]),
-                    EventAction::Terminate(reason) => return Ok(StepOutcome::Terminated { at: te, reason }),
+                    EventAction::Terminate(reason) => {
+                        return Ok(StepOutcome::Terminated { at: te, reason })
+                    }
                 }
                 // The dynamics jumped: a new Jacobian and a new first step.
                 ig.rosenbrock.reset();

@@ -88,10 +88,17 @@ fn cx(logger: &Logger, rtol: f64) -> StepContext<'_> {
 #[test]
 fn relaxation_matches_closed_form_across_many_steps() {
     let logger = Logger::silent();
-    let mut m = Relax { a: 2.0, w: 3.0, ..Default::default() };
+    let mut m = Relax {
+        a: 2.0,
+        w: 3.0,
+        ..Default::default()
+    };
     let h = 0.01;
     for n in 0..200 {
-        assert_eq!(integrate(&mut m, &cx(&logger, 1e-8), n as f64 * h, h).unwrap(), StepOutcome::Completed);
+        assert_eq!(
+            integrate(&mut m, &cx(&logger, 1e-8), n as f64 * h, h).unwrap(),
+            StepOutcome::Completed
+        );
     }
     let exact = relax_exact(2.0, 3.0, 2.0);
     assert!((m.x - exact).abs() < 1e-6, "{} vs {exact}", m.x);
@@ -100,7 +107,11 @@ fn relaxation_matches_closed_form_across_many_steps() {
 #[test]
 fn a_stiff_system_takes_few_steps() {
     let logger = Logger::silent();
-    let mut m = Relax { a: 1e5, w: 1.0, ..Default::default() };
+    let mut m = Relax {
+        a: 1e5,
+        w: 1.0,
+        ..Default::default()
+    };
     integrate(&mut m, &cx(&logger, 1e-6), 0.0, 1.0).unwrap();
     let exact = relax_exact(1e5, 1.0, 1.0);
     assert!((m.x - exact).abs() < 1e-5, "{} vs {exact}", m.x);
@@ -114,7 +125,12 @@ fn bounces_are_located_as_events_inside_one_step() {
     let logger = Logger::silent();
     let h0: f64 = 1.0;
     let e = 0.5;
-    let mut ball = Ball { e, x: [h0, 0.0], bounces: vec![], ig: Integrator::default() };
+    let mut ball = Ball {
+        e,
+        x: [h0, 0.0],
+        bounces: vec![],
+        ig: Integrator::default(),
+    };
     // One communication step covering all bounces.
     let out = integrate(&mut ball, &cx(&logger, 1e-10), 0.0, 5.0).unwrap();
     let t1 = (2.0 * h0 / G).sqrt();
@@ -123,7 +139,10 @@ fn bounces_are_located_as_events_inside_one_step() {
     let t3 = t2 + 2.0 * e * e * v1 / G;
     assert_eq!(ball.bounces.len(), 3);
     for (got, want) in ball.bounces.iter().zip([t1, t2, t3]) {
-        assert!((got - want).abs() < 1e-7, "bounce at {got}, expected {want}");
+        assert!(
+            (got - want).abs() < 1e-7,
+            "bounce at {got}, expected {want}"
+        );
     }
     match out {
         StepOutcome::Terminated { at, reason } => {
@@ -139,7 +158,12 @@ fn bounces_are_located_as_events_inside_one_step() {
 fn events_are_found_whatever_the_communication_step() {
     let logger = Logger::silent();
     for h in [1e-3, 0.0123, 0.1] {
-        let mut ball = Ball { e: 0.8, x: [1.0, 0.0], bounces: vec![], ig: Integrator::default() };
+        let mut ball = Ball {
+            e: 0.8,
+            x: [1.0, 0.0],
+            bounces: vec![],
+            ig: Integrator::default(),
+        };
         let mut t = 0.0;
         while t < 0.5 {
             integrate(&mut ball, &cx(&logger, 1e-10), t, h).unwrap();
@@ -147,13 +171,21 @@ fn events_are_found_whatever_the_communication_step() {
         }
         let t1 = (2.0 / G).sqrt();
         assert_eq!(ball.bounces.len(), 1, "h = {h}");
-        assert!((ball.bounces[0] - t1).abs() < 1e-7, "h = {h}: {}", ball.bounces[0]);
+        assert!(
+            (ball.bounces[0] - t1).abs() < 1e-7,
+            "h = {h}: {}",
+            ball.bounces[0]
+        );
     }
 }
 
 #[test]
 fn finite_difference_jacobian_of_a_linear_system_is_exact_enough() {
-    let m = Relax { a: 7.0, w: 0.0, ..Default::default() };
+    let m = Relax {
+        a: 7.0,
+        w: 0.0,
+        ..Default::default()
+    };
     let mut jv = [0.0];
     jacobian_times(&m, 0.0, &[0.3], &[2.0], &[1.0], &mut jv);
     assert!((jv[0] + 14.0).abs() < 1e-6, "{}", jv[0]);

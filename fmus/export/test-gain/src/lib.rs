@@ -14,7 +14,12 @@ use serde::{Deserialize, Serialize};
 
 /// Sample-and-hold gain (pneutronic master test model).
 #[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
-#[fmu(model_identifier = "gain", model_name = "Gain", stop_time = 1.0, step_size = 1e-3)]
+#[fmu(
+    model_identifier = "gain",
+    model_name = "Gain",
+    stop_time = 1.0,
+    step_size = 1e-3
+)]
 pub struct Gain {
     /// Input signal
     #[variable(vr = 0, causality = input, start = 0.0, unit = "1")]
@@ -41,4 +46,3 @@ impl Model for Gain {
         Ok(StepOutcome::Completed)
     }
 }
-

@@ -10,7 +10,13 @@ use serde::{Deserialize, Serialize};
 
 /// First-order lag with a threshold event (pneutronic export-layer test model).
 #[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
-#[fmu(model_identifier = "lag", model_name = "Lag", stop_time = 1.0, step_size = 1e-3, tolerance = 1e-8)]
+#[fmu(
+    model_identifier = "lag",
+    model_name = "Lag",
+    stop_time = 1.0,
+    step_size = 1e-3,
+    tolerance = 1e-8
+)]
 pub struct Lag {
     /// Input signal
     #[variable(vr = 0, causality = input, start = 0.0, unit = "1")]
@@ -51,7 +57,11 @@ impl Model for Lag {
     #[allow(clippy::neg_cmp_op_on_partial_ord)]
     fn validate(&self) -> Result<(), ModelError> {
         if !(self.tau > 0.0) {
-            return Err(ModelError::parameter("tau", self.tau, "the time constant must be > 0"));
+            return Err(ModelError::parameter(
+                "tau",
+                self.tau,
+                "the time constant must be > 0",
+            ));
         }
         Ok(())
     }
@@ -110,7 +120,12 @@ impl OdeModel for Lag {
     fn on_event(&mut self, cx: &StepContext, t: f64, x: &mut [f64], _index: usize) -> EventAction {
         self.crossings += 1;
         self.above = x[0] > self.threshold || (x[0] == self.threshold && !self.above);
-        cx.log_event(|| format!("y crossed threshold {} at t = {t} (crossing {})", self.threshold, self.crossings));
+        cx.log_event(|| {
+            format!(
+                "y crossed threshold {} at t = {t} (crossing {})",
+                self.threshold, self.crossings
+            )
+        });
         EventAction::Continue
     }
 
@@ -118,7 +133,6 @@ impl OdeModel for Lag {
         &mut self.integrator
     }
 }
-
 
 #[cfg(test)]
 mod tests {
@@ -146,10 +160,17 @@ mod tests {
         i.set_real(&[vr("u")], &[1.0]);
         let h = 1e-2;
         for n in 0..100 {
-            assert_eq!(i.do_step(n as f64 * h, h), fmu_export::fmi2::c_api::fmi2Status::OK);
+            assert_eq!(
+                i.do_step(n as f64 * h, h),
+                fmu_export::fmi2::c_api::fmi2Status::OK
+            );
             let t = (n + 1) as f64 * h;
             let exact = 1.0 - (-t / 0.1f64).exp();
-            assert!((i.model().y - exact).abs() < 1e-6, "t = {t}: {} vs {exact}", i.model().y);
+            assert!(
+                (i.model().y - exact).abs() < 1e-6,
+                "t = {t}: {} vs {exact}",
+                i.model().y
+            );
         }
     }
 

@@ -34,7 +34,13 @@ pub struct Amplifier {
 
 impl Amplifier {
     pub fn new(gain: f64, v_min: f64, v_max: f64, bandwidth_hz: f64, i_max: f64, c_s: f64) -> Self {
-        Self { gain, v_min, v_max, tau: 1.0 / (2.0 * std::f64::consts::PI * bandwidth_hz), slew: i_max / c_s }
+        Self {
+            gain,
+            v_min,
+            v_max,
+            tau: 1.0 / (2.0 * std::f64::consts::PI * bandwidth_hz),
+            slew: i_max / c_s,
+        }
     }
 
     /// The output the amplifier settles to for control voltage `u` [V].

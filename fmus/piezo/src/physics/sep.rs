@@ -32,7 +32,9 @@ pub enum Hysteresis {
     BoucWen(BoucWen),
     PrandtlIshlinskii(PrandtlIshlinskii),
     /// Linear stack, d = stroke / V_nominal [m/V].
-    Linear { d: f64 },
+    Linear {
+        d: f64,
+    },
 }
 
 impl Default for Hysteresis {
@@ -128,7 +130,9 @@ impl Sep {
             Hysteresis::Linear { .. } => Vec::new(),
         };
         let y_free = self.free_displacement(&s, &memory);
-        s[X] = self.stage.static_displacement(self.stack.beta, y_free, a_base);
+        s[X] = self
+            .stage
+            .static_displacement(self.stack.beta, y_free, a_base);
         (s, memory)
     }
 
@@ -157,7 +161,8 @@ impl Sep {
         nominal[H] = stroke;
         nominal[X] = stroke;
         // Stroke over a quarter period of the stage resonance.
-        nominal[XDOT] = stroke * 2.0 * std::f64::consts::PI * self.stage.natural_frequency(self.stack.beta);
+        nominal[XDOT] =
+            stroke * 2.0 * std::f64::consts::PI * self.stage.natural_frequency(self.stack.beta);
         for z in &mut nominal[Z0..] {
             *z = stroke;
         }

@@ -39,7 +39,11 @@ impl Stack {
     /// From the stiffness, the free stroke at the nominal voltage and the
     /// catalogue capacitance.
     pub fn new(beta: f64, stroke: f64, v_nominal: f64, c_s: f64) -> Self {
-        Self { beta, gamma: beta * stroke / v_nominal, c_s }
+        Self {
+            beta,
+            gamma: beta * stroke / v_nominal,
+            c_s,
+        }
     }
 
     /// Blocked capacitance C_b = C_s - γ²/β [F]; must stay > 0.

@@ -47,7 +47,11 @@ mod tests {
 
     #[test]
     fn equilibrium_has_zero_acceleration() {
-        let s = Stage { m: 0.5, c: 25.0, k: 1300.0 };
+        let s = Stage {
+            m: 0.5,
+            c: 25.0,
+            k: 1300.0,
+        };
         let beta = 1.3e5;
         let x = s.static_displacement(beta, 700e-6, 9.81);
         let f_a = beta * (700e-6 - x);
@@ -56,7 +60,11 @@ mod tests {
 
     #[test]
     fn base_acceleration_is_a_dalembert_force() {
-        let s = Stage { m: 0.5, c: 25.0, k: 1300.0 };
+        let s = Stage {
+            m: 0.5,
+            c: 25.0,
+            k: 1300.0,
+        };
         assert_eq!(s.acceleration(0.0, 0.0, 0.0, 3.0), -3.0);
     }
 }

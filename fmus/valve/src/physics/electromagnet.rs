@@ -225,7 +225,11 @@ mod tests {
         let f48 = m.force(steady_flux(&m, 48.0, gap));
         assert!(steady_flux(&m, 24.0, gap) > m.saturation_flux());
         println!("saturated: F(48 V)/F(24 V) = {}", f48 / f24);
-        assert!(f48 / f24 - 1.0 < 0.05 * 3.0, "saturated: F(48 V)/F(24 V) = {}", f48 / f24);
+        assert!(
+            f48 / f24 - 1.0 < 0.05 * 3.0,
+            "saturated: F(48 V)/F(24 V) = {}",
+            f48 / f24
+        );
         // Same check below saturation (a quarter of the voltage at z = 0):
         // the force goes with u².
         let f3 = m.force(steady_flux(&m, 3.0, m.air_gap));
@@ -245,6 +249,9 @@ mod tests {
         };
         let below = slope(0.95 * m.saturation_flux());
         let above = slope(1.05 * m.saturation_flux());
-        assert!(above < below / 20.0, "dF/d(Ni): {below} below, {above} above saturation");
+        assert!(
+            above < below / 20.0,
+            "dF/d(Ni): {below} below, {above} above saturation"
+        );
     }
 }

@@ -87,7 +87,12 @@ impl Metering {
     /// port -> exhaust in `exhaust_1`, the others 0.
     pub fn three_two(&self, z: f64) -> Sections {
         let (zn, ov) = (self.nominal_opening(), self.overlap());
-        Sections { supply_1: self.edge(z - ov), exhaust_1: self.edge(zn - z), supply_2: 0.0, exhaust_2: 0.0 }
+        Sections {
+            supply_1: self.edge(z - ov),
+            exhaust_1: self.edge(zn - z),
+            supply_2: 0.0,
+            exhaust_2: 0.0,
+        }
     }
 }
 
@@ -110,7 +115,11 @@ mod tests {
         let m = metering();
         let curtain = std::f64::consts::PI * m.spool_diameter * m.nominal_opening();
         assert!((curtain - m.nominal_section()).abs() < 1e-15);
-        assert!((m.nominal_section() - 12.566e-6).abs() < 1e-9, "d_n = 4 mm: {}", m.nominal_section());
+        assert!(
+            (m.nominal_section() - 12.566e-6).abs() < 1e-9,
+            "d_n = 4 mm: {}",
+            m.nominal_section()
+        );
     }
 
     #[test]
@@ -135,11 +144,17 @@ mod tests {
         let n = 4000;
         for k in 0..=n {
             let z = -z_max + 2.0 * z_max * k as f64 / n as f64;
-            for (a, b) in [(m.five_three(z), m.five_three(z + dz)), (m.three_two(z.abs()), m.three_two(z.abs() + dz))] {
+            for (a, b) in [
+                (m.five_three(z), m.five_three(z + dz)),
+                (m.three_two(z.abs()), m.three_two(z.abs() + dz)),
+            ] {
                 for (x, y) in all(&a).into_iter().zip(all(&b)) {
                     assert!((0.0..=a_n).contains(&x), "section {x} at z = {z}");
                     // Lipschitz with the curtain slope π d_s: no jumps.
-                    assert!((x - y).abs() <= std::f64::consts::PI * m.spool_diameter * dz * (1.0 + 1e-9));
+                    assert!(
+                        (x - y).abs()
+                            <= std::f64::consts::PI * m.spool_diameter * dz * (1.0 + 1e-9)
+                    );
                 }
             }
         }
@@ -152,16 +167,31 @@ mod tests {
         let full = m.overlap() + m.nominal_opening();
         let stroke = ValveParams::default().spool.stroke;
         assert!(stroke > full, "the default stroke opens the exhaust fully");
-        assert_eq!(all(&m.five_three(0.0)), [a_n, 0.0, a_n, 0.0], "pressure centre");
-        assert_eq!(all(&m.five_three(stroke)), [a_n, 0.0, 0.0, a_n], "u1: supply->1, 2->exhaust");
-        assert_eq!(all(&m.five_three(-stroke)), [0.0, a_n, a_n, 0.0], "u2: supply->2, 1->exhaust");
+        assert_eq!(
+            all(&m.five_three(0.0)),
+            [a_n, 0.0, a_n, 0.0],
+            "pressure centre"
+        );
+        assert_eq!(
+            all(&m.five_three(stroke)),
+            [a_n, 0.0, 0.0, a_n],
+            "u1: supply->1, 2->exhaust"
+        );
+        assert_eq!(
+            all(&m.five_three(-stroke)),
+            [0.0, a_n, a_n, 0.0],
+            "u2: supply->2, 1->exhaust"
+        );
         // Positive overlap: supply->2 has closed before 2->exhaust opens.
         let zn = m.nominal_opening();
         assert!(m.overlap() > zn);
         for k in 0..=100 {
             let z = full * k as f64 / 100.0;
             let s = m.five_three(z);
-            assert!(s.supply_2 == 0.0 || s.exhaust_2 == 0.0, "cross flow at z = {z}");
+            assert!(
+                s.supply_2 == 0.0 || s.exhaust_2 == 0.0,
+                "cross flow at z = {z}"
+            );
         }
     }
 
@@ -181,7 +211,15 @@ mod tests {
         let m = metering();
         let a_n = m.nominal_section();
         let stroke = ValveParams::default().spool.stroke;
-        assert_eq!(all(&m.three_two(0.0)), [0.0, a_n, 0.0, 0.0], "off: port to exhaust");
-        assert_eq!(all(&m.three_two(stroke)), [a_n, 0.0, 0.0, 0.0], "on: supply to port");
+        assert_eq!(
+            all(&m.three_two(0.0)),
+            [0.0, a_n, 0.0, 0.0],
+            "off: port to exhaust"
+        );
+        assert_eq!(
+            all(&m.three_two(stroke)),
+            [a_n, 0.0, 0.0, 0.0],
+            "on: supply to port"
+        );
     }
 }

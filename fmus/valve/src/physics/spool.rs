@@ -62,7 +62,10 @@ pub enum Place {
 pub enum Mode {
     /// Moving in direction `dir` (+1 or -1); `to_centre`: the centre of the
     /// 5/3 valve lies ahead.
-    Moving { dir: i8, to_centre: bool },
+    Moving {
+        dir: i8,
+        to_centre: bool,
+    },
     Held(Place),
 }
 
@@ -141,8 +144,13 @@ impl Spool {
 
     /// Acceleration while moving in `mode` (which must be `Moving`) [m/s2] (eq. 1).
     pub fn acceleration(&self, f_mag: f64, z: f64, v: f64, mode: Mode) -> f64 {
-        let Mode::Moving { dir, .. } = mode else { return 0.0 };
-        (self.driving_force(f_mag, z, mode.side()) - self.friction * f64::from(dir) - self.viscous * v) / self.mass
+        let Mode::Moving { dir, .. } = mode else {
+            return 0.0;
+        };
+        (self.driving_force(f_mag, z, mode.side())
+            - self.friction * f64::from(dir)
+            - self.viscous * v)
+            / self.mass
     }
 
     /// The place a spool at rest at `z` occupies.
@@ -189,7 +197,10 @@ impl Spool {
 
     /// Start moving in `dir` from rest at `z` (after a holding limit was crossed).
     pub fn start(&self, z: f64, dir: i8) -> Mode {
-        Mode::Moving { dir, to_centre: self.layout == Layout::Centred && z * f64::from(dir) < 0.0 }
+        Mode::Moving {
+            dir,
+            to_centre: self.layout == Layout::Centred && z * f64::from(dir) < 0.0,
+        }
     }
 }
 
@@ -199,7 +210,10 @@ mod tests {
     use crate::physics::valve::ValveParams;
 
     fn spool(layout: Layout) -> Spool {
-        Spool { layout, ..ValveParams::default().spool }
+        Spool {
+            layout,
+            ..ValveParams::default().spool
+        }
     }
 
     #[test]
@@ -210,7 +224,10 @@ mod tests {
         assert_eq!(s.rest_force(0.0, 0.5e-3), -s.rest_force(0.0, -0.5e-3));
         assert_eq!(s.rest_force(0.0, 0.0), 0.0, "centred: the preloads cancel");
         // Leaving the centre towards +z, the preload acts at once.
-        let leaving = Mode::Moving { dir: 1, to_centre: false };
+        let leaving = Mode::Moving {
+            dir: 1,
+            to_centre: false,
+        };
         assert_eq!(s.spring_force(0.0, leaving.side()), -s.preload);
         let r = spool(Layout::SpringReturn);
         assert_eq!(r.rest_force(0.0, 0.0), -r.preload);
@@ -223,20 +240,47 @@ mod tests {
         let f0 = s.preload + s.friction;
         assert_eq!(s.settle(0.99 * f0, 0.0, None), Mode::Held(Place::Centre));
         assert_eq!(s.settle(-0.99 * f0, 0.0, None), Mode::Held(Place::Centre));
-        assert_eq!(s.settle(1.01 * f0, 0.0, None), Mode::Moving { dir: 1, to_centre: false });
-        assert_eq!(s.settle(-1.01 * f0, 0.0, None), Mode::Moving { dir: -1, to_centre: false });
+        assert_eq!(
+            s.settle(1.01 * f0, 0.0, None),
+            Mode::Moving {
+                dir: 1,
+                to_centre: false
+            }
+        );
+        assert_eq!(
+            s.settle(-1.01 * f0, 0.0, None),
+            Mode::Moving {
+                dir: -1,
+                to_centre: false
+            }
+        );
     }
 
     #[test]
     fn stops_hold_against_any_push_into_them() {
         let s = spool(Layout::Centred);
         assert_eq!(s.settle(1e6, s.stroke, None), Mode::Held(Place::UpperStop));
-        assert_eq!(s.settle(-1e6, -s.stroke, None), Mode::Held(Place::LowerStop));
+        assert_eq!(
+            s.settle(-1e6, -s.stroke, None),
+            Mode::Held(Place::LowerStop)
+        );
         // Released at the upper stop: the spring alone returns it.
-        assert_eq!(s.settle(0.0, s.stroke, None), Mode::Moving { dir: -1, to_centre: true });
+        assert_eq!(
+            s.settle(0.0, s.stroke, None),
+            Mode::Moving {
+                dir: -1,
+                to_centre: true
+            }
+        );
         let r = spool(Layout::SpringReturn);
         assert_eq!(r.settle(0.0, 0.0, None), Mode::Held(Place::LowerStop));
-        assert_eq!(r.settle(r.preload + 1.01 * r.friction, 0.0, None), Mode::Moving { dir: 1, to_centre: false });
+        assert_eq!(
+            r.settle(r.preload + 1.01 * r.friction, 0.0, None),
+            Mode::Moving {
+                dir: 1,
+                to_centre: false
+            }
+        );
     }
 
     #[test]
@@ -244,8 +288,20 @@ mod tests {
         let s = spool(Layout::Centred);
         let z = 0.5e-3;
         let balance = -s.rest_force(0.0, z); // magnetic force that cancels the spring
-        assert_eq!(s.settle(balance + 0.5 * s.friction, z, None), Mode::Held(Place::Friction));
-        assert_eq!(s.settle(balance + 2.0 * s.friction, z, None), Mode::Moving { dir: 1, to_centre: false });
-        assert_eq!(s.settle(balance + 2.0 * s.friction, z, Some(1)), Mode::Held(Place::Friction));
+        assert_eq!(
+            s.settle(balance + 0.5 * s.friction, z, None),
+            Mode::Held(Place::Friction)
+        );
+        assert_eq!(
+            s.settle(balance + 2.0 * s.friction, z, None),
+            Mode::Moving {
+                dir: 1,
+                to_centre: false
+            }
+        );
+        assert_eq!(
+            s.settle(balance + 2.0 * s.friction, z, Some(1)),
+            Mode::Held(Place::Friction)
+        );
     }
 }

@@ -142,7 +142,12 @@ impl Valve {
     /// Net magnetic force towards +z [N] for fluxes `phi`.
     pub fn magnetic_force(&self, phi: [f64; 2]) -> f64 {
         let m = &self.params.magnet;
-        m.force(phi[0]) - if self.params.has_second_solenoid() { m.force(phi[1]) } else { 0.0 }
+        m.force(phi[0])
+            - if self.params.has_second_solenoid() {
+                m.force(phi[1])
+            } else {
+                0.0
+            }
     }
 
     /// Coil currents i1, i2 [A] (eq. 2).
@@ -223,11 +228,18 @@ impl OdeModel for Valve {
         let g = self.gaps(z);
         let m = &self.params.magnet;
         dx[0] = m.flux_rate(self.voltage(0), phi[0], g[0]);
-        dx[1] = if self.params.has_second_solenoid() { m.flux_rate(self.voltage(1), phi[1], g[1]) } else { 0.0 };
+        dx[1] = if self.params.has_second_solenoid() {
+            m.flux_rate(self.voltage(1), phi[1], g[1])
+        } else {
+            0.0
+        };
         match self.mode {
             Mode::Moving { .. } => {
                 dx[2] = v;
-                dx[3] = self.params.spool.acceleration(self.magnetic_force(phi), z, v, self.mode);
+                dx[3] = self
+                    .params
+                    .spool
+                    .acceleration(self.magnetic_force(phi), z, v, self.mode);
             }
             Mode::Held(_) => {
                 dx[2] = 0.0;
@@ -243,7 +255,11 @@ impl OdeModel for Valve {
             Mode::Moving { dir, to_centre } => {
                 let d = f64::from(dir);
                 g[0] = v * d;
-                g[1] = if dir > 0 { s.upper_stop() - z } else { z - s.lower_stop() };
+                g[1] = if dir > 0 {
+                    s.upper_stop() - z
+                } else {
+                    z - s.lower_stop()
+                };
                 g[2] = if to_centre { -d * z } else { 1.0 };
             }
             Mode::Held(place) => {
@@ -265,7 +281,11 @@ impl OdeModel for Valve {
             (Mode::Moving { dir, .. }, 0) => self.settle(Some(dir)),
             // End stop: inelastic impact (A-SP2).
             (Mode::Moving { dir, .. }, 1) => {
-                self.z = if dir > 0 { s.upper_stop() } else { s.lower_stop() };
+                self.z = if dir > 0 {
+                    s.upper_stop()
+                } else {
+                    s.lower_stop()
+                };
                 self.settle(Some(dir));
             }
             // Back at the centre of the 5/3 valve (A-SP3).
@@ -286,7 +306,12 @@ impl OdeModel for Valve {
                 self.mode = s.start(self.z, -1);
             }
         }
-        cx.log_event(|| format!("spool at t = {t}: {before:?} -> {:?} at z = {} m", self.mode, self.z));
+        cx.log_event(|| {
+            format!(
+                "spool at t = {t}: {before:?} -> {:?} at z = {} m",
+                self.mode, self.z
+            )
+        });
         self.states(x);
         EventAction::Continue
     }

@@ -61,13 +61,22 @@ fn a_stiff_linear_system_matches_its_closed_form_in_few_steps() {
     let logger = Logger::silent();
     let x0 = [1.0, 0.2];
     for method in METHODS {
-        let mut m = Stiff { x: x0, ig: Integrator::with_method(method) };
+        let mut m = Stiff {
+            x: x0,
+            ig: Integrator::with_method(method),
+        };
         for k in 0..1000 {
-            assert_eq!(integrate(&mut m, &cx(&logger, 1e-8), k as f64 * 1e-3, 1e-3).unwrap(), StepOutcome::Completed);
+            assert_eq!(
+                integrate(&mut m, &cx(&logger, 1e-8), k as f64 * 1e-3, 1e-3).unwrap(),
+                StepOutcome::Completed
+            );
         }
         let want = stiff_exact(x0, 1.0);
         for (got, want) in m.x.iter().zip(want) {
-            assert!((got - want).abs() < 1e-7 * want.abs(), "{method:?}: {got} vs {want}");
+            assert!(
+                (got - want).abs() < 1e-7 * want.abs(),
+                "{method:?}: {got} vs {want}"
+            );
         }
         // The fast mode alone would hold an explicit method to h < 2e-4,
         // 5000 steps; here the step is bounded by the communication step.
@@ -85,8 +94,19 @@ fn it_is_l_stable_a_huge_step_kills_the_fast_mode() {
     // L-stable method (trapezoidal rule) would leave (1 + hλ/2)/(1 - hλ/2)
     // ≈ -1 of it.
     for scheme in [Scheme::W23, Scheme::W34] {
-        let s = Setup { n: 2, ne: 0, rtol: 1e-6, atol: [1e-6; MAX_N], nominal: [1.0; MAX_N], autonomous: true, scheme };
-        let m = Stiff { x: [0.5, 0.5], ig: Integrator::default() };
+        let s = Setup {
+            n: 2,
+            ne: 0,
+            rtol: 1e-6,
+            atol: [1e-6; MAX_N],
+            nominal: [1.0; MAX_N],
+            autonomous: true,
+            scheme,
+        };
+        let m = Stiff {
+            x: [0.5, 0.5],
+            ig: Integrator::default(),
+        };
         let p = Point::at(&m, &s, 0.0, &m.x);
         let mut mem = RosenbrockMemory::default();
         mem.fit(2);
@@ -95,7 +115,11 @@ fn it_is_l_stable_a_huge_step_kills_the_fast_mode() {
         let mut st = Stages::new();
         attempt(&m, &s, &mem, &p, 1.0, &mut st);
         // The slow mode is zero for this start, the fast one started at 0.5.
-        assert!(st.x[0].abs() < 1e-3 && st.x[1].abs() < 1e-3, "{scheme:?}: {:?}", &st.x[..2]);
+        assert!(
+            st.x[0].abs() < 1e-3 && st.x[1].abs() < 1e-3,
+            "{scheme:?}: {:?}",
+            &st.x[..2]
+        );
     }
 }
 
@@ -119,7 +143,15 @@ impl OdeModel for Riccati {
 /// Integrate Riccati over [0, 1] from x = 1 in `k` fixed steps, with the
 /// Jacobian scaled by `jac_scale` (1: exact).
 fn riccati_fixed(k: usize, jac_scale: f64, scheme: Scheme) -> f64 {
-    let s = Setup { n: 1, ne: 0, rtol: 1.0, atol: [1.0; MAX_N], nominal: [1.0; MAX_N], autonomous: false, scheme };
+    let s = Setup {
+        n: 1,
+        ne: 0,
+        rtol: 1.0,
+        atol: [1.0; MAX_N],
+        nominal: [1.0; MAX_N],
+        autonomous: false,
+        scheme,
+    };
     let h = 1.0 / k as f64;
     let mut x = [1.0];
     let mut mem = RosenbrockMemory::default();
@@ -142,10 +174,16 @@ fn the_global_error_falls_with_the_order_even_with_a_wrong_jacobian() {
         let exact = riccati_fixed(20_000, 1.0, Scheme::W34);
         let want = 2f64.powi(order);
         for jac_scale in [1.0, 0.3] {
-            let e: Vec<f64> = [25, 50, 100].iter().map(|&k| (riccati_fixed(k, jac_scale, scheme) - exact).abs()).collect();
+            let e: Vec<f64> = [25, 50, 100]
+                .iter()
+                .map(|&k| (riccati_fixed(k, jac_scale, scheme) - exact).abs())
+                .collect();
             for w in e.windows(2) {
                 let ratio = w[0] / w[1];
-                assert!((0.9 * want..1.1 * want).contains(&ratio), "{scheme:?}, J scaled by {jac_scale}: errors {e:?}, ratio {ratio}");
+                assert!(
+                    (0.9 * want..1.1 * want).contains(&ratio),
+                    "{scheme:?}, J scaled by {jac_scale}: errors {e:?}, ratio {ratio}"
+                );
             }
         }
     }
@@ -156,7 +194,15 @@ fn the_error_estimate_is_third_order() {
     // The estimate of one step from the same point must fall by 2³ when
     // the step halves.
     for scheme in [Scheme::W23, Scheme::W34] {
-        let s = Setup { n: 1, ne: 0, rtol: 0.0, atol: [1.0; MAX_N], nominal: [1.0; MAX_N], autonomous: false, scheme };
+        let s = Setup {
+            n: 1,
+            ne: 0,
+            rtol: 0.0,
+            atol: [1.0; MAX_N],
+            nominal: [1.0; MAX_N],
+            autonomous: false,
+            scheme,
+        };
         let p = Point::at(&Riccati, &s, 0.0, &[1.0]);
         let est = |h: f64| {
             let mut mem = RosenbrockMemory::default();
@@ -190,7 +236,15 @@ impl Lag {
     }
 
     fn with(method: Method, y: f64, u: f64) -> Self {
-        Lag { u, tau: 0.1, threshold: 0.5, y, crossings: vec![], rhs_calls: Cell::new(0), ig: Integrator::with_method(method) }
+        Lag {
+            u,
+            tau: 0.1,
+            threshold: 0.5,
+            y,
+            crossings: vec![],
+            rhs_calls: Cell::new(0),
+            ig: Integrator::with_method(method),
+        }
     }
 }
 
@@ -214,7 +268,13 @@ impl OdeModel for Lag {
     fn event_indicators(&self, _t: f64, x: &[f64], g: &mut [f64]) {
         g[0] = x[0] - self.threshold;
     }
-    fn on_event(&mut self, _cx: &StepContext, t: f64, _x: &mut [f64], _index: usize) -> EventAction {
+    fn on_event(
+        &mut self,
+        _cx: &StepContext,
+        t: f64,
+        _x: &mut [f64],
+        _index: usize,
+    ) -> EventAction {
         self.crossings.push(t);
         EventAction::Continue
     }
@@ -229,7 +289,10 @@ impl OdeModel for Lag {
 #[test]
 fn a_threshold_crossing_is_located_to_1e_10_of_its_closed_form_time() {
     let logger = Logger::silent();
-    for (h, method) in [1e-3, 0.05].into_iter().flat_map(|h| METHODS.map(|me| (h, me))) {
+    for (h, method) in [1e-3, 0.05]
+        .into_iter()
+        .flat_map(|h| METHODS.map(|me| (h, me)))
+    {
         let mut m = Lag::with(method, 0.0, 1.0);
         let mut t = 0.0;
         while t < 0.2 {
@@ -238,13 +301,26 @@ fn a_threshold_crossing_is_located_to_1e_10_of_its_closed_form_time() {
         }
         // y = 1 - exp(-t/τ) = 0.5 at t = τ ln 2.
         let want = 0.1 * 2f64.ln();
-        assert_eq!(m.crossings.len(), 1, "h = {h}, {method:?}: {:?}", m.crossings);
-        assert!((m.crossings[0] - want).abs() < 1e-10, "h = {h}, {method:?}: {} vs {want}", m.crossings[0]);
+        assert_eq!(
+            m.crossings.len(),
+            1,
+            "h = {h}, {method:?}: {:?}",
+            m.crossings
+        );
+        assert!(
+            (m.crossings[0] - want).abs() < 1e-10,
+            "h = {h}, {method:?}: {} vs {want}",
+            m.crossings[0]
+        );
         // The lag contracts, so the global error is at most the sum of
         // the local errors, each below the tolerance (atol = 1e-13 here).
         let y_end = 1.0 - (-t / 0.1f64).exp();
         let bound = m.ig.steps as f64 * 1e-13;
-        assert!((m.y - y_end).abs() < bound, "h = {h}, {method:?}: {} vs {y_end}, bound {bound}", m.y);
+        assert!(
+            (m.y - y_end).abs() < bound,
+            "h = {h}, {method:?}: {} vs {y_end}, bound {bound}",
+            m.y
+        );
     }
 }
 
@@ -301,7 +377,12 @@ fn bounces_inside_one_step_are_events_and_the_third_terminates() {
     let logger = Logger::silent();
     let e = 0.5;
     for method in METHODS {
-        let mut ball = Ball { e, x: [1.0, 0.0], bounces: vec![], ig: Integrator::with_method(method) };
+        let mut ball = Ball {
+            e,
+            x: [1.0, 0.0],
+            bounces: vec![],
+            ig: Integrator::with_method(method),
+        };
         let out = integrate(&mut ball, &cx(&logger, 1e-10), 0.0, 5.0).unwrap();
         let t1 = (2.0 / G).sqrt();
         let v1 = G * t1;
@@ -310,9 +391,18 @@ fn bounces_inside_one_step_are_events_and_the_third_terminates() {
         assert_eq!(ball.bounces.len(), 3);
         // A quadratic path: the second-order method is exact up to rounding.
         for (got, want) in ball.bounces.iter().zip([t1, t2, t3]) {
-            assert!((got - want).abs() < 1e-12, "bounce at {got}, expected {want}");
+            assert!(
+                (got - want).abs() < 1e-12,
+                "bounce at {got}, expected {want}"
+            );
         }
-        assert_eq!(out, StepOutcome::Terminated { at: ball.bounces[2], reason: "third bounce".into() });
+        assert_eq!(
+            out,
+            StepOutcome::Terminated {
+                at: ball.bounces[2],
+                reason: "third bounce".into()
+            }
+        );
         assert_eq!(ball.ig.events, 3);
     }
 }
@@ -326,7 +416,10 @@ fn the_jacobian_persists_until_a_reset() {
     }
     assert_eq!(m.ig.jacobians, 1);
     let h_before = m.ig.rosenbrock.h.unwrap();
-    assert!(h_before >= 1e-3, "the step should have grown to the communication step: {h_before}");
+    assert!(
+        h_before >= 1e-3,
+        "the step should have grown to the communication step: {h_before}"
+    );
     // The input steps: the model says so.
     m.u = 2.0;
     m.ig.reset();
@@ -335,7 +428,11 @@ fn the_jacobian_persists_until_a_reset() {
     integrate(&mut m, &cx(&logger, 1e-8), 0.1, 1e-3).unwrap();
     assert_eq!(m.ig.jacobians, 2);
     // A fresh start: the initial-step probe ran, and took small steps.
-    assert!(m.rhs_calls.get() - calls > 6, "{} calls", m.rhs_calls.get() - calls);
+    assert!(
+        m.rhs_calls.get() - calls > 6,
+        "{} calls",
+        m.rhs_calls.get() - calls
+    );
 }
 
 #[test]
@@ -357,8 +454,17 @@ fn a_method_for_small_systems_refuses_a_large_one_by_name() {
         }
     }
     let logger = Logger::silent();
-    let err = integrate(&mut Big(Integrator::with_method(Method::Rosenbrock23)), &cx(&logger, 1e-6), 0.0, 1e-3).unwrap_err();
-    assert!(err.0.contains("at most 16 states") && err.0.contains("17"), "{err}");
+    let err = integrate(
+        &mut Big(Integrator::with_method(Method::Rosenbrock23)),
+        &cx(&logger, 1e-6),
+        0.0,
+        1e-3,
+    )
+    .unwrap_err();
+    assert!(
+        err.0.contains("at most 16 states") && err.0.contains("17"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -428,8 +534,16 @@ fn restore_then_continue_is_bit_identical_to_continuing() {
         assert_eq!(restored.y.to_bits(), straight.y.to_bits());
         assert_eq!(restored.crossings.len(), 2);
         assert_eq!(
-            restored.crossings.iter().map(|t| t.to_bits()).collect::<Vec<_>>(),
-            straight.crossings.iter().map(|t| t.to_bits()).collect::<Vec<_>>()
+            restored
+                .crossings
+                .iter()
+                .map(|t| t.to_bits())
+                .collect::<Vec<_>>(),
+            straight
+                .crossings
+                .iter()
+                .map(|t| t.to_bits())
+                .collect::<Vec<_>>()
         );
         assert_eq!(restored.ig, straight.ig);
     }

@@ -44,12 +44,24 @@ impl BoucWen {
     /// `v_nominal`, rises from 0 to `stroke`: solves for d (h scales with d,
     /// so the loop for d = 1 gives it directly).
     pub fn calibrated(alpha: f64, beta: f64, gamma: f64, stroke: f64, v_nominal: f64) -> Self {
-        let unit = Self { d: 1.0, alpha, beta, gamma, h_ref: 0.0 };
+        let unit = Self {
+            d: 1.0,
+            alpha,
+            beta,
+            gamma,
+            h_ref: 0.0,
+        };
         let h_top = unit.major_loop_top(v_nominal);
         // Rising branch of the major loop: from h = -h_top to +h_top.
         let d = stroke / (v_nominal - 2.0 * h_top);
         let h_ref = -h_top * d;
-        Self { d, alpha, beta, gamma, h_ref }
+        Self {
+            d,
+            alpha,
+            beta,
+            gamma,
+            h_ref,
+        }
     }
 
     /// Displacement y [m] at voltage `v` [V] and hysteretic state `h` [m],
@@ -76,9 +88,17 @@ impl BoucWen {
         if q < 0.0 {
             // Against the sweep: dq/du = a - (β-γ)·q, q rises to 0 after u0.
             let b = self.beta - self.gamma;
-            let u0 = if b > 0.0 { (-q * b / a).ln_1p() / b } else { -q / a };
+            let u0 = if b > 0.0 {
+                (-q * b / a).ln_1p() / b
+            } else {
+                -q / a
+            };
             if u <= u0 {
-                let q_end = if b > 0.0 { a / b + (q - a / b) * (-b * u).exp() } else { q + a * u };
+                let q_end = if b > 0.0 {
+                    a / b + (q - a / b) * (-b * u).exp()
+                } else {
+                    q + a * u
+                };
                 return s * q_end.min(0.0);
             }
             q = 0.0;
@@ -128,12 +148,25 @@ mod tests {
 
     #[test]
     fn exact_sweep_matches_the_integrated_rate_law() {
-        for (alpha, beta, gamma) in [(0.35, 0.002, 0.002), (0.3, 0.003, 0.001), (0.4, 0.002, -0.001)] {
+        for (alpha, beta, gamma) in [
+            (0.35, 0.002, 0.002),
+            (0.3, 0.003, 0.001),
+            (0.4, 0.002, -0.001),
+        ] {
             let bw = BoucWen::calibrated(alpha, beta, gamma, 700e-6, 1000.0);
-            for (h0, dv) in [(0.0, 1000.0), (bw.h_ref, 1000.0), (-bw.h_ref, -1000.0), (-bw.h_ref, -300.0), (bw.h_ref, 50.0)] {
+            for (h0, dv) in [
+                (0.0, 1000.0),
+                (bw.h_ref, 1000.0),
+                (-bw.h_ref, -1000.0),
+                (-bw.h_ref, -300.0),
+                (bw.h_ref, 50.0),
+            ] {
                 let exact = bw.sweep(h0, dv);
                 let numeric = integrate(&bw, h0, dv);
-                assert!((exact - numeric).abs() < 1e-12, "α {alpha} β {beta} γ {gamma}, h0 {h0}, dv {dv}: {exact} vs {numeric}");
+                assert!(
+                    (exact - numeric).abs() < 1e-12,
+                    "α {alpha} β {beta} γ {gamma}, h0 {h0}, dv {dv}: {exact} vs {numeric}"
+                );
             }
         }
     }
@@ -142,7 +175,11 @@ mod tests {
     fn major_loop_is_periodic_and_calibrated_to_the_stroke() {
         let bw = stack();
         let top = bw.sweep(bw.h_ref, 1000.0);
-        assert!((top + bw.h_ref).abs() < 1e-15, "top {top} bottom {}", bw.h_ref);
+        assert!(
+            (top + bw.h_ref).abs() < 1e-15,
+            "top {top} bottom {}",
+            bw.h_ref
+        );
         assert!((bw.sweep(top, -1000.0) - bw.h_ref).abs() < 1e-15);
         assert!((bw.output(1000.0, top) - 700e-6).abs() < 1e-15);
         assert!(bw.output(0.0, bw.h_ref).abs() < 1e-18);
@@ -166,7 +203,13 @@ mod tests {
             top = alpha / k * (1.0 - (-k * (span - top / alpha)).exp());
         }
         let u0 = top / alpha;
-        let h = |u: f64| if u <= u0 { -top + alpha * u } else { alpha / k * (1.0 - (-k * (u - u0)).exp()) };
+        let h = |u: f64| {
+            if u <= u0 {
+                -top + alpha * u
+            } else {
+                alpha / k * (1.0 - (-k * (u - u0)).exp())
+            }
+        };
         2.0 * h(span / 2.0) / (span - 2.0 * top)
     }
 
@@ -189,7 +232,10 @@ mod tests {
             }
             let rel = widest / 700e-6;
             let expected = widest_gap_over_travel_for_equal_beta_and_gamma(alpha, beta, 1000.0);
-            assert!((rel - expected).abs() <= 1e-9 * expected, "α {alpha}, β = γ = {beta}: widest gap {rel}, derived {expected}");
+            assert!(
+                (rel - expected).abs() <= 1e-9 * expected,
+                "α {alpha}, β = γ = {beta}: widest gap {rel}, derived {expected}"
+            );
         }
     }
 }

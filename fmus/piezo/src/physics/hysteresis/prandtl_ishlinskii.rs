@@ -39,12 +39,25 @@ impl PrandtlIshlinskii {
     /// `n` operators of widths 0, Δr, ..., (n-1)·Δr; weights p_0 and
     /// ρ·p_0, p_0 such that the rising branch from rest reaches `stroke`
     /// at `v_nominal`.
-    pub fn calibrated(n: usize, threshold_step: f64, ratio: f64, stroke: f64, v_nominal: f64) -> Self {
+    pub fn calibrated(
+        n: usize,
+        threshold_step: f64,
+        ratio: f64,
+        stroke: f64,
+        v_nominal: f64,
+    ) -> Self {
         let thresholds: Vec<f64> = (0..n).map(|j| j as f64 * threshold_step).collect();
         let shape: Vec<f64> = (0..n).map(|j| if j == 0 { 1.0 } else { ratio }).collect();
-        let unit_rise: f64 = thresholds.iter().zip(&shape).map(|(r, s)| s * (v_nominal - r).max(0.0)).sum();
+        let unit_rise: f64 = thresholds
+            .iter()
+            .zip(&shape)
+            .map(|(r, s)| s * (v_nominal - r).max(0.0))
+            .sum();
         let p0 = stroke / unit_rise;
-        Self { thresholds, weights: shape.iter().map(|s| s * p0).collect() }
+        Self {
+            thresholds,
+            weights: shape.iter().map(|s| s * p0).collect(),
+        }
     }
 
     pub fn len(&self) -> usize {
@@ -63,7 +76,12 @@ impl PrandtlIshlinskii {
     /// Displacement [m] at voltage `v` given the memory (outputs at the
     /// last commit).
     pub fn output(&self, v: f64, memory: &[f64]) -> f64 {
-        self.thresholds.iter().zip(&self.weights).zip(memory).map(|((r, p), w)| p * Self::play(*w, v, *r)).sum()
+        self.thresholds
+            .iter()
+            .zip(&self.weights)
+            .zip(memory)
+            .map(|((r, p), w)| p * Self::play(*w, v, *r))
+            .sum()
     }
 
     /// Commit the memory at voltage `v` (end of a monotone sweep).
@@ -104,7 +122,12 @@ mod tests {
             pi.commit(v, &mut mem);
             falling[i] = pi.output(v, &mem);
         }
-        volts.iter().zip(rising).zip(falling).map(|((v, r), f)| (*v, r, f)).collect()
+        volts
+            .iter()
+            .zip(rising)
+            .zip(falling)
+            .map(|((v, r), f)| (*v, r, f))
+            .collect()
     }
 
     #[test]

@@ -53,7 +53,9 @@ fn held_spool_current_and_flux_follow_eqs_23_24() {
         let i = v.currents()[0];
         let i_cf = p.magnet.step_current(U, t);
         let phi_cf = p.magnet.step_flux(U, t);
-        worst = worst.max((i / i_cf - 1.0).abs()).max((v.phi[0] / phi_cf - 1.0).abs());
+        worst = worst
+            .max((i / i_cf - 1.0).abs())
+            .max((v.phi[0] / phi_cf - 1.0).abs());
     }
     println!("held spool: worst relative deviation from eqs. 23/24 = {worst:e}");
     assert!(worst < 1e-5, "{worst}");
@@ -65,19 +67,34 @@ fn flux_reaches_phi0_at_the_t1_of_eq_26() {
     let phi0 = p.pull_in_flux();
     let t1 = p.magnet.switching_delay(U, phi0).unwrap();
     println!("t_1 (eq. 26) = {t1} s");
-    assert!((t1 - 8.0e-3).abs() < 0.5e-3, "design target t_1 ~ 8 ms: {t1}");
+    assert!(
+        (t1 - 8.0e-3).abs() < 0.5e-3,
+        "design target t_1 ~ 8 ms: {t1}"
+    );
     // 1 % before t_1 the spool still rests, 1 % after it moves.
     let mut valve = Valve::new(p);
     advance(&mut valve, [U, 0.0], 0.0, 0.99 * t1);
-    assert!(matches!(valve.mode, Mode::Held(Place::Centre)), "{:?}", valve.mode);
+    assert!(
+        matches!(valve.mode, Mode::Held(Place::Centre)),
+        "{:?}",
+        valve.mode
+    );
     assert!(valve.phi[0] < phi0);
     advance(&mut valve, [U, 0.0], 0.99 * t1, 0.02 * t1);
-    assert!(matches!(valve.mode, Mode::Moving { dir: 1, .. }), "{:?}", valve.mode);
+    assert!(
+        matches!(valve.mode, Mode::Moving { dir: 1, .. }),
+        "{:?}",
+        valve.mode
+    );
     assert!(valve.z > 0.0);
     // And the flux at t_1 is phi0.
     let mut valve = Valve::new(p);
     advance(&mut valve, [U, 0.0], 0.0, t1);
-    assert!((valve.phi[0] / phi0 - 1.0).abs() < 1e-5, "phi(t_1)/phi0 = {}", valve.phi[0] / phi0);
+    assert!(
+        (valve.phi[0] / phi0 - 1.0).abs() < 1e-5,
+        "phi(t_1)/phi0 = {}",
+        valve.phi[0] / phi0
+    );
 }
 
 #[test]
@@ -124,12 +141,25 @@ fn saturated_coil_stops_the_force_growth() {
         .collect();
     let (first, last) = (&held.first().unwrap().1, &held.last().unwrap().1);
     let (i_a, i_b) = (first.currents()[0], last.currents()[0]);
-    let (f_a, f_b) = (first.magnetic_force(first.phi), last.magnetic_force(last.phi));
+    let (f_a, f_b) = (
+        first.magnetic_force(first.phi),
+        last.magnetic_force(last.phi),
+    );
     let linear_growth = (i_b / i_a).powi(2) - 1.0; // F ~ i² at a fixed gap without saturation
-    println!("saturated at the stop: i {i_a} -> {i_b} A, F {f_a} -> {f_b} N; linear circuit: +{:.0} %", 100.0 * linear_growth);
+    println!(
+        "saturated at the stop: i {i_a} -> {i_b} A, F {f_a} -> {f_b} N; linear circuit: +{:.0} %",
+        100.0 * linear_growth
+    );
     assert!(i_b / i_a > 1.1, "the current still rises");
-    assert!(f_b / f_a - 1.0 < 0.1 * linear_growth, "force +{:.1} %", 100.0 * (f_b / f_a - 1.0));
-    assert!((i_b - U / p.magnet.resistance).abs() < 1e-3 * i_b, "steady current u/R");
+    assert!(
+        f_b / f_a - 1.0 < 0.1 * linear_growth,
+        "force +{:.1} %",
+        100.0 * (f_b / f_a - 1.0)
+    );
+    assert!(
+        (i_b - U / p.magnet.resistance).abs() < 1e-3 * i_b,
+        "steady current u/R"
+    );
 }
 
 /// Time at which `pred` first holds in `rows`.
@@ -149,12 +179,21 @@ fn energised_path_opens_in_order_and_release_restores_everything() {
     let full = first_time(&on, |v| v.sections().exhaust_2 == a_n).unwrap();
     let stop = first_time(&on, |v| matches!(v.mode, Mode::Held(Place::UpperStop))).unwrap();
     println!("moves {moved}, supply->2 closed {supply_2_closed}, 2->exhaust opens {exhaust_2_opens}, fully open {full}, on stop {stop}");
-    assert!(moved < supply_2_closed && supply_2_closed < exhaust_2_opens && exhaust_2_opens < full && full <= stop);
+    assert!(
+        moved < supply_2_closed
+            && supply_2_closed < exhaust_2_opens
+            && exhaust_2_opens < full
+            && full <= stop
+    );
     assert!((7.5e-3..8.5e-3).contains(&moved), "delay {moved}");
     assert!((14e-3..16e-3).contains(&full), "full opening {full}");
     for (_, v) in &on {
         let s = v.sections();
-        assert_eq!((s.supply_1, s.exhaust_1), (a_n, 0.0), "port 1 stays on supply");
+        assert_eq!(
+            (s.supply_1, s.exhaust_1),
+            (a_n, 0.0),
+            "port 1 stays on supply"
+        );
     }
     let last = &on.last().unwrap().1;
     assert_eq!(last.z, p.spool.stroke);
@@ -170,7 +209,11 @@ fn energised_path_opens_in_order_and_release_restores_everything() {
     assert_eq!(end.z, 0.0);
     assert_eq!(end.sections(), p.metering.five_three(0.0));
     assert!(end.phi[0].abs() < 0.01 * p.pull_in_flux(), "flux decayed");
-    assert!(valve.integrator.events < 20, "events: {}", valve.integrator.events);
+    assert!(
+        valve.integrator.events < 20,
+        "events: {}",
+        valve.integrator.events
+    );
 }
 
 #[test]
@@ -180,7 +223,12 @@ fn coil_2_is_the_mirror_image_of_coil_1() {
     let ra = run(&mut a, [U, 0.0], 0.0, 0.04, 5e-4);
     let rb = run(&mut b, [0.0, U], 0.0, 0.04, 5e-4);
     for ((_, x), (_, y)) in ra.iter().zip(&rb) {
-        assert!((x.z + y.z).abs() <= 1e-9 * p.spool.stroke, "{} vs {}", x.z, y.z);
+        assert!(
+            (x.z + y.z).abs() <= 1e-9 * p.spool.stroke,
+            "{} vs {}",
+            x.z,
+            y.z
+        );
         let (s, m) = (x.sections(), y.sections());
         assert!((s.supply_1 - m.supply_2).abs() < 1e-9 * s.supply_1.max(1e-6) + 1e-15);
         assert!((s.exhaust_2 - m.exhaust_1).abs() < 1e-9 * s.exhaust_2.max(1e-6) + 1e-15);
@@ -196,9 +244,19 @@ fn direct_reversal_goes_through_the_centre_to_the_other_stop() {
     assert_eq!(valve.z, p.spool.stroke);
     let rows = run(&mut valve, [0.0, U], 0.05, 0.15, 1e-3);
     assert_eq!(valve.z, -p.spool.stroke);
-    assert!(rows.iter().all(|(_, v)| v.z >= -p.spool.stroke && v.z <= p.spool.stroke));
+    assert!(rows
+        .iter()
+        .all(|(_, v)| v.z >= -p.spool.stroke && v.z <= p.spool.stroke));
     let s = valve.sections();
-    assert_eq!((s.supply_1, s.exhaust_1, s.supply_2, s.exhaust_2), (0.0, p.metering.nominal_section(), p.metering.nominal_section(), 0.0));
+    assert_eq!(
+        (s.supply_1, s.exhaust_1, s.supply_2, s.exhaust_2),
+        (
+            0.0,
+            p.metering.nominal_section(),
+            p.metering.nominal_section(),
+            0.0
+        )
+    );
 }
 
 #[test]
@@ -212,7 +270,10 @@ fn three_two_valve_pressurises_and_vents_its_port() {
     assert_eq!(valve.z, 0.0);
     let on = run(&mut valve, [U, 0.0], 0.03, 0.08, 1e-4);
     let s = valve.sections();
-    assert_eq!((s.supply_1, s.exhaust_1, s.supply_2, s.exhaust_2), (a_n, 0.0, 0.0, 0.0));
+    assert_eq!(
+        (s.supply_1, s.exhaust_1, s.supply_2, s.exhaust_2),
+        (a_n, 0.0, 0.0, 0.0)
+    );
     let opened = first_time(&on, |v| v.sections().supply_1 == a_n).unwrap() - 0.03;
     println!("3/2: fully open {opened} s after the step");
     assert!((14e-3..16e-3).contains(&opened), "{opened}");
@@ -236,7 +297,15 @@ fn a_spool_stopped_by_friction_mid_stroke_stays_there() {
     run(&mut valve, [U, 0.0], 0.0, 0.05, 1e-3);
     assert_eq!(valve.z, p.spool.stroke);
     run(&mut valve, [0.0, 0.0], 0.05, 0.3, 1e-3);
-    assert!(matches!(valve.mode, Mode::Held(Place::Friction)), "{:?}", valve.mode);
+    assert!(
+        matches!(valve.mode, Mode::Held(Place::Friction)),
+        "{:?}",
+        valve.mode
+    );
     assert!(valve.z > 0.0 && valve.z < p.spool.stroke);
-    assert!(p.spool.rate * valve.z <= p.spool.friction * (1.0 + 1e-9), "spring {} N vs friction", p.spool.rate * valve.z);
+    assert!(
+        p.spool.rate * valve.z <= p.spool.friction * (1.0 + 1e-9),
+        "spring {} N vs friction",
+        p.spool.rate * valve.z
+    );
 }
