@@ -3,9 +3,10 @@
 The valve is scripted here as an ideal 5/3 pressure-centre valve (sections switch
 instantly at communication points): AR from rest at the blind end (supply -> 1 and
 2 -> exhaust open at the nominal section, brake released), AL at y = 220 mm (pressure
-centre: supply to both chambers), brake at standstill (S). parameters.md expects
-a ~0.8 m/s plateau and a stop near 246 mm with the defaults; the issue asks for a
-stop between 235 and 265 mm. Variables are looked up by name.
+centre: supply to both chambers), brake at standstill (S). docs/parameters.md
+expects a ~0.8 m/s plateau with the defaults; a stop within +-15 mm of the
+246 mm quick estimate (235-265 mm) is asked of the model. Variables are looked
+up by name.
 """
 
 from __future__ import annotations

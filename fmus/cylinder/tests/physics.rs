@@ -1,5 +1,6 @@
 //! The physics of the whole model against conservation laws and closed
-//! forms (the "Done when" list of the cylinder issue), through the model's
+//! forms (mass and energy balances, choked filling, eq. 31, friction and
+//! brake thresholds), through the model's
 //! own `initialize` / `do_step`, without FFI.
 
 mod common;

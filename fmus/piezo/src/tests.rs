@@ -1,4 +1,4 @@
-//! The Done-when physics of the piezo issue, on the model itself (no FFI):
+//! The piezo's physics against the paper and closed forms, on the model itself (no FFI):
 //! static gain, hysteresis loop, resonance, slew limit; plus base
 //! excitation, creep and parameter checks.
 
