@@ -1,6 +1,7 @@
 //! The `pneutronic` command line: run a system, inspect an FMU, export the
 //! paper's system as an `.ssp`.
 
+use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -67,9 +68,11 @@ struct RunArgs {
     /// Time between result rows [s], a multiple of the step (default: every step)
     #[arg(long)]
     output_interval: Option<f64>,
-    /// Relative tolerance passed to fmi2SetupExperiment
-    #[arg(long)]
-    tolerance: Option<f64>,
+    /// Relative tolerance passed to fmi2SetupExperiment: VALUE for every
+    /// instance, or INSTANCE=VALUE for one (repeatable; default: each FMU's
+    /// own DefaultExperiment tolerance)
+    #[arg(long = "tolerance", value_name = "[INSTANCE=]VALUE")]
+    tolerances: Vec<String>,
     /// Coupling algorithm
     #[arg(long, value_parser = algorithm_parser())]
     algorithm: Option<Algorithm>,
@@ -165,6 +168,29 @@ fn stderr_sink() -> LogSink {
     LogSink::new(|instance, line| eprintln!("{instance}: {line}"))
 }
 
+/// `--tolerance` values: a bare number is the tolerance of every instance
+/// (the last one wins), `INSTANCE=VALUE` that of one instance.
+fn tolerances(args: &[String]) -> Result<(Option<f64>, BTreeMap<String, f64>), Error> {
+    let number = |text: &str, arg: &str| {
+        text.trim().parse::<f64>().map_err(|_| {
+            Error::system(format!(
+                "--tolerance {arg}: '{text}' is not a number (expected VALUE or INSTANCE=VALUE)"
+            ))
+        })
+    };
+    let mut global = None;
+    let mut per_instance = BTreeMap::new();
+    for arg in args {
+        match arg.split_once('=') {
+            Some((instance, value)) => {
+                per_instance.insert(instance.trim().to_string(), number(value, arg)?);
+            }
+            None => global = Some(number(arg, arg)?),
+        }
+    }
+    Ok((global, per_instance))
+}
+
 fn split_pair<'a>(text: &'a str, what: &str) -> Result<(&'a str, &'a str), Error> {
     text.split_once('=')
         .ok_or_else(|| Error::system(format!("{what} {text}: expected NAME=VALUE")))
@@ -197,12 +223,14 @@ fn run(args: RunArgs) -> Result<bool, Error> {
             Ok((name.to_string(), n))
         })
         .collect::<Result<_, Error>>()?;
+    let (tolerance, instance_tolerances) = tolerances(&args.tolerances)?;
     let options = RunOptions {
         start_time: args.start_time,
         stop_time: args.stop_time,
         step_size: args.step,
         output_interval: args.output_interval,
-        tolerance: args.tolerance,
+        tolerance,
+        instance_tolerances,
         algorithm: args.algorithm,
         sets: sets.clone(),
         step_multiples,

@@ -127,6 +127,9 @@ fn num(p: &serde_json::Value, key: &str) -> f64 {
 
 #[test]
 fn the_paper_experiment_meets_the_papers_numbers() {
+    if !packaged(&["valve", "cylinder", "piezo", "controller"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let (summary, paper) = run(
@@ -184,6 +187,9 @@ fn the_paper_experiment_meets_the_papers_numbers() {
 
 #[test]
 fn the_paper_simulation_meets_the_papers_numbers() {
+    if !packaged(&["valve", "cylinder", "piezo", "controller"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let (summary, _) = run(
@@ -212,6 +218,9 @@ fn the_paper_simulation_meets_the_papers_numbers() {
 
 #[test]
 fn positioning_does_not_need_the_recorded_columns() {
+    if !packaged(&["valve", "cylinder", "piezo", "controller"]) {
+        return;
+    }
     // only one column in the CSV; the positioning is computed all the same
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
@@ -230,6 +239,9 @@ fn positioning_does_not_need_the_recorded_columns() {
 
 #[test]
 fn the_paper_layer_is_off_for_a_system_that_does_not_opt_in() {
+    if !packaged(&["valve", "cylinder", "piezo", "controller", "lag", "gain"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let system = gain_lag_system(dir.path(), 0.1);
     let out = dir.path().join("out");
@@ -245,6 +257,9 @@ fn the_paper_layer_is_off_for_a_system_that_does_not_opt_in() {
 /// `--scenario`.
 #[test]
 fn a_scenario_file_bound_in_an_ssd_is_the_cli_scenario() {
+    if !packaged(&["valve", "cylinder", "piezo", "controller"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
     for s in [Scenario::PaperExperiment, Scenario::PaperSimulation] {
@@ -273,6 +288,9 @@ fn a_scenario_file_bound_in_an_ssd_is_the_cli_scenario() {
 /// connections and controller, but no opt-in, so no paper layer.
 #[test]
 fn the_controller_alone_does_not_switch_the_paper_layer_on() {
+    if !packaged(&["valve", "cylinder", "piezo", "controller"]) {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let xml = pneutronic::system::POSITIONING_SSD;
     let start = xml
@@ -296,6 +314,9 @@ fn the_controller_alone_does_not_switch_the_paper_layer_on() {
 /// trace: the figures say so instead of indexing the first time.
 #[test]
 fn figures_of_an_empty_trace_are_an_error_not_a_panic() {
+    if !packaged(&["valve", "cylinder", "piezo", "controller"]) {
+        return;
+    }
     let paper = PaperSystem {
         controller: "bec".into(),
         load: "sep.y_load".into(),

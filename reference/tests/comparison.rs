@@ -22,6 +22,25 @@ fn fmu_dir() -> std::path::PathBuf {
     cosim::fmu_dir().unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Are the FMUs packaged? On a fresh clone (`cargo test --workspace`
+/// before `cargo xtask dist`) each test here says so once and returns;
+/// under `cargo xtask test` (`PNEUTRONIC_REQUIRE_FMUS=1`) it fails instead.
+fn packaged() -> bool {
+    let Err(e) = cosim::fmu_dir() else {
+        return true;
+    };
+    let hint = "skipped: FMUs not packaged; run `cargo xtask test`";
+    if std::env::var("PNEUTRONIC_REQUIRE_FMUS").is_ok_and(|v| v == "1") {
+        panic!("{hint} ({e})");
+    }
+    static SAID: std::sync::Once = std::sync::Once::new();
+    SAID.call_once(|| {
+        use std::io::Write;
+        let _ = writeln!(std::io::stderr(), "{hint}");
+    });
+    false
+}
+
 /// The values at t0 of `names` in the system of `config`, as the master
 /// initializes the real FMUs (their shared libraries, through FMI): the
 /// first row of its trace.
@@ -70,6 +89,9 @@ fn variables<M: ModelVariables>(m: &M, instance: &str) -> Vec<(String, f64)> {
 /// a wrong value, order or initialization would set them apart.)
 #[test]
 fn the_reference_starts_where_the_fmus_start() {
+    if !packaged() {
+        return;
+    }
     for scenario in Scenario::ALL {
         starts_where_the_fmus_start(scenario);
     }
@@ -175,6 +197,9 @@ fn starts_where_the_fmus_start(scenario: Scenario) {
 /// it, as the controller FMU refuses it.
 #[test]
 fn the_reference_refuses_what_the_fmu_refuses() {
+    if !packaged() {
+        return;
+    }
     let config = Config {
         sets: vec![("bec.T_s".into(), "2".into())],
         ..Config::default()
@@ -199,6 +224,9 @@ fn the_reference_refuses_what_the_fmu_refuses() {
 /// wiring: a system without one of them is refused, not run.
 #[test]
 fn a_system_the_plant_does_not_model_is_refused() {
+    if !packaged() {
+        return;
+    }
     let connection = r#"<ssd:Connection startElement="mpl" startConnector="a" endElement="sep" endConnector="a_base"/>"#;
     let xml = pneutronic::system::POSITIONING_SSD;
     assert!(xml.contains(connection));
@@ -232,6 +260,9 @@ fn a_system_the_plant_does_not_model_is_refused() {
 /// start at a sample instant, every other step.
 #[test]
 fn cosim_converges_to_the_reference_over_the_first_trial() {
+    if !packaged() {
+        return;
+    }
     let config = Config {
         stop_time: 0.7,
         ..Config::default()
@@ -318,6 +349,9 @@ fn cosim_converges_to_the_reference_over_the_first_trial() {
 /// default the learning is clamped at y_r and the criterion fails by 1 mm.
 #[test]
 fn the_final_position_meets_the_criterion() {
+    if !packaged() {
+        return;
+    }
     let c = compare(&Config::default(), &[DEFAULT_STEP, DEFAULT_STEP / 2.0]).unwrap();
     eprintln!("{}", c.table());
     let (full, half) = (&c.cosim[0], &c.cosim[1]);
