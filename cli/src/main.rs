@@ -243,7 +243,6 @@ fn run(args: RunArgs) -> Result<bool, Error> {
             sink: Some(stderr_sink()),
         },
         progress: !args.quiet,
-        ..Default::default()
     };
     set_unrouted_sink(Some(stderr_sink()));
     let progress = options.progress;
