@@ -57,10 +57,10 @@ struct RunArgs {
     #[arg(long, value_parser = scenario_parser())]
     scenario: Option<Scenario>,
     /// Stop time [s] (default: the system's DefaultExperiment)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     stop_time: Option<f64>,
-    /// Start time [s]
-    #[arg(long)]
+    /// Start time [s] (may be negative: `--start-time -0.2`)
+    #[arg(long, allow_negative_numbers = true)]
     start_time: Option<f64>,
     /// Communication step [s]
     #[arg(long)]

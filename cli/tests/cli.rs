@@ -261,3 +261,30 @@ fn tolerance_is_global_or_per_instance_and_names_an_unknown_instance() {
         "{stderr}"
     );
 }
+
+#[test]
+fn negative_times_are_accepted_without_an_equals_sign() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let system = gain_lag_system(dir.path(), 0.1);
+    let done = pneutronic()
+        .args(["run"])
+        .arg(&system)
+        .args([
+            "--start-time",
+            "-0.2",
+            "--stop-time",
+            "-0.1",
+            "--output-dir",
+        ])
+        .arg(dir.path().join("out"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert!(done.status.success(), "{stderr}");
+    let csv = std::fs::read_to_string(dir.path().join("out/results.csv")).unwrap();
+    let first_time = csv.lines().nth(1).unwrap().split(',').next().unwrap();
+    assert_eq!(first_time.parse::<f64>().unwrap(), -0.2, "{csv}");
+}

@@ -83,7 +83,7 @@ fn format_call(
 ) -> String {
     let mut s = format!("instance {instance}: {function} returned {status}");
     if let Some(t) = time {
-        s += &format!(" at t = {t}");
+        s += &format!(" at t = {}", fmi2::model_description::format_real(t));
     }
     if !detail.is_empty() {
         s += ": ";
@@ -101,3 +101,20 @@ fn format_call(
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::format_call;
+
+    #[test]
+    fn a_huge_time_prints_in_its_shortest_form() {
+        let message = format_call("mpl", "fmi2DoStep", "fmi2Error", Some(1e300), "", &[]);
+        assert!(message.contains("at t = 1e300"), "{message}");
+        assert!(message.len() < 100, "{message}");
+        let ordinary = format_call("mpl", "fmi2DoStep", "fmi2Error", Some(2.5), "", &[]);
+        assert!(
+            ordinary.contains("at t = 2.5:") || ordinary.contains("at t = 2.5 "),
+            "{ordinary}"
+        );
+    }
+}

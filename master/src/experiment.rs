@@ -61,6 +61,10 @@ pub fn tolerances<'a>(
         .collect())
 }
 
+/// The most communication steps a run may take (a billion: hours of
+/// wall time for the fastest systems).
+pub const MAX_STEPS: f64 = 1e9;
+
 impl Experiment {
     pub fn resolve(
         system: &SystemDescription,
@@ -113,6 +117,21 @@ impl Experiment {
         };
         if !(step > 0.0 && step.is_finite()) {
             return Err(Error::system(format!("step size {step}: must be > 0")));
+        }
+        let real = fmi2::model_description::format_real;
+        // A run of more steps than any machine finishes is a typing error
+        // (`--stop-time 1e300`), not a wish to wait forever.
+        let steps = (stop - start) / step;
+        if steps > MAX_STEPS {
+            return Err(Error::system(format!(
+                "from t = {} to {} at a step of {} s is {} communication steps, more than the \
+                 {} a run may take: check --stop-time and --step",
+                real(start),
+                real(stop),
+                real(step),
+                real(steps.round()),
+                real(MAX_STEPS)
+            )));
         }
         let interval = options
             .output_interval

@@ -329,3 +329,24 @@ fn unreadable_system_files() {
         .to_string();
     assert!(msg.contains("parameter values missing.ssv"), "{msg}");
 }
+
+#[test]
+fn an_absurd_stop_time_is_refused_before_anything_runs() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let msg = refused(
+        &system(dir.path(), &two_lags(&[("a.y", "b.u")])),
+        RunOptions {
+            stop_time: Some(1e300),
+            ..RunOptions::default()
+        },
+    );
+    assert!(
+        msg.contains(
+            "to 1e300 at a step of 0.01 s is 1e302 communication steps, more than the 1e9"
+        ),
+        "{msg}"
+    );
+}

@@ -224,7 +224,7 @@ impl Instance {
             status: status.map_or("an invalid status", |s| s.name()),
             time: self.time,
             detail: if status.is_none() {
-                format!("status value {raw} is not an fmi2Status{detail}")
+                invalid_status_detail(raw, &detail)
             } else {
                 detail
             },
@@ -294,7 +294,9 @@ impl Instance {
     #[cold]
     fn step_failure(&mut self, t: f64, h: f64, raw: c_int) -> Error {
         self.time = Some(t);
-        let mut detail = format!("step from t = {t} to {}", t + h);
+        // Shortest form: a huge time must not print as hundreds of digits.
+        let real = fmi2::model_description::format_real;
+        let mut detail = format!("step from t = {} to {}", real(t), real(t + h));
         if raw == fmi2Status::Discard as c_int {
             let f = self.fmu.functions();
             let mut terminated: c_int = 0;
@@ -308,7 +310,7 @@ impl Instance {
                     detail += ": the FMU cannot go on (fmi2Terminated = true)";
                 }
                 if (f.get_real_status)(self.component, FMI2_LAST_SUCCESSFUL_TIME, &mut last) == 0 {
-                    detail += &format!(", fmi2LastSuccessfulTime = {last}");
+                    detail += &format!(", fmi2LastSuccessfulTime = {}", real(last));
                 }
             }
         } else if raw == fmi2Status::Pending as c_int {
@@ -749,5 +751,33 @@ impl Drop for Instance {
                 live.remove(&key);
             }
         }
+    }
+}
+
+/// What to say of a status value outside fmi2Status, before whatever else
+/// the call had to say (joined by "; ", never run together).
+fn invalid_status_detail(raw: c_int, detail: &str) -> String {
+    let mut text = format!("status value {raw} is not an fmi2Status (0 to 5)");
+    if !detail.is_empty() {
+        text.push_str("; ");
+        text.push_str(detail.trim_start_matches([':', ';', ' ']));
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::invalid_status_detail;
+
+    #[test]
+    fn an_invalid_status_is_named_and_kept_apart_from_the_calls_detail() {
+        assert_eq!(
+            invalid_status_detail(7, ""),
+            "status value 7 is not an fmi2Status (0 to 5)"
+        );
+        assert_eq!(
+            invalid_status_detail(-1, "step from t = 0.1 s"),
+            "status value -1 is not an fmi2Status (0 to 5); step from t = 0.1 s"
+        );
     }
 }
