@@ -13,6 +13,7 @@ use clap::{Parser, Subcommand};
 use pneutronic::execution::End;
 use pneutronic::import::{set_unrouted_sink, InstanceOptions, LogSink, SYMBOLS};
 use pneutronic::observer::{Observer, Point, RunStart, Values};
+use pneutronic::simulator::isolated::IsolationOptions;
 use pneutronic::system::{write::write_ssp, POSITIONING_SSD};
 use pneutronic::{Algorithm, Error, Fmu, RunOptions, Simulation, SystemDescription};
 use pneutronic_paper::{self as paper, PaperSystem, RunInfo, Scenario};
@@ -46,6 +47,10 @@ enum Command {
         #[arg(short, long, default_value = "systems/positioning.ssp")]
         output: PathBuf,
     },
+    /// (internal) Serve one FMU instance to the master over stdin/stdout:
+    /// what `run --isolate` starts for each instance
+    #[command(hide = true)]
+    FmuWorker,
 }
 
 #[derive(clap::Args)]
@@ -97,6 +102,13 @@ struct RunArgs {
     /// No progress bar
     #[arg(long)]
     quiet: bool,
+    /// Run each FMU instance in a process of its own: an FMU that crashes
+    /// or hangs ends the run with an error naming it, results kept
+    #[arg(long)]
+    isolate: bool,
+    /// With --isolate: seconds an FMU call may take before it counts as a hang
+    #[arg(long, default_value_t = 60.0, value_name = "SECONDS")]
+    fmu_timeout: f64,
 }
 
 /// `--scenario`: the names of [`Scenario::ALL`].
@@ -166,6 +178,22 @@ impl Observer for Progress {
 /// FMU log lines as they come, on stderr.
 fn stderr_sink() -> LogSink {
     LogSink::new(|instance, line| eprintln!("{instance}: {line}"))
+}
+
+/// `--isolate`: this very executable is the worker (`fmu-worker`).
+fn isolation(timeout_s: f64) -> Result<IsolationOptions, Error> {
+    if !(timeout_s > 0.0 && timeout_s.is_finite()) {
+        return Err(Error::system(format!(
+            "--fmu-timeout {timeout_s}: must be a positive number of seconds"
+        )));
+    }
+    let exe = std::env::current_exe()
+        .map_err(|e| Error::system(format!("--isolate: cannot find this executable: {e}")))?;
+    Ok(IsolationOptions {
+        worker: Some(exe),
+        worker_args: vec!["fmu-worker".into()],
+        timeout: std::time::Duration::from_secs_f64(timeout_s),
+    })
 }
 
 /// `--tolerance` values: a bare number is the tolerance of every instance
@@ -243,6 +271,10 @@ fn run(args: RunArgs) -> Result<bool, Error> {
             sink: Some(stderr_sink()),
         },
         progress: !args.quiet,
+        isolate: args
+            .isolate
+            .then(|| isolation(args.fmu_timeout))
+            .transpose()?,
     };
     set_unrouted_sink(Some(stderr_sink()));
     let progress = options.progress;
@@ -461,6 +493,17 @@ fn main() -> ExitCode {
         Command::Run(args) => run(args),
         Command::Inspect { fmu } => inspect(&fmu).map(|_| true),
         Command::ExportSsp { fmu_dir, output } => export_ssp(&fmu_dir, &output).map(|_| true),
+        Command::FmuWorker => {
+            let input = std::io::BufReader::new(std::io::stdin().lock());
+            let output = std::io::BufWriter::new(std::io::stdout().lock());
+            return match pneutronic::simulator::isolated::worker::serve(input, output) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("pneutronic fmu-worker: {e}");
+                    ExitCode::FAILURE
+                }
+            };
+        }
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

@@ -288,3 +288,44 @@ fn negative_times_are_accepted_without_an_equals_sign() {
     let first_time = csv.lines().nth(1).unwrap().split(',').next().unwrap();
     assert_eq!(first_time.parse::<f64>().unwrap(), -0.2, "{csv}");
 }
+
+#[test]
+fn isolate_turns_a_segfaulting_fmu_into_exit_status_1_with_the_rows_before_it() {
+    if !packaged(&["crash", "lag"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (crash, lag) = (fmu("crash"), fmu("lag"));
+    let system = write(
+        dir.path(),
+        "s.ssd",
+        &ssd(
+            &[("c", &crash, &[]), ("lag1", &lag, &[])],
+            &[("c.y", "lag1.u")],
+            0.1,
+            1e-3,
+        ),
+    );
+    let out = dir.path().join("out");
+    let done = pneutronic()
+        .args(["run"])
+        .arg(&system)
+        .args(["--isolate", "--set", "c.crash_at_step=10", "--output-dir"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert_eq!(done.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("instance c crashed in fmi2DoStep at t = 0.009"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("SIGSEGV"), "{stderr}");
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert_eq!(
+        csv.lines().count(),
+        1 + 10,
+        "header, t = 0 and 9 completed steps: {csv}"
+    );
+    assert!(out.join("summary.json").is_file());
+}

@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, Criterion};
+use pneutronic::simulator::isolated::IsolationOptions;
 use pneutronic::{RunOptions, Simulation, SystemDescription};
 
 const FMI_TRUE: i32 = 1;
@@ -68,10 +69,16 @@ fn chain(dir: &Path, n: usize) -> SystemDescription {
 
 /// A prepared simulation of the chain (no recording; a stop time far away).
 fn prepared(dir: &Path, n: usize) -> Simulation {
+    prepared_with(dir, n, None)
+}
+
+/// The same, each FMU in a worker process when `isolate` says so.
+fn prepared_with(dir: &Path, n: usize, isolate: Option<IsolationOptions>) -> Simulation {
     let options = RunOptions {
         stop_time: Some(1e6),
         step_size: Some(1e-3),
         record: Some(vec![]),
+        isolate,
         ..Default::default()
     };
     let mut sim = Simulation::new(&chain(dir, n), options).unwrap();
@@ -85,7 +92,11 @@ struct Bare {
 }
 
 fn bare_steps(sim: &mut Simulation, bare: &Bare, first: u64, count: u64) {
-    let f = sim.instances_mut()[0].fmu().clone();
+    let f = sim.instances_mut()[0]
+        .instance_mut()
+        .expect("the benchmark runs in process")
+        .fmu()
+        .clone();
     let f = f.functions();
     let mut value = 0.0f64;
     for n in first..first + count {
@@ -107,8 +118,9 @@ fn bare_steps(sim: &mut Simulation, bare: &Bare, first: u64, count: u64) {
 fn bare_of(sim: &mut Simulation) -> Bare {
     let calls = sim
         .instances_mut()
-        .iter()
-        .map(|i| {
+        .iter_mut()
+        .map(|s| {
+            let i = s.instance_mut().expect("the benchmark runs in process");
             let vr = |name: &str| i.fmu().variable(name).unwrap().1.value_reference;
             (i.component(), vr("u"), vr("y"))
         })
@@ -216,6 +228,22 @@ fn report() {
     }
     println!("(per FMU doStep, each with one fmi2SetReal and one fmi2GetReal; 'bare' = the same FMI calls with no master;");
     println!(" overhead = master - bare; ratio = FMPy FMU2Slave loop / master)");
+
+    // --isolate: the same chain, each gain in a worker process, side by
+    // side with the in-process run.
+    let isolation = IsolationOptions {
+        worker: Some(env!("CARGO_BIN_EXE_pneutronic-fmu-worker").into()),
+        ..Default::default()
+    };
+    let steps = 20_000;
+    let mut here = prepared(dir.path(), 2);
+    let in_process = best(5, steps, 2, |first| here.advance(first, steps).unwrap());
+    let mut there = prepared_with(dir.path(), 2, Some(isolation));
+    let isolated = best(5, steps, 2, |first| there.advance(first, steps).unwrap());
+    println!(
+        "(b) --isolate, chain of 2 gains: {isolated:.2} us per FMU doStep (3 calls through the worker's pipe) against {in_process:.4} us in process ({:.0}x)",
+        isolated / in_process
+    );
 
     let paper: Vec<_> = ["controller", "valve", "cylinder", "piezo"]
         .iter()

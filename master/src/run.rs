@@ -21,6 +21,8 @@ use crate::observer::trace::TraceObserver;
 use crate::observer::Observer;
 use crate::order::{check_algebraic_loops, gauss_seidel_order};
 use crate::results::Summary;
+use crate::simulator::either::FmuSimulator;
+use crate::simulator::isolated::{Isolated, IsolationOptions};
 use crate::system::SystemDescription;
 use crate::wiring::{wire, VarRef, Wiring};
 use crate::Error;
@@ -57,6 +59,9 @@ pub struct RunOptions {
     /// none itself: a binary adds its own observer
     /// ([`Simulation::observe`]) when this is set.
     pub progress: bool,
+    /// Run each FMU instance in a worker process of its own, so that a
+    /// crash or hang of an FMU is an error of the run, not of the master.
+    pub isolate: Option<IsolationOptions>,
 }
 
 /// How a run ended. `error` is `None` when the stop time was reached.
@@ -94,7 +99,7 @@ pub struct Simulation {
     trace_columns: Vec<String>,
     traced: Sampler,
     options: RunOptions,
-    execution: Execution<Instance>,
+    execution: Execution<FmuSimulator>,
     observers: Vec<Box<dyn Observer>>,
 }
 
@@ -201,7 +206,7 @@ impl Simulation {
     }
 
     /// Run with another coupling algorithm than the built-in ones.
-    pub fn set_algorithm(&mut self, algorithm: Box<dyn algorithm::Algorithm<Instance>>) {
+    pub fn set_algorithm(&mut self, algorithm: Box<dyn algorithm::Algorithm<FmuSimulator>>) {
         self.execution.set_algorithm(algorithm);
     }
 
@@ -256,9 +261,9 @@ impl Simulation {
                         .iter_mut()
                         .map(|o| o.as_mut() as &mut dyn Observer),
                 );
-                let (wiring, instance) = (&self.wiring, &self.options.instance);
+                let (wiring, options) = (&self.wiring, &self.options);
                 let end = self.execution.run(
-                    |i, node| Instance::new(wiring.nodes[i].fmu.clone(), &node.name, instance),
+                    |i, node| simulator(wiring, i, &node.name, options),
                     &mut observers,
                 );
                 (end, csv)
@@ -298,9 +303,9 @@ impl Simulation {
     /// Instantiate and initialize without running (for tools and the
     /// benchmark, which then call [`Self::advance`]).
     pub fn prepare(&mut self) -> Result<(), Error> {
-        let (wiring, instance) = (&self.wiring, &self.options.instance);
+        let (wiring, options) = (&self.wiring, &self.options);
         self.execution
-            .prepare(|i, node| Instance::new(wiring.nodes[i].fmu.clone(), &node.name, instance))
+            .prepare(|i, node| simulator(wiring, i, &node.name, options))
     }
 
     /// Communication steps `first .. first + count` (no recording).
@@ -309,7 +314,22 @@ impl Simulation {
     }
 
     /// The instances, once prepared (in declaration order).
-    pub fn instances_mut(&mut self) -> &mut [Instance] {
+    pub fn instances_mut(&mut self) -> &mut [FmuSimulator] {
         self.execution.simulators_mut()
+    }
+}
+
+/// Instance `i` of the wiring: loaded here, or in a worker process.
+fn simulator(
+    wiring: &Wiring,
+    i: usize,
+    name: &str,
+    options: &RunOptions,
+) -> Result<FmuSimulator, Error> {
+    let fmu = &wiring.nodes[i].fmu;
+    match &options.isolate {
+        None => Instance::new(fmu.clone(), name, &options.instance).map(FmuSimulator::InProcess),
+        Some(isolation) => Isolated::spawn(fmu, name, options.instance.debug_logging, isolation)
+            .map(FmuSimulator::Isolated),
     }
 }

@@ -6,8 +6,10 @@
 //! ([`fmu`]); [`in_process::InProcess`] implements it in plain Rust, so
 //! that algorithms and the execution can be tested without building FMUs.
 
+pub mod either;
 pub mod fmu;
 pub mod in_process;
+pub mod isolated;
 
 use std::os::raw::c_int;
 
