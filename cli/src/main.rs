@@ -1,6 +1,8 @@
 //! The `pneutronic` command line: run a system, inspect an FMU, export the
 //! paper's system as an `.ssp`.
 
+mod interrupt;
+
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -282,6 +284,8 @@ fn run(args: RunArgs) -> Result<bool, Error> {
     if progress {
         sim.observe(Box::<Progress>::default());
     }
+    interrupt::install();
+    sim.observe(Box::new(interrupt::StopOnSignal));
     for w in &sim.warnings {
         eprintln!("warning: {w}");
     }

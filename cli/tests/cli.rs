@@ -329,3 +329,58 @@ fn isolate_turns_a_segfaulting_fmu_into_exit_status_1_with_the_rows_before_it() 
     );
     assert!(out.join("summary.json").is_file());
 }
+
+#[test]
+fn sigint_and_sigterm_end_the_run_cleanly_with_whole_rows_and_a_summary() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    for (signal, name) in [(libc::SIGINT, "SIGINT"), (libc::SIGTERM, "SIGTERM")] {
+        let dir = tempfile::tempdir().unwrap();
+        // Long enough never to end by itself within the test.
+        let system = gain_lag_system(dir.path(), 1e5);
+        let tmp = dir.path().join("tmp");
+        std::fs::create_dir(&tmp).unwrap();
+        let out = dir.path().join("out");
+        let mut child = pneutronic()
+            .args(["run"])
+            .arg(&system)
+            .args(["--quiet", "--output-dir"])
+            .arg(&out)
+            .env("TMPDIR", &tmp)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let csv = out.join("results.csv");
+        let started = std::time::Instant::now();
+        while std::fs::read_to_string(&csv).map_or(0, |s| s.lines().count()) < 3 {
+            assert!(started.elapsed().as_secs() < 60, "the run never wrote rows");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        // SAFETY: a signal to the child process we started and still own.
+        assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, signal) }, 0);
+        let done = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&done.stderr);
+        assert_eq!(done.status.code(), Some(1), "{stderr}");
+        assert!(
+            stderr.contains(&format!("interrupted by {name} at t = ")),
+            "{stderr}"
+        );
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(summary["status"], "interrupted", "{summary}");
+        let text = std::fs::read_to_string(&csv).unwrap();
+        assert!(text.ends_with('\n'), "the last row is whole");
+        let fields = text.lines().next().unwrap().split(',').count();
+        assert!(
+            text.lines().all(|l| l.split(',').count() == fields),
+            "every row is whole"
+        );
+        assert_eq!(
+            std::fs::read_dir(&tmp).unwrap().count(),
+            0,
+            "the extracted FMU folders are removed"
+        );
+    }
+}

@@ -36,6 +36,11 @@ pub enum Error {
         path: PathBuf,
         source: std::io::Error,
     },
+
+    /// The run was asked to stop (SIGINT, SIGTERM) and stopped cleanly at
+    /// a communication point.
+    #[error("interrupted by {signal} at t = {}", fmi2::model_description::format_real(*.time))]
+    Interrupted { signal: &'static str, time: f64 },
 }
 
 impl Error {

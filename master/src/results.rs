@@ -105,7 +105,7 @@ impl CsvWriter {
 #[derive(Debug, Clone, Serialize, Default)]
 pub struct Summary {
     pub system: String,
-    /// "ok" or "error".
+    /// "ok", "error", or "interrupted" (SIGINT/SIGTERM, stopped cleanly).
     pub status: String,
     pub error: Option<String>,
     pub algorithm: String,

@@ -42,7 +42,12 @@ impl Observer for SummaryObserver {
         let wall = end.wall_time.as_secs_f64();
         self.summary = Summary {
             system: self.system.clone(),
-            status: if end.error.is_none() { "ok" } else { "error" }.into(),
+            status: match &end.error {
+                None => "ok",
+                Some(Error::Interrupted { .. }) => "interrupted",
+                Some(_) => "error",
+            }
+            .into(),
             error: end.error.as_ref().map(|e| e.to_string()),
             algorithm: end.algorithm.clone(),
             start_time: end.start,
