@@ -342,7 +342,7 @@ fn sigint_and_sigterm_end_the_run_cleanly_with_whole_rows_and_a_summary() {
         let tmp = dir.path().join("tmp");
         std::fs::create_dir(&tmp).unwrap();
         let out = dir.path().join("out");
-        let mut child = pneutronic()
+        let child = pneutronic()
             .args(["run"])
             .arg(&system)
             .args(["--quiet", "--output-dir"])
