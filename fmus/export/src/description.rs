@@ -9,6 +9,7 @@ use std::ffi::CString;
 use fmi2::model_description as md;
 use sha2::{Digest, Sha256};
 
+use crate::instance::Instance;
 use crate::logger::LOG_CATEGORIES;
 use crate::model::Model;
 use crate::variables::{Kind, Value, VariableSpec};
@@ -145,8 +146,8 @@ fn build<M: Model>() -> Result<md::ModelDescription, String> {
             model_identifier: M::MODEL_IDENTIFIER.into(),
             needs_execution_tool: false,
             can_handle_variable_communication_step_size: true,
-            can_interpolate_inputs: false,
-            max_output_derivative_order: 0,
+            can_interpolate_inputs: Instance::<M>::can_interpolate_inputs(),
+            max_output_derivative_order: M::MAX_OUTPUT_DERIVATIVE_ORDER,
             can_run_asynchronuously: false,
             // No globals: instances are independent.
             can_be_instantiated_only_once_per_process: false,

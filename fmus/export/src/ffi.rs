@@ -659,46 +659,44 @@ pub unsafe fn get_directional_derivative<M: Model>(c: fmi2Component) -> fmi2Stat
     }
 }
 
-pub unsafe fn set_real_input_derivatives<M: Model>(c: fmi2Component, n: usize) -> fmi2Status {
+pub unsafe fn set_real_input_derivatives<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    n: usize,
+    order: *const fmi2Integer,
+    value: *const f64,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
     unsafe {
         const F: &str = "fmi2SetRealInputDerivatives";
-        with_instance::<M>(c, F, |i| {
-            if n == 0 {
-                return i
-                    .check(F, allowed::SET_INPUT_DERIVATIVES)
-                    .err()
-                    .unwrap_or(fmi2Status::OK);
+        with_instance::<M>(c, F, |inst| {
+            match (slice(vr, n), slice(order, n), slice(value, n)) {
+                (Some(vr), Some(o), Some(v)) => inst.set_real_input_derivatives(vr, o, v),
+                _ => inst.fail(F, NULL_ARRAYS),
             }
-            i.unsupported(
-                F,
-                allowed::SET_INPUT_DERIVATIVES,
-                "canInterpolateInputs is false",
-            )
         })
     }
 }
 
-pub unsafe fn get_real_output_derivatives<M: Model>(c: fmi2Component, n: usize) -> fmi2Status {
+pub unsafe fn get_real_output_derivatives<M: Model>(
+    c: fmi2Component,
+    vr: *const u32,
+    n: usize,
+    order: *const fmi2Integer,
+    value: *mut f64,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
     unsafe {
         const F: &str = "fmi2GetRealOutputDerivatives";
-        with_instance::<M>(c, F, |i| {
-            if n == 0 {
-                return i
-                    .check(F, allowed::GET_OUTPUT_DERIVATIVES)
-                    .err()
-                    .unwrap_or(fmi2Status::OK);
+        with_instance::<M>(c, F, |inst| {
+            match (slice(vr, n), slice(order, n), slice_mut(value, n)) {
+                (Some(vr), Some(o), Some(v)) => inst.get_real_output_derivatives(vr, o, v),
+                _ => inst.fail(F, NULL_ARRAYS),
             }
-            i.unsupported(
-                F,
-                allowed::GET_OUTPUT_DERIVATIVES,
-                "maxOutputDerivativeOrder is 0",
-            )
         })
     }
 }

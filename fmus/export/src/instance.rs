@@ -278,9 +278,12 @@ impl<M: Model> Instance<M> {
                 );
             }
         }
+        self.begin_ramps(t);
         let cx = StepContext::new(self.tolerance(), &self.logger);
         self.run.outputs_dirty = false;
-        match self.model.do_step(&cx, t, h) {
+        let outcome = self.model.do_step(&cx, t, h);
+        self.end_ramps();
+        match outcome {
             Ok(StepOutcome::Completed) => {
                 self.run.time = t + h;
                 self.run.last_successful_time = t + h;
@@ -569,6 +572,10 @@ impl<M: Model> Instance<M> {
                 self.run.outputs_dirty = true;
             }
         }
+        // A value set alone means the value held: its old polynomial goes.
+        for vr in vrs {
+            self.input_value_set(*vr);
+        }
         fmi2Status::OK
     }
 
@@ -641,6 +648,8 @@ impl Scalar for bool {
         m.set_boolean(vr, v)
     }
 }
+
+mod derivatives;
 
 #[cfg(test)]
 mod tests;

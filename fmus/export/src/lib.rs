@@ -19,6 +19,8 @@
 //! - [`variables`]: the variable table the derive generates;
 //! - [`model`]: the [`Model`] trait a model implements; [`checks`]: the
 //!   parameter checks its `validate` uses;
+//! - [`input_ramps`]: inputs that move over a step, from the host's
+//!   input derivatives;
 //! - [`ode`]: the stiff, event-locating integrator continuous models use;
 //! - [`instance`]: the semantics of each fmi2 function, in safe Rust;
 //! - [`state_machine`], [`logger`], [`fmu_state`], [`description`]: the
@@ -33,6 +35,7 @@ pub mod checks;
 pub mod description;
 pub mod ffi;
 pub mod fmu_state;
+pub mod input_ramps;
 pub mod instance;
 pub mod logger;
 pub mod model;
@@ -43,6 +46,7 @@ pub mod variables;
 pub use description::{describe, Described};
 pub use fmi2;
 pub use fmu_export_derive::FmuModel;
+pub use input_ramps::InputRamps;
 pub use instance::Instance;
 pub use logger::{LogLine, Logger};
 pub use model::{Model, ModelError, StepContext, StepOutcome};
@@ -320,22 +324,22 @@ macro_rules! export_fmu {
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
                 c: fmi2Component,
-                _vr: *const fmi2ValueReference,
+                vr: *const fmi2ValueReference,
                 n: usize,
-                _order: *const fmi2Integer,
-                _v: *const fmi2Real,
+                order: *const fmi2Integer,
+                v: *const fmi2Real,
             ) -> fmi2StatusRaw {
-                ffi::set_real_input_derivatives::<M>(c, n) as fmi2StatusRaw
+                ffi::set_real_input_derivatives::<M>(c, vr, n, order, v) as fmi2StatusRaw
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
                 c: fmi2Component,
-                _vr: *const fmi2ValueReference,
+                vr: *const fmi2ValueReference,
                 n: usize,
-                _order: *const fmi2Integer,
-                _v: *mut fmi2Real,
+                order: *const fmi2Integer,
+                v: *mut fmi2Real,
             ) -> fmi2StatusRaw {
-                ffi::get_real_output_derivatives::<M>(c, n) as fmi2StatusRaw
+                ffi::get_real_output_derivatives::<M>(c, vr, n, order, v) as fmi2StatusRaw
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2DoStep(

@@ -2,6 +2,7 @@
 
 use serde::{de::DeserializeOwned, Serialize};
 
+use crate::input_ramps::InputRamps;
 use crate::logger::Logger;
 use crate::variables::ModelVariables;
 
@@ -98,4 +99,29 @@ pub trait Model: ModelVariables + Clone + Serialize + DeserializeOwned + Send + 
     /// lazily, before the next read. Models without direct feedthrough
     /// leave it empty.
     fn calculate_outputs(&mut self) {}
+
+    /// The ramps of this model's continuous Real inputs, if it interpolates
+    /// them (`canInterpolateInputs`): the export layer fills them from
+    /// `fmi2SetRealInputDerivatives`, starts them at each step and clears
+    /// them after it. The model must then read those inputs through
+    /// [`InputRamps::at`] in its right-hand side. `None` (the default):
+    /// the model holds its inputs and refuses their derivatives.
+    fn input_ramps(&mut self) -> Option<&mut InputRamps> {
+        None
+    }
+
+    /// `maxOutputDerivativeOrder`: the highest order of
+    /// [`Self::output_derivative`] the model gives for every continuous
+    /// Real output (0: it gives none).
+    const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 0;
+
+    /// The `order`-th time derivative (1 ..= `MAX_OUTPUT_DERIVATIVE_ORDER`)
+    /// of the continuous Real output `vr` at the current communication
+    /// point. The export layer has checked `vr` and `order`; discrete
+    /// outputs are not asked (their derivatives are zero). `None` for an
+    /// output the model has no derivative of (a bug of the model: the
+    /// host gets an error naming the output).
+    fn output_derivative(&self, _vr: u32, _order: u32) -> Option<f64> {
+        None
+    }
 }

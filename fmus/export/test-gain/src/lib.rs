@@ -8,8 +8,12 @@
 //! (`dependencies=""`). That makes a chain of gains a chain of unit
 //! delays under Jacobi and a pass-through under Gauss-Seidel, so the two
 //! algorithms give visibly different results in the master's tests.
+//!
+//! Given input derivatives, the sample is that of the polynomial at
+//! `t + h`, and the output's derivatives are the polynomial's there times
+//! k: what the signal did at the sample instant.
 
-use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
+use fmu_export::{FmuModel, InputRamps, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
 /// Sample-and-hold gain (pneutronic master test model).
@@ -33,16 +37,38 @@ pub struct Gain {
     /// k·u + offset, with u as held over the last step
     #[variable(vr = 3, causality = output, depends_on = [])]
     pub y: f64,
+
+    /// `u` over the step, when the host gave its derivatives.
+    ramps: InputRamps,
+    /// dy/dt and d2y/dt2 at the last sample.
+    dy: [f64; 2],
 }
+
+/// Value references of `u` and `y`.
+const U: u32 = 0;
+const Y: u32 = 3;
 
 impl Model for Gain {
     fn initialize(&mut self, _cx: &StepContext, _t0: f64) -> Result<(), ModelError> {
         self.y = self.k * self.u + self.offset;
+        self.dy = [0.0; 2];
         Ok(())
     }
 
-    fn do_step(&mut self, _cx: &StepContext, _t: f64, _h: f64) -> Result<StepOutcome, ModelError> {
-        self.y = self.k * self.u + self.offset;
+    fn do_step(&mut self, _cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
+        let r = &self.ramps;
+        self.y = self.k * r.at(U, self.u, t + h) + self.offset;
+        self.dy = [1, 2].map(|order| self.k * r.derivative_at(U, order, t + h));
         Ok(StepOutcome::Completed)
+    }
+
+    fn input_ramps(&mut self) -> Option<&mut InputRamps> {
+        Some(&mut self.ramps)
+    }
+
+    const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 2;
+
+    fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
+        (vr == Y && (1..=2).contains(&order)).then(|| self.dy[order as usize - 1])
     }
 }

@@ -5,7 +5,7 @@
 //! from outside, through FMPy. It ships only to the tests, not to `dist/`.
 
 use fmu_export::ode::{self, EventAction, Integrator, OdeModel};
-use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
+use fmu_export::{FmuModel, InputRamps, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
 /// First-order lag with a threshold event (pneutronic export-layer test model).
@@ -50,6 +50,19 @@ pub struct Lag {
     pub above: bool,
 
     integrator: Integrator,
+    /// `u` over the step, when the host gave its derivatives.
+    ramps: InputRamps,
+}
+
+/// Value references of `u` and `y`.
+const U: u32 = 0;
+const Y: u32 = 7;
+
+impl Lag {
+    /// The input the right-hand side sees at `t`.
+    fn u_at(&self, t: f64) -> f64 {
+        self.ramps.at(U, self.u, t)
+    }
 }
 
 impl Model for Lag {
@@ -90,6 +103,28 @@ impl Model for Lag {
         }
         ode::integrate(self, cx, t, h)
     }
+
+    fn input_ramps(&mut self) -> Option<&mut InputRamps> {
+        Some(&mut self.ramps)
+    }
+
+    /// Order 2 because the lag's second derivative is as exact as its
+    /// first: y'' = (k u' - y') / tau.
+    const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 2;
+
+    /// At the communication point, with u as held now (and its slope, if
+    /// the host already gave it for the coming step).
+    fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
+        if vr != Y {
+            return None;
+        }
+        let dy = (self.k * self.u - self.y) / self.tau;
+        match order {
+            1 => Some(dy),
+            2 => Some((self.k * self.ramps.given(U, 1) - dy) / self.tau),
+            _ => None,
+        }
+    }
 }
 
 impl OdeModel for Lag {
@@ -109,8 +144,8 @@ impl OdeModel for Lag {
         self.y = x[0];
     }
 
-    fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
-        dx[0] = (self.k * self.u - x[0]) / self.tau;
+    fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        dx[0] = (self.k * self.u_at(t) - x[0]) / self.tau;
     }
 
     fn event_indicators(&self, _t: f64, x: &[f64], g: &mut [f64]) {
@@ -172,6 +207,169 @@ mod tests {
                 i.model().y
             );
         }
+    }
+
+    use fmu_export::fmi2::c_api::fmi2Status::{Error, OK};
+
+    /// Drive u = a + b t + c t^2 / 2 through its value and derivatives at
+    /// every communication point; the lag's answer has a closed form:
+    /// y = k (al + be t + ga t^2) + (y0 - k al) e^(-t/tau) with ga = c/2,
+    /// be = b - tau c, al = a - tau be.
+    fn polynomial_input(orders: &[i32], (a, b, c): (f64, f64, f64), h: f64) -> f64 {
+        let mut i = started();
+        let (k, tau) = (1.0, 0.1);
+        let (ga, be) = (c / 2.0, b - tau * c);
+        let al = a - tau * be;
+        let y0 = i.model().y;
+        let mut worst: f64 = 0.0;
+        for n in 0..(0.5 / h).round() as usize {
+            let t = n as f64 * h;
+            assert_eq!(i.set_real(&[vr("u")], &[a + b * t + c * t * t / 2.0]), OK);
+            let ders = [b + c * t, c];
+            for &o in orders {
+                let d = ders[o as usize - 1];
+                assert_eq!(i.set_real_input_derivatives(&[vr("u")], &[o], &[d]), OK);
+            }
+            assert_eq!(i.do_step(t, h), OK);
+            let t = t + h;
+            let exact = k * (al + be * t + ga * t * t) + (y0 - k * al) * (-t / tau).exp();
+            worst = worst.max((i.model().y - exact).abs());
+        }
+        worst
+    }
+
+    #[test]
+    fn ramp_given_by_its_derivative_gives_the_closed_form() {
+        let ramp = (0.2, 3.0, 0.0);
+        let e = polynomial_input(&[1], ramp, 0.05);
+        assert!(e < 1e-6, "ramp with u': error {e}");
+        // Held inputs (what the host got before) are first-order wrong.
+        let held = polynomial_input(&[], ramp, 0.05);
+        assert!(held > 1e-3, "zero-order hold error {held}");
+    }
+
+    #[test]
+    fn second_order_derivative_gives_the_closed_form_of_a_parabola() {
+        let parabola = (0.0, 1.0, -8.0);
+        let e2 = polynomial_input(&[1, 2], parabola, 0.05);
+        assert!(e2 < 1e-6, "with u' and u'': error {e2}");
+        // Order 1 alone leaves a second-order error: order 2 is worth it.
+        let e1 = polynomial_input(&[1], parabola, 0.05);
+        assert!(e1 > 100.0 * e2.max(1e-9), "order 1 {e1}, order 2 {e2}");
+    }
+
+    #[test]
+    fn derivatives_hold_for_one_step_and_a_new_value_clears_them() {
+        let mut i = started();
+        assert_eq!(i.set_real_input_derivatives(&[vr("u")], &[1], &[10.0]), OK);
+        assert_eq!(i.do_step(0.0, 0.1), OK);
+        let after_ramp = i.model().y;
+        // Next step: u held at 0 again, so y decays from where it was.
+        assert_eq!(i.do_step(0.1, 0.1), OK);
+        let exact = after_ramp * (-1.0f64).exp();
+        assert!(
+            (i.model().y - exact).abs() < 1e-7,
+            "{} vs {exact}",
+            i.model().y
+        );
+        // A value set after the derivative replaces the polynomial.
+        assert_eq!(i.set_real_input_derivatives(&[vr("u")], &[1], &[10.0]), OK);
+        assert_eq!(i.set_real(&[vr("u")], &[0.0]), OK);
+        let before = i.model().y;
+        assert_eq!(i.do_step(0.2, 0.1), OK);
+        let exact = before * (-1.0f64).exp();
+        assert!((i.model().y - exact).abs() < 1e-7);
+    }
+
+    #[test]
+    fn output_derivatives_match_finite_differences_of_the_output() {
+        let mut i = started();
+        assert_eq!(i.set_real(&[vr("u")], &[1.0]), OK);
+        assert_eq!(i.do_step(0.0, 0.05), OK);
+        assert_eq!(i.set_real_input_derivatives(&[vr("u")], &[1], &[4.0]), OK);
+        let mut d = [0.0; 2];
+        assert_eq!(
+            i.get_real_output_derivatives(&[vr("y"), vr("y")], &[1, 2], &mut d),
+            OK
+        );
+        // Central differences of y over +-dt around t = 0.05, with the
+        // same input polynomial on both sides (u = 1 + 4 (t - 0.05)).
+        let dt = 1e-4;
+        let y = |t_end: f64| {
+            let mut j = started();
+            assert_eq!(j.set_real(&[vr("u")], &[1.0]), OK);
+            assert_eq!(j.do_step(0.0, 0.05 - dt), OK);
+            // u at 0.05 - dt, continued by its slope over 2 dt steps.
+            assert_eq!(j.set_real(&[vr("u")], &[1.0 - 4.0 * dt]), OK);
+            assert_eq!(j.set_real_input_derivatives(&[vr("u")], &[1], &[4.0]), OK);
+            if t_end > 0.05 - dt {
+                assert_eq!(j.do_step(0.05 - dt, t_end - (0.05 - dt)), OK);
+            }
+            j.model().y
+        };
+        let (ym, y0, yp) = (y(0.05 - dt), y(0.05), y(0.05 + dt));
+        let fd1 = (yp - ym) / (2.0 * dt);
+        let fd2 = (yp - 2.0 * y0 + ym) / (dt * dt);
+        assert!((d[0] - fd1).abs() < 1e-4 * d[0].abs(), "{} vs {fd1}", d[0]);
+        assert!((d[1] - fd2).abs() < 1e-2 * d[1].abs(), "{} vs {fd2}", d[1]);
+    }
+
+    #[test]
+    fn bad_derivative_calls_are_errors_that_change_nothing() {
+        let mut i = started();
+        let u = vr("u");
+        assert_eq!(i.set_real_input_derivatives(&[99], &[1], &[1.0]), Error);
+        assert_eq!(i.set_real_input_derivatives(&[u], &[0], &[1.0]), Error);
+        assert_eq!(i.set_real_input_derivatives(&[u], &[3], &[1.0]), Error);
+        assert_eq!(i.set_real_input_derivatives(&[u], &[1], &[f64::NAN]), Error);
+        // Not an input; an input of another type.
+        assert_eq!(
+            i.set_real_input_derivatives(&[vr("k")], &[1], &[1.0]),
+            Error
+        );
+        assert_eq!(
+            i.set_real_input_derivatives(&[vr("crossings")], &[1], &[1.0]),
+            Error
+        );
+        // A good triple before a bad one is not kept either.
+        assert_eq!(
+            i.set_real_input_derivatives(&[u, u], &[1, 5], &[1.0, 1.0]),
+            Error
+        );
+        assert_eq!(i.do_step(0.0, 0.1), OK);
+        assert_eq!(i.model().y, 0.0, "no derivative was recorded");
+        let mut d = [0.0];
+        assert_eq!(i.get_real_output_derivatives(&[99], &[1], &mut d), Error);
+        assert_eq!(
+            i.get_real_output_derivatives(&[vr("u")], &[1], &mut d),
+            Error
+        );
+        assert_eq!(
+            i.get_real_output_derivatives(&[vr("y")], &[3], &mut d),
+            Error
+        );
+        assert_eq!(
+            i.get_real_output_derivatives(&[vr("y")], &[0], &mut d),
+            Error
+        );
+        // Terminated: derivatives can still be read, not set.
+        assert_eq!(i.terminate(), OK);
+        assert_eq!(i.get_real_output_derivatives(&[vr("y")], &[1], &mut d), OK);
+        assert_eq!(i.set_real_input_derivatives(&[u], &[1], &[1.0]), Error);
+    }
+
+    #[test]
+    fn the_description_declares_what_the_code_does() {
+        let d = fmu_export::describe::<Lag>().unwrap();
+        let cs = d.description.co_simulation.unwrap();
+        assert!(cs.can_interpolate_inputs);
+        assert_eq!(cs.max_output_derivative_order, 2);
+        assert!(
+            d.xml.contains(r#"canInterpolateInputs="true""#),
+            "{}",
+            d.xml
+        );
+        assert!(d.xml.contains(r#"maxOutputDerivativeOrder="2""#));
     }
 
     #[test]
