@@ -4,7 +4,7 @@
 
 use fmu_export::checks::{non_negative, positive};
 use fmu_export::ode::{self, EventAction, Integrator, OdeModel};
-use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
+use fmu_export::{FmuModel, InputRamps, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
 use crate::physics::brake::Brake;
@@ -201,7 +201,34 @@ pub struct Cylinder {
     params: Params,
     modes: Modes,
     integrator: Integrator,
+    /// The inputs over the step, when the host gave their derivatives.
+    ramps: InputRamps,
+    /// The inputs at the communication point, as the outputs and their
+    /// derivatives see them: those at the end of the last step until the
+    /// host sets new ones.
+    seen: Inputs,
 }
+
+/// Value references of the inputs (the order of the table above).
+mod vr {
+    pub const SECTIONS: [u32; 4] = [0, 1, 2, 3];
+    pub const BRAKE_OPENING: u32 = 4;
+    pub const F_R: u32 = 5;
+    pub const P_A: u32 = 6;
+    pub const Y: u32 = 34;
+    pub const V: u32 = 35;
+    pub const A: u32 = 36;
+    pub const P1: u32 = 37;
+    pub const P2: u32 = 38;
+    pub const QM1: u32 = 39;
+    pub const QM2: u32 = 40;
+    pub const F_FRICTION: u32 = 42;
+}
+
+/// Half-width of the directional difference for the output derivatives
+/// that have no closed form: far below the ~1 ms over which the valve's
+/// sections move, far above the rounding of the states.
+const DERIVATIVE_DT: f64 = 1e-7;
 
 impl Cylinder {
     /// The laws as initialization (or the last parameter change) derived
@@ -262,6 +289,43 @@ impl Cylinder {
         }
     }
 
+    /// The inputs the right-hand side sees at `t` of the step: the held
+    /// values moved along the host's derivatives (none given: the held
+    /// values themselves). An extrapolated section or opening is kept in
+    /// its physical range.
+    pub fn inputs_at(&self, t: f64) -> Inputs {
+        let r = &self.ramps;
+        if r.is_constant() {
+            return self.inputs();
+        }
+        let held = self.inputs();
+        let [s1, e1, s2, e2] = vr::SECTIONS;
+        let section = |vr, a: f64| r.at(vr, a, t).max(0.0);
+        Inputs {
+            supply: [section(s1, held.supply[0]), section(s2, held.supply[1])],
+            exhaust: [section(e1, held.exhaust[0]), section(e2, held.exhaust[1])],
+            brake_opening: r
+                .at(vr::BRAKE_OPENING, held.brake_opening, t)
+                .clamp(0.0, 1.0),
+            f_r: r.at(vr::F_R, held.f_r, t),
+            p_a: r.at(vr::P_A, held.p_a, t).max(1e4),
+        }
+    }
+
+    /// The rate of change of the inputs `seen`, as the host gave it for
+    /// the coming step (zero where it gave none).
+    fn input_rates(&self) -> Inputs {
+        let d = |vr| self.ramps.given(vr, 1);
+        let [s1, e1, s2, e2] = vr::SECTIONS;
+        Inputs {
+            supply: [d(s1), d(s2)],
+            exhaust: [d(e1), d(e2)],
+            brake_opening: d(vr::BRAKE_OPENING),
+            f_r: d(vr::F_R),
+            p_a: d(vr::P_A),
+        }
+    }
+
     pub fn state(&self) -> State {
         State {
             y: self.y,
@@ -289,9 +353,11 @@ impl Cylinder {
         (self.integrator.steps, self.integrator.events)
     }
 
-    /// Outputs and diagnostics from the state.
-    fn update_outputs(&mut self) {
-        let (p, u, s) = (self.params, self.inputs(), self.state());
+    /// Outputs and diagnostics from the state, with the inputs `u` of the
+    /// same instant.
+    fn update_outputs(&mut self, u: Inputs) {
+        self.seen = u;
+        let (p, s) = (self.params, self.state());
         let out = p.outputs(&u, &self.modes, &s);
         [self.qm1, self.qm2] = out.flows.net;
         self.p_exhaust_1 = out.flows.exhaust[0].p_mid;
@@ -406,7 +472,7 @@ impl Model for Cylinder {
         self.modes = modes;
         self.set_state(&s);
         self.integrator = Integrator::default();
-        self.update_outputs();
+        self.update_outputs(u);
         Ok(())
     }
 
@@ -434,8 +500,72 @@ impl Model for Cylinder {
         self.modes = modes;
         self.set_state(&s);
         let outcome = ode::integrate(self, cx, t, h)?;
-        self.update_outputs();
+        let t_end = match outcome {
+            StepOutcome::Completed => t + h,
+            StepOutcome::Terminated { at, .. } => at,
+        };
+        self.update_outputs(self.inputs_at(t_end));
         Ok(outcome)
+    }
+
+    /// New inputs at the communication point: the output derivatives
+    /// follow them.
+    fn calculate_outputs(&mut self) {
+        self.seen = self.inputs();
+    }
+
+    fn input_ramps(&mut self) -> Option<&mut InputRamps> {
+        Some(&mut self.ramps)
+    }
+
+    /// Order 1: y' and v' and the pressures' rates are the state
+    /// derivatives; a second order would need the jerk and the flows'
+    /// rates, which the laws do not give in closed form.
+    const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 1;
+
+    fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
+        if order != 1 {
+            return None;
+        }
+        let (p, u, s) = (&self.params, &self.seen, self.state());
+        let rate = p.derivatives(u, &self.modes, &s);
+        match vr {
+            vr::Y => Some(rate.y),
+            vr::V => Some(rate.v),
+            vr::P1 => Some(rate.p[0]),
+            vr::P2 => Some(rate.p[1]),
+            vr::A | vr::QM1 | vr::QM2 | vr::F_FRICTION => {
+                // No closed form: the outputs' central difference along
+                // the state's and the inputs' own rates, in the present
+                // modes (d/dt out(x(t), u(t)) = dout/dx x' + dout/du u').
+                let du = self.input_rates();
+                let at = |e: f64| {
+                    let x = State {
+                        y: s.y + e * rate.y,
+                        v: s.v + e * rate.v,
+                        p: [0, 1].map(|i| s.p[i] + e * rate.p[i]),
+                        m: [0, 1].map(|i| s.m[i] + e * rate.m[i]),
+                        brake: s.brake + e * rate.brake,
+                    };
+                    let u = Inputs {
+                        supply: [0, 1].map(|i| u.supply[i] + e * du.supply[i]),
+                        exhaust: [0, 1].map(|i| u.exhaust[i] + e * du.exhaust[i]),
+                        brake_opening: u.brake_opening + e * du.brake_opening,
+                        f_r: u.f_r + e * du.f_r,
+                        p_a: u.p_a + e * du.p_a,
+                    };
+                    let out = p.outputs(&u, &self.modes, &x);
+                    match vr {
+                        vr::A => out.a,
+                        vr::QM1 => out.flows.net[0],
+                        vr::QM2 => out.flows.net[1],
+                        _ => out.f_friction,
+                    }
+                };
+                Some((at(DERIVATIVE_DT) - at(-DERIVATIVE_DT)) / (2.0 * DERIVATIVE_DT))
+            }
+            _ => None,
+        }
     }
 }
 
@@ -456,23 +586,23 @@ impl OdeModel for Cylinder {
         self.set_state(&State::from_scaled(x));
     }
 
-    fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+    fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         let s = State::from_scaled(x);
         self.params
-            .derivatives(&self.inputs(), &self.modes, &s)
+            .derivatives(&self.inputs_at(t), &self.modes, &s)
             .to_scaled(dx);
     }
 
-    fn event_indicators(&self, _t: f64, x: &[f64], g: &mut [f64]) {
+    fn event_indicators(&self, t: f64, x: &[f64], g: &mut [f64]) {
         let s = State::from_scaled(x);
-        g.copy_from_slice(&self.params.indicators(&self.inputs(), &self.modes, &s));
+        g.copy_from_slice(&self.params.indicators(&self.inputs_at(t), &self.modes, &s));
     }
 
     fn on_event(&mut self, cx: &StepContext, t: f64, x: &mut [f64], index: usize) -> EventAction {
         let mut s = State::from_scaled(x);
         let before = self.modes;
-        self.params
-            .on_event(&self.inputs(), &mut self.modes, &mut s, index);
+        let u = self.inputs_at(t);
+        self.params.on_event(&u, &mut self.modes, &mut s, index);
         s.to_scaled(x);
         cx.log_event(|| {
             format!(

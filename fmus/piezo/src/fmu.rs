@@ -3,7 +3,7 @@
 
 use fmu_export::checks::{non_negative, positive};
 use fmu_export::ode::{self, Integrator, OdeModel};
-use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
+use fmu_export::{FmuModel, InputRamps, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
 use crate::physics::amplifier::Amplifier;
@@ -24,7 +24,9 @@ use crate::physics::stage::Stage;
 pub struct Piezo {
     // ---- inputs ----
     /// Amplifier control voltage (0..10 V, 5 V nominal)
-    #[variable(vr = 0, causality = input, start = 0.0, unit = "V", min = 0.0, max = 10.0)]
+    // Discrete: the sampled controller holds it between its samples, so a
+    // slope across a step would be an interpolation of a staircase.
+    #[variable(vr = 0, causality = input, variability = discrete, start = 0.0, unit = "V", min = 0.0, max = 10.0)]
     pub u: f64,
     /// Position of the pneumatic slide the stage rides on
     #[variable(vr = 1, causality = input, start = 0.0, unit = "m")]
@@ -148,7 +150,29 @@ pub struct Piezo {
     /// Prandtl-Ishlinskii operator outputs at the last communication point.
     memory: Vec<f64>,
     integrator: Integrator,
+    /// `y_base` and `a_base` over the step, when the host gave their
+    /// derivatives.
+    ramps: InputRamps,
+    /// `a_base` as the outputs' derivatives see it: at the end of the last
+    /// step, until the host sets a new one.
+    a_base_seen: f64,
 }
+
+/// Value references the ramps and the output derivatives use.
+mod vr {
+    pub const Y_BASE: u32 = 1;
+    pub const A_BASE: u32 = 2;
+    pub const X: u32 = 28;
+    pub const Y_LOAD: u32 = 29;
+    pub const V_AMP: u32 = 30;
+    pub const I_STACK: u32 = 31;
+    pub const F_A: u32 = 32;
+}
+
+/// Half-width of the directional difference for the output derivatives
+/// without a closed form: far below the stage's period (~1 ms) and the
+/// amplifier's time constant.
+const DERIVATIVE_DT: f64 = 1e-8;
 
 impl Piezo {
     fn kind(&self) -> Result<Kind, ModelError> {
@@ -227,11 +251,21 @@ impl Piezo {
         &self.memory
     }
 
-    fn update_outputs(&mut self) {
+    /// The slide's position and acceleration at `t` of the step.
+    fn base_at(&self, t: f64) -> (f64, f64) {
+        (
+            self.ramps.at(vr::Y_BASE, self.y_base, t),
+            self.ramps.at(vr::A_BASE, self.a_base, t),
+        )
+    }
+
+    /// The outputs at an instant where the slide is at `(y_base, a_base)`.
+    fn update_outputs_at(&mut self, (y_base, a_base): (f64, f64)) {
+        self.a_base_seen = a_base;
         let o = self.sep.outputs(&self.states, self.u, &self.memory);
         self.x = o.x;
         self.x_dot = o.x_dot;
-        self.y_load = self.y_base + o.x;
+        self.y_load = y_base + o.x;
         self.v_amp = o.v_amp;
         self.i_stack = o.i_stack;
         self.f_a = o.f_a;
@@ -330,7 +364,7 @@ impl Model for Piezo {
         self.memory = memory;
         self.sep = sep;
         self.integrator = Integrator::default();
-        self.update_outputs();
+        self.update_outputs_at((self.y_base, self.a_base));
         Ok(())
     }
 
@@ -338,14 +372,59 @@ impl Model for Piezo {
     /// visible at once, without a step (and i_stack follows u). Only called
     /// after initialization, when an input changed between steps.
     fn calculate_outputs(&mut self) {
-        self.update_outputs();
+        self.update_outputs_at((self.y_base, self.a_base));
     }
 
     fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
         let outcome = ode::integrate(self, cx, t, h)?;
         self.sep.commit(&self.states, &mut self.memory);
-        self.update_outputs();
+        let t_end = match outcome {
+            StepOutcome::Completed => t + h,
+            StepOutcome::Terminated { at, .. } => at,
+        };
+        // With the slide's ramp, y_load at the end of the step is where
+        // the slide is then, not where it was at the start.
+        self.update_outputs_at(self.base_at(t_end));
         Ok(outcome)
+    }
+
+    fn input_ramps(&mut self) -> Option<&mut InputRamps> {
+        Some(&mut self.ramps)
+    }
+
+    /// Order 1: x' and V_amp' are states' derivatives; the second order
+    /// would need the stage's jerk and the hysteresis' curvature.
+    const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 1;
+
+    /// y_load' = y_base' + x', with y_base' the derivative the host gave
+    /// for the coming step, else 0: this FMU does not know how the slide
+    /// moves unless told.
+    fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
+        if order != 1 {
+            return None;
+        }
+        let s = &self.states;
+        let mut rate = vec![0.0; s.len()];
+        self.sep
+            .derivatives(s, self.u, self.a_base_seen, &self.memory, &mut rate);
+        let moved = |e: f64| {
+            let x: Vec<f64> = s.iter().zip(&rate).map(|(x, d)| x + e * d).collect();
+            self.sep.outputs(&x, self.u, &self.memory)
+        };
+        let central = |f: fn(&crate::physics::sep::Outputs) -> f64| {
+            (f(&moved(DERIVATIVE_DT)) - f(&moved(-DERIVATIVE_DT))) / (2.0 * DERIVATIVE_DT)
+        };
+        use crate::physics::sep::{V, XDOT};
+        match vr {
+            vr::X => Some(s[XDOT]),
+            vr::Y_LOAD => Some(s[XDOT] + self.ramps.given(vr::Y_BASE, 1)),
+            vr::V_AMP => Some(rate[V]),
+            // No closed form: the central difference along the states' own
+            // rates (u is held: it is discrete).
+            vr::I_STACK => Some(central(|o| o.i_stack)),
+            vr::F_A => Some(central(|o| o.f_a)),
+            _ => None,
+        }
     }
 }
 
@@ -362,9 +441,9 @@ impl OdeModel for Piezo {
         self.states.copy_from_slice(x);
     }
 
-    fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
-        self.sep
-            .derivatives(x, self.u, self.a_base, &self.memory, dx);
+    fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        let (_, a_base) = self.base_at(t);
+        self.sep.derivatives(x, self.u, a_base, &self.memory, dx);
     }
 
     fn nominals(&self, nominal: &mut [f64]) {

@@ -2,7 +2,7 @@
 //! checks, and the hand-over to the physics in [`crate::physics`].
 
 use fmu_export::checks::{non_negative, positive};
-use fmu_export::ode;
+use fmu_export::ode::{self, OdeModel};
 use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
@@ -25,11 +25,14 @@ const D: ValveParams = ValveParams::DEFAULT;
     tolerance = 1e-7
 )]
 pub struct Valve {
+    // The coil voltages are discrete: the sampled controller holds them
+    // between its samples, so a slope across a step would smear a
+    // switching edge that the valve must see as a step.
     /// Voltage of coil 1 (5/3: supply to port 1 and port 2 to exhaust; 3/2: the only coil)
-    #[variable(vr = 0, causality = input, start = 0.0, unit = "V", min = 0.0, max = 30.0)]
+    #[variable(vr = 0, causality = input, variability = discrete, start = 0.0, unit = "V", min = 0.0, max = 30.0)]
     pub u1: f64,
     /// Voltage of coil 2 (5/3: supply to port 2 and port 1 to exhaust; unused by the 3/2 valve)
-    #[variable(vr = 1, causality = input, start = 0.0, unit = "V", min = 0.0, max = 30.0)]
+    #[variable(vr = 1, causality = input, variability = discrete, start = 0.0, unit = "V", min = 0.0, max = 30.0)]
     pub u2: f64,
 
     /// 0 = 5/3 pressure-centre double solenoid (DPa), 1 = 3/2 single solenoid spring return (DPf)
@@ -216,7 +219,32 @@ impl Valve {
         self.phi2 = p.phi[1];
         self.f_magnetic = p.magnetic_force(p.phi);
     }
+
+    /// The rates of the states (fluxes, spool position and velocity) at
+    /// the communication point, with the coil voltages set now.
+    fn state_rates(&self) -> ([f64; 4], [f64; 4]) {
+        let mut p = self.physics.clone();
+        p.u = [self.u1, self.u2];
+        let (mut x, mut dx) = ([0.0; 4], [0.0; 4]);
+        p.states(&mut x);
+        p.derivatives(0.0, &x, &mut dx);
+        (x, dx)
+    }
 }
+
+/// Value references of the outputs.
+mod vr {
+    pub const SECTIONS: [u32; 4] = [27, 28, 29, 30];
+    pub const OPENING: u32 = 31;
+    pub const Z: u32 = 32;
+    pub const I: [u32; 2] = [33, 34];
+    pub const PHI: [u32; 2] = [35, 36];
+}
+
+/// Half-width of the directional difference of the currents (the only
+/// outputs without a closed-form rate): far below the coil's time constant
+/// (~10 ms) and the spool's travel time.
+const DERIVATIVE_DT: f64 = 1e-8;
 
 impl Model for Valve {
     fn validate(&self) -> Result<(), ModelError> {
@@ -305,6 +333,42 @@ impl Model for Valve {
         let outcome = ode::integrate(&mut self.physics, cx, t, h)?;
         self.publish();
         Ok(outcome)
+    }
+
+    /// Order 1: the sections' rates are dA/dz times the spool velocity
+    /// (exact, the edges are linear), z' = v, the fluxes' rates come from
+    /// eq. 3. A second order would need the spool's acceleration through
+    /// the corners of the edges, where dA/dz jumps.
+    const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 1;
+
+    fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
+        if order != 1 {
+            return None;
+        }
+        let p = &self.physics;
+        let (x, dx) = self.state_rates();
+        let (z, dz) = (x[2], dx[2]);
+        let rates = p.sections_rate_at(z, dz);
+        let [s1, e1, s2, e2] = vr::SECTIONS;
+        match vr {
+            _ if vr == s1 => Some(rates.supply_1),
+            _ if vr == e1 => Some(rates.exhaust_1),
+            _ if vr == s2 => Some(rates.supply_2),
+            _ if vr == e2 => Some(rates.exhaust_2),
+            vr::OPENING => Some(rates.supply_1 / p.params.metering.nominal_section()),
+            vr::Z => Some(dz),
+            _ if vr == vr::PHI[0] => Some(dx[0]),
+            _ if vr == vr::PHI[1] => Some(dx[1]),
+            _ if vr::I.contains(&vr) => {
+                let k = usize::from(vr == vr::I[1]);
+                let current = |e: f64| {
+                    let g = p.gaps(z + e * dz);
+                    p.params.magnet.current(x[k] + e * dx[k], g[k])
+                };
+                Some((current(DERIVATIVE_DT) - current(-DERIVATIVE_DT)) / (2.0 * DERIVATIVE_DT))
+            }
+            _ => None,
+        }
     }
 }
 

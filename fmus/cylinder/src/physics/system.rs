@@ -39,8 +39,9 @@ pub struct Params {
     pub brake: Brake,
 }
 
-/// The inputs, held over a step.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The inputs at one instant (held over a step, or moved along the
+/// host's input derivatives: `crate::fmu`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Inputs {
     /// Valve sections supply -> chamber [1, 2] [m²].
     pub supply: [f64; 2],

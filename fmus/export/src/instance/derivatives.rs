@@ -161,14 +161,16 @@ impl<M: Model> Instance<M> {
             *out = if spec.variability == Variability::Continuous {
                 match self.model.output_derivative(*vr, *order as u32) {
                     Some(d) => d,
-                    None => return self.fail(
-                        F,
-                        format!(
+                    None => {
+                        return self.fail(
+                            F,
+                            format!(
                             "{} gives no derivative of order {order} of '{}' (a bug of the model)",
                             M::MODEL_IDENTIFIER,
                             spec.name
                         ),
-                    ),
+                        )
+                    }
                 }
             } else {
                 // Piecewise constant between events: zero almost everywhere.

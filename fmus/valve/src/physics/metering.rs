@@ -72,6 +72,42 @@ impl Metering {
         self.nominal_section() * (opening / self.nominal_opening()).clamp(0.0, 1.0)
     }
 
+    /// Rate of [`Self::edge`] when the opening changes at `rate` [m/s]:
+    /// the linear law's slope inside (0, z_n), zero where the edge is
+    /// closed or fully open; on a corner, the side the opening moves into.
+    pub fn edge_rate(&self, opening: f64, rate: f64) -> f64 {
+        let zn = self.nominal_opening();
+        let above_closed = opening > 0.0 || (opening == 0.0 && rate > 0.0);
+        let below_open = opening < zn || (opening == zn && rate < 0.0);
+        if above_closed && below_open {
+            self.nominal_section() / zn * rate
+        } else {
+            0.0
+        }
+    }
+
+    /// Rates of [`Self::five_three`] at `z` moving at `dz`.
+    pub fn five_three_rate(&self, z: f64, dz: f64) -> Sections {
+        let (zn, ov) = (self.nominal_opening(), self.overlap());
+        Sections {
+            supply_1: self.edge_rate(zn + z, dz),
+            exhaust_1: self.edge_rate(-z - ov, -dz),
+            supply_2: self.edge_rate(zn - z, -dz),
+            exhaust_2: self.edge_rate(z - ov, dz),
+        }
+    }
+
+    /// Rates of [`Self::three_two`] at `z` moving at `dz`.
+    pub fn three_two_rate(&self, z: f64, dz: f64) -> Sections {
+        let (zn, ov) = (self.nominal_opening(), self.overlap());
+        Sections {
+            supply_1: self.edge_rate(z - ov, dz),
+            exhaust_1: self.edge_rate(zn - z, -dz),
+            supply_2: 0.0,
+            exhaust_2: 0.0,
+        }
+    }
+
     /// 5/3 pressure-centre valve at spool position `z`.
     pub fn five_three(&self, z: f64) -> Sections {
         let (zn, ov) = (self.nominal_opening(), self.overlap());

@@ -172,6 +172,15 @@ impl Valve {
         }
     }
 
+    /// Rates of the flow sections at spool position `z` moving at `dz`
+    /// (dA/dt = dA/dz dz/dt, exact: the edges are linear in z).
+    pub fn sections_rate_at(&self, z: f64, dz: f64) -> Sections {
+        match self.params.configuration {
+            Configuration::FiveThree => self.params.metering.five_three_rate(z, dz),
+            Configuration::ThreeTwo => self.params.metering.three_two_rate(z, dz),
+        }
+    }
+
     /// Voltage actually applied to coil `k` (the 3/2 valve has no coil 2).
     fn voltage(&self, k: usize) -> f64 {
         if k == 1 && !self.params.has_second_solenoid() {
