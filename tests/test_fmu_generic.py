@@ -295,3 +295,109 @@ def test_reset(fmu: ExtractedFMU, make_slave):
     fresh.initialize()
     assert bits(slave.outputs()) == bits(fresh.outputs())
     assert bits(slave.run(STEPS)) == bits(fresh.run(STEPS))
+
+
+# --- input and output derivatives -------------------------------------------
+
+
+def continuous_inputs(fmu: ExtractedFMU) -> list:
+    return fmu.variables(causality="input", variability="continuous", type="Real")
+
+
+def test_input_derivatives_as_declared(fmu: ExtractedFMU, make_slave):
+    """canInterpolateInputs true: orders 1 and 2 of every continuous Real input are taken; else refused."""
+    inputs = continuous_inputs(fmu)
+    slave = make_slave(fmu)
+    slave.initialize()
+    if not fmu.md.coSimulation.canInterpolateInputs:
+        candidates = inputs or fmu.variables(causality="input", type="Real")
+        if not candidates:
+            pytest.skip("no Real input")
+        with raises_status(fmi2Error):
+            slave.fmu.setRealInputDerivatives([candidates[0].valueReference], [1], [1.0])
+        assert_logged(slave, fmi2Error, "canInterpolateInputs is false")
+        return
+    assert inputs, "canInterpolateInputs without a continuous Real input"
+    vrs = [v.valueReference for v in inputs]
+    slave.fmu.setRealInputDerivatives(vrs + vrs, [1] * len(vrs) + [2] * len(vrs), [0.0] * (2 * len(vrs)))
+    slave.step()
+    # Inputs whose variability is not continuous are sampled: no derivative.
+    for v in fmu.variables(causality="input", type="Real"):
+        if v.variability != "continuous":
+            with raises_status(fmi2Error):
+                slave.fmu.setRealInputDerivatives([v.valueReference], [1], [1.0])
+            assert_logged(slave, fmi2Error, v.name, "continuous")
+
+
+@pytest.mark.parametrize("case", ["order 0", "order 3", "unknown vr", "NaN", "output"])
+def test_bad_input_derivative_is_an_error(fmu: ExtractedFMU, make_slave, case: str):
+    if not fmu.md.coSimulation.canInterpolateInputs:
+        pytest.skip("canInterpolateInputs is false")
+    u = continuous_inputs(fmu)[0]
+    unknown = max(v.valueReference for v in fmu.md.modelVariables) + 1000
+    output = fmu.variables(causality="output", type="Real")[0]
+    vr, order, value, needle = {
+        "order 0": (u.valueReference, 0, 1.0, "order 0"),
+        "order 3": (u.valueReference, 3, 1.0, "order 3"),
+        "unknown vr": (unknown, 1, 1.0, str(unknown)),
+        "NaN": (u.valueReference, 1, math.nan, "finite"),
+        "output": (output.valueReference, 1, 1.0, output.name),
+    }[case]
+    slave = make_slave(fmu)
+    slave.initialize()
+    with raises_status(fmi2Error):
+        slave.fmu.setRealInputDerivatives([vr], [order], [value])
+    assert_logged(slave, fmi2Error, needle)
+
+
+def test_output_derivatives_as_declared(fmu: ExtractedFMU, make_slave):
+    """Every Real output has finite derivatives up to maxOutputDerivativeOrder; beyond, an error."""
+    top = fmu.md.coSimulation.maxOutputDerivativeOrder
+    outputs = fmu.variables(causality="output", type="Real")
+    if not outputs:
+        pytest.skip("no Real output")
+    slave = stepped_slave(fmu, make_slave)
+    vrs = [v.valueReference for v in outputs]
+    if top == 0:
+        with raises_status(fmi2Error):
+            slave.fmu.getRealOutputDerivatives(vrs[:1], [1])
+        assert_logged(slave, fmi2Error, "maxOutputDerivativeOrder is 0")
+        return
+    for order in range(1, top + 1):
+        values = slave.fmu.getRealOutputDerivatives(vrs, [order] * len(vrs))
+        assert all(math.isfinite(x) for x in values), dict(zip((v.name for v in outputs), values))
+        for v, x in zip(outputs, values):
+            if v.variability == "discrete":
+                assert x == 0.0, f"{v.name} is discrete, its derivative {x}"
+    with raises_status(fmi2Error):
+        slave.fmu.getRealOutputDerivatives(vrs[:1], [top + 1])
+    assert_logged(slave, fmi2Error, f"order {top + 1}")
+
+
+@pytest.mark.parametrize("case", ["unknown vr", "input", "order 0"])
+def test_bad_output_derivative_is_an_error(fmu: ExtractedFMU, make_slave, case: str):
+    if fmu.md.coSimulation.maxOutputDerivativeOrder == 0:
+        pytest.skip("maxOutputDerivativeOrder is 0")
+    unknown = max(v.valueReference for v in fmu.md.modelVariables) + 1000
+    not_output = (fmu.variables(causality="input", type="Real")
+                  or fmu.variables(causality="parameter", type="Real"))[0]
+    output = fmu.variables(causality="output", type="Real")[0]
+    vr, order, needle = {
+        "unknown vr": (unknown, 1, str(unknown)),
+        "input": (not_output.valueReference, 1, not_output.name),
+        "order 0": (output.valueReference, 0, "order 0"),
+    }[case]
+    slave = stepped_slave(fmu, make_slave)
+    with raises_status(fmi2Error):
+        slave.fmu.getRealOutputDerivatives([vr], [order])
+    assert_logged(slave, fmi2Error, needle)
+
+
+def test_output_derivatives_before_initialization_are_an_error(fmu: ExtractedFMU, make_slave):
+    outputs = fmu.variables(causality="output", type="Real")
+    if not outputs or fmu.md.coSimulation.maxOutputDerivativeOrder == 0:
+        pytest.skip("no output derivatives")
+    slave = make_slave(fmu)
+    with raises_status(fmi2Error):
+        slave.fmu.getRealOutputDerivatives([outputs[0].valueReference], [1])
+    assert_logged(slave, fmi2Error, "illegal call sequence")

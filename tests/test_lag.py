@@ -110,6 +110,57 @@ def test_capabilities(lag: ExtractedFMU):
     assert cs.canHandleVariableCommunicationStepSize
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
     assert "logEvents" in [c.name for c in lag.md.logCategories]
+    assert cs.canInterpolateInputs
+    assert cs.maxOutputDerivativeOrder == 2
+
+
+# --- input and output derivatives --------------------------------------------
+
+
+def lag_polynomial_response(t: float, a: float, b: float, c: float, tau: float = TAU) -> float:
+    """Exact y of dy/dt = (u - y)/tau, y(0) = 0, for u = a + b t + c t^2/2 (k = 1)."""
+    gamma, beta = c / 2, b - tau * c
+    alpha = a - tau * beta
+    return alpha + beta * t + gamma * t * t - alpha * math.exp(-t / tau)
+
+
+@pytest.mark.parametrize("orders,abc", [([1], (0.2, 3.0, 0.0)), ([1, 2], (0.0, 1.0, -8.0))],
+                         ids=["ramp via u'", "parabola via u' and u''"])
+def test_polynomial_input_via_its_derivatives(lag: ExtractedFMU, make_slave, orders, abc):
+    a, b, c = abc
+    u = lag.var("u").valueReference
+    slave = make_slave(lag)
+    slave.initialize(0.0)
+    h, worst, held_worst = 0.05, 0.0, 0.0
+    held = make_slave(lag)
+    held.initialize(0.0)
+    for n in range(10):
+        t = n * h
+        for s in (slave, held):
+            s.set("u", a + b * t + c * t * t / 2)
+        derivatives = {1: b + c * t, 2: c}
+        slave.fmu.setRealInputDerivatives([u] * len(orders), orders, [derivatives[o] for o in orders])
+        slave.step(h)
+        held.step(h)
+        exact = lag_polynomial_response(t + h, a, b, c)
+        worst = max(worst, abs(slave.get("y") - exact))
+        held_worst = max(held_worst, abs(held.get("y") - exact))
+    assert worst < 1e-6, f"with derivatives: {worst}"
+    assert held_worst > 1e3 * worst, f"held inputs are first-order wrong: {held_worst}"
+
+
+def test_output_derivatives_are_the_lag_s_own(lag: ExtractedFMU, make_slave):
+    y = lag.var("y").valueReference
+    u = lag.var("u").valueReference
+    slave = make_slave(lag)
+    slave.set("u", 1.0)
+    slave.initialize(0.0)
+    slave.step(0.05)
+    slave.fmu.setRealInputDerivatives([u], [1], [4.0])
+    d1, d2 = slave.fmu.getRealOutputDerivatives([y, y], [1, 2])
+    yv = slave.get("y")
+    assert d1 == pytest.approx((1.0 - yv) / TAU, rel=1e-14)
+    assert d2 == pytest.approx((4.0 - d1) / TAU, rel=1e-14)
 
 
 # --- dynamics --------------------------------------------------------------

@@ -32,9 +32,16 @@ def piezo(fmu_loader) -> ExtractedFMU:
 
 
 def triangle_input() -> np.ndarray:
-    """FMPy input signal: u rises 0 -> 10 V in HALF seconds, falls back in HALF."""
-    signal = np.array([(0.0, 0.0, 0.0, 0.0), (HALF, 10.0, 0.0, 0.0), (2 * HALF, 0.0, 0.0, 0.0)],
-                    dtype=[("time", np.float64), ("u", np.float64), ("y_base", np.float64), ("a_base", np.float64)])
+    """FMPy input signal: u rises 0 -> 10 V in HALF seconds, falls back in HALF.
+
+    Sampled at every communication point, as the controller drives it: u is a
+    discrete input (held over a step), which FMPy applies as a staircase of
+    the table's samples, not as the straight line between them."""
+    t = np.arange(0.0, 2 * HALF + STEP / 2, STEP)
+    u = 10.0 * (1.0 - np.abs(t - HALF) / HALF)
+    signal = np.zeros(len(t), dtype=[("time", np.float64), ("u", np.float64),
+                                     ("y_base", np.float64), ("a_base", np.float64)])
+    signal["time"], signal["u"] = t, u
     return signal
 
 
