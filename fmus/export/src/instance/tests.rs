@@ -498,3 +498,33 @@ fn direct_feedthrough_outputs_follow_inputs_between_steps() {
     assert_eq!(v[0], 0.75, "recomputed on read, without a step");
     assert_eq!(i.model().y, 20.0, "states are not touched");
 }
+
+#[test]
+fn a_model_without_ramps_or_output_derivatives_says_so() {
+    let (mut i, lines) = started();
+    assert_eq!(i.set_real_input_derivatives(&[], &[], &[]), OK);
+    assert_eq!(i.set_real_input_derivatives(&[vr("u")], &[1], &[1.0]), ERR);
+    assert!(
+        last_error(&lines).contains("canInterpolateInputs is false"),
+        "{}",
+        last_error(&lines)
+    );
+    let mut d = [0.0];
+    assert_eq!(i.get_real_output_derivatives(&[], &[], &mut []), OK);
+    assert_eq!(i.get_real_output_derivatives(&[vr("y")], &[1], &mut d), ERR);
+    assert!(last_error(&lines).contains("maxOutputDerivativeOrder is 0"));
+    let desc = crate::describe::<Probe>().unwrap();
+    let cs = desc.description.co_simulation.unwrap();
+    assert!(!cs.can_interpolate_inputs);
+    assert_eq!(cs.max_output_derivative_order, 0);
+}
+
+#[test]
+fn output_derivatives_before_initialization_are_an_illegal_call_sequence() {
+    let (mut i, lines) = fresh();
+    assert_eq!(
+        i.get_real_output_derivatives(&[vr("y")], &[1], &mut [0.0]),
+        ERR
+    );
+    assert!(last_error(&lines).contains("illegal call sequence"));
+}
