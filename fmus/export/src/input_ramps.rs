@@ -97,11 +97,6 @@ impl InputRamps {
         self.t0
     }
 
-    /// Did the host give a derivative of `vr` for the coming step?
-    pub fn has(&self, vr: u32) -> bool {
-        self.find(vr).is_some()
-    }
-
     fn find(&self, vr: u32) -> Option<usize> {
         self.ramps[..self.len].iter().position(|r| r.vr == vr)
     }

@@ -90,8 +90,9 @@ pub trait Model: ModelVariables + Clone + Serialize + DeserializeOwned + Send + 
     /// value is read there) and always when initialization ends.
     fn initialize(&mut self, cx: &StepContext, t0: f64) -> Result<(), ModelError>;
 
-    /// Advance from `t` to `t + h` with the inputs held constant, and update
-    /// the outputs.
+    /// Advance from `t` to `t + h` with the inputs held constant (or, for
+    /// a model with [`Self::input_ramps`], moving along the derivatives the
+    /// host gave for this step), and update the outputs.
     fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError>;
 
     /// Recompute the outputs that depend directly on inputs (those declared
