@@ -10,7 +10,7 @@
 use std::os::raw::c_int;
 use std::time::{Duration, Instant};
 
-use crate::algorithm::{Algorithm, Coupling, StepStats};
+use crate::algorithm::{Algorithm, Coupling, LoopSolver, StepStats, Topology};
 use crate::exchange::Exchange;
 use crate::graph::{Graph, Node};
 use crate::import::{LogLine, Phase};
@@ -50,7 +50,7 @@ pub struct End {
 
 pub struct Execution<S: Simulator> {
     graph: Graph,
-    multiples: Vec<u64>,
+    topology: Topology,
     start: f64,
     stop: f64,
     step: f64,
@@ -105,7 +105,7 @@ impl<S: Simulator> Execution<S> {
             }
         }
         Ok(Self {
-            multiples: graph.nodes.iter().map(|n| n.step_multiple as u64).collect(),
+            topology: Topology::new(&graph),
             exchange: Exchange::new(&graph),
             stats: vec![StepStats::default(); graph.nodes.len()],
             simulators: Vec::with_capacity(graph.nodes.len()),
@@ -120,6 +120,12 @@ impl<S: Simulator> Execution<S> {
 
     pub fn set_algorithm(&mut self, algorithm: Box<dyn Algorithm<S>>) {
         self.algorithm = algorithm;
+    }
+
+    /// How algebraic loops are iterated (at initialization and at every
+    /// communication point).
+    pub fn set_loop_solver(&mut self, solver: LoopSolver) {
+        self.topology.loop_solver = solver;
     }
 
     pub fn algorithm_name(&self) -> &str {
@@ -143,7 +149,7 @@ impl<S: Simulator> Execution<S> {
     fn coupling(&mut self) -> Coupling<'_, S> {
         Coupling {
             graph: &self.graph,
-            multiples: &self.multiples,
+            topology: &self.topology,
             exchange: &mut self.exchange,
             simulators: &mut self.simulators,
             stats: &mut self.stats,
@@ -202,12 +208,16 @@ impl<S: Simulator> Execution<S> {
         // Outputs as the simulators compute them from their start values,
         // then propagated through the connections in order until no value
         // changes (a system without cycles settles in one pass).
+        // An algebraic loop settles only to the loop solver's tolerance,
+        // and may need its passes.
+        let solver = self.topology.loop_solver;
+        let in_loop = self.topology.algebraic_loop.is_some();
         let order = self.graph.order.clone();
         let mut c = self.coupling();
         for &i in &order {
             c.read_outputs(i)?;
         }
-        let passes = c.len() + 2;
+        let passes = c.len() + 2 + if in_loop { solver.max_passes } else { 0 };
         let mut settled = false;
         for _ in 0..passes {
             let before = c.pools().clone();
@@ -215,14 +225,24 @@ impl<S: Simulator> Execution<S> {
                 c.write_inputs(i)?;
                 c.read_outputs(i)?;
             }
-            if c.pools().same_bits(&before) {
+            let change = before
+                .real
+                .iter()
+                .zip(&c.pools().real)
+                .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
+                .fold(0.0, f64::max);
+            if c.pools().same_bits(&before) || (in_loop && change <= solver.tolerance) {
                 settled = true;
                 break;
             }
         }
         if !settled {
+            let what = match &self.topology.algebraic_loop {
+                Some(cycle) => format!(" (algebraic loop {})", self.graph.describe(cycle)),
+                None => String::new(),
+            };
             return Err(Error::system(format!(
-                "initialization: the connected outputs still change after {passes} passes through the connections"
+                "initialization: the connected outputs still change after {passes} passes through the connections{what}"
             )));
         }
         for sim in &mut self.simulators {
@@ -242,7 +262,7 @@ impl<S: Simulator> Execution<S> {
         let h = self.step;
         let mut c = Coupling {
             graph: &self.graph,
-            multiples: &self.multiples,
+            topology: &self.topology,
             exchange: &mut self.exchange,
             simulators: &mut self.simulators,
             stats: &mut self.stats,
@@ -277,7 +297,7 @@ impl<S: Simulator> Execution<S> {
                 step: self.step,
                 steps: self.steps,
                 names,
-                multiples: &self.multiples,
+                multiples: &self.topology.multiples,
                 algorithm: self.algorithm.name(),
             };
             for o in observers.iter_mut() {

@@ -104,8 +104,9 @@ impl Experiment {
             None => match &e.algorithm {
                 Some(a) => Builtin::parse(a).ok_or_else(|| {
                     Error::system(format!(
-                        "system {}: unknown algorithm '{a}' (gauss-seidel or jacobi)",
-                        system.name
+                        "system {}: unknown algorithm '{a}' (one of {})",
+                        system.name,
+                        Builtin::ALL.map(Builtin::name).join(", ")
                     ))
                 })?,
                 None => Builtin::GaussSeidel,

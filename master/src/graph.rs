@@ -4,7 +4,7 @@
 //! of FMU files: [`Graph::from_wiring`] makes one from a checked system,
 //! and tests build one by hand around in-process simulators.
 
-use fmi2::model_description::VariableKind;
+use fmi2::model_description::{Variability, VariableKind};
 
 use crate::wiring::{Typed, Wiring};
 use crate::Error;
@@ -32,6 +32,13 @@ pub struct Connection {
     pub kind: ValueKind,
     /// `a.y -> b.u`, for messages.
     pub label: String,
+    /// The input it ends at reaches an output of its instance directly
+    /// (declared in the FMU's `ModelStructure`): a new input value changes
+    /// that instance's outputs at the same instant.
+    pub feeds_through: bool,
+    /// A Real output of continuous variability: a signal an algorithm may
+    /// interpolate or extrapolate over a step (not a sampled, discrete one).
+    pub continuous: bool,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -95,6 +102,9 @@ impl Graph {
                     to: port(l.to),
                     kind,
                     label: l.label.clone(),
+                    feeds_through: w.nodes[l.to.instance].fmu.input_feeds_through(l.to.index),
+                    continuous: kind == ValueKind::Real
+                        && w.var(l.from).variability == Variability::Continuous,
                 })
             })
             .collect::<Result<_, Error>>()?;
@@ -142,9 +152,33 @@ impl Graph {
         }
     }
 
-    /// Connect Real output `from_vr` of instance `from` to input `to_vr`
-    /// of instance `to`.
+    /// Connect continuous Real output `from_vr` of instance `from` to
+    /// input `to_vr` of instance `to` (an input without direct
+    /// feedthrough).
     pub fn connect_real(&mut self, from: usize, from_vr: u32, to: usize, to_vr: u32) -> &mut Self {
+        self.connect(from, from_vr, to, to_vr, false)
+    }
+
+    /// As [`Self::connect_real`], into an input that reaches the outputs
+    /// of instance `to` directly.
+    pub fn connect_feedthrough(
+        &mut self,
+        from: usize,
+        from_vr: u32,
+        to: usize,
+        to_vr: u32,
+    ) -> &mut Self {
+        self.connect(from, from_vr, to, to_vr, true)
+    }
+
+    fn connect(
+        &mut self,
+        from: usize,
+        from_vr: u32,
+        to: usize,
+        to_vr: u32,
+        feeds_through: bool,
+    ) -> &mut Self {
         let label = format!(
             "{}.{from_vr} -> {}.{to_vr}",
             self.nodes.get(from).map_or("?", |n| n.name.as_str()),
@@ -161,8 +195,77 @@ impl Graph {
             },
             kind: ValueKind::Real,
             label,
+            feeds_through,
+            continuous: true,
         });
         self
+    }
+
+    /// A cycle of direct feedthrough, as the connections' labels in the
+    /// order values travel: instance A's output feeds instance B's input
+    /// that reaches B's outputs directly, one of which feeds ... A again.
+    /// At instance level (an input that feeds through is taken to reach
+    /// every output of its instance): a cycle found that way that does not
+    /// exist between the variables only costs one more pass that changes
+    /// nothing.
+    pub fn algebraic_loop(&self) -> Option<Vec<usize>> {
+        let n = self.nodes.len();
+        // Instance a -> b when a connection from a ends at an input of b
+        // that feeds through.
+        let edges = |a: usize| {
+            self.connections
+                .iter()
+                .enumerate()
+                .filter(move |(_, c)| c.from.instance == a && c.feeds_through)
+        };
+        // Depth-first search with colours; a grey instance reached again
+        // closes a cycle.
+        let mut colour = vec![0u8; n];
+        let mut via = vec![usize::MAX; n];
+        for root in 0..n {
+            if colour[root] != 0 {
+                continue;
+            }
+            let mut stack = vec![(root, edges(root).map(|(k, _)| k).collect::<Vec<_>>())];
+            colour[root] = 1;
+            while let Some((node, pending)) = stack.last_mut() {
+                let node = *node;
+                let Some(k) = pending.pop() else {
+                    colour[node] = 2;
+                    stack.pop();
+                    continue;
+                };
+                let m = self.connections[k].to.instance;
+                if colour[m] == 1 {
+                    // Walk back from `node` to `m` along the connections
+                    // that reached each instance.
+                    let mut cycle = vec![k];
+                    let mut at = node;
+                    while at != m {
+                        let c = via[at];
+                        cycle.push(c);
+                        at = self.connections[c].from.instance;
+                    }
+                    cycle.reverse();
+                    return Some(cycle);
+                }
+                if colour[m] == 0 {
+                    colour[m] = 1;
+                    via[m] = k;
+                    stack.push((m, edges(m).map(|(k, _)| k).collect()));
+                }
+            }
+        }
+        None
+    }
+
+    /// The connections of a loop as `a.y -> b.u, b.y -> a.u`.
+    pub fn describe(&self, connections: &[usize]) -> String {
+        connections
+            .iter()
+            .map(|&k| self.connections[k].label.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 
     pub fn instance(&self, name: &str) -> Option<usize> {

@@ -19,7 +19,7 @@ use crate::observer::sampler::Sampler;
 use crate::observer::summary::SummaryObserver;
 use crate::observer::trace::TraceObserver;
 use crate::observer::Observer;
-use crate::order::{check_algebraic_loops, gauss_seidel_order};
+use crate::order::gauss_seidel_order;
 use crate::results::Summary;
 use crate::system::SystemDescription;
 use crate::wiring::{wire, VarRef, Wiring};
@@ -116,7 +116,6 @@ impl Simulation {
             }
             wiring.nodes[i].step_multiple = *m;
         }
-        check_algebraic_loops(&wiring)?;
         let (order, mut warnings) = gauss_seidel_order(&wiring);
         warnings.splice(0..0, wiring.warnings.iter().cloned());
         let x = Experiment::resolve(system, &wiring, &options)?;

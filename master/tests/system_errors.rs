@@ -184,7 +184,7 @@ fn feedthrough_gain(dir: &std::path::Path) -> std::path::PathBuf {
 }
 
 #[test]
-fn a_loop_of_direct_feedthrough_is_refused_and_described() {
+fn a_loop_of_direct_feedthrough_is_accepted_for_every_algorithm() {
     if !packaged(&["lag", "gain"]) {
         return;
     }
@@ -196,28 +196,17 @@ fn a_loop_of_direct_feedthrough_is_refused_and_described() {
         1.0,
         0.01,
     );
-    let msg = refused(&system(dir.path(), &text), RunOptions::default());
-    assert!(
-        msg.contains("algebraic loop of direct feedthrough"),
-        "{msg}"
-    );
-    assert!(
-        msg.contains("g1.y -> g2.u (and g2.y depends directly on g2.u)"),
-        "{msg}"
-    );
-    assert!(
-        msg.contains("g2.y -> g1.u (and g1.y depends directly on g1.u)"),
-        "{msg}"
-    );
-    for algorithm in [
-        pneutronic::Algorithm::GaussSeidel,
-        pneutronic::Algorithm::Jacobi,
-    ] {
+    // The master iterates such a loop at each communication point (the
+    // algorithm tests check the fixed point it reaches), so the system is
+    // no longer refused when it is loaded.
+    for algorithm in pneutronic::Algorithm::ALL {
         let options = RunOptions {
             algorithm: Some(algorithm),
             ..Default::default()
         };
-        assert!(refused(&system(dir.path(), &text), options).contains("algebraic loop"));
+        if let Err(e) = Simulation::new(&system(dir.path(), &text), options) {
+            panic!("{}: {e}", algorithm.name());
+        }
     }
     // The same loop through one FMU without feedthrough is fine, and the
     // Gauss-Seidel order starts after the feedthrough-free instance.

@@ -1,6 +1,7 @@
 //! Gauss-Seidel: instances step one after the other in the graph's
 //! order, each from the newest outputs of those before it (and the
-//! previous communication point's outputs of those after it).
+//! previous communication point's outputs of those after it). An
+//! algebraic loop is iterated at the point to the loop solver's tolerance.
 
 use super::{Algorithm, Coupling};
 use crate::simulator::Simulator;
@@ -25,6 +26,8 @@ impl<S: Simulator> Algorithm<S> for GaussSeidel {
                 c.read_outputs(i)?;
             }
         }
-        Ok(())
+        // A loop of direct feedthrough has no order that gives every
+        // instance its inputs of this point: iterate it.
+        c.solve_loop(n, t + h)
     }
 }

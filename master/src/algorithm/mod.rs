@@ -11,10 +11,12 @@
 //! restore state to repeat a step). The execution owns the simulators,
 //! the time and the error handling; an algorithm owns only its step.
 //!
-//! The two built in: [`gauss_seidel::GaussSeidel`] and [`jacobi::Jacobi`].
+//! Built in: [`gauss_seidel::GaussSeidel`], [`jacobi::Jacobi`] and
+//! [`jacobi_feedthrough::JacobiFeedthrough`] (see [`Builtin`]).
 
 pub mod gauss_seidel;
 pub mod jacobi;
+pub mod jacobi_feedthrough;
 
 use std::time::{Duration, Instant};
 
@@ -25,6 +27,7 @@ use crate::Error;
 
 pub use gauss_seidel::GaussSeidel;
 pub use jacobi::Jacobi;
+pub use jacobi_feedthrough::JacobiFeedthrough;
 
 /// A coupling algorithm for simulators of type `S` (write it generic in
 /// `S` to run on FMU instances and in-process simulators alike).
@@ -52,10 +55,55 @@ pub struct StepStats {
     pub time: Duration,
 }
 
+/// How an algebraic loop is solved at a communication point: passes of
+/// fixed-point iteration through the instances with direct feedthrough
+/// until no connected Real changes by more than `tolerance` (relative to
+/// max(1, |value|)) from one pass to the next.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopSolver {
+    pub tolerance: f64,
+    pub max_passes: usize,
+}
+
+impl Default for LoopSolver {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-12,
+            max_passes: 200,
+        }
+    }
+}
+
+/// What an execution knows of its graph once, for every step.
+#[derive(Debug, Clone, Default)]
+pub struct Topology {
+    pub(crate) multiples: Vec<u64>,
+    /// Instance i has a connected input that feeds through.
+    pub(crate) feeds_through: Vec<bool>,
+    /// The connections of a direct-feedthrough cycle, if there is one.
+    pub(crate) algebraic_loop: Option<Vec<usize>>,
+    pub(crate) loop_solver: LoopSolver,
+}
+
+impl Topology {
+    pub fn new(graph: &Graph) -> Self {
+        let mut feeds_through = vec![false; graph.nodes.len()];
+        for c in graph.connections.iter().filter(|c| c.feeds_through) {
+            feeds_through[c.to.instance] = true;
+        }
+        Self {
+            multiples: graph.nodes.iter().map(|n| n.step_multiple as u64).collect(),
+            feeds_through,
+            algebraic_loop: graph.algebraic_loop(),
+            loop_solver: LoopSolver::default(),
+        }
+    }
+}
+
 /// The system as an algorithm sees it during one call.
 pub struct Coupling<'a, S> {
     pub(crate) graph: &'a Graph,
-    pub(crate) multiples: &'a [u64],
+    pub(crate) topology: &'a Topology,
     pub(crate) exchange: &'a mut Exchange,
     pub(crate) simulators: &'a mut [S],
     pub(crate) stats: &'a mut [StepStats],
@@ -83,14 +131,14 @@ impl<'a, S: Simulator> Coupling<'a, S> {
     /// Step multiple of instance `i`.
     #[inline]
     pub fn multiple(&self, i: usize) -> u64 {
-        self.multiples[i]
+        self.topology.multiples[i]
     }
 
     /// Multi-rate: instance `i` (step multiple m) starts a step of m·h at
     /// communication step `n` when `n % m == 0`...
     #[inline]
     pub fn starts(&self, i: usize, n: u64) -> bool {
-        n.is_multiple_of(self.multiples[i])
+        n.is_multiple_of(self.topology.multiples[i])
     }
 
     /// ... and that step ends at the communication point after step `n`
@@ -98,7 +146,7 @@ impl<'a, S: Simulator> Coupling<'a, S> {
     /// others (held from its previous step end in between).
     #[inline]
     pub fn ends(&self, i: usize, n: u64) -> bool {
-        (n + 1).is_multiple_of(self.multiples[i])
+        (n + 1).is_multiple_of(self.topology.multiples[i])
     }
 
     /// Set the connected inputs of instance `i` from the newest outputs.
@@ -142,6 +190,81 @@ impl<'a, S: Simulator> Coupling<'a, S> {
         &mut self.exchange.pools
     }
 
+    /// Does instance `i` have a connected input that reaches its outputs
+    /// directly?
+    #[inline]
+    pub fn feeds_through(&self, i: usize) -> bool {
+        self.topology.feeds_through[i]
+    }
+
+    /// The connections of the system's algebraic loop, if it has one.
+    pub fn algebraic_loop(&self) -> Option<&'a [usize]> {
+        self.topology.algebraic_loop.as_deref()
+    }
+
+    /// Pass direct feedthrough at the communication point after step `n`
+    /// (every instance has stepped): in dependency order, set the inputs
+    /// of each instance whose inputs feed through and whose step ends
+    /// here, and read its outputs again, so that they answer the inputs of
+    /// this point and not those of the previous one. With an algebraic
+    /// loop, repeated to the loop solver's tolerance (see
+    /// [`Self::solve_loop`]).
+    pub fn pass_feedthrough(&mut self, n: u64, t: f64) -> Result<(), Error> {
+        self.feedthrough_pass(n)?;
+        if self.topology.algebraic_loop.is_some() {
+            self.solve_loop(n, t)?;
+        }
+        Ok(())
+    }
+
+    fn feedthrough_pass(&mut self, n: u64) -> Result<(), Error> {
+        let order = self.order();
+        for &i in order {
+            if self.topology.feeds_through[i] && self.ends(i, n) {
+                self.write_inputs(i)?;
+                self.read_outputs(i)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Iterate the feedthrough passes at time `t` (after step `n`) until
+    /// the connected Reals settle to the loop solver's tolerance; an error
+    /// naming the loop when they do not within its passes or become
+    /// non-finite. A system without a loop returns at once.
+    pub fn solve_loop(&mut self, n: u64, t: f64) -> Result<(), Error> {
+        let Some(cycle) = self.algebraic_loop() else {
+            return Ok(());
+        };
+        let LoopSolver {
+            tolerance,
+            max_passes,
+        } = self.topology.loop_solver;
+        let mut change = f64::INFINITY;
+        for _ in 0..max_passes {
+            let before = self.exchange.pools.real.clone();
+            self.feedthrough_pass(n)?;
+            let after = &self.exchange.pools.real;
+            if after.iter().any(|x| !x.is_finite()) {
+                change = f64::NAN;
+                break;
+            }
+            change = before
+                .iter()
+                .zip(after)
+                .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
+                .fold(0.0, f64::max);
+            if change <= tolerance {
+                return Ok(());
+            }
+        }
+        Err(Error::system(format!(
+            "algebraic loop {} did not converge at t = {t}: after {max_passes} fixed-point passes \
+             the connected values still change by {change:e} (relative; tolerance {tolerance:e})",
+            self.graph.describe(cycle)
+        )))
+    }
+
     /// Instance `i`, for everything else (state, capabilities, values
     /// that are not connected).
     pub fn simulator(&mut self, i: usize) -> &mut S {
@@ -158,18 +281,26 @@ pub enum Builtin {
     #[default]
     GaussSeidel,
     /// All instances step from the outputs of the previous communication
-    /// point.
+    /// point (as ecos and libcosim do).
     Jacobi,
+    /// Jacobi, then direct feedthrough passed within the communication
+    /// point in dependency order (as OMSimulator does).
+    JacobiFeedthrough,
 }
 
 impl Builtin {
     /// Every built-in algorithm, for listings and `--algorithm`'s choices.
-    pub const ALL: [Builtin; 2] = [Builtin::GaussSeidel, Builtin::Jacobi];
+    pub const ALL: [Builtin; 3] = [
+        Builtin::GaussSeidel,
+        Builtin::Jacobi,
+        Builtin::JacobiFeedthrough,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
             Builtin::GaussSeidel => "gauss-seidel",
             Builtin::Jacobi => "jacobi",
+            Builtin::JacobiFeedthrough => "jacobi-feedthrough",
         }
     }
 
@@ -177,6 +308,7 @@ impl Builtin {
         match s {
             "gauss-seidel" | "gauss_seidel" | "gaussseidel" => Some(Self::GaussSeidel),
             "jacobi" => Some(Self::Jacobi),
+            "jacobi-feedthrough" => Some(Self::JacobiFeedthrough),
             _ => None,
         }
     }
@@ -186,6 +318,7 @@ impl Builtin {
         match self {
             Builtin::GaussSeidel => Box::new(GaussSeidel),
             Builtin::Jacobi => Box::new(Jacobi),
+            Builtin::JacobiFeedthrough => Box::new(JacobiFeedthrough),
         }
     }
 }

@@ -15,6 +15,11 @@ use crate::Error;
 /// the model must live in `variables` (that is what get/set state saves).
 pub type StepFn = Box<dyn FnMut(f64, f64, &mut [f64]) -> Result<(), String> + Send>;
 
+/// `outputs(variables)`: the outputs that follow from the inputs at the
+/// same instant (direct feedthrough), recomputed after every `set_real`
+/// and every step.
+pub type OutputFn = Box<dyn Fn(&mut [f64]) + Send>;
+
 /// What a simulator was asked to do, readable after the run.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Calls {
@@ -45,6 +50,7 @@ pub struct InProcess {
     name: String,
     variables: Vec<f64>,
     step: StepFn,
+    outputs: Option<OutputFn>,
     phase: Phase,
     saved: Vec<Option<Vec<f64>>>,
     probe: Probe,
@@ -56,6 +62,7 @@ impl InProcess {
             name: name.to_string(),
             variables,
             step,
+            outputs: None,
             phase: Phase::Instantiated,
             saved: Vec::new(),
             probe: Probe::default(),
@@ -79,6 +86,22 @@ impl InProcess {
                 Ok(())
             }),
         )
+    }
+
+    /// Outputs computed from the inputs at once (direct feedthrough).
+    pub fn with_outputs(mut self, outputs: OutputFn) -> Self {
+        outputs(&mut self.variables);
+        self.outputs = Some(outputs);
+        self
+    }
+
+    /// A static gain with offset, `y = k·u + b`, without state (its step
+    /// does nothing): the smallest model with direct feedthrough.
+    /// Variables: 0 = `u` (input), 1 = `y` (output), 2 = `k`, 3 = `b`
+    /// (an input too).
+    pub fn gain(name: &str, k: f64, b: f64) -> Self {
+        Self::new(name, vec![0.0, 0.0, k, b], Box::new(|_t, _h, _v| Ok(())))
+            .with_outputs(Box::new(|v| v[1] = v[2] * v[0] + v[3]))
     }
 
     pub fn probe(&self) -> Probe {
@@ -177,6 +200,9 @@ impl Simulator for InProcess {
             let i = self.index("fmi2SetReal", vr)?;
             self.variables[i] = x;
         }
+        if let Some(outputs) = &self.outputs {
+            outputs(&mut self.variables);
+        }
         Ok(())
     }
 
@@ -232,6 +258,9 @@ impl Simulator for InProcess {
                 *time = Some(t);
             }
             return Err(e);
+        }
+        if let Some(outputs) = &self.outputs {
+            outputs(&mut self.variables);
         }
         Ok(())
     }

@@ -1,0 +1,38 @@
+//! Jacobi that passes direct feedthrough within the communication point:
+//! every instance steps from the outputs of the previous point, as in
+//! plain Jacobi; then, in dependency order, each instance whose inputs
+//! reach its outputs directly gets the inputs of the new point and its
+//! outputs are read again (OMSimulator's way). Plain Jacobi leaves such an
+//! output answering the inputs of the previous point, one step late.
+
+use super::{Algorithm, Coupling};
+use crate::simulator::Simulator;
+use crate::Error;
+
+#[derive(Debug, Clone, Copy, Default)]
+pub struct JacobiFeedthrough;
+
+impl<S: Simulator> Algorithm<S> for JacobiFeedthrough {
+    fn name(&self) -> &str {
+        "jacobi-feedthrough"
+    }
+
+    fn step(&mut self, c: &mut Coupling<'_, S>, n: u64, t: f64, h: f64) -> Result<(), Error> {
+        for i in 0..c.len() {
+            if c.starts(i, n) {
+                c.write_inputs(i)?;
+            }
+        }
+        for i in 0..c.len() {
+            if c.starts(i, n) {
+                c.do_step(i, t, c.multiple(i) as f64 * h)?;
+            }
+        }
+        for i in 0..c.len() {
+            if c.ends(i, n) {
+                c.read_outputs(i)?;
+            }
+        }
+        c.pass_feedthrough(n, t + h)
+    }
+}
