@@ -158,6 +158,31 @@ impl Exchange {
         sim.set_boolean(&x.in_bool_vr, &x.in_bool)
     }
 
+    /// As [`Self::write_inputs`], with the value of Real input `k` (in the
+    /// order of the graph's connections into instance `i`, fed from pool
+    /// slot `slot`) given by `real(pools, k, slot)`.
+    pub fn write_inputs_with<S: Simulator>(
+        &mut self,
+        i: usize,
+        sim: &mut S,
+        real: impl Fn(&Pools, usize, usize) -> f64,
+    ) -> Result<(), Error> {
+        let x = &mut self.ports[i];
+        let p = &self.pools;
+        for (k, (v, &s)) in x.in_real.iter_mut().zip(&x.in_real_src).enumerate() {
+            *v = real(p, k, s);
+        }
+        for (v, &s) in x.in_int.iter_mut().zip(&x.in_int_src) {
+            *v = p.int[s];
+        }
+        for (v, &s) in x.in_bool.iter_mut().zip(&x.in_bool_src) {
+            *v = p.boolean[s];
+        }
+        sim.set_real(&x.in_real_vr, &x.in_real)?;
+        sim.set_integer(&x.in_int_vr, &x.in_int)?;
+        sim.set_boolean(&x.in_bool_vr, &x.in_bool)
+    }
+
     /// Read the connected outputs of `sim` (instance `i`) into the pools.
     #[inline]
     pub fn read_outputs<S: Simulator>(&mut self, i: usize, sim: &mut S) -> Result<(), Error> {

@@ -11,11 +11,13 @@
 //! restore state to repeat a step). The execution owns the simulators,
 //! the time and the error handling; an algorithm owns only its step.
 //!
-//! Built in: [`gauss_seidel::GaussSeidel`], [`jacobi::Jacobi`] and
-//! [`jacobi_feedthrough::JacobiFeedthrough`] (see [`Builtin`]).
+//! Built in: see [`Builtin`].
 
 pub mod gauss_seidel;
+pub mod gauss_seidel_interpolating;
+pub mod interpolation;
 pub mod jacobi;
+pub mod jacobi_extrapolating;
 pub mod jacobi_feedthrough;
 
 use std::time::{Duration, Instant};
@@ -26,7 +28,9 @@ use crate::simulator::Simulator;
 use crate::Error;
 
 pub use gauss_seidel::GaussSeidel;
+pub use gauss_seidel_interpolating::GaussSeidelInterpolating;
 pub use jacobi::Jacobi;
+pub use jacobi_extrapolating::JacobiExtrapolating;
 pub use jacobi_feedthrough::JacobiFeedthrough;
 
 /// A coupling algorithm for simulators of type `S` (write it generic in
@@ -286,14 +290,22 @@ pub enum Builtin {
     /// Jacobi, then direct feedthrough passed within the communication
     /// point in dependency order (as OMSimulator does).
     JacobiFeedthrough,
+    /// Gauss-Seidel, continuous inputs interpolated over the step where
+    /// the receiver can interpolate.
+    GaussSeidelInterpolating,
+    /// Jacobi with feedthrough, continuous inputs extrapolated over the
+    /// step (output derivatives, else past points).
+    JacobiExtrapolating,
 }
 
 impl Builtin {
     /// Every built-in algorithm, for listings and `--algorithm`'s choices.
-    pub const ALL: [Builtin; 3] = [
+    pub const ALL: [Builtin; 5] = [
         Builtin::GaussSeidel,
         Builtin::Jacobi,
         Builtin::JacobiFeedthrough,
+        Builtin::GaussSeidelInterpolating,
+        Builtin::JacobiExtrapolating,
     ];
 
     pub fn name(self) -> &'static str {
@@ -301,6 +313,8 @@ impl Builtin {
             Builtin::GaussSeidel => "gauss-seidel",
             Builtin::Jacobi => "jacobi",
             Builtin::JacobiFeedthrough => "jacobi-feedthrough",
+            Builtin::GaussSeidelInterpolating => "gauss-seidel-interpolating",
+            Builtin::JacobiExtrapolating => "jacobi-extrapolating",
         }
     }
 
@@ -309,6 +323,8 @@ impl Builtin {
             "gauss-seidel" | "gauss_seidel" | "gaussseidel" => Some(Self::GaussSeidel),
             "jacobi" => Some(Self::Jacobi),
             "jacobi-feedthrough" => Some(Self::JacobiFeedthrough),
+            "gauss-seidel-interpolating" => Some(Self::GaussSeidelInterpolating),
+            "jacobi-extrapolating" => Some(Self::JacobiExtrapolating),
             _ => None,
         }
     }
@@ -319,6 +335,8 @@ impl Builtin {
             Builtin::GaussSeidel => Box::new(GaussSeidel),
             Builtin::Jacobi => Box::new(Jacobi),
             Builtin::JacobiFeedthrough => Box::new(JacobiFeedthrough),
+            Builtin::GaussSeidelInterpolating => Box::<GaussSeidelInterpolating>::default(),
+            Builtin::JacobiExtrapolating => Box::<JacobiExtrapolating>::default(),
         }
     }
 }

@@ -15,6 +15,15 @@ use crate::Error;
 /// the model must live in `variables` (that is what get/set state saves).
 pub type StepFn = Box<dyn FnMut(f64, f64, &mut [f64]) -> Result<(), String> + Send>;
 
+/// `step(t, h, variables, slopes)`: as [`StepFn`], with the first time
+/// derivative of each input over the step (0 where none was set) for a
+/// simulator that interpolates its inputs.
+pub type SlopeStepFn = Box<dyn FnMut(f64, f64, &mut [f64], &[f64]) -> Result<(), String> + Send>;
+
+/// `derivative(variables, vr)`: the first time derivative of output `vr`
+/// at the current point, `None` for a variable that has none.
+pub type DerivativeFn = Box<dyn Fn(&[f64], usize) -> Option<f64> + Send>;
+
 /// `outputs(variables)`: the outputs that follow from the inputs at the
 /// same instant (direct feedthrough), recomputed after every `set_real`
 /// and every step.
@@ -49,17 +58,35 @@ impl Probe {
 pub struct InProcess {
     name: String,
     variables: Vec<f64>,
-    step: StepFn,
+    step: SlopeStepFn,
     outputs: Option<OutputFn>,
+    /// `Some` for a simulator that interpolates its inputs: the slope of
+    /// every variable for the next step.
+    slopes: Option<Vec<f64>>,
+    derivative: Option<DerivativeFn>,
     phase: Phase,
     saved: Vec<Option<Vec<f64>>>,
     probe: Probe,
 }
 
 impl InProcess {
-    pub fn new(name: &str, variables: Vec<f64>, step: StepFn) -> Self {
+    pub fn new(name: &str, variables: Vec<f64>, mut step: StepFn) -> Self {
+        Self::interpolating(
+            name,
+            variables,
+            Box::new(move |t, h, v, _slopes| step(t, h, v)),
+        )
+        .holding()
+    }
+
+    /// A simulator that declares `canInterpolateInputs`: `step` receives
+    /// the input slopes set by `set_real_input_derivatives` (order 1),
+    /// which hold for one step.
+    pub fn interpolating(name: &str, variables: Vec<f64>, step: SlopeStepFn) -> Self {
         Self {
             name: name.to_string(),
+            slopes: Some(vec![0.0; variables.len()]),
+            derivative: None,
             variables,
             step,
             outputs: None,
@@ -86,6 +113,45 @@ impl InProcess {
                 Ok(())
             }),
         )
+    }
+
+    fn holding(mut self) -> Self {
+        self.slopes = None;
+        self
+    }
+
+    /// A first-order lag as [`Self::lag`] that interpolates its input:
+    /// stepped exactly for `u(t+s) = u + s·du`:
+    /// `y(t+h) = u + du·(h - tau) + (y(t) - u + du·tau)·exp(-h/tau)`
+    /// (the particular solution `u + du·(s - tau)` plus the homogeneous
+    /// one that meets `y(t)`).
+    pub fn interpolating_lag(name: &str, tau: f64, u0: f64, y0: f64) -> Self {
+        Self::interpolating(
+            name,
+            vec![u0, y0, tau],
+            Box::new(|_t, h, v, slopes| {
+                let (u, y, tau, du) = (v[0], v[1], v[2], slopes[0]);
+                if tau.is_nan() || tau <= 0.0 {
+                    return Err(format!("tau = {tau} must be > 0"));
+                }
+                v[1] = u + du * (h - tau) + (y - u + du * tau) * (-h / tau).exp();
+                // The input at the end of the step, as the line went.
+                v[0] = u + du * h;
+                Ok(())
+            }),
+        )
+    }
+
+    /// Declare `maxOutputDerivativeOrder = 1`, with `derivative`.
+    pub fn with_output_derivative(mut self, derivative: DerivativeFn) -> Self {
+        self.derivative = Some(derivative);
+        self
+    }
+
+    /// A lag's output derivative, `dy/dt = (u - y)/tau` (variables of
+    /// [`Self::lag`]).
+    pub fn lag_derivative() -> DerivativeFn {
+        Box::new(|v, vr| (vr == 1).then(|| (v[0] - v[1]) / v[2]))
     }
 
     /// Outputs computed from the inputs at once (direct feedthrough).
@@ -158,8 +224,8 @@ impl Simulator for InProcess {
         Capabilities {
             can_get_and_set_state: true,
             can_handle_variable_step: true,
-            can_interpolate_inputs: false,
-            max_output_derivative_order: 0,
+            can_interpolate_inputs: self.slopes.is_some(),
+            max_output_derivative_order: self.derivative.is_some() as u32,
         }
     }
 
@@ -249,7 +315,14 @@ impl Simulator for InProcess {
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
         self.probe.record(|c| c.steps.push((t, h)));
-        if let Err(why) = (self.step)(t, h, &mut self.variables) {
+        let none = [0.0; 0];
+        let slopes = self.slopes.as_deref().unwrap_or(&none);
+        let result = (self.step)(t, h, &mut self.variables, slopes);
+        // Input derivatives hold for one step.
+        if let Some(s) = &mut self.slopes {
+            s.fill(0.0);
+        }
+        if let Err(why) = result {
             let mut e = self.fail(
                 "fmi2DoStep",
                 format!("step from t = {t} to {}: {why}", t + h),
@@ -261,6 +334,68 @@ impl Simulator for InProcess {
         }
         if let Some(outputs) = &self.outputs {
             outputs(&mut self.variables);
+        }
+        Ok(())
+    }
+
+    fn set_real_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Result<(), Error> {
+        const F: &str = "fmi2SetRealInputDerivatives";
+        if vrs.len() != values.len() || orders.len() != values.len() {
+            return Err(length_mismatch(&self.name, F, vrs.len(), values.len()));
+        }
+        if self.slopes.is_none() {
+            return Err(super::unsupported(&self.name, F));
+        }
+        for ((&vr, &order), &x) in vrs.iter().zip(orders).zip(values) {
+            let i = self.index(F, vr)?;
+            if order != 1 {
+                return Err(self.fail(
+                    F,
+                    format!(
+                        "derivative order {order} of variable {vr}: only order 1 is interpolated"
+                    ),
+                ));
+            }
+            if let Some(s) = &mut self.slopes {
+                s[i] = x;
+            }
+        }
+        Ok(())
+    }
+
+    fn get_real_output_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &mut [f64],
+    ) -> Result<(), Error> {
+        const F: &str = "fmi2GetRealOutputDerivatives";
+        if vrs.len() != values.len() || orders.len() != values.len() {
+            return Err(length_mismatch(&self.name, F, vrs.len(), values.len()));
+        }
+        if self.derivative.is_none() {
+            return Err(super::unsupported(&self.name, F));
+        }
+        for ((&vr, &order), x) in vrs.iter().zip(orders).zip(values) {
+            let i = self.index(F, vr)?;
+            let d = match (&self.derivative, order) {
+                (Some(f), 1) => f(&self.variables, i),
+                _ => None,
+            };
+            *x = match d {
+                Some(d) => d,
+                None => {
+                    return Err(self.fail(
+                        F,
+                        format!("variable {vr} has no output derivative of order {order}"),
+                    ))
+                }
+            };
         }
         Ok(())
     }

@@ -1,0 +1,225 @@
+//! Input derivatives over a communication step (FMI 2.0
+//! `fmi2SetRealInputDerivatives`, first order): instead of holding a
+//! continuous input at one value over the step (zero-order hold), the
+//! receiving FMU follows `u(t) + s·du` for `s` in `[0, h]`.
+//!
+//! Where the slope `du` comes from, best first:
+//! - the source has already stepped to `t + h` in this step (Gauss-Seidel,
+//!   a source earlier in the order): `(u(t+h) - u(t))/h`, an
+//!   interpolation between two known values (second-order accurate);
+//! - the source declares `maxOutputDerivativeOrder >= 1`: its
+//!   `fmi2GetRealOutputDerivatives` at `t`;
+//! - otherwise a polynomial extrapolation from the past communication
+//!   points, `(u(t) - u(t-h))/h` (works with any third-party FMU; no slope
+//!   at the first step).
+//!
+//! Only continuous Real connections between instances that step every
+//! communication step get slopes, and only into simulators that declare
+//! `canInterpolateInputs`: discrete signals (a controller's sampled
+//! outputs), Integers and Booleans, and multi-rate connections keep the
+//! algorithm's plain value.
+
+use super::Coupling;
+use crate::simulator::Simulator;
+use crate::Error;
+
+/// One Real input that gets a slope.
+#[derive(Debug, Clone)]
+struct Slope {
+    slot: usize,
+    source: usize,
+}
+
+/// The slopes one receiver gets, and its call's buffers.
+#[derive(Debug, Clone, Default)]
+struct Receiver {
+    slopes: Vec<Slope>,
+    /// By index among the receiver's Real inputs (see
+    /// [`crate::exchange::Exchange::write_inputs_with`]): does it get a
+    /// slope?
+    interpolated: Vec<bool>,
+    vrs: Vec<u32>,
+    orders: Vec<i32>,
+    values: Vec<f64>,
+}
+
+/// The output derivatives one source gives, and its call's buffers.
+#[derive(Debug, Clone, Default)]
+struct Source {
+    instance: usize,
+    vrs: Vec<u32>,
+    orders: Vec<i32>,
+    slots: Vec<usize>,
+    values: Vec<f64>,
+}
+
+/// What an interpolating algorithm keeps from step to step.
+#[derive(Debug, Clone, Default)]
+pub struct InputSlopes {
+    receivers: Vec<Receiver>,
+    sources: Vec<Source>,
+    /// Real pool at the start of the step (`u(t)`), and at the point
+    /// before (`u(t - h_prev)`), with that step.
+    start: Vec<f64>,
+    previous: Vec<f64>,
+    previous_step: Option<f64>,
+    /// Extrapolated slope of every Real slot at `t`.
+    extrapolated: Vec<f64>,
+    /// Where each instance is in the Gauss-Seidel order.
+    position: Vec<usize>,
+}
+
+impl InputSlopes {
+    /// Plan the slopes of the system `c` from its graph and the
+    /// simulators' capabilities.
+    pub fn plan<S: Simulator>(c: &mut Coupling<'_, S>) -> Self {
+        let n = c.len();
+        let graph = c.graph();
+        let mut receivers = vec![Receiver::default(); n];
+        let mut derivative_slots: Vec<Vec<(u32, usize)>> = vec![Vec::new(); n];
+        let mut k_of = vec![0usize; n];
+        let interpolates: Vec<bool> = (0..n)
+            .map(|i| c.simulator(i).capabilities().can_interpolate_inputs)
+            .collect();
+        let derivatives: Vec<bool> = (0..n)
+            .map(|i| c.simulator(i).capabilities().max_output_derivative_order >= 1)
+            .collect();
+        for conn in graph
+            .connections
+            .iter()
+            .filter(|x| x.kind == crate::graph::ValueKind::Real)
+        {
+            let (i, src) = (conn.to.instance, conn.from.instance);
+            let k = k_of[i];
+            k_of[i] += 1;
+            let same_rate = c.multiple(i) == 1 && c.multiple(src) == 1;
+            if !(conn.continuous && interpolates[i] && same_rate) {
+                continue;
+            }
+            let Some(slot) = c.slot(conn.from, conn.kind) else {
+                continue;
+            };
+            let r = &mut receivers[i];
+            if r.interpolated.len() <= k {
+                r.interpolated.resize(k + 1, false);
+            }
+            r.interpolated[k] = true;
+            r.slopes.push(Slope { slot, source: src });
+            r.vrs.push(conn.to.vr);
+            r.orders.push(1);
+            r.values.push(0.0);
+            if derivatives[src] && !derivative_slots[src].iter().any(|&(_, s)| s == slot) {
+                derivative_slots[src].push((conn.from.vr, slot));
+            }
+        }
+        let sources = derivative_slots
+            .into_iter()
+            .enumerate()
+            .filter(|(_, d)| !d.is_empty())
+            .map(|(instance, d)| Source {
+                instance,
+                vrs: d.iter().map(|&(vr, _)| vr).collect(),
+                orders: vec![1; d.len()],
+                slots: d.iter().map(|&(_, s)| s).collect(),
+                values: vec![0.0; d.len()],
+            })
+            .collect();
+        let mut position = vec![0; n];
+        for (p, &i) in c.order().iter().enumerate() {
+            position[i] = p;
+        }
+        let reals = c.pools().real.len();
+        Self {
+            receivers,
+            sources,
+            start: c.pools().real.clone(),
+            previous: vec![0.0; reals],
+            previous_step: None,
+            extrapolated: vec![0.0; reals],
+            position,
+        }
+    }
+
+    /// Does any input get a slope at all?
+    pub fn any(&self) -> bool {
+        self.receivers.iter().any(|r| !r.slopes.is_empty())
+    }
+
+    /// At the start of a step of `h` from `t`: remember `u(t)` and
+    /// extrapolate every slot's slope (output derivatives, else the last
+    /// two points).
+    pub fn begin<S: Simulator>(&mut self, c: &mut Coupling<'_, S>, h: f64) -> Result<(), Error> {
+        let now = &c.pools().real;
+        std::mem::swap(&mut self.previous, &mut self.start);
+        self.start.copy_from_slice(now);
+        match self.previous_step {
+            Some(hp) => {
+                for ((e, a), b) in self
+                    .extrapolated
+                    .iter_mut()
+                    .zip(&self.start)
+                    .zip(&self.previous)
+                {
+                    *e = (a - b) / hp;
+                }
+            }
+            None => self.extrapolated.fill(0.0),
+        }
+        for s in &mut self.sources {
+            c.simulator(s.instance).get_real_output_derivatives(
+                &s.vrs,
+                &s.orders,
+                &mut s.values,
+            )?;
+            for (&slot, &d) in s.slots.iter().zip(&s.values) {
+                self.extrapolated[slot] = d;
+            }
+        }
+        self.previous_step = Some(h);
+        Ok(())
+    }
+
+    /// Forget the history (after a rollback the last point is no longer
+    /// the one before `t`).
+    pub fn forget(&mut self) {
+        self.previous_step = None;
+    }
+
+    /// Set the inputs of instance `i` for its step of `h` from `t`: the
+    /// interpolated ones at `u(t)` with their slope, every other input as
+    /// [`Coupling::write_inputs`] would. `gauss_seidel`: the sources
+    /// earlier in the order have already stepped to `t + h` in this step
+    /// (their pool values are `u(t + h)`).
+    pub fn write_inputs<S: Simulator>(
+        &mut self,
+        c: &mut Coupling<'_, S>,
+        i: usize,
+        h: f64,
+        gauss_seidel: bool,
+    ) -> Result<(), Error> {
+        let position = &self.position;
+        let stepped = |src: usize| gauss_seidel && position[src] < position[i];
+        let r = &mut self.receivers[i];
+        if r.slopes.is_empty() {
+            return c.write_inputs(i);
+        }
+        let now = &c.exchange.pools.real;
+        for (v, s) in r.values.iter_mut().zip(&r.slopes) {
+            *v = if stepped(s.source) {
+                (now[s.slot] - self.start[s.slot]) / h
+            } else {
+                self.extrapolated[s.slot]
+            };
+        }
+        let (start, interpolated) = (&self.start, &r.interpolated);
+        let sim = &mut c.simulators[i];
+        c.exchange.write_inputs_with(i, sim, |pools, k, slot| {
+            if interpolated.get(k).copied().unwrap_or(false) {
+                start[slot]
+            } else {
+                pools.real[slot]
+            }
+        })?;
+        sim.set_real_input_derivatives(&r.vrs, &r.orders, &r.values)
+    }
+}
