@@ -10,6 +10,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use crate::convergence::Study;
 use crate::cosim;
 use crate::reference::{self, Config};
 use crate::run::Run;
@@ -100,6 +101,10 @@ pub struct Comparison {
     pub cosim: Vec<CosimFigures>,
     pub gap_bound_m: f64,
     pub verdict: Verdict,
+    /// Every algorithm at every step of the study, when it was run
+    /// ([`crate::convergence`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub convergence: Option<Study>,
 }
 
 /// Do two runs learn the same way (same trials, the same y_f,k and the
@@ -152,6 +157,7 @@ pub fn compare(config: &Config, steps: &[f64]) -> Result<Comparison, Error> {
         cosim,
         gap_bound_m: GAP_BOUND,
         verdict,
+        convergence: None,
     })
 }
 
@@ -247,6 +253,10 @@ impl Comparison {
             v.within_bound_at_default_step,
             v.gap_shrinks_when_step_halves
         );
+        if let Some(study) = &self.convergence {
+            let _ = writeln!(s);
+            s.push_str(&study.table());
+        }
         s
     }
 

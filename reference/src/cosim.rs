@@ -1,7 +1,7 @@
 //! The same experiment as a co-simulation: the paper system
 //! (`systems/positioning.ssd`, embedded in the master) run by the
-//! `pneutronic` library from the packaged FMUs, Gauss-Seidel at a fixed
-//! communication step h, judged from the master's in-memory trace by the
+//! `pneutronic` library from the packaged FMUs, with a coupling algorithm
+//! at a fixed communication step h, judged from the master's in-memory trace by the
 //! paper crate's extraction, as the reference is ([`crate::run`]).
 //!
 //! At h < T_s the controller FMU is stepped every communication step
@@ -15,7 +15,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use pneutronic::{RunOptions, Simulation, Trace};
+use pneutronic::{Algorithm, RunOptions, Simulation, Trace};
 use pneutronic_paper::PaperSystem;
 
 use crate::reference::Config;
@@ -51,16 +51,24 @@ pub fn fmu_dir() -> Result<PathBuf, Error> {
 #[derive(Debug, Clone)]
 pub struct Cosim {
     pub step_s: f64,
+    pub algorithm: Algorithm,
+    /// fmi2DoStep calls of all instances together.
+    pub do_steps: u64,
     pub run: Run,
     /// The paper layer's columns (`bec.phase`, ..., `sep.y_load`) at
     /// every communication point.
     pub trace: Trace,
 }
 
-/// Run the system of `config` (its scenario, its `--set`s) at
-/// communication step `step` [s] to its stop time. Nothing is written to
-/// disk.
+/// Run the system of `config` (its scenario, its `--set`s) with the
+/// system's own algorithm (Gauss-Seidel) at communication step `step` [s]
+/// to its stop time. Nothing is written to disk.
 pub fn run(config: &Config, step: f64) -> Result<Cosim, Error> {
+    run_with(config, step, Algorithm::GaussSeidel)
+}
+
+/// As [`run`], with `algorithm`.
+pub fn run_with(config: &Config, step: f64, algorithm: Algorithm) -> Result<Cosim, Error> {
     let wall = Instant::now();
     let err = |e: pneutronic::Error| Error::new(e.to_string());
     let system = config.system()?;
@@ -71,6 +79,7 @@ pub fn run(config: &Config, step: f64) -> Result<Cosim, Error> {
         sets: sets.clone(),
         fmu_dir: Some(config.fmu_dir()?),
         progress: false,
+        algorithm: Some(algorithm),
         ..Default::default()
     };
     let mut sim = Simulation::new(&system, options).map_err(err)?;
@@ -80,8 +89,17 @@ pub fn run(config: &Config, step: f64) -> Result<Cosim, Error> {
     sim.trace(&paper.trace_columns()).map_err(err)?;
     let outcome = sim.run();
     if let Some(e) = outcome.error {
-        return Err(Error::new(format!("co-simulation at h = {step} s: {e}")));
+        return Err(Error::new(format!(
+            "co-simulation ({}) at h = {step} s: {e}",
+            algorithm.name()
+        )));
     }
+    let do_steps = outcome
+        .summary
+        .instances
+        .iter()
+        .map(|i| i.do_step_calls)
+        .sum();
     let trace = outcome.trace;
     let n = trace.time.len();
     if n < 2 {
@@ -104,6 +122,8 @@ pub fn run(config: &Config, step: f64) -> Result<Cosim, Error> {
     );
     Ok(Cosim {
         step_s: step,
+        algorithm,
+        do_steps,
         run,
         trace,
     })

@@ -20,13 +20,15 @@
 //! - [`cosim`]: the same system through the `pneutronic` master;
 //! - [`run`]: what both are judged by (final position, and the trials as
 //!   the paper crate extracts them);
-//! - [`compare`]: the table and the JSON of the comparison.
+//! - [`compare`]: the table and the JSON of the comparison;
+//! - [`convergence`]: every coupling algorithm at every step of the study.
 //!
 //! Linking note: every model crate exports the 34 `fmi2*` functions
 //! (`export_fmu!`), so four of them in one binary define each symbol four
 //! times; `build.rs` lets the linker keep one. Nothing here calls them.
 
 pub mod compare;
+pub mod convergence;
 pub mod cosim;
 pub mod part;
 pub mod plant;

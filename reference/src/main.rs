@@ -1,5 +1,6 @@
 //! `cargo run --release -p pneutronic-reference [-- OUTPUT.json]`: run the
-//! monolithic reference and the co-simulation at h = 1, 0.5 and 0.25 ms, print
+//! monolithic reference and the co-simulation at h = 1, 0.5 and 0.25 ms, and
+//! the convergence study (every algorithm at h = 2, 1, 0.5, 0.25 ms), print
 //! the comparison table and write the figures as JSON (default
 //! `out/reference.json`).
 
@@ -8,6 +9,7 @@ use std::process::ExitCode;
 
 use pneutronic_paper::Scenario;
 use pneutronic_reference::compare::{compare, DEFAULT_STEP};
+use pneutronic_reference::convergence::study;
 use pneutronic_reference::reference::Config;
 
 const USAGE: &str =
@@ -51,7 +53,11 @@ fn main() -> ExitCode {
     let result = compare(
         &config,
         &[DEFAULT_STEP, DEFAULT_STEP / 2.0, DEFAULT_STEP / 4.0],
-    );
+    )
+    .map(|mut c| {
+        c.convergence = Some(study(&config, &c.reference));
+        c
+    });
     match result.and_then(|c| c.write_json(&output).map(|_| c)) {
         Ok(c) => {
             print!("{}", c.table());
