@@ -101,6 +101,76 @@ fn reference_table(path: &Path, out: &mut String) -> Result<(), Error> {
         );
     }
     let _ = writeln!(out);
+    convergence_section(path, &json, out)
+}
+
+/// The convergence study of `reference.json` (its `convergence` rows),
+/// as a table and a log-log figure written beside it; nothing when the
+/// study was not run.
+fn convergence_section(
+    path: &Path,
+    json: &serde_json::Value,
+    out: &mut String,
+) -> Result<(), Error> {
+    let Some(rows) = json["convergence"]["rows"].as_array() else {
+        return Ok(());
+    };
+    let _ = writeln!(
+        out,
+        "## Convergence of the coupling algorithms
+"
+    );
+    let _ = writeln!(
+        out,
+        "Every built-in algorithm at every communication step against the monolithic reference ({} trials). \
+         Trajectory gap: largest |Δ y_load| over the whole run; trial 1: the same up to the first AR -> AL switch, \
+         while the same commands drive both runs (the coupling error alone); stop gaps: the sampled stop \
+         position of each trial against the reference's.\n",
+        json["convergence"]["reference_trials"]
+    );
+    let _ = writeln!(
+        out,
+        "| algorithm | h | trials | trajectory gap | trial-1 gap | stop gap per trial | doSteps | wall |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
+    let um = |v: &serde_json::Value| {
+        v.as_f64()
+            .map_or("-".into(), |x| format!("{:.1} µm", x * 1e6))
+    };
+    let mut points = Vec::new();
+    for r in rows {
+        let stops: Vec<String> = r["stop_gaps_m"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|g| format!("{:.1}", g.as_f64().unwrap_or(f64::NAN) * 1e6))
+            .collect();
+        let step = r["step_s"].as_f64().unwrap_or(f64::NAN);
+        let name = r["algorithm"].as_str().unwrap_or("?").to_string();
+        let trials = match (&r["trials"], r["error"].as_str()) {
+            (_, Some(e)) => format!("error: {e}"),
+            (t, None) => t.to_string(),
+        };
+        let _ = writeln!(
+            out,
+            "| {name} | {} ms | {trials} | {} | {} | {} µm | {} | {:.2} s |",
+            step * 1e3,
+            um(&r["trajectory_gap_m"]),
+            um(&r["first_trial_gap_m"]),
+            stops.join(" / "),
+            r["do_steps"],
+            r["wall_time_s"].as_f64().unwrap_or(f64::NAN),
+        );
+        if let Some(g) = r["first_trial_gap_m"].as_f64() {
+            points.push((name, step, g));
+        }
+    }
+    let _ = writeln!(out);
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let figure = dir.join("convergence.png");
+    crate::figures::convergence::draw(&points, "trial 1, same commands", &figure)?;
+    let caption = "Convergence: trial-1 gap to the reference against the communication step";
+    let _ = writeln!(out, "### {caption}\n\n![{caption}](convergence.png)\n");
     Ok(())
 }
 
@@ -283,4 +353,50 @@ pub fn write(
     let reference = reference_json(dir);
     let text = render(paper, outcome, p, figures, info, reference.as_deref())?;
     std::fs::write(path, text).map_err(|e| Error::io(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_convergence_study_becomes_a_table_and_a_log_log_figure() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("reference.json");
+        let row = |a: &str, h: f64, g: f64| {
+            serde_json::json!({
+                "algorithm": a, "step_s": h, "trials": 4, "stop_gaps_m": [1e-5, 2e-5],
+                "trajectory_gap_m": 3.0 * g, "first_trial_gap_m": g, "final_gap_m": 1e-7,
+                "do_steps": 1000, "wall_time_s": 0.5, "error": null
+            })
+        };
+        let json = serde_json::json!({"convergence": {"reference_trials": 4, "rows": [
+            row("gauss-seidel", 1e-3, 3e-4), row("gauss-seidel", 5e-4, 8e-5),
+            row("jacobi", 1e-3, 1e-3),
+            {"algorithm": "jacobi", "step_s": 5e-4, "trials": null, "stop_gaps_m": [],
+             "trajectory_gap_m": null, "first_trial_gap_m": null, "final_gap_m": null,
+             "do_steps": 0, "wall_time_s": 0.0, "error": "it failed"}
+        ]}});
+        let mut out = String::new();
+        convergence_section(&path, &json, &mut out).unwrap();
+        assert!(
+            out.contains("| gauss-seidel | 0.5 ms | 4 | 240.0 µm | 80.0 µm | 10.0 / 20.0 µm | 1000 | 0.50 s |"),
+            "{out}"
+        );
+        assert!(
+            out.contains("| jacobi | 0.5 ms | error: it failed |"),
+            "{out}"
+        );
+        assert!(out.contains("![Convergence"), "{out}");
+        let png = std::fs::File::open(dir.path().join("convergence.png")).unwrap();
+        let info = png::Decoder::new(png).read_info().unwrap();
+        assert_eq!(
+            (info.info().width, info.info().height),
+            crate::figures::SIZE
+        );
+        // No study, no section.
+        let mut none = String::new();
+        convergence_section(&path, &serde_json::json!({}), &mut none).unwrap();
+        assert!(none.is_empty());
+    }
 }

@@ -7,8 +7,11 @@
 //! - [`fig18`]: Fig. 18, the piezo characteristic, from a bench run of
 //!   the piezo FMU under a slow 0 -> 10 -> 0 V triangle;
 //! - [`fig11`]: Fig. 11, the electromagnet's step response, from a bench
-//!   run of the valve FMU.
+//!   run of the valve FMU;
+//! - [`convergence`]: the coupling algorithms' gap to the monolithic
+//!   reference against the communication step, from `reference.json`.
 
+pub mod convergence;
 pub mod fig11;
 pub mod fig15;
 pub mod fig17;
