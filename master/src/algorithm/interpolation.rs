@@ -140,6 +140,27 @@ impl InputSlopes {
         }
     }
 
+    /// `u(t)` of pool slot `slot` at the start of the step.
+    pub fn start_value(&self, slot: usize) -> f64 {
+        self.start[slot]
+    }
+
+    /// The extrapolated slope of pool slot `slot` at the start of the
+    /// step.
+    pub fn extrapolated(&self, slot: usize) -> f64 {
+        self.extrapolated[slot]
+    }
+
+    /// Does instance `i`'s Real input `k` (see
+    /// [`crate::exchange::Exchange::write_inputs_with`]) get a slope?
+    pub fn interpolates(&self, i: usize, k: usize) -> bool {
+        self.receivers[i]
+            .interpolated
+            .get(k)
+            .copied()
+            .unwrap_or(false)
+    }
+
     /// Does any input get a slope at all?
     pub fn any(&self) -> bool {
         self.receivers.iter().any(|r| !r.slopes.is_empty())

@@ -13,6 +13,7 @@
 //!
 //! Built in: see [`Builtin`].
 
+pub mod adaptive;
 pub mod gauss_seidel;
 pub mod gauss_seidel_interpolating;
 pub mod interpolation;
@@ -27,6 +28,7 @@ use crate::graph::{Graph, Port, ValueKind};
 use crate::simulator::Simulator;
 use crate::Error;
 
+pub use adaptive::{Adaptive, AdaptiveSettings};
 pub use gauss_seidel::GaussSeidel;
 pub use gauss_seidel_interpolating::GaussSeidelInterpolating;
 pub use jacobi::Jacobi;
@@ -296,16 +298,20 @@ pub enum Builtin {
     /// Jacobi with feedthrough, continuous inputs extrapolated over the
     /// step (output derivatives, else past points).
     JacobiExtrapolating,
+    /// Gauss-Seidel with interpolation in substeps of each communication
+    /// step, sized by the coupling error, rejected steps rolled back.
+    Adaptive,
 }
 
 impl Builtin {
     /// Every built-in algorithm, for listings and `--algorithm`'s choices.
-    pub const ALL: [Builtin; 5] = [
+    pub const ALL: [Builtin; 6] = [
         Builtin::GaussSeidel,
         Builtin::Jacobi,
         Builtin::JacobiFeedthrough,
         Builtin::GaussSeidelInterpolating,
         Builtin::JacobiExtrapolating,
+        Builtin::Adaptive,
     ];
 
     pub fn name(self) -> &'static str {
@@ -315,6 +321,7 @@ impl Builtin {
             Builtin::JacobiFeedthrough => "jacobi-feedthrough",
             Builtin::GaussSeidelInterpolating => "gauss-seidel-interpolating",
             Builtin::JacobiExtrapolating => "jacobi-extrapolating",
+            Builtin::Adaptive => "adaptive",
         }
     }
 
@@ -325,6 +332,7 @@ impl Builtin {
             "jacobi-feedthrough" => Some(Self::JacobiFeedthrough),
             "gauss-seidel-interpolating" => Some(Self::GaussSeidelInterpolating),
             "jacobi-extrapolating" => Some(Self::JacobiExtrapolating),
+            "adaptive" => Some(Self::Adaptive),
             _ => None,
         }
     }
@@ -337,6 +345,7 @@ impl Builtin {
             Builtin::JacobiFeedthrough => Box::new(JacobiFeedthrough),
             Builtin::GaussSeidelInterpolating => Box::<GaussSeidelInterpolating>::default(),
             Builtin::JacobiExtrapolating => Box::<JacobiExtrapolating>::default(),
+            Builtin::Adaptive => Box::<Adaptive>::default(),
         }
     }
 }

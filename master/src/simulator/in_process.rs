@@ -64,6 +64,8 @@ pub struct InProcess {
     /// every variable for the next step.
     slopes: Option<Vec<f64>>,
     derivative: Option<DerivativeFn>,
+    /// Declares `canGetAndSetFMUstate` (and the state calls work).
+    has_state: bool,
     phase: Phase,
     saved: Vec<Option<Vec<f64>>>,
     probe: Probe,
@@ -87,6 +89,7 @@ impl InProcess {
             name: name.to_string(),
             slopes: Some(vec![0.0; variables.len()]),
             derivative: None,
+            has_state: true,
             variables,
             step,
             outputs: None,
@@ -113,6 +116,12 @@ impl InProcess {
                 Ok(())
             }),
         )
+    }
+
+    /// Declare `canGetAndSetFMUstate=false`: the state calls fail.
+    pub fn without_state(mut self) -> Self {
+        self.has_state = false;
+        self
     }
 
     fn holding(mut self) -> Self {
@@ -222,7 +231,7 @@ impl Simulator for InProcess {
 
     fn capabilities(&self) -> Capabilities {
         Capabilities {
-            can_get_and_set_state: true,
+            can_get_and_set_state: self.has_state,
             can_handle_variable_step: true,
             can_interpolate_inputs: self.slopes.is_some(),
             max_output_derivative_order: self.derivative.is_some() as u32,
@@ -401,6 +410,9 @@ impl Simulator for InProcess {
     }
 
     fn get_state(&mut self) -> Result<SavedState, Error> {
+        if !self.has_state {
+            return Err(super::unsupported(&self.name, "fmi2GetFMUstate"));
+        }
         self.saved.push(Some(self.variables.clone()));
         Ok(SavedState(self.saved.len() - 1))
     }

@@ -1,0 +1,224 @@
+//! Adaptive steps with error control: each communication step `[t, t+h]`
+//! is covered by substeps of Gauss-Seidel with input interpolation whose
+//! size follows the coupling error, estimated per substep as the
+//! difference between what a receiver assumed of an input over the
+//! substep (the value held, or extrapolated) and what its source then
+//! gave. A substep whose error exceeds the tolerance is rolled back
+//! (`fmi2SetFMUstate` on every instance) and repeated smaller; the next
+//! one grows again, between the minimum substep and `h`.
+//!
+//! The communication points stay `t0 + n·h`: a substep never jumps over
+//! one, so the results, the observers and a controller's sample grid
+//! (choose `h` as its sample time or a divisor of it) are those of a
+//! fixed-step run. Connections from a source earlier in the order are
+//! interpolated between two known values and not estimated; a system
+//! without any other connection takes whole steps.
+
+use super::interpolation::InputSlopes;
+use super::{Algorithm, Coupling};
+use crate::graph::ValueKind;
+use crate::simulator::{SavedState, Simulator};
+use crate::Error;
+
+/// The error control.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveSettings {
+    /// Accepted error of a coupled value over a substep, relative to the
+    /// largest magnitude that value has had in the run.
+    pub tolerance: f64,
+    /// The smallest substep as a fraction of the communication step (a
+    /// substep that small is accepted whatever its error).
+    pub min_fraction: f64,
+}
+
+impl Default for AdaptiveSettings {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-4,
+            min_fraction: 1.0 / 32.0,
+        }
+    }
+}
+
+/// A connection whose receiver assumed its input over a substep.
+#[derive(Debug, Clone)]
+struct Check {
+    slot: usize,
+    /// The receiver followed the extrapolated slope (else held the value).
+    slope: bool,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct Adaptive {
+    pub settings: AdaptiveSettings,
+    slopes: Option<InputSlopes>,
+    checks: Vec<Check>,
+    /// Largest magnitude of each Real pool slot so far.
+    scale: Vec<f64>,
+    /// The substep the error control proposes next [s].
+    next: Option<f64>,
+    /// Substeps rejected and repeated.
+    pub rejected: u64,
+    pub accepted: u64,
+}
+
+impl Adaptive {
+    pub fn new(settings: AdaptiveSettings) -> Self {
+        Self {
+            settings,
+            ..Default::default()
+        }
+    }
+
+    /// The estimated error of the substep just taken, relative to the
+    /// tolerance (<= 1: accept).
+    fn error<S: Simulator>(&mut self, c: &Coupling<'_, S>, slopes: &InputSlopes, hs: f64) -> f64 {
+        let now = &c.pools().real;
+        for (m, x) in self.scale.iter_mut().zip(now) {
+            *m = m.max(x.abs());
+        }
+        self.checks
+            .iter()
+            .map(|k| {
+                let assumed = slopes.start_value(k.slot)
+                    + if k.slope {
+                        slopes.extrapolated(k.slot) * hs
+                    } else {
+                        0.0
+                    };
+                let scale = self.scale[k.slot].max(f64::MIN_POSITIVE);
+                (now[k.slot] - assumed).abs() / (self.settings.tolerance * scale)
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
+fn save_all<S: Simulator>(c: &mut Coupling<'_, S>) -> Result<Vec<SavedState>, Error> {
+    (0..c.len()).map(|i| c.simulator(i).get_state()).collect()
+}
+
+fn free_all<S: Simulator>(c: &mut Coupling<'_, S>, states: Vec<SavedState>) -> Result<(), Error> {
+    for (i, s) in states.into_iter().enumerate() {
+        c.simulator(i).free_state(s)?;
+    }
+    Ok(())
+}
+
+impl<S: Simulator> Algorithm<S> for Adaptive {
+    fn name(&self) -> &str {
+        "adaptive"
+    }
+
+    fn setup(&mut self, c: &mut Coupling<'_, S>) -> Result<(), Error> {
+        for i in 0..c.len() {
+            let caps = c.simulator(i).capabilities();
+            let name = c.simulator(i).name().to_string();
+            if !caps.can_get_and_set_state {
+                return Err(Error::system(format!(
+                    "algorithm adaptive: instance {name} cannot get and set its state \
+                     (canGetAndSetFMUstate=false), which rolling back a rejected step needs; \
+                     use gauss-seidel-interpolating"
+                )));
+            }
+            if !caps.can_handle_variable_step {
+                return Err(Error::system(format!(
+                    "algorithm adaptive: instance {name} cannot handle a variable communication step \
+                     (canHandleVariableCommunicationStepSize=false)"
+                )));
+            }
+            if c.multiple(i) != 1 {
+                return Err(Error::system(format!(
+                    "algorithm adaptive: instance {name} has step multiple {}; the adaptive steps \
+                     need every instance at multiple 1",
+                    c.multiple(i)
+                )));
+            }
+        }
+        let slopes = InputSlopes::plan(c);
+        let graph = c.graph();
+        let mut position = vec![0; c.len()];
+        for (p, &i) in c.order().iter().enumerate() {
+            position[i] = p;
+        }
+        let mut k_of = vec![0usize; c.len()];
+        self.checks.clear();
+        for conn in graph
+            .connections
+            .iter()
+            .filter(|x| x.kind == ValueKind::Real)
+        {
+            let i = conn.to.instance;
+            let k = k_of[i];
+            k_of[i] += 1;
+            let stepped_first = position[conn.from.instance] < position[i];
+            if !conn.continuous || stepped_first {
+                continue;
+            }
+            if let Some(slot) = c.slot(conn.from, conn.kind) {
+                self.checks.push(Check {
+                    slot,
+                    slope: slopes.interpolates(i, k),
+                });
+            }
+        }
+        self.scale = c.pools().real.iter().map(|x| x.abs()).collect();
+        self.slopes = Some(slopes);
+        self.next = None;
+        Ok(())
+    }
+
+    fn step(&mut self, c: &mut Coupling<'_, S>, n: u64, t: f64, h: f64) -> Result<(), Error> {
+        let end = t + h;
+        let min = h * self.settings.min_fraction;
+        let mut s = t;
+        let mut hs = self.next.unwrap_or(h).clamp(min, h);
+        // Close enough to the end to finish there (no sliver of a step).
+        let tiny = h * 1e-9;
+        while end - s > tiny {
+            if end - s < hs + tiny {
+                hs = end - s;
+            }
+            let mut slopes = self
+                .slopes
+                .take()
+                .ok_or_else(|| Error::system("adaptive: step before setup"))?;
+            let kept = slopes.clone();
+            let pools = c.pools().clone();
+            let states = save_all(c)?;
+            slopes.begin(c, hs)?;
+            for &i in c.order() {
+                slopes.write_inputs(c, i, hs, true)?;
+                c.do_step(i, s, hs)?;
+                c.read_outputs(i)?;
+            }
+            c.solve_loop(n, s + hs)?;
+            let err = self.error(c, &slopes, hs);
+            // Error of a held or extrapolated input grows about linearly
+            // with the substep: scale it by 1/err, within [0.2, 2].
+            let factor = if err > 0.0 {
+                (0.9 / err).clamp(0.2, 2.0)
+            } else {
+                2.0
+            };
+            if err <= 1.0 || hs <= min * (1.0 + 1e-9) {
+                free_all(c, states)?;
+                self.slopes = Some(slopes);
+                self.accepted += 1;
+                s += hs;
+                let full = hs;
+                hs = (full * factor).clamp(min, h);
+                self.next = Some(hs);
+            } else {
+                for (i, state) in states.iter().enumerate() {
+                    c.simulator(i).set_state(state)?;
+                }
+                free_all(c, states)?;
+                *c.pools_mut() = pools;
+                self.slopes = Some(kept);
+                self.rejected += 1;
+                hs = (hs * factor).max(min);
+            }
+        }
+        Ok(())
+    }
+}
