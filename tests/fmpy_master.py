@@ -29,7 +29,7 @@ What a run does (FMI 2.0, 4.2.4 state machine):
    means all inputs, ``""`` none) goes first.
 
 Usage: ``python fmpy_master.py SYSTEM.ssd --output results.csv [--stop-time T]
-[--step H] [--algorithm gauss-seidel|jacobi] [--set inst.var=value]...
+[--step H] [--algorithm gauss-seidel|jacobi|jacobi-feedthrough|gauss-seidel-interpolating] [--set inst.var=value]...
 [--step-multiple inst=N]... [--tolerance TOL]``
 """
 
@@ -223,6 +223,57 @@ def stepping_order(nodes: list[Node], links) -> list[int]:
     return order
 
 
+class Slopes:
+    """First-order input derivatives (fmi2SetRealInputDerivatives) for the
+    interpolating Gauss-Seidel, from the FMI 2.0 standard: a continuous Real
+    input of an FMU with canInterpolateInputs follows u(t) + s*du over the
+    step. du is the chord to u(t+h) when the source has already stepped in
+    this step, else the source's fmi2GetRealOutputDerivatives at t when its
+    maxOutputDerivativeOrder >= 1, else the slope of its last two points (none
+    at the first step). Only between instances of step multiple 1."""
+
+    def __init__(self, nodes, links, order, values, write_inputs) -> None:
+        self.nodes, self.values, self.plain = nodes, values, write_inputs
+        self.position = {i: p for p, i in enumerate(order)}
+        self.start: dict = {}
+        self.previous: dict = {}
+        self.previous_step = None
+        self.slope: dict = {}
+        self.interpolated = []
+        for (a, ac, b, bc) in links:
+            src, dst = nodes[a].vars[ac], nodes[b].vars[bc]
+            if (src.type == "Real" and src.variability == "continuous"
+                    and nodes[b].md.coSimulation.canInterpolateInputs
+                    and nodes[a].multiple == 1 and nodes[b].multiple == 1):
+                self.interpolated.append((a, ac, b, dst))
+
+    def begin(self, h: float) -> None:
+        self.previous, self.start = self.start, dict(self.values)
+        self.slope = {}
+        for (a, ac, _, _) in self.interpolated:
+            node = self.nodes[a]
+            if (node.md.coSimulation.maxOutputDerivativeOrder or 0) >= 1:
+                vr = node.vars[ac].valueReference
+                self.slope[(a, ac)] = node.slave.getRealOutputDerivatives([vr], [1])[0]
+            elif self.previous_step is not None:
+                self.slope[(a, ac)] = (self.start[(a, ac)] - self.previous[(a, ac)]) / self.previous_step
+            else:
+                self.slope[(a, ac)] = 0.0
+        self.previous_step = h
+
+    def write_inputs(self, i: int, h: float) -> None:
+        self.plain(i)
+        for (a, ac, b, dst) in self.interpolated:
+            if b != i:
+                continue
+            if self.position[a] < self.position[i]:
+                du = (self.values[(a, ac)] - self.start[(a, ac)]) / h
+            else:
+                du = self.slope[(a, ac)]
+            self.nodes[b].slave.setReal([dst.valueReference], [self.start[(a, ac)]])
+            self.nodes[b].slave.setRealInputDerivatives([dst.valueReference], [1], [du])
+
+
 def run(ssd: Path, output: Path, stop_time=None, step=None, algorithm=None, sets=(), step_multiples=(),
         tolerance=None, start_time=None) -> int:
     system = read_ssd(ssd)
@@ -291,6 +342,10 @@ def run(ssd: Path, output: Path, stop_time=None, step=None, algorithm=None, sets
         for i in order:
             read_outputs(i)
 
+        feeds = [any(b == i and bc in nodes[i].feedthrough_inputs() for (_, _, b, bc) in links)
+                 for i in range(len(nodes))]
+        slopes = Slopes(nodes, links, order, values, write_inputs)
+
         columns = [(i, v) for i, node in enumerate(nodes) for v in node.md.modelVariables if v.causality == "output"]
         with open(output, "w", newline="") as f:
             w = csv.writer(f)
@@ -326,13 +381,28 @@ def run(ssd: Path, output: Path, stop_time=None, step=None, algorithm=None, sets
                             nodes[i].slave.doStep(currentCommunicationPoint=t, communicationStepSize=nodes[i].multiple * h)
                         if i in ending:
                             read_outputs(i)
-                elif algorithm == "jacobi":
+                elif algorithm == "gauss-seidel-interpolating":
+                    slopes.begin(h)
+                    for i in order:
+                        if i in starting:
+                            slopes.write_inputs(i, h)
+                            nodes[i].slave.doStep(currentCommunicationPoint=t, communicationStepSize=nodes[i].multiple * h)
+                        if i in ending:
+                            read_outputs(i)
+                elif algorithm in ("jacobi", "jacobi-feedthrough"):
                     for i in starting:
                         write_inputs(i)
                     for i in starting:
                         nodes[i].slave.doStep(currentCommunicationPoint=t, communicationStepSize=nodes[i].multiple * h)
                     for i in ending:
                         read_outputs(i)
+                    if algorithm == "jacobi-feedthrough":
+                        # Outputs that depend directly on inputs answer the
+                        # inputs of this point: set them again in order.
+                        for i in order:
+                            if i in ending and feeds[i]:
+                                write_inputs(i)
+                                read_outputs(i)
                 else:
                     raise ValueError(f"unknown algorithm {algorithm}")
                 refresh(n + 1)
@@ -355,7 +425,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--start-time", type=float)
     p.add_argument("--step", type=float)
     p.add_argument("--tolerance", type=float)
-    p.add_argument("--algorithm", choices=["gauss-seidel", "jacobi"])
+    p.add_argument("--algorithm", choices=["gauss-seidel", "jacobi", "jacobi-feedthrough",
+                                           "gauss-seidel-interpolating"])
     p.add_argument("--set", action="append", default=[], dest="sets")
     p.add_argument("--step-multiple", action="append", default=[], dest="step_multiples")
     a = p.parse_args(argv)

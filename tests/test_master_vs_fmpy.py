@@ -177,7 +177,7 @@ def test_gauss_seidel_and_jacobi_really_differ(pneutronic, tmp_path):
     assert max(abs(x[k] - y[k]) for x, y in zip(a, b)) > 1e-3
 
 
-@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi", "jacobi-feedthrough", "gauss-seidel-interpolating"])
 def test_master_matches_fmpy_on_a_feedback_loop(pneutronic, tmp_path, algorithm):
     system = loop(tmp_path)
     rust, py = run_both(pneutronic, system, tmp_path, algorithm)
@@ -209,7 +209,7 @@ def test_master_matches_fmpy_multi_rate(pneutronic, tmp_path, algorithm):
     assert len(changes) >= len(rows) // 5 - 1
 
 
-@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi", "jacobi-feedthrough", "gauss-seidel-interpolating"])
 def test_master_matches_fmpy_on_the_paper_system(pneutronic, tmp_path, algorithm):
     missing = [s for s in PAPER_FMUS if not any((d / f"{s}.fmu").is_file() for d in fmu_dirs())]
     if missing:
