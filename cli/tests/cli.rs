@@ -36,6 +36,36 @@ fn run_writes_results_and_exits_zero() {
 }
 
 #[test]
+fn every_algorithm_is_a_choice_of_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let system = gain_lag_system(dir.path(), 0.1);
+    for name in pneutronic::Algorithm::ALL.map(pneutronic::Algorithm::name) {
+        let done = pneutronic()
+            .args(["run"])
+            .arg(&system)
+            .args(["--algorithm", name, "--output-dir"])
+            .arg(dir.path().join(name))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&done.stderr);
+        assert!(done.status.success(), "{name}: {stderr}");
+        assert!(
+            stderr.contains(&format!("t = 0.1 s reached in 10 steps ({name})")),
+            "{stderr}"
+        );
+    }
+    let done = pneutronic()
+        .args(["run"])
+        .arg(&system)
+        .args(["--algorithm", "newton"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert!(!done.status.success());
+    assert!(stderr.contains("jacobi-feedthrough"), "{stderr}");
+}
+
+#[test]
 fn an_fmu_failure_exits_non_zero_with_the_fmus_log() {
     let dir = tempfile::tempdir().unwrap();
     let lag = fmu("lag");

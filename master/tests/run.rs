@@ -436,3 +436,37 @@ fn a_per_instance_tolerance_must_name_an_instance() {
     // lag declares 1e-8 in its DefaultExperiment, gain no tolerance.
     assert_eq!(sim.tolerances, [None, Some(1e-8), Some(1e-6)]);
 }
+
+#[test]
+fn every_algorithm_is_chosen_by_its_name_in_the_ssd_annotation() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for algorithm in Algorithm::ALL {
+        let mut system = chain(dir.path());
+        system.experiment.algorithm = Some(algorithm.name().into());
+        let sim = Simulation::new(&system, RunOptions::default()).unwrap();
+        assert_eq!(sim.algorithm, algorithm);
+        let outcome = sim.run();
+        assert!(
+            outcome.error.is_none(),
+            "{}: {:?}",
+            algorithm.name(),
+            outcome.error
+        );
+        assert_eq!(outcome.summary.algorithm, algorithm.name());
+        assert_eq!(outcome.summary.time_reached, 1.0);
+    }
+    let mut system = chain(dir.path());
+    system.experiment.algorithm = Some("newton".into());
+    let e = Simulation::new(&system, RunOptions::default())
+        .err()
+        .expect("an unknown name is refused")
+        .to_string();
+    assert!(
+        e.contains("unknown algorithm 'newton'")
+            && Algorithm::ALL.iter().all(|a| e.contains(a.name())),
+        "{e}"
+    );
+}
