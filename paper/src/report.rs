@@ -169,7 +169,8 @@ fn convergence_section(
     let dir = path.parent().unwrap_or(Path::new("."));
     let figure = dir.join("convergence.png");
     crate::figures::convergence::draw(&points, "trial 1, same commands", &figure)?;
-    let caption = "Convergence: trial-1 gap to the reference against the communication step";
+    let caption = "Convergence: trial-1 gap to the reference against the communication step \
+                   (algorithms that give the same run draw over each other)";
     let _ = writeln!(out, "### {caption}\n\n![{caption}](convergence.png)\n");
     Ok(())
 }

@@ -57,11 +57,23 @@ pub fn draw(points: &[Point], what: &str, path: &Path) -> Result<(), Error> {
             .y_label_area_size(90)
             .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
         c.configure_mesh()
+            .x_labels(12)
+            .x_label_formatter(&|x| format!("{x:.2}"))
+            .y_label_formatter(&|y| format!("{y:.0}"))
             .x_desc("communication step h [ms]")
             .y_desc("gap to the monolithic reference [µm]")
             .label_style((FONT, 16))
             .axis_desc_style((FONT, 18))
             .draw()?;
+        // A log axis labels only powers of ten: name each step studied.
+        let mut steps: Vec<f64> = shown.iter().map(|p| p.1 * 1e3).collect();
+        steps.sort_by(f64::total_cmp);
+        steps.dedup();
+        c.draw_series(
+            steps
+                .iter()
+                .map(|&h| Text::new(format!("{h} ms"), (h, y0 * 1.08), (FONT, 16))),
+        )?;
         for (k, a) in algorithms.iter().enumerate() {
             let colour = COLOURS[k % COLOURS.len()];
             let mut line: Vec<(f64, f64)> = shown
@@ -75,9 +87,12 @@ pub fn draw(points: &[Point], what: &str, path: &Path) -> Result<(), Error> {
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
                 });
-            c.draw_series(line.iter().map(|&q| Circle::new(q, 5, colour.filled())))?;
+            // Markers shrink from the first line to the last, so that
+            // lines that coincide (same run) still show every colour.
+            let size = 9 - (k as i32).min(6);
+            c.draw_series(line.iter().map(|&q| Circle::new(q, size, colour.filled())))?;
         }
-        legend(&mut c, SeriesLabelPosition::LowerRight, 16)?;
+        legend(&mut c, SeriesLabelPosition::UpperLeft, 16)?;
         root.present()?;
         Ok(())
     };
