@@ -15,7 +15,8 @@ use pneutronic_reference::reference::Config;
 const USAGE: &str =
     "usage: pneutronic-reference [OUTPUT.json] [--scenario NAME] [--set instance.variable=value]...
   runs the monolithic reference and the co-simulation (h = 1, 0.5, 0.25 ms) of the
-  paper system, prints the comparison, writes it to OUTPUT.json (default
+  paper system, and the convergence study (every --algorithm of `pneutronic run` at
+  h = 2, 1, 0.5, 0.25 ms), prints the comparison, writes it to OUTPUT.json (default
   out/reference.json). --scenario as `pneutronic run`'s: paper-experiment (the
   default) or paper-simulation. FMUs: $PNEUTRONIC_FMU_DIRS (colon-separated) or dist/.";
 
