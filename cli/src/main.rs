@@ -13,9 +13,10 @@ use clap::{Parser, Subcommand};
 use pneutronic::execution::End;
 use pneutronic::import::{set_unrouted_sink, InstanceOptions, LogSink, SYMBOLS};
 use pneutronic::observer::{Observer, Point, RunStart, Values};
-use pneutronic::system::{write::write_ssp, POSITIONING_SSD};
 use pneutronic::{Algorithm, Error, Fmu, RunOptions, Simulation, SystemDescription};
 use pneutronic_paper::{self as paper, PaperSystem, RunInfo, Scenario};
+
+mod export;
 
 #[derive(Parser)]
 #[command(
@@ -45,6 +46,11 @@ enum Command {
         /// The archive to write
         #[arg(short, long, default_value = "systems/positioning.ssp")]
         output: PathBuf,
+        /// The scenario bound in the archive (its parameter sets carry its
+        /// name: ecos applies them with --parameterSet NAME); every
+        /// scenario is packed as resources/NAME.ssv
+        #[arg(long, value_parser = scenario_parser(), default_value = "paper-experiment")]
+        scenario: Scenario,
     },
 }
 
@@ -437,30 +443,16 @@ fn inspect(path: &Path) -> Result<(), Error> {
     Ok(())
 }
 
-fn export_ssp(fmu_dir: &Path, output: &Path) -> Result<(), Error> {
-    let system = SystemDescription::positioning(fmu_dir)?;
-    let mut files: Vec<(String, PathBuf)> = Vec::new();
-    for c in &system.components {
-        if files.iter().any(|(name, _)| *name == c.source) {
-            continue;
-        }
-        files.push((c.source.clone(), system.resolve_source(c, Some(fmu_dir))?));
-    }
-    let refs: Vec<(String, &Path)> = files
-        .iter()
-        .map(|(n, p)| (n.clone(), p.as_path()))
-        .collect();
-    write_ssp(output, POSITIONING_SSD, &refs)?;
-    eprintln!("wrote {} ({} FMUs)", output.display(), files.len());
-    Ok(())
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run(args),
         Command::Inspect { fmu } => inspect(&fmu).map(|_| true),
-        Command::ExportSsp { fmu_dir, output } => export_ssp(&fmu_dir, &output).map(|_| true),
+        Command::ExportSsp {
+            fmu_dir,
+            output,
+            scenario,
+        } => export::export_ssp(&fmu_dir, &output, scenario).map(|_| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

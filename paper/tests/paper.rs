@@ -294,9 +294,9 @@ fn the_controller_alone_does_not_switch_the_paper_layer_on() {
     let dir = tempfile::tempdir().unwrap();
     let xml = pneutronic::system::POSITIONING_SSD;
     let start = xml
-        .find("<ssc:Annotations>\n      <ssc:Annotation type=\"org.pneutronic.paper\">")
+        .find("<ssc:Annotation type=\"org.pneutronic.paper\">")
         .unwrap();
-    let end = start + xml[start..].find("</ssc:Annotations>").unwrap() + "</ssc:Annotations>".len();
+    let end = start + xml[start..].find("</ssc:Annotation>").unwrap() + "</ssc:Annotation>".len();
     let text = format!("{}{}", &xml[..start], &xml[end..]);
     let system = SystemDescription::open(&write(dir.path(), "plain.ssd", &text)).unwrap();
     let options = RunOptions {

@@ -154,6 +154,42 @@ impl SystemDescription {
             .map(|a| a.content.as_str())
     }
 
+    /// Move the system-level values (`instance.variable`) into the
+    /// bindings of their components, ahead of each component's own values
+    /// (so the component's still win, as when the master applies both).
+    /// Not every tool reads system-level bindings (ecos reads only the
+    /// components'), so an exported system binds everything there. An
+    /// instance name that is no component is an error naming the value.
+    pub fn bind_at_components(&mut self) -> Result<(), Error> {
+        let mut moved: Vec<Vec<ParameterValue>> = vec![Vec::new(); self.components.len()];
+        for p in &self.parameters {
+            let found = self.components.iter().position(|c| {
+                p.name
+                    .strip_prefix(c.name.as_str())
+                    .is_some_and(|rest| rest.len() > 1 && rest.starts_with('.'))
+            });
+            let Some(i) = found else {
+                return Err(Error::system(format!(
+                    "parameter {} ({}): no component is called {}",
+                    p.name,
+                    p.origin,
+                    p.name.split('.').next().unwrap_or_default()
+                )));
+            };
+            let variable = p.name[self.components[i].name.len() + 1..].to_string();
+            moved[i].push(ParameterValue {
+                name: variable,
+                ..p.clone()
+            });
+        }
+        self.parameters.clear();
+        for (c, mut values) in self.components.iter_mut().zip(moved) {
+            values.append(&mut c.parameters);
+            c.parameters = values;
+        }
+        Ok(())
+    }
+
     pub fn component(&self, name: &str) -> Option<&Component> {
         self.components.iter().find(|c| c.name == name)
     }
@@ -198,5 +234,74 @@ impl SystemDescription {
                 looked.join(" and ")
             ),
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Components `a` and `ab` (one a prefix of the other's name), a
+    /// value of each bound at component level and three at system level.
+    const SSD: &str = r#"<ssd:SystemStructureDescription version="1.0" name="s" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues">
+  <ssd:System name="s">
+    <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters>
+      <ssv:Parameter name="ab.k"><ssv:Real value="3"/></ssv:Parameter>
+      <ssv:Parameter name="a.k"><ssv:Real value="1"/></ssv:Parameter>
+      <ssv:Parameter name="a.x.y"><ssv:Integer value="7"/></ssv:Parameter>
+    </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+    <ssd:Elements>
+      <ssd:Component name="a" source="a.fmu"><ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters>
+        <ssv:Parameter name="k"><ssv:Real value="2"/></ssv:Parameter>
+      </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings></ssd:Component>
+      <ssd:Component name="ab" source="ab.fmu"/>
+    </ssd:Elements>
+  </ssd:System>
+</ssd:SystemStructureDescription>"#;
+
+    fn named(values: &[ParameterValue]) -> Vec<(&str, Value)> {
+        values
+            .iter()
+            .map(|p| (p.name.as_str(), p.value.clone()))
+            .collect()
+    }
+
+    #[test]
+    fn system_values_move_to_their_components_ahead_of_the_components_own() {
+        let mut s = ssd::read_ssd(SSD, Path::new("."), "s.ssd").unwrap();
+        s.bind_at_components().unwrap();
+        assert!(s.parameters.is_empty());
+        // The component's own k = 2 comes last, so it still wins over the
+        // system's a.k = 1, as when the master applies both levels.
+        assert_eq!(
+            named(&s.components[0].parameters),
+            [
+                ("k", Value::Real(1.0)),
+                ("x.y", Value::Integer(7)),
+                ("k", Value::Real(2.0))
+            ]
+        );
+        assert_eq!(
+            named(&s.components[1].parameters),
+            [("k", Value::Real(3.0))]
+        );
+    }
+
+    #[test]
+    fn a_system_value_of_no_component_is_an_error_naming_it() {
+        let mut s = ssd::read_ssd(
+            &SSD.replace("name=\"ab.k\"", "name=\"c.k\""),
+            Path::new("."),
+            "s.ssd",
+        )
+        .unwrap();
+        let e = s.bind_at_components().unwrap_err().to_string();
+        assert!(
+            e.contains("parameter c.k (s.ssd): no component is called c"),
+            "{e}"
+        );
+        // Nothing was moved.
+        assert_eq!(s.parameters.len(), 3);
+        assert_eq!(s.components[0].parameters.len(), 1);
     }
 }

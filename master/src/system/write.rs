@@ -1,5 +1,10 @@
 //! Writing SSP 1.0: a [`SystemDescription`] as `SystemStructure.ssd`, and
 //! `.ssp` archives (the description plus the FMUs under `resources/`).
+//!
+//! What we write is valid against the SSP 1.0 schemas (the tests check it
+//! with the official XSDs): every `Annotations` element in an `.ssd` is in
+//! the `ssd` namespace (the schema declares it locally there), whatever
+//! element holds it.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -9,7 +14,10 @@ use super::ssd::ANNOTATION_TYPE;
 use super::{SystemDescription, Value};
 use crate::Error;
 
-const NS: &str = r#"xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues""#;
+const NS: &str = r#"xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" xmlns:oms="https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd" xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations""#;
+
+/// The name of the inline parameter sets of [`to_ssd`].
+pub const DEFAULT_SET_NAME: &str = "parameters";
 
 /// XML attribute text.
 fn esc(s: &str) -> String {
@@ -42,7 +50,11 @@ fn parameter_xml(out: &mut String, indent: &str, name: &str, value: &Value) {
     );
 }
 
-fn bindings_xml(out: &mut String, indent: &str, values: &[(String, &Value)]) {
+/// One binding with an inline set called `set_name`: every component's set
+/// has the same name, because ecos applies only the sets of the one name
+/// given with `--parameterSet` (a set per component name would need as
+/// many runs); libcosim and we apply every binding anyway.
+fn bindings_xml(out: &mut String, indent: &str, set_name: &str, values: &[(String, &Value)]) {
     if values.is_empty() {
         return;
     }
@@ -51,7 +63,8 @@ fn bindings_xml(out: &mut String, indent: &str, values: &[(String, &Value)]) {
     let _ = writeln!(out, "{indent}    <ssd:ParameterValues>");
     let _ = writeln!(
         out,
-        r#"{indent}      <ssv:ParameterSet version="1.0" name="parameters">"#
+        r#"{indent}      <ssv:ParameterSet version="1.0" name="{}">"#,
+        esc(set_name)
     );
     let _ = writeln!(out, "{indent}        <ssv:Parameters>");
     for (name, value) in values {
@@ -64,8 +77,17 @@ fn bindings_xml(out: &mut String, indent: &str, values: &[(String, &Value)]) {
     let _ = writeln!(out, "{indent}</ssd:ParameterBindings>");
 }
 
-/// The system as an SSP 1.0 `SystemStructure.ssd` (parameters inline).
+/// The system as an SSP 1.0 `SystemStructure.ssd` (parameters inline, in
+/// sets named [`DEFAULT_SET_NAME`]).
 pub fn to_ssd(system: &SystemDescription) -> String {
+    to_ssd_with_set_name(system, DEFAULT_SET_NAME)
+}
+
+/// [`to_ssd`] with the inline parameter sets called `set_name`. The top
+/// system's annotations of every type are written back as they were read,
+/// and an OMSimulator system-type annotation is added when the system has
+/// none and a step size is known (OMSimulator loads no system without it).
+pub fn to_ssd_with_set_name(system: &SystemDescription, set_name: &str) -> String {
     let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let name = esc(&system.name);
     let _ = writeln!(
@@ -78,7 +100,7 @@ pub fn to_ssd(system: &SystemDescription) -> String {
         .iter()
         .map(|p| (p.name.clone(), &p.value))
         .collect();
-    bindings_xml(&mut s, "    ", &system_values);
+    bindings_xml(&mut s, "    ", set_name, &system_values);
     let _ = writeln!(s, "    <ssd:Elements>");
     for c in &system.components {
         let _ = writeln!(
@@ -109,11 +131,11 @@ pub fn to_ssd(system: &SystemDescription) -> String {
             .iter()
             .map(|p| (p.name.clone(), &p.value))
             .collect();
-        bindings_xml(&mut s, "        ", &values);
+        bindings_xml(&mut s, "        ", set_name, &values);
         if c.step_multiple != 1 {
             let _ = writeln!(
                 s,
-                r#"        <ssc:Annotations><ssc:Annotation type="{ANNOTATION_TYPE}"><Component stepMultiple="{}"/></ssc:Annotation></ssc:Annotations>"#,
+                r#"        <ssd:Annotations><ssc:Annotation type="{ANNOTATION_TYPE}"><Component stepMultiple="{}"/></ssc:Annotation></ssd:Annotations>"#,
                 c.step_multiple
             );
         }
@@ -134,6 +156,7 @@ pub fn to_ssd(system: &SystemDescription) -> String {
         }
         let _ = writeln!(s, "    </ssd:Connections>");
     }
+    system_annotations_xml(&mut s, system);
     let _ = writeln!(s, "  </ssd:System>");
     let e = &system.experiment;
     let mut attrs = String::new();
@@ -157,14 +180,66 @@ pub fn to_ssd(system: &SystemDescription) -> String {
         let _ = writeln!(s, "  <ssd:DefaultExperiment{attrs}/>");
     } else {
         let _ = writeln!(s, "  <ssd:DefaultExperiment{attrs}>");
+        let _ = writeln!(s, "    <ssd:Annotations>");
         let _ = writeln!(
             s,
-            r#"    <ssc:Annotations><ssc:Annotation type="{ANNOTATION_TYPE}"><Master{master}/></ssc:Annotation></ssc:Annotations>"#
+            r#"      <ssc:Annotation type="{ANNOTATION_TYPE}"><Master{master}/></ssc:Annotation>"#
         );
+        // libcosim's algorithm and step (it needs them given otherwise).
+        if let Some(h) = e.step_size {
+            let _ = writeln!(
+                s,
+                r#"      <ssc:Annotation type="com.opensimulationplatform"><osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="{}"/></osp:Algorithm></ssc:Annotation>"#,
+                real(h)
+            );
+        }
+        let _ = writeln!(s, "    </ssd:Annotations>");
         let _ = writeln!(s, "  </ssd:DefaultExperiment>");
     }
     s += "</ssd:SystemStructureDescription>\n";
     s
+}
+
+/// The type of OMSimulator's annotations.
+const OMS_ANNOTATION_TYPE: &str = "org.openmodelica";
+
+/// The top system's `<ssd:Annotations>`: those it was read with, then
+/// OMSimulator's system type (a fixed-step co-simulation master) if it
+/// had none.
+fn system_annotations_xml(out: &mut String, system: &SystemDescription) {
+    let oms = match system.experiment.step_size {
+        Some(h)
+            if !system
+                .annotations
+                .iter()
+                .any(|a| a.type_name == OMS_ANNOTATION_TYPE) =>
+        {
+            Some(format!(
+                r#"<oms:Annotations><oms:SimulationInformation><oms:FixedStepMaster description="oms-ma" stepSize="{}"/></oms:SimulationInformation></oms:Annotations>"#,
+                real(h)
+            ))
+        }
+        _ => None,
+    };
+    if system.annotations.is_empty() && oms.is_none() {
+        return;
+    }
+    let _ = writeln!(out, "    <ssd:Annotations>");
+    for a in &system.annotations {
+        let _ = writeln!(
+            out,
+            r#"      <ssc:Annotation type="{}">{}</ssc:Annotation>"#,
+            esc(&a.type_name),
+            a.content
+        );
+    }
+    if let Some(content) = oms {
+        let _ = writeln!(
+            out,
+            r#"      <ssc:Annotation type="{OMS_ANNOTATION_TYPE}">{content}</ssc:Annotation>"#
+        );
+    }
+    let _ = writeln!(out, "    </ssd:Annotations>");
 }
 
 /// Write an `.ssp`: `SystemStructure.ssd` with the text `ssd`, and each
@@ -172,6 +247,17 @@ pub fn to_ssd(system: &SystemDescription) -> String {
 /// `resources/<name>.fmu`). Entries are stored in the given order with
 /// fixed timestamps, so the same inputs give the same bytes.
 pub fn write_ssp(out: &Path, ssd: &str, files: &[(String, &Path)]) -> Result<(), Error> {
+    write_ssp_with_texts(out, ssd, &[], files)
+}
+
+/// [`write_ssp`], with `texts` (`(name in the archive, content)`: parameter
+/// sets, say) stored after the description and before the files.
+pub fn write_ssp_with_texts(
+    out: &Path,
+    ssd: &str,
+    texts: &[(String, &str)],
+    files: &[(String, &Path)],
+) -> Result<(), Error> {
     if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
     }
@@ -184,6 +270,11 @@ pub fn write_ssp(out: &Path, ssd: &str, files: &[(String, &Path)]) -> Result<(),
         .map_err(zip_err)?;
     zip.write_all(ssd.as_bytes())
         .map_err(|e| Error::io(out, e))?;
+    for (name, text) in texts {
+        zip.start_file(name.as_str(), options).map_err(zip_err)?;
+        zip.write_all(text.as_bytes())
+            .map_err(|e| Error::io(out, e))?;
+    }
     for (name, path) in files {
         let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
         // An FMU is compressed already.
@@ -196,4 +287,65 @@ pub fn write_ssp(out: &Path, ssd: &str, files: &[(String, &Path)]) -> Result<(),
     }
     zip.finish().map_err(zip_err)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::system::ssd::read_ssd;
+
+    fn system(annotations: &str, step: &str) -> SystemDescription {
+        let xml = format!(
+            r#"<ssd:SystemStructureDescription version="1.0" name="s" {NS}>
+  <ssd:System name="s">
+    <ssd:Elements>
+      <ssd:Component name="a" source="a.fmu"><ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="p"><ssv:Parameters>
+        <ssv:Parameter name="k"><ssv:Real value="2"/></ssv:Parameter>
+      </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings></ssd:Component>
+    </ssd:Elements>
+    <ssd:Annotations>{annotations}</ssd:Annotations>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="1"><ssd:Annotations><ssc:Annotation type="{ANNOTATION_TYPE}"><Master{step}/></ssc:Annotation></ssd:Annotations></ssd:DefaultExperiment>
+</ssd:SystemStructureDescription>"#
+        );
+        read_ssd(&xml, Path::new("."), "s.ssd").unwrap()
+    }
+
+    #[test]
+    fn annotations_are_written_back_and_the_tools_own_added_with_the_step() {
+        let s = system(
+            r#"<ssc:Annotation type="x.roles"><Roles a="b"/></ssc:Annotation>"#,
+            r#" stepSize="2.5e-3""#,
+        );
+        let text = to_ssd_with_set_name(&s, "scenario-1");
+        let back = read_ssd(&text, Path::new("."), "written").unwrap();
+        let types: Vec<&str> = back
+            .annotations
+            .iter()
+            .map(|a| a.type_name.as_str())
+            .collect();
+        assert_eq!(types, ["x.roles", OMS_ANNOTATION_TYPE]);
+        assert_eq!(back.annotations[0].content, r#"<Roles a="b"/>"#);
+        assert!(back.annotations[1]
+            .content
+            .contains(r#"<oms:FixedStepMaster description="oms-ma" stepSize="0.0025"/>"#));
+        assert!(text.contains(r#"<osp:FixedStepAlgorithm baseStepSize="0.0025"/>"#));
+        assert_eq!(back.experiment.step_size, Some(2.5e-3));
+        // Every inline set carries the given name.
+        assert!(text.contains(r#"<ssv:ParameterSet version="1.0" name="scenario-1">"#));
+        assert!(!text.contains(r#"name="parameters""#));
+        // The schema's Annotations are the ssd namespace's, everywhere.
+        assert!(!text.contains("ssc:Annotations"), "{text}");
+    }
+
+    #[test]
+    fn an_existing_omsimulator_annotation_is_kept_not_doubled_and_no_step_adds_none() {
+        let own = r#"<ssc:Annotation type="org.openmodelica"><oms:Annotations/></ssc:Annotation>"#;
+        let text = to_ssd(&system(own, r#" stepSize="1e-3""#));
+        assert_eq!(text.matches("type=\"org.openmodelica\"").count(), 1);
+        assert!(!text.contains("FixedStepMaster"));
+        let text = to_ssd(&system("", ""));
+        assert!(!text.contains("org.openmodelica"));
+        assert!(!text.contains("com.opensimulationplatform"));
+    }
 }
