@@ -31,7 +31,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a system (an SSP .ssd or .ssp; default: the paper's positioning system)
+    /// Run a system (an SSP .ssd or .ssp, or one .fmu; default: the paper's positioning system)
     Run(RunArgs),
     /// List an FMU's variables and capabilities
     Inspect {
@@ -56,7 +56,9 @@ enum Command {
 
 #[derive(clap::Args)]
 struct RunArgs {
-    /// System description (.ssd or .ssp); default: the embedded positioning system
+    /// System description (.ssd or .ssp) or a single FMU (.fmu: its inputs
+    /// at their start values, its DefaultExperiment); default: the
+    /// embedded positioning system
     system: Option<PathBuf>,
     /// Parameter set bound at system level (systems/<name>.ssv); default
     /// for the embedded system: paper-experiment

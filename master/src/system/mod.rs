@@ -122,19 +122,65 @@ pub struct Experiment {
 }
 
 impl SystemDescription {
-    /// Read an `.ssd` file or an `.ssp` archive (by extension; anything
-    /// else is tried as an `.ssd`).
+    /// Read an `.ssd` file or an `.ssp` archive, or take an `.fmu` as a
+    /// system of its own (by extension; anything else is tried as an
+    /// `.ssd`).
     pub fn open(path: &Path) -> Result<Self, Error> {
-        if path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("ssp"))
-        {
+        let is = |ext: &str| {
+            path.extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case(ext))
+        };
+        if is("ssp") {
             ssd::read_ssp(path)
+        } else if is("fmu") {
+            Self::single_fmu(path)
         } else {
             let xml = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
             let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
             ssd::read_ssd(&xml, &base, &path.display().to_string())
         }
+    }
+
+    /// One FMU as a system, as `fmpy simulate` and fmusim run it: a single
+    /// instance named after the file's stem, no connections (its inputs
+    /// keep their start values), no experiment of its own (the FMU's
+    /// DefaultExperiment applies).
+    pub fn single_fmu(path: &Path) -> Result<Self, Error> {
+        if !path.is_file() {
+            return Err(Error::io(
+                path,
+                std::io::Error::new(std::io::ErrorKind::NotFound, "no such FMU"),
+            ));
+        }
+        let name = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .filter(|s| !s.is_empty())
+            .ok_or_else(|| {
+                Error::system(format!(
+                    "{}: an FMU's file name must have a (UTF-8) stem to name its instance",
+                    path.display()
+                ))
+            })?
+            .to_string();
+        let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        let file_name = path
+            .file_name()
+            .and_then(|s| s.to_str())
+            .unwrap_or_default()
+            .to_string();
+        Ok(SystemDescription {
+            name: name.clone(),
+            components: vec![Component {
+                name,
+                source: file_name,
+                connectors: Vec::new(),
+                parameters: Vec::new(),
+                step_multiple: 1,
+            }],
+            base_dir: base,
+            ..SystemDescription::default()
+        })
     }
 
     /// The embedded paper system, its FMUs looked up in `fmu_dir`.
