@@ -84,7 +84,7 @@ struct SsdConnector {
     #[serde(rename = "@kind", default)]
     kind: String,
     #[serde(rename = "Real", default)]
-    real: Option<serde::de::IgnoredAny>,
+    real: Option<RealType>,
     #[serde(rename = "Integer", default)]
     integer: Option<serde::de::IgnoredAny>,
     #[serde(rename = "Boolean", default)]
@@ -93,6 +93,13 @@ struct SsdConnector {
     string: Option<serde::de::IgnoredAny>,
     #[serde(rename = "Enumeration", default)]
     enumeration: Option<serde::de::IgnoredAny>,
+}
+
+/// `<ssc:Real unit="..."/>` of a connector.
+#[derive(Debug, Deserialize)]
+struct RealType {
+    #[serde(rename = "@unit", default)]
+    unit: Option<String>,
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -111,6 +118,16 @@ struct SsdConnection {
     end_element: Option<String>,
     #[serde(rename = "@endConnector")]
     end_connector: String,
+    #[serde(rename = "@suppressUnitConversion", default)]
+    suppress_unit_conversion: Option<String>,
+    #[serde(rename = "LinearTransformation", default)]
+    linear: Option<serde::de::IgnoredAny>,
+    #[serde(rename = "BooleanMappingTransformation", default)]
+    boolean_mapping: Option<serde::de::IgnoredAny>,
+    #[serde(rename = "IntegerMappingTransformation", default)]
+    integer_mapping: Option<serde::de::IgnoredAny>,
+    #[serde(rename = "EnumerationMappingTransformation", default)]
+    enumeration_mapping: Option<serde::de::IgnoredAny>,
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -127,6 +144,8 @@ struct ParameterBinding {
     prefix: Option<String>,
     #[serde(rename = "ParameterValues", default)]
     values: Option<ParameterValues>,
+    #[serde(rename = "ParameterMapping", default)]
+    mapping: Option<serde::de::IgnoredAny>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -259,6 +278,9 @@ fn read_ssd_in(
     }
 
     let mut components = Vec::new();
+    // (component, connector) -> declared unit, for the connection check.
+    let mut units: std::collections::HashMap<(String, String), String> =
+        std::collections::HashMap::new();
     for c in elements.components {
         if let Some(t) = &c.type_ {
             if t != "application/x-fmu-sharedlibrary" {
@@ -277,6 +299,9 @@ fn read_ssd_in(
             .connectors
             .into_iter()
             .map(|k| {
+                if let Some(unit) = k.real.as_ref().and_then(|r| r.unit.clone()) {
+                    units.insert((c.name.clone(), k.name.clone()), unit);
+                }
                 let type_name = [
                     (k.real.is_some(), "Real"),
                     (k.integer.is_some(), "Integer"),
@@ -322,12 +347,49 @@ fn read_ssd_in(
                 k.start_connector, k.end_connector
             )));
         };
-        connections.push(Connection {
+        let connection = Connection {
             start_element,
             start_connector: k.start_connector,
             end_element,
             end_connector: k.end_connector,
-        });
+        };
+        // A transformation changes the value on its way: passing it on
+        // unchanged would be a silently wrong result.
+        let transformation = [
+            (k.linear.is_some(), "LinearTransformation"),
+            (k.boolean_mapping.is_some(), "BooleanMappingTransformation"),
+            (k.integer_mapping.is_some(), "IntegerMappingTransformation"),
+            (
+                k.enumeration_mapping.is_some(),
+                "EnumerationMappingTransformation",
+            ),
+        ]
+        .into_iter()
+        .find_map(|(present, name)| present.then_some(name));
+        if let Some(name) = transformation {
+            return Err(Error::system(format!(
+                "{origin}: connection {connection}: {name} is not supported (the value would be passed on untransformed)"
+            )));
+        }
+        // Connectors of different units need a conversion (SSP 1.0, 5.3.2.2)
+        // unless the connection suppresses it; we convert none.
+        let suppressed = matches!(
+            k.suppress_unit_conversion.as_deref().map(str::trim),
+            Some("true" | "1")
+        );
+        let unit_of = |e: &str, c: &str| units.get(&(e.to_string(), c.to_string()));
+        if let (Some(a), Some(b), false) = (
+            unit_of(&connection.start_element, &connection.start_connector),
+            unit_of(&connection.end_element, &connection.end_connector),
+            suppressed,
+        ) {
+            if a != b {
+                return Err(Error::system(format!(
+                    "{origin}: connection {connection}: the units differ ({a} -> {b}) and unit conversion is not supported (make them equal, or set suppressUnitConversion=\"true\" if the numbers already agree)"
+                )));
+            }
+        }
+        connections.push(connection);
     }
 
     let parameters = read_bindings(ssd.system.parameter_bindings, base, origin, confined)?;
@@ -372,6 +434,14 @@ fn read_bindings(
 ) -> Result<Vec<ParameterValue>, Error> {
     let mut out = Vec::new();
     for b in bindings.unwrap_or_default().bindings {
+        // A mapping renames or transforms the values on their way: applied
+        // without it, they would land on the wrong variables.
+        if b.mapping.is_some() {
+            return Err(Error::system(format!(
+                "{origin}: a ParameterBinding{} has a ParameterMapping (.ssm), which is not supported: map the names in the parameter set itself",
+                b.source.as_deref().map(|s| format!(" of {s}")).unwrap_or_default()
+            )));
+        }
         let (set, from) = match (b.values, b.source) {
             (Some(v), _) => (v.set, origin.to_string()),
             (None, Some(source)) => {
@@ -515,6 +585,83 @@ mod tests {
             ]
         );
         assert!(values.iter().all(|p| p.origin == "s.ssv"));
+    }
+
+    /// Two components `a` (output `y`, unit m) and `b` (input `u`, unit
+    /// `unit`), connected with `extra` inside the connection; a binding
+    /// `binding` on `b`.
+    fn two(unit: &str, connection_attrs: &str, extra: &str, binding: &str) -> String {
+        format!(
+            r#"<ssd:SystemStructureDescription version="1.0" name="s" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon">
+  <ssd:System name="s"><ssd:Elements>
+    <ssd:Component name="a" source="a.fmu"><ssd:Connectors><ssd:Connector name="y" kind="output"><ssc:Real unit="m"/></ssd:Connector></ssd:Connectors></ssd:Component>
+    <ssd:Component name="b" source="b.fmu"><ssd:Connectors><ssd:Connector name="u" kind="input"><ssc:Real unit="{unit}"/></ssd:Connector></ssd:Connectors>{binding}</ssd:Component>
+  </ssd:Elements><ssd:Connections>
+    <ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u"{connection_attrs}>{extra}</ssd:Connection>
+  </ssd:Connections></ssd:System>
+</ssd:SystemStructureDescription>"#
+        )
+    }
+
+    fn error(xml: &str) -> String {
+        read_ssd(xml, Path::new("."), "s.ssd")
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn equal_units_or_suppressed_conversion_connect() {
+        assert_eq!(
+            read_ssd(&two("m", "", "", ""), Path::new("."), "s.ssd")
+                .unwrap()
+                .connections
+                .len(),
+            1
+        );
+        let suppressed = two("mm", r#" suppressUnitConversion="true""#, "", "");
+        assert!(read_ssd(&suppressed, Path::new("."), "s.ssd").is_ok());
+    }
+
+    #[test]
+    fn connectors_of_different_units_are_refused_naming_the_connection() {
+        let e = error(&two("mm", "", "", ""));
+        assert!(
+            e.contains("s.ssd: connection a.y -> b.u: the units differ (m -> mm)"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn transformations_on_connections_are_refused_naming_them() {
+        for name in [
+            "LinearTransformation",
+            "BooleanMappingTransformation",
+            "IntegerMappingTransformation",
+            "EnumerationMappingTransformation",
+        ] {
+            let e = error(&two(
+                "m",
+                "",
+                &format!(r#"<ssc:{name} factor="1000"/>"#),
+                "",
+            ));
+            assert!(
+                e.contains(&format!(
+                    "s.ssd: connection a.y -> b.u: {name} is not supported"
+                )),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_parameter_mapping_is_refused_naming_its_binding() {
+        let binding = r#"<ssd:ParameterBindings><ssd:ParameterBinding source="b.ssv"><ssd:ParameterMapping source="b.ssm"/></ssd:ParameterBinding></ssd:ParameterBindings>"#;
+        let e = error(&two("m", "", "", binding));
+        assert!(
+            e.contains("s.ssd: a ParameterBinding of b.ssv has a ParameterMapping (.ssm), which is not supported"),
+            "{e}"
+        );
     }
 
     #[test]
