@@ -245,3 +245,42 @@ def test_each_fmu_alone_runs_in_ecos_and_libcosim(stem, tmp_path):
     assert ex.add_local_slave(local_slave=slave) == 0
     assert ex.simulate_until(target_time=50_000_000)
     assert ex.status().current_time == 50_000_000
+
+
+def test_the_scenario_chosen_on_export_is_the_one_libcosim_applies(pneutronic, tmp_path):
+    """Section 3's scenario (no friction, eps_p = 0.25 mm) exported instead of
+    section 4's: libcosim, given nothing but the archive, runs it as our master
+    does, and the slide then moves otherwise than with friction (section 4)."""
+    pytest.importorskip("libcosimpy")
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+
+    fmu_dir = paper_fmu_dir()
+    runs = {}
+    for scenario in ("paper-simulation", "paper-experiment"):
+        ssp = tmp_path / f"{scenario}.ssp"
+        done = subprocess.run([str(pneutronic), "export-ssp", "--fmu-dir", str(fmu_dir), "-o", str(ssp),
+                               "--scenario", scenario], capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        out = tmp_path / scenario
+        done = subprocess.run([str(pneutronic), "run", str(ssp), "--algorithm", "jacobi", "--stop-time", "0.3",
+                               "--quiet", "--output-dir", str(out)], capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        with open(out / "results.csv", newline="") as f:
+            ours = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        ex = CosimExecution.from_ssp_file(str(ssp))
+        observer = CosimObserver.create_last_value()
+        ex.add_observer(observer)
+        refs = {f"{i.name.decode()}.{v.name.decode()}": (i.index, v.reference)
+                for i in ex.slave_infos() for v in ex.slave_variables(i.index)}
+        names = ("mpl.y", "mpl.v", "mpl.F_friction")
+        theirs = []
+        for _ in range(1, len(ours)):
+            assert ex.step()
+            theirs.append({n: observer.last_real_values(refs[n][0], [refs[n][1]])[0] for n in names})
+        assert_agree(f"libcosim ({scenario})", theirs, ours[1:], names)
+        runs[scenario] = ours
+    # Without Coulomb and Stribeck friction the slide runs on farther: the
+    # two archives really carry different scenarios (here 263 vs 250 mm).
+    ends = {s: r[-1]["mpl.y"] for s, r in runs.items()}
+    assert ends["paper-simulation"] - ends["paper-experiment"] > 1e-3, ends
