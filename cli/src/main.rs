@@ -16,9 +16,10 @@ use pneutronic::execution::End;
 use pneutronic::import::{set_unrouted_sink, InstanceOptions, LogSink, SYMBOLS};
 use pneutronic::observer::{Observer, Point, RunStart, Values};
 use pneutronic::simulator::isolated::IsolationOptions;
-use pneutronic::system::{write::write_ssp, POSITIONING_SSD};
 use pneutronic::{Algorithm, Error, Fmu, RunOptions, Simulation, SystemDescription};
 use pneutronic_paper::{self as paper, PaperSystem, RunInfo, Scenario};
+
+mod export;
 
 #[derive(Parser)]
 #[command(
@@ -33,7 +34,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a system (an SSP .ssd or .ssp; default: the paper's positioning system)
+    /// Run a system (an SSP .ssd or .ssp, or one .fmu; default: the paper's positioning system)
     Run(RunArgs),
     /// List an FMU's variables and capabilities
     Inspect {
@@ -48,6 +49,11 @@ enum Command {
         /// The archive to write
         #[arg(short, long, default_value = "systems/positioning.ssp")]
         output: PathBuf,
+        /// The scenario bound in the archive (its parameter sets carry its
+        /// name: ecos applies them with --parameterSet NAME); every
+        /// scenario is packed as resources/NAME.ssv
+        #[arg(long, value_parser = scenario_parser(), default_value = "paper-experiment")]
+        scenario: Scenario,
     },
     /// (internal) Serve one FMU instance to the master over stdin/stdout:
     /// what `run --isolate` starts for each instance
@@ -57,7 +63,9 @@ enum Command {
 
 #[derive(clap::Args)]
 struct RunArgs {
-    /// System description (.ssd or .ssp); default: the embedded positioning system
+    /// System description (.ssd or .ssp) or a single FMU (.fmu: its inputs
+    /// at their start values, its DefaultExperiment); default: the
+    /// embedded positioning system
     system: Option<PathBuf>,
     /// Parameter set bound at system level (systems/<name>.ssv); default
     /// for the embedded system: paper-experiment
@@ -473,30 +481,16 @@ fn inspect(path: &Path) -> Result<(), Error> {
     Ok(())
 }
 
-fn export_ssp(fmu_dir: &Path, output: &Path) -> Result<(), Error> {
-    let system = SystemDescription::positioning(fmu_dir)?;
-    let mut files: Vec<(String, PathBuf)> = Vec::new();
-    for c in &system.components {
-        if files.iter().any(|(name, _)| *name == c.source) {
-            continue;
-        }
-        files.push((c.source.clone(), system.resolve_source(c, Some(fmu_dir))?));
-    }
-    let refs: Vec<(String, &Path)> = files
-        .iter()
-        .map(|(n, p)| (n.clone(), p.as_path()))
-        .collect();
-    write_ssp(output, POSITIONING_SSD, &refs)?;
-    eprintln!("wrote {} ({} FMUs)", output.display(), files.len());
-    Ok(())
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run(args),
         Command::Inspect { fmu } => inspect(&fmu).map(|_| true),
-        Command::ExportSsp { fmu_dir, output } => export_ssp(&fmu_dir, &output).map(|_| true),
+        Command::ExportSsp {
+            fmu_dir,
+            output,
+            scenario,
+        } => export::export_ssp(&fmu_dir, &output, scenario).map(|_| true),
         Command::FmuWorker => {
             let input = std::io::BufReader::new(std::io::stdin().lock());
             let output = std::io::BufWriter::new(std::io::stdout().lock());
