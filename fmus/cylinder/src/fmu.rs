@@ -3,7 +3,7 @@
 //! layer's stiff integrator.
 
 use fmu_export::checks::{non_negative, positive};
-use fmu_export::ode::{self, EventAction, Integrator, OdeModel};
+use fmu_export::ode::{self, EventAction, Integrator, Method, OdeModel};
 use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
@@ -405,7 +405,9 @@ impl Model for Cylinder {
         p.settle(&u, &mut modes, &mut s);
         self.modes = modes;
         self.set_state(&s);
-        self.integrator = Integrator::default();
+        // The persistent ROS34PW2 (fmu_export::ode): restarted below only
+        // where the modes or the laws jump.
+        self.integrator = Integrator::with_method(Method::Rosenbrock34);
         self.update_outputs();
         Ok(())
     }
@@ -414,6 +416,8 @@ impl Model for Cylinder {
     /// the laws between steps.
     fn parameters_changed(&mut self) -> Result<(), ModelError> {
         self.params = self.derive_params();
+        // New laws: the Jacobian and step size of the old ones are void.
+        self.integrator.reset();
         Ok(())
     }
 
@@ -430,6 +434,9 @@ impl Model for Cylinder {
                     self.modes, modes
                 )
             });
+            // A mode switched outside an event (the brake engaged or
+            // released, the slide stuck): the dynamics jumped.
+            self.integrator.reset();
         }
         self.modes = modes;
         self.set_state(&s);

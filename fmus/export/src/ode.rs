@@ -14,13 +14,17 @@
 //! integrator state in the model value (the last step size, see
 //! [`Integrator`]), which makes FMU-state snapshots exact.
 //!
-//! That is [`Method::DiffsolBdfRestart`], the default. It pays a solver
-//! set-up, a Jacobian and an LU at every communication step, so a model
-//! can select [`Method::Rosenbrock34`] or [`Method::Rosenbrock23`] instead
-//! ([`rosenbrock`]): one-step stiff methods whose step size and Jacobian
-//! persist across communication steps, restarted only where the dynamics
-//! jump (an event, or [`Integrator::reset`] from the model when an input
-//! stepped), and which skip a step whose states are at rest.
+//! That is [`Method::DiffsolBdfRestart`], still the enum's default so that
+//! a model written before the Rosenbrock methods keeps its results. It
+//! pays a solver set-up, a Jacobian and an LU at every communication step,
+//! so the shipped models select [`Method::Rosenbrock34`] ([`rosenbrock`]):
+//! a one-step stiff method whose step size and Jacobian persist across
+//! communication steps, restarted only where the dynamics jump (an event,
+//! or [`Integrator::reset`] / [`Integrator::reset_on_jump`] from the model
+//! when an input stepped), and which skips a step whose states are at
+//! rest. [`Method::Rosenbrock23`] is cheaper per step but its larger error
+//! moved a discrete outcome of the paper run (the time a positioning
+//! finished), so no shipped model uses it.
 
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
 use serde::{Deserialize, Serialize};
@@ -137,7 +141,13 @@ pub struct Integrator {
     pub quiet_steps: u64,
     /// The persistent state of the Rosenbrock methods.
     pub(crate) rosenbrock: rosenbrock::RosenbrockMemory,
+    /// The discontinuous inputs as the last step saw them, see
+    /// [`Integrator::reset_on_jump`].
+    watched: [f64; MAX_WATCHED],
 }
+
+/// Most discontinuous inputs [`Integrator::reset_on_jump`] watches.
+pub const MAX_WATCHED: usize = 4;
 
 impl Integrator {
     /// A fresh integrator using `method`.
@@ -156,6 +166,35 @@ impl Integrator {
     /// anyway, this changes nothing (its results stay as they were).
     pub fn reset(&mut self) {
         self.rosenbrock.reset();
+    }
+
+    /// Give the inputs that change only in jumps (a coil voltage switched
+    /// by a controller, an amplifier command held between its samples) at
+    /// the start of a step: when one differs from what the last step saw,
+    /// the step starts afresh ([`Integrator::reset`]), as it must after a
+    /// jump; otherwise the step size and Jacobian carry over. Returns
+    /// whether it reset. Inputs that move continuously need no watching:
+    /// the W-methods' error control absorbs their small changes. At most
+    /// [`MAX_WATCHED`] inputs, checked when the model is compiled.
+    pub fn reset_on_jump<const K: usize>(&mut self, inputs: [f64; K]) -> bool {
+        const {
+            assert!(
+                K <= MAX_WATCHED,
+                "reset_on_jump watches at most MAX_WATCHED inputs"
+            )
+        };
+        let seen = &mut self.watched[..K];
+        // Bit for bit, so that a held NaN (refused elsewhere) does not
+        // restart every step.
+        let jumped = seen
+            .iter()
+            .zip(&inputs)
+            .any(|(a, b)| a.to_bits() != b.to_bits());
+        seen.copy_from_slice(&inputs);
+        if jumped {
+            self.reset();
+        }
+        jumped
     }
 }
 

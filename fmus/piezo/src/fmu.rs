@@ -2,7 +2,7 @@
 //! SEP system (`physics::sep`) to the export layer's integrator.
 
 use fmu_export::checks::{non_negative, positive};
-use fmu_export::ode::{self, Integrator, OdeModel};
+use fmu_export::ode::{self, Integrator, Method, OdeModel};
 use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
@@ -329,7 +329,8 @@ impl Model for Piezo {
         self.states = states;
         self.memory = memory;
         self.sep = sep;
-        self.integrator = Integrator::default();
+        // The persistent ROS34PW2 (fmu_export::ode).
+        self.integrator = Integrator::with_method(Method::Rosenbrock34);
         self.update_outputs();
         Ok(())
     }
@@ -342,6 +343,9 @@ impl Model for Piezo {
     }
 
     fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
+        // The amplifier command is held between the controller's samples:
+        // where it switched, the dynamics jumped.
+        self.integrator.reset_on_jump([self.u]);
         let outcome = ode::integrate(self, cx, t, h)?;
         self.sep.commit(&self.states, &mut self.memory);
         self.update_outputs();

@@ -222,3 +222,31 @@ fn difference_quotients_respect_each_component_scale() {
     let exact = 1e3 * 1.0f64.cos();
     assert!((jv[0] - exact).abs() < 1e-4 * exact, "{} vs {exact}", jv[0]);
 }
+
+#[test]
+fn a_watched_input_restarts_the_integrator_only_when_it_jumps() {
+    let logger = Logger::silent();
+    let mut m = Relax {
+        a: 50.0,
+        w: 1.0,
+        ig: Integrator::with_method(Method::Rosenbrock34),
+        ..Default::default()
+    };
+    let h = 1e-3;
+    let step = |m: &mut Relax, n: u32, u: f64| {
+        let jumped = m.ig.reset_on_jump([u, 0.5]);
+        integrate(m, &cx(&logger, 1e-8), f64::from(n) * h, h).unwrap();
+        (jumped, m.ig.jacobians)
+    };
+    // The first step differs from the zeros a fresh integrator remembers.
+    let (jumped, j0) = step(&mut m, 0, 1.0);
+    assert!(jumped);
+    assert_eq!(j0, 1, "a fresh integrator evaluates one Jacobian");
+    // Held inputs: the Jacobian of the first step is reused.
+    for n in 1..20 {
+        assert_eq!(step(&mut m, n, 1.0), (false, j0));
+    }
+    // A jump: the next step starts afresh with a new Jacobian.
+    assert_eq!(step(&mut m, 20, 2.0), (true, j0 + 1));
+    assert_eq!(step(&mut m, 21, 2.0), (false, j0 + 1));
+}

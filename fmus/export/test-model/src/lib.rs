@@ -4,7 +4,7 @@
 //! layer's handling of panics and of a model that cannot go on is proven
 //! from outside, through FMPy. It ships only to the tests, not to `dist/`.
 
-use fmu_export::ode::{self, EventAction, Integrator, OdeModel};
+use fmu_export::ode::{self, EventAction, Integrator, Method, OdeModel};
 use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
@@ -70,7 +70,8 @@ impl Model for Lag {
         self.y = self.y0;
         self.above = self.y > self.threshold;
         self.crossings = 0;
-        self.integrator = Integrator::default();
+        // The persistent ROS34PW2, as the shipped models use it.
+        self.integrator = Integrator::with_method(Method::Rosenbrock34);
         Ok(())
     }
 
@@ -78,6 +79,8 @@ impl Model for Lag {
         if self.panic_at >= 0.0 && t + h >= self.panic_at {
             panic!("deliberate panic: panic_at = {} reached", self.panic_at);
         }
+        // u is set between steps, so it steps: restart there.
+        self.integrator.reset_on_jump([self.u]);
         if self.discard_at >= 0.0 && t + h > self.discard_at {
             // Integrate up to the point of no return, then give up.
             if self.discard_at > t {

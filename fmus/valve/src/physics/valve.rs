@@ -11,7 +11,7 @@
 //! - held: 0 = upper holding limit - driving force, 1 = driving force -
 //!   lower holding limit (1 where the limit is infinite), 2 = 1.
 
-use fmu_export::ode::{EventAction, Integrator, OdeModel};
+use fmu_export::ode::{EventAction, Integrator, Method, OdeModel};
 use fmu_export::StepContext;
 use serde::{Deserialize, Serialize};
 
@@ -127,7 +127,9 @@ impl Valve {
             z: 0.0,
             v: 0.0,
             mode: Mode::Held(Place::LowerStop),
-            integrator: Integrator::default(),
+            // The persistent ROS34PW2 (fmu_export::ode): its step size and
+            // Jacobian survive while the coil voltages are held.
+            integrator: Integrator::with_method(Method::Rosenbrock34),
         };
         valve.mode = params.spool.settle(0.0, 0.0, None);
         valve
@@ -193,13 +195,22 @@ impl Valve {
     /// whose force is already outside its holding range (a root the solver
     /// could not see because the indicator started past zero), or a moving
     /// spool whose velocity already points against its mode.
+    ///
+    /// Called where a step begins, so it also tells the integrator where
+    /// the dynamics jumped since the last step: a switched coil voltage
+    /// (the controller's outputs are piecewise constant) or a new mode.
     pub fn make_consistent(&mut self) {
+        self.integrator.reset_on_jump(self.u);
         let s = self.params.spool;
+        let before = (self.mode, self.z, self.v);
         self.z = self.z.clamp(s.lower_stop(), s.upper_stop());
         match self.mode {
             Mode::Held(_) => self.settle(None),
             Mode::Moving { dir, .. } if self.v * f64::from(dir) < 0.0 => self.settle(Some(dir)),
             Mode::Moving { .. } => {}
+        }
+        if (self.mode, self.z, self.v) != before {
+            self.integrator.reset();
         }
     }
 }
