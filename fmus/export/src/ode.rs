@@ -144,6 +144,9 @@ pub struct Integrator {
     /// The discontinuous inputs as the last step saw them, see
     /// [`Integrator::reset_on_jump`].
     watched: [f64; MAX_WATCHED],
+    /// Whether the inputs change inside the current step (interpolated
+    /// from input derivatives), see [`Integrator::set_inputs_vary`].
+    inputs_vary: bool,
 }
 
 /// Most discontinuous inputs [`Integrator::reset_on_jump`] watches.
@@ -195,6 +198,22 @@ impl Integrator {
             self.reset();
         }
         jumped
+    }
+
+    /// Say whether the inputs the derivatives read change inside the next
+    /// step (a host gave input derivatives, so they are polynomials in
+    /// time) or are held (the default). A model whose time enters only
+    /// through its inputs answers [`OdeModel::autonomous`] with
+    /// `!inputs_vary()`: with held inputs one evaluation can prove a rest
+    /// state and the Rosenbrock step needs no time derivative; with ramping
+    /// inputs neither holds.
+    pub fn set_inputs_vary(&mut self, vary: bool) {
+        self.inputs_vary = vary;
+    }
+
+    /// See [`Integrator::set_inputs_vary`].
+    pub fn inputs_vary(&self) -> bool {
+        self.inputs_vary
     }
 }
 

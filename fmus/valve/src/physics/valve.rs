@@ -332,6 +332,13 @@ impl OdeModel for Valve {
         nominal.copy_from_slice(&[phi, phi, self.params.spool.stroke, 0.1]);
     }
 
+    /// Time enters the derivatives and indicators only through the inputs:
+    /// autonomous while they are held over the step. Input interpolation
+    /// must call `integrator.set_inputs_vary(true)` while an input ramps.
+    fn autonomous(&self) -> bool {
+        !self.integrator.inputs_vary()
+    }
+
     fn integrator(&mut self) -> &mut Integrator {
         &mut self.integrator
     }

@@ -309,3 +309,93 @@ fn a_spool_stopped_by_friction_mid_stroke_stays_there() {
         p.spool.rate * valve.z
     );
 }
+
+/// The valve, counting the evaluations of its right-hand side.
+struct Counting {
+    valve: Valve,
+    rhs: std::cell::Cell<u64>,
+}
+
+impl OdeModel for Counting {
+    fn n_states(&self) -> usize {
+        self.valve.n_states()
+    }
+    fn n_events(&self) -> usize {
+        self.valve.n_events()
+    }
+    fn states(&self, x: &mut [f64]) {
+        self.valve.states(x)
+    }
+    fn set_states(&mut self, x: &[f64]) {
+        self.valve.set_states(x)
+    }
+    fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        self.rhs.set(self.rhs.get() + 1);
+        self.valve.derivatives(t, x, dx)
+    }
+    fn event_indicators(&self, t: f64, x: &[f64], g: &mut [f64]) {
+        self.valve.event_indicators(t, x, g)
+    }
+    fn on_event(&mut self, cx: &StepContext, t: f64, x: &mut [f64], index: usize) -> EventAction {
+        self.valve.on_event(cx, t, x, index)
+    }
+    fn nominals(&self, nominal: &mut [f64]) {
+        self.valve.nominals(nominal)
+    }
+    fn autonomous(&self) -> bool {
+        self.valve.autonomous()
+    }
+    fn integrator(&mut self) -> &mut Integrator {
+        self.valve.integrator()
+    }
+}
+
+/// Right-hand-side evaluations per step over `steps` steps of 1 ms.
+fn rhs_per_step(m: &mut Counting, u: [f64; 2], steps: u32) -> f64 {
+    let logger = Logger::silent();
+    let cx = StepContext::new(RTOL, &logger);
+    let h = 1e-3;
+    m.rhs.set(0);
+    for k in 0..steps {
+        m.valve.u = u;
+        m.valve.make_consistent();
+        integrate(m, &cx, f64::from(k) * h, h).expect("integration");
+    }
+    m.rhs.get() as f64 / f64::from(steps)
+}
+
+#[test]
+fn a_valve_at_rest_costs_one_evaluation_per_step() {
+    let mut m = Counting {
+        valve: Valve::new(params()),
+        rhs: Default::default(),
+    };
+    // De-energised at its rest position: every derivative is exactly zero
+    // and no indicator is near zero, so a step is the one evaluation that
+    // proves it.
+    assert_eq!(rhs_per_step(&mut m, [0.0; 2], 1000), 1.0);
+    assert_eq!(m.valve.integrator.quiet_steps, 1000);
+    assert_eq!((m.valve.z, m.valve.phi), (0.0, [0.0; 2]));
+    // Energised, the same count covers real integration steps (several
+    // evaluations each): the count above is a skip, not a cheap model.
+    let driven = rhs_per_step(&mut m, [24.0, 0.0], 50);
+    assert!(driven > 4.0, "{driven} evaluations per driven step");
+    assert!(
+        m.valve.z > 0.0,
+        "the energised spool moved: z = {}",
+        m.valve.z
+    );
+}
+
+#[test]
+fn ramping_inputs_turn_the_rest_shortcut_off() {
+    let mut m = Counting {
+        valve: Valve::new(params()),
+        rhs: Default::default(),
+    };
+    m.valve.integrator.set_inputs_vary(true);
+    assert!(!m.valve.autonomous());
+    let per_step = rhs_per_step(&mut m, [0.0; 2], 100);
+    assert!(per_step > 1.0, "{per_step} evaluations per step");
+    assert_eq!(m.valve.integrator.quiet_steps, 0);
+}
