@@ -28,6 +28,7 @@
 
 use diffsol::{NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod, OdeSolverStopReason, Vector};
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicU8, Ordering};
 
 use crate::model::{ModelError, StepContext, StepOutcome};
 
@@ -217,6 +218,34 @@ impl Integrator {
     }
 }
 
+/// A method forced on every model of this process, for benchmarks that
+/// compare the integrators on the same FMU code; 0: none.
+static OVERRIDE: AtomicU8 = AtomicU8::new(0);
+
+/// Make [`integrate`] use `method` for every model in this process
+/// (`None`: each model's own). For benchmarks and comparisons only: an
+/// exported FMU never calls it, so a host cannot change how it integrates.
+/// Switch between runs, not while a model is mid-run (a Rosenbrock run
+/// resumed after a diffsol stretch starts from a stale memory).
+pub fn override_method(method: Option<Method>) {
+    let code = match method {
+        None => 0,
+        Some(Method::DiffsolBdfRestart) => 1,
+        Some(Method::Rosenbrock23) => 2,
+        Some(Method::Rosenbrock34) => 3,
+    };
+    OVERRIDE.store(code, Ordering::Relaxed);
+}
+
+fn method_override() -> Option<Method> {
+    match OVERRIDE.load(Ordering::Relaxed) {
+        1 => Some(Method::DiffsolBdfRestart),
+        2 => Some(Method::Rosenbrock23),
+        3 => Some(Method::Rosenbrock34),
+        _ => None,
+    }
+}
+
 /// Events in one communication step beyond which the model is considered
 /// to chatter (Zeno behaviour) and the step fails.
 pub const MAX_EVENTS_PER_STEP: usize = 10_000;
@@ -374,7 +403,7 @@ pub fn integrate<T: OdeModel + ?Sized>(
     if m.n_states() == 0 {
         return Ok(StepOutcome::Completed);
     }
-    match m.integrator().method {
+    match method_override().unwrap_or(m.integrator().method) {
         Method::DiffsolBdfRestart => integrate_restarted(m, cx, t0, h),
         Method::Rosenbrock23 => rosenbrock::integrate(m, cx, t0, h, rosenbrock::Scheme::W23),
         Method::Rosenbrock34 => rosenbrock::integrate(m, cx, t0, h, rosenbrock::Scheme::W34),

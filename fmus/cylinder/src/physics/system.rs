@@ -92,7 +92,9 @@ impl State {
     }
 
     pub fn from_scaled(x: &[f64]) -> Self {
-        let r: Vec<f64> = x.iter().zip(SCALE).map(|(x, s)| x * s).collect();
+        // An array, not a Vec: this runs in every right-hand side, and a
+        // doStep must not allocate.
+        let r: [f64; N_STATES] = std::array::from_fn(|i| x[i] * SCALE[i]);
         Self {
             y: r[0],
             v: r[1],

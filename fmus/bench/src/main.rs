@@ -1,0 +1,81 @@
+//! `cargo run --release -p fmu-bench [-- REPEATS]`: one run of the table
+//! of µs per doStep, each FMU driven and at rest, with the restarted
+//! diffsol BDF (the integrator before the persistent one) and with the
+//! models' own method (ROS34PW2), in the same process on the same code.
+//! Each figure is the median of REPEATS (default 5) fresh runs of 2000
+//! timed steps after 500 steps into the regime.
+
+use fmu_bench::{time_case, Case, CylinderCase, LagCase, PiezoCase, ValveCase};
+use fmu_export::ode::{override_method, Method};
+
+const WARM: u64 = 500;
+const STEPS: u64 = 2000;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// µs per doStep of the case `make(driven)` builds, median of `repeats`.
+fn cost(repeats: usize, driven: bool, name: &str) -> f64 {
+    median(
+        (0..repeats)
+            .map(|_| match name {
+                // The cylinder's drive steps a valve too: count only the
+                // cylinder's own doStep.
+                "cylinder" => {
+                    let mut c = CylinderCase::new(driven);
+                    for k in 0..WARM {
+                        c.step(k);
+                    }
+                    c.busy = 0.0;
+                    for k in WARM..WARM + STEPS {
+                        c.step(k);
+                    }
+                    c.busy * 1e6 / STEPS as f64
+                }
+                "valve" => time_case(&mut ValveCase::new(driven), WARM, STEPS),
+                "piezo" => time_case(&mut PiezoCase::new(driven), WARM, STEPS),
+                _ => time_case(&mut LagCase::new(driven), WARM, STEPS),
+            })
+            .collect(),
+    )
+}
+
+fn main() {
+    let repeats = std::env::args()
+        .nth(1)
+        .map(|a| a.parse().expect("REPEATS must be a count"))
+        .unwrap_or(5);
+    println!("µs per doStep, h = 1 ms, median of {repeats}");
+    println!(
+        "{:<10} {:>12} {:>12} {:>8} {:>12} {:>12} {:>8}",
+        "FMU", "driven old", "driven new", "gain", "rest old", "rest new", "gain"
+    );
+    for name in ["valve", "cylinder", "piezo", "lag"] {
+        let mut row = [0.0; 4];
+        for (j, (driven, method)) in [
+            (true, Some(Method::DiffsolBdfRestart)),
+            (true, None),
+            (false, Some(Method::DiffsolBdfRestart)),
+            (false, None),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            override_method(method);
+            row[j] = cost(repeats, driven, name);
+        }
+        override_method(None);
+        println!(
+            "{:<10} {:>12.3} {:>12.3} {:>7.1}x {:>12.3} {:>12.3} {:>7.1}x",
+            name,
+            row[0],
+            row[1],
+            row[0] / row[1],
+            row[2],
+            row[3],
+            row[2] / row[3]
+        );
+    }
+}

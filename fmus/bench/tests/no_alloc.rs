@@ -1,0 +1,107 @@
+//! The shipped FMUs allocate nothing per doStep in steady operation,
+//! driven (coil switching, a moving slide, a piezo command changed every
+//! step, events included) and at rest: a counting global allocator around
+//! the same instances the C functions use.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use fmu_bench::{Case, CylinderCase, PiezoCase, ValveCase};
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+// SAFETY: every call is forwarded unchanged to the system allocator; the
+// counter is a const-initialised thread-local Cell, which never allocates.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as our caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from `System.alloc` with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as our caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> u64 {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+/// Allocations inside doStep during steps `warm..warm + steps` of `case`
+/// (setting the inputs between steps is not counted: fmi2SetReal keeps a
+/// copy of the old values to restore should a tunable parameter be
+/// refused).
+fn allocations_in(case: &mut dyn Case, warm: u64, steps: u64) -> u64 {
+    for k in 0..warm {
+        case.step(k);
+    }
+    let mut n = 0;
+    for k in warm..warm + steps {
+        case.set_inputs(k);
+        let before = allocations();
+        case.do_step(k);
+        n += allocations() - before;
+    }
+    n
+}
+
+// One test: the integrator override of the last check is process-wide,
+// and tests of one binary run in parallel.
+#[test]
+fn steady_stepping_allocates_nothing() {
+    let mut valve = ValveCase::new(true);
+    // 0.8 s: two periods of coil switching, every spool event on the way.
+    assert_eq!(allocations_in(&mut valve, 50, 800), 0, "valve, driven");
+    assert!(valve.i.model().physics().integrator.events > 4);
+    assert_eq!(
+        allocations_in(&mut ValveCase::new(false), 50, 500),
+        0,
+        "valve, at rest"
+    );
+
+    let mut cylinder = CylinderCase::new(true);
+    assert_eq!(
+        allocations_in(&mut cylinder, 50, 500),
+        0,
+        "cylinder, driven"
+    );
+    // Stopped at 0.55 s, when coil 1 drives the slide out a second time
+    // (it went out, came back to its stop and waited there before).
+    assert!(cylinder.i.model().y > 0.0, "the slide moved");
+    assert_eq!(
+        allocations_in(&mut CylinderCase::new(false), 50, 500),
+        0,
+        "cylinder, at rest"
+    );
+
+    assert_eq!(
+        allocations_in(&mut PiezoCase::new(true), 50, 800),
+        0,
+        "piezo, driven"
+    );
+    assert_eq!(
+        allocations_in(&mut PiezoCase::new(false), 50, 500),
+        0,
+        "piezo, at rest"
+    );
+
+    // The counter does count: the restarted diffsol BDF builds a solver on
+    // the heap at every step.
+    fmu_export::ode::override_method(Some(fmu_export::ode::Method::DiffsolBdfRestart));
+    let n = allocations_in(&mut ValveCase::new(true), 5, 5);
+    fmu_export::ode::override_method(None);
+    assert!(n > 0);
+}
