@@ -22,15 +22,15 @@ pub struct CsvWriter {
     pub rows: u64,
 }
 
-/// Reals in the shortest text that reads back to the same bits, with an
-/// exponent only for very small or large magnitudes.
+/// Reals in the shortest text that reads back to the same bits (zmij:
+/// plain decimals for moderate magnitudes, an exponent for very small or
+/// large ones; `NaN`, `inf`, `-inf` as Rust writes them).
 pub fn format_real(x: f64, out: &mut String) {
-    use std::fmt::Write as _;
-    let a = x.abs();
-    if a == 0.0 || (1e-5..1e16).contains(&a) || !x.is_finite() {
-        let _ = write!(out, "{x}");
+    if x.is_finite() {
+        out.push_str(zmij::Buffer::new().format_finite(x));
     } else {
-        let _ = write!(out, "{x:e}");
+        use std::fmt::Write as _;
+        let _ = write!(out, "{x}");
     }
 }
 
