@@ -127,9 +127,14 @@ impl Valve {
             z: 0.0,
             v: 0.0,
             mode: Mode::Held(Place::LowerStop),
-            // The persistent ROS34PW2 (fmu_export::ode): its step size and
-            // Jacobian survive while the coil voltages are held.
-            integrator: Integrator::with_method(Method::Rosenbrock34),
+            // Still the restarted diffsol BDF: with ROS34PW2 in the valve
+            // (8-19x cheaper per doStep in the paper run, same trials and
+            // time to done) the co-simulation's gap to the monolithic
+            // reference, itself integrated by that BDF, no longer shrinks
+            // from h = 1 ms (0.43 µm) to 0.5 ms (0.58 µm), which the
+            // reference comparison requires. The reset calls below are
+            // ready for the switch.
+            integrator: Integrator::with_method(Method::DiffsolBdfRestart),
         };
         valve.mode = params.spool.settle(0.0, 0.0, None);
         valve

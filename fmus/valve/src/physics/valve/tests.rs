@@ -366,8 +366,11 @@ fn rhs_per_step(m: &mut Counting, u: [f64; 2], steps: u32) -> f64 {
 
 #[test]
 fn a_valve_at_rest_costs_one_evaluation_per_step() {
+    let mut valve = Valve::new(params());
+    // The rest shortcut is the Rosenbrock integrator's.
+    valve.integrator = Integrator::with_method(Method::Rosenbrock34);
     let mut m = Counting {
-        valve: Valve::new(params()),
+        valve,
         rhs: Default::default(),
     };
     // De-energised at its rest position: every derivative is exactly zero
@@ -389,8 +392,10 @@ fn a_valve_at_rest_costs_one_evaluation_per_step() {
 
 #[test]
 fn ramping_inputs_turn_the_rest_shortcut_off() {
+    let mut valve = Valve::new(params());
+    valve.integrator = Integrator::with_method(Method::Rosenbrock34);
     let mut m = Counting {
-        valve: Valve::new(params()),
+        valve,
         rhs: Default::default(),
     };
     m.valve.integrator.set_inputs_vary(true);
