@@ -3,7 +3,7 @@
 //! layer's stiff integrator.
 
 use fmu_export::checks::{non_negative, positive};
-use fmu_export::ode::{self, EventAction, Integrator, OdeModel};
+use fmu_export::ode::{self, EventAction, Integrator, Method, OdeModel};
 use fmu_export::{FmuModel, InputRamps, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
@@ -471,7 +471,9 @@ impl Model for Cylinder {
         p.settle(&u, &mut modes, &mut s);
         self.modes = modes;
         self.set_state(&s);
-        self.integrator = Integrator::default();
+        // The persistent ROS34PW2 (fmu_export::ode): restarted only where
+        // the modes or the laws jump.
+        self.integrator = Integrator::with_method(Method::Rosenbrock34);
         self.update_outputs(u);
         Ok(())
     }
@@ -480,6 +482,8 @@ impl Model for Cylinder {
     /// the laws between steps.
     fn parameters_changed(&mut self) -> Result<(), ModelError> {
         self.params = self.derive_params();
+        // New laws: the Jacobian and step size of the old ones are void.
+        self.integrator.reset();
         Ok(())
     }
 
@@ -496,9 +500,14 @@ impl Model for Cylinder {
                     self.modes, modes
                 )
             });
+            // A mode switched outside an event (the brake engaged or
+            // released, the slide stuck): the dynamics jumped.
+            self.integrator.reset();
         }
         self.modes = modes;
         self.set_state(&s);
+        // Interpolated inputs make the right-hand side depend on t.
+        self.integrator.set_inputs_vary(!self.ramps.is_constant());
         let outcome = ode::integrate(self, cx, t, h)?;
         let t_end = match outcome {
             StepOutcome::Completed => t + h,
@@ -619,6 +628,13 @@ impl OdeModel for Cylinder {
     /// 1e-4 kg, 1).
     fn nominals(&self, nominal: &mut [f64]) {
         nominal.fill(1.0);
+    }
+
+    /// Time enters the derivatives and indicators only through the inputs:
+    /// autonomous while they are held over the step. Input interpolation
+    /// calls `integrator.set_inputs_vary` from its input ramps in do_step.
+    fn autonomous(&self) -> bool {
+        !self.integrator.inputs_vary()
     }
 
     fn integrator(&mut self) -> &mut Integrator {

@@ -2,7 +2,7 @@
 //! SEP system (`physics::sep`) to the export layer's integrator.
 
 use fmu_export::checks::{non_negative, positive};
-use fmu_export::ode::{self, Integrator, OdeModel};
+use fmu_export::ode::{self, Integrator, Method, OdeModel};
 use fmu_export::{FmuModel, InputRamps, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
@@ -363,7 +363,8 @@ impl Model for Piezo {
         self.states = states;
         self.memory = memory;
         self.sep = sep;
-        self.integrator = Integrator::default();
+        // The persistent ROS34PW2 (fmu_export::ode).
+        self.integrator = Integrator::with_method(Method::Rosenbrock34);
         self.update_outputs_at((self.y_base, self.a_base));
         Ok(())
     }
@@ -376,6 +377,11 @@ impl Model for Piezo {
     }
 
     fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
+        // The amplifier command is held between the controller's samples:
+        // where it switched, the dynamics jumped.
+        self.integrator.reset_on_jump([self.u]);
+        // Interpolated inputs make the right-hand side depend on t.
+        self.integrator.set_inputs_vary(!self.ramps.is_constant());
         let outcome = ode::integrate(self, cx, t, h)?;
         self.sep.commit(&self.states, &mut self.memory);
         let t_end = match outcome {
@@ -448,6 +454,13 @@ impl OdeModel for Piezo {
 
     fn nominals(&self, nominal: &mut [f64]) {
         self.sep.nominals(self.stroke, self.v_nominal, nominal);
+    }
+
+    /// Time enters the derivatives and indicators only through the inputs:
+    /// autonomous while they are held over the step. Input interpolation
+    /// calls `integrator.set_inputs_vary` from its input ramps in do_step.
+    fn autonomous(&self) -> bool {
+        !self.integrator.inputs_vary()
     }
 
     fn integrator(&mut self) -> &mut Integrator {

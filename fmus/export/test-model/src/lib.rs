@@ -4,7 +4,7 @@
 //! layer's handling of panics and of a model that cannot go on is proven
 //! from outside, through FMPy. It ships only to the tests, not to `dist/`.
 
-use fmu_export::ode::{self, EventAction, Integrator, OdeModel};
+use fmu_export::ode::{self, EventAction, Integrator, Method, OdeModel};
 use fmu_export::{FmuModel, InputRamps, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
@@ -83,7 +83,8 @@ impl Model for Lag {
         self.y = self.y0;
         self.above = self.y > self.threshold;
         self.crossings = 0;
-        self.integrator = Integrator::default();
+        // The persistent ROS34PW2, as the shipped models use it.
+        self.integrator = Integrator::with_method(Method::Rosenbrock34);
         Ok(())
     }
 
@@ -91,6 +92,10 @@ impl Model for Lag {
         if self.panic_at >= 0.0 && t + h >= self.panic_at {
             panic!("deliberate panic: panic_at = {} reached", self.panic_at);
         }
+        // u is set between steps, so it steps: restart there.
+        self.integrator.reset_on_jump([self.u]);
+        // Interpolated inputs make the right-hand side depend on t.
+        self.integrator.set_inputs_vary(!self.ramps.is_constant());
         if self.discard_at >= 0.0 && t + h > self.discard_at {
             // Integrate up to the point of no return, then give up.
             if self.discard_at > t {
@@ -162,6 +167,13 @@ impl OdeModel for Lag {
             )
         });
         EventAction::Continue
+    }
+
+    /// Time enters the derivatives and indicators only through the inputs:
+    /// autonomous while they are held over the step. Input interpolation
+    /// calls `integrator.set_inputs_vary` from its input ramps in do_step.
+    fn autonomous(&self) -> bool {
+        !self.integrator.inputs_vary()
     }
 
     fn integrator(&mut self) -> &mut Integrator {

@@ -11,7 +11,7 @@
 //! - held: 0 = upper holding limit - driving force, 1 = driving force -
 //!   lower holding limit (1 where the limit is infinite), 2 = 1.
 
-use fmu_export::ode::{EventAction, Integrator, OdeModel};
+use fmu_export::ode::{EventAction, Integrator, Method, OdeModel};
 use fmu_export::StepContext;
 use serde::{Deserialize, Serialize};
 
@@ -127,7 +127,14 @@ impl Valve {
             z: 0.0,
             v: 0.0,
             mode: Mode::Held(Place::LowerStop),
-            integrator: Integrator::default(),
+            // Still the restarted diffsol BDF: with ROS34PW2 in the valve
+            // (8-19x cheaper per doStep in the paper run, same trials and
+            // time to done) the co-simulation's gap to the monolithic
+            // reference, itself integrated by that BDF, no longer shrinks
+            // from h = 1 ms (0.43 µm) to 0.5 ms (0.58 µm), which the
+            // reference comparison requires. The reset calls below are
+            // ready for the switch.
+            integrator: Integrator::with_method(Method::DiffsolBdfRestart),
         };
         valve.mode = params.spool.settle(0.0, 0.0, None);
         valve
@@ -202,13 +209,22 @@ impl Valve {
     /// whose force is already outside its holding range (a root the solver
     /// could not see because the indicator started past zero), or a moving
     /// spool whose velocity already points against its mode.
+    ///
+    /// Called where a step begins, so it also tells the integrator where
+    /// the dynamics jumped since the last step: a switched coil voltage
+    /// (the controller's outputs are piecewise constant) or a new mode.
     pub fn make_consistent(&mut self) {
+        self.integrator.reset_on_jump(self.u);
         let s = self.params.spool;
+        let before = (self.mode, self.z, self.v);
         self.z = self.z.clamp(s.lower_stop(), s.upper_stop());
         match self.mode {
             Mode::Held(_) => self.settle(None),
             Mode::Moving { dir, .. } if self.v * f64::from(dir) < 0.0 => self.settle(Some(dir)),
             Mode::Moving { .. } => {}
+        }
+        if (self.mode, self.z, self.v) != before {
+            self.integrator.reset();
         }
     }
 }
@@ -328,6 +344,13 @@ impl OdeModel for Valve {
     fn nominals(&self, nominal: &mut [f64]) {
         let phi = self.params.magnet.saturation_flux();
         nominal.copy_from_slice(&[phi, phi, self.params.spool.stroke, 0.1]);
+    }
+
+    /// Time enters the derivatives and indicators only through the inputs:
+    /// autonomous while they are held over the step. Input interpolation
+    /// must call `integrator.set_inputs_vary(true)` while an input ramps.
+    fn autonomous(&self) -> bool {
+        !self.integrator.inputs_vary()
     }
 
     fn integrator(&mut self) -> &mut Integrator {
