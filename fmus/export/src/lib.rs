@@ -31,6 +31,7 @@
 // own tests too.
 extern crate self as fmu_export;
 
+pub mod alloc_count;
 pub mod checks;
 pub mod description;
 pub mod ffi;

@@ -5,7 +5,7 @@
 //! outputs are read again (OMSimulator's way). Plain Jacobi leaves such an
 //! output answering the inputs of the previous point, one step late.
 
-use super::{Algorithm, Coupling};
+use super::{Algorithm, Coupling, Jacobi};
 use crate::simulator::Simulator;
 use crate::Error;
 
@@ -18,21 +18,7 @@ impl<S: Simulator> Algorithm<S> for JacobiFeedthrough {
     }
 
     fn step(&mut self, c: &mut Coupling<'_, S>, n: u64, t: f64, h: f64) -> Result<(), Error> {
-        for i in 0..c.len() {
-            if c.starts(i, n) {
-                c.write_inputs(i)?;
-            }
-        }
-        for i in 0..c.len() {
-            if c.starts(i, n) {
-                c.do_step(i, t, c.multiple(i) as f64 * h)?;
-            }
-        }
-        for i in 0..c.len() {
-            if c.ends(i, n) {
-                c.read_outputs(i)?;
-            }
-        }
+        Algorithm::<S>::step(&mut Jacobi, c, n, t, h)?;
         c.pass_feedthrough(n, t + h)
     }
 }
