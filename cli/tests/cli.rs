@@ -414,3 +414,45 @@ fn sigint_and_sigterm_end_the_run_cleanly_with_whole_rows_and_a_summary() {
         );
     }
 }
+
+#[test]
+fn a_ctrl_c_to_the_process_group_ends_an_isolated_run_as_interrupted() {
+    use std::os::unix::process::CommandExt;
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let system = gain_lag_system(dir.path(), 1e5);
+    let out = dir.path().join("out");
+    let child = pneutronic()
+        .args(["run"])
+        .arg(&system)
+        .args(["--quiet", "--isolate", "--output-dir"])
+        .arg(&out)
+        .process_group(0)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let csv = out.join("results.csv");
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |s| s.lines().count()) < 3 {
+        assert!(started.elapsed().as_secs() < 60, "the run never wrote rows");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    // SAFETY: SIGINT to the process group of the child we started (its
+    // own group, so the test runner is not in it), as a terminal's Ctrl-C.
+    assert_eq!(
+        unsafe { libc::kill(-(child.id() as libc::pid_t), libc::SIGINT) },
+        0
+    );
+    let done = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert!(stderr.contains("interrupted by SIGINT"), "{stderr}");
+    assert!(
+        !stderr.contains("crashed"),
+        "the workers outlive the Ctrl-C: {stderr}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "interrupted", "{summary}");
+}

@@ -12,7 +12,16 @@ use crate::simulator::{SavedState, Simulator};
 
 /// Serve requests until the master closes the stream. Errors of the FMU
 /// are answers; only a broken stream ends the loop with an error.
+///
+/// SIGINT and SIGTERM are ignored here: a Ctrl-C at a terminal reaches the
+/// whole process group, and the master, which ends the run cleanly on it,
+/// ends its workers by closing their pipes.
 pub fn serve(mut input: impl Read, mut output: impl Write) -> std::io::Result<()> {
+    for signal in [libc::SIGINT, libc::SIGTERM] {
+        // SAFETY: SIG_IGN installs no handler code; signal() has no other
+        // precondition.
+        unsafe { libc::signal(signal, libc::SIG_IGN) };
+    }
     let mut instance: Option<Instance> = None;
     let mut logged = 0usize;
     let mut states: Vec<Option<SavedState>> = Vec::new();
