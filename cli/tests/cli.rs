@@ -372,21 +372,8 @@ fn sigint_and_sigterm_end_the_run_cleanly_with_whole_rows_and_a_summary() {
         let tmp = dir.path().join("tmp");
         std::fs::create_dir(&tmp).unwrap();
         let out = dir.path().join("out");
-        let child = pneutronic()
-            .args(["run"])
-            .arg(&system)
-            .args(["--quiet", "--output-dir"])
-            .arg(&out)
-            .env("TMPDIR", &tmp)
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
+        let child = spawn_running(&system, &out, &[], Some(&tmp));
         let csv = out.join("results.csv");
-        let started = std::time::Instant::now();
-        while std::fs::read_to_string(&csv).map_or(0, |s| s.lines().count()) < 3 {
-            assert!(started.elapsed().as_secs() < 60, "the run never wrote rows");
-            std::thread::sleep(std::time::Duration::from_millis(20));
-        }
         // SAFETY: a signal to the child process we started and still own.
         assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, signal) }, 0);
         let done = child.wait_with_output().unwrap();
@@ -417,28 +404,13 @@ fn sigint_and_sigterm_end_the_run_cleanly_with_whole_rows_and_a_summary() {
 
 #[test]
 fn a_ctrl_c_to_the_process_group_ends_an_isolated_run_as_interrupted() {
-    use std::os::unix::process::CommandExt;
     if !packaged(&["lag", "gain"]) {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
     let system = gain_lag_system(dir.path(), 1e5);
     let out = dir.path().join("out");
-    let child = pneutronic()
-        .args(["run"])
-        .arg(&system)
-        .args(["--quiet", "--isolate", "--output-dir"])
-        .arg(&out)
-        .process_group(0)
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let csv = out.join("results.csv");
-    let started = std::time::Instant::now();
-    while std::fs::read_to_string(&csv).map_or(0, |s| s.lines().count()) < 3 {
-        assert!(started.elapsed().as_secs() < 60, "the run never wrote rows");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+    let child = spawn_running(&system, &out, &["--isolate"], None);
     // SAFETY: SIGINT to the process group of the child we started (its
     // own group, so the test runner is not in it), as a terminal's Ctrl-C.
     assert_eq!(
@@ -455,4 +427,34 @@ fn a_ctrl_c_to_the_process_group_ends_an_isolated_run_as_interrupted() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["status"], "interrupted", "{summary}");
+}
+
+/// `pneutronic run SYSTEM --quiet --output-dir OUT EXTRA..` started in its
+/// own process group, once results.csv has rows (so the run is under way).
+fn spawn_running(
+    system: &std::path::Path,
+    out: &std::path::Path,
+    extra: &[&str],
+    tmp: Option<&std::path::Path>,
+) -> std::process::Child {
+    use std::os::unix::process::CommandExt;
+    let mut cmd = pneutronic();
+    cmd.args(["run"])
+        .arg(system)
+        .args(["--quiet", "--output-dir"])
+        .arg(out)
+        .args(extra)
+        .process_group(0)
+        .stderr(std::process::Stdio::piped());
+    if let Some(tmp) = tmp {
+        cmd.env("TMPDIR", tmp);
+    }
+    let child = cmd.spawn().unwrap();
+    let csv = out.join("results.csv");
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |s| s.lines().count()) < 3 {
+        assert!(started.elapsed().as_secs() < 60, "the run never wrote rows");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child
 }
