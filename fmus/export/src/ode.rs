@@ -481,4 +481,6 @@ fn integrate_restarted<T: OdeModel + ?Sized>(
 }
 
 #[cfg(test)]
+mod test_ball;
+#[cfg(test)]
 mod tests;

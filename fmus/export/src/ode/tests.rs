@@ -1,5 +1,6 @@
 //! The integrator against closed forms.
 
+use super::test_ball::{Ball, G};
 use super::*;
 use crate::Logger;
 
@@ -34,51 +35,6 @@ impl OdeModel for Relax {
 fn relax_exact(a: f64, w: f64, t: f64) -> f64 {
     let d = a * a + w * w;
     a * (a * (w * t).cos() + w * (w * t).sin()) / d - a * a / d * (-a * t).exp()
-}
-
-/// A ball falling from height h0, bouncing with restitution e.
-struct Ball {
-    e: f64,
-    x: [f64; 2],
-    bounces: Vec<f64>,
-    ig: Integrator,
-}
-
-const G: f64 = 9.81;
-
-impl OdeModel for Ball {
-    fn n_states(&self) -> usize {
-        2
-    }
-    fn n_events(&self) -> usize {
-        1
-    }
-    fn states(&self, x: &mut [f64]) {
-        x.copy_from_slice(&self.x);
-    }
-    fn set_states(&mut self, x: &[f64]) {
-        self.x.copy_from_slice(x);
-    }
-    fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
-        dx[0] = x[1];
-        dx[1] = -G;
-    }
-    fn event_indicators(&self, _t: f64, x: &[f64], g: &mut [f64]) {
-        g[0] = x[0];
-    }
-    fn on_event(&mut self, _cx: &StepContext, t: f64, x: &mut [f64], _index: usize) -> EventAction {
-        self.bounces.push(t);
-        x[0] = 0.0;
-        x[1] *= -self.e;
-        if self.bounces.len() == 3 {
-            EventAction::Terminate("third bounce".into())
-        } else {
-            EventAction::Continue
-        }
-    }
-    fn integrator(&mut self) -> &mut Integrator {
-        &mut self.ig
-    }
 }
 
 fn cx(logger: &Logger, rtol: f64) -> StepContext<'_> {

@@ -5,6 +5,7 @@ use std::cell::Cell;
 use serde::{Deserialize, Serialize};
 
 use super::*;
+use crate::ode::test_ball::{Ball, G};
 use crate::ode::{integrate, Method};
 use crate::Logger;
 
@@ -321,54 +322,6 @@ fn a_threshold_crossing_is_located_to_1e_10_of_its_closed_form_time() {
             "h = {h}, {method:?}: {} vs {y_end}, bound {bound}",
             m.y
         );
-    }
-}
-
-/// A ball bouncing with restitution `e`, stopping at the third bounce.
-struct Ball {
-    e: f64,
-    x: [f64; 2],
-    bounces: Vec<f64>,
-    ig: Integrator,
-}
-
-const G: f64 = 9.81;
-
-impl OdeModel for Ball {
-    fn n_states(&self) -> usize {
-        2
-    }
-    fn n_events(&self) -> usize {
-        1
-    }
-    fn states(&self, x: &mut [f64]) {
-        x.copy_from_slice(&self.x);
-    }
-    fn set_states(&mut self, x: &[f64]) {
-        self.x.copy_from_slice(x);
-    }
-    fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
-        dx[0] = x[1];
-        dx[1] = -G;
-    }
-    fn event_indicators(&self, _t: f64, x: &[f64], g: &mut [f64]) {
-        g[0] = x[0];
-    }
-    fn on_event(&mut self, _cx: &StepContext, t: f64, x: &mut [f64], _index: usize) -> EventAction {
-        self.bounces.push(t);
-        x[0] = 0.0;
-        x[1] *= -self.e;
-        if self.bounces.len() == 3 {
-            EventAction::Terminate("third bounce".into())
-        } else {
-            EventAction::Continue
-        }
-    }
-    fn autonomous(&self) -> bool {
-        true
-    }
-    fn integrator(&mut self) -> &mut Integrator {
-        &mut self.ig
     }
 }
 
