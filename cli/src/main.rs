@@ -345,6 +345,9 @@ fn run(args: RunArgs) -> Result<bool, Error> {
     let s = &outcome.summary;
     match &outcome.error {
         None => {
+            if let Some(t) = &outcome.terminated {
+                eprintln!("{}: {t}, before the stop time {}", s.system, s.stop_time);
+            }
             eprintln!(
                 "{}: t = {} s reached in {} steps ({}), wall {:.3} s ({:.1}x real time); results in {}",
                 s.system,

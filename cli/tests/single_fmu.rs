@@ -103,3 +103,47 @@ fn a_missing_fmu_is_an_error_naming_it() {
     assert!(stderr.contains("no/such/thing.fmu"), "{stderr}");
     assert!(stderr.contains("no such FMU"), "{stderr}");
 }
+
+#[test]
+fn an_fmu_that_asks_to_end_is_a_normal_end_with_its_last_row() {
+    if !packaged(&["lag"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    // As Reference-FMUs' Stair does at its last stair: fmi2Discard with
+    // fmi2Terminated = true, here in the step from 0.5 to 0.501.
+    let done = Command::new(env!("CARGO_BIN_EXE_pneutronic"))
+        .arg("run")
+        .arg(lag_fmu())
+        .args(["--set", "lag.discard_at=0.5005", "--set", "lag.u=1"])
+        .args(["--quiet", "--output-dir"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert!(done.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("lag: terminated by instance lag at t = 0.5005, before the stop time 1"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("error"), "{stderr}");
+    let row = last_row(&dir.path().join("results.csv"));
+    assert_eq!(row["time"], 0.5005);
+    // The lag from y = 0 with u = 1, tau = 0.1: 1 - exp(-t / tau), at the
+    // last successful time, not at 0.5 (3e-5 less) or 0.501.
+    let exact = 1.0 - (-5.005f64).exp();
+    assert!(
+        (row["lag.y"] - exact).abs() < 1e-7,
+        "y(0.5005) = {}, closed form {exact}",
+        row["lag.y"]
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["status"], "terminated");
+    assert_eq!(
+        json["terminated"],
+        "terminated by instance lag at t = 0.5005"
+    );
+    assert_eq!(json["instances"][0]["cleanup"], "terminated and freed");
+}

@@ -41,6 +41,14 @@ pub enum Error {
     /// a communication point.
     #[error("interrupted by {signal} at t = {}", fmi2::model_description::format_real(*.time))]
     Interrupted { signal: &'static str, time: f64 },
+
+    /// Not a failure: an instance asked to end the simulation (fmi2DoStep
+    /// returned fmi2Discard with fmi2Terminated = true) after reaching
+    /// `time` (its fmi2LastSuccessfulTime). It travels as an error from
+    /// the step to the execution, which ends the run normally
+    /// ([`crate::execution::End::terminated`]).
+    #[error("terminated by instance {instance} at t = {}", fmi2::model_description::format_real(*.time))]
+    Terminated { instance: String, time: f64 },
 }
 
 impl Error {

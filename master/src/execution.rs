@@ -31,10 +31,33 @@ pub struct InstanceEnd {
     pub log: Vec<LogLine>,
 }
 
-/// How a run ended. `error` is `None` when the stop time was reached.
+/// An instance asked to end the simulation (fmi2Discard with
+/// fmi2Terminated = true): a normal end before the stop time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Termination {
+    pub instance: String,
+    /// Its fmi2LastSuccessfulTime: the time of the run's last row.
+    pub time: f64,
+}
+
+impl std::fmt::Display for Termination {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "terminated by instance {} at t = {}",
+            self.instance,
+            fmi2::model_description::format_real(self.time)
+        )
+    }
+}
+
+/// How a run ended. `error` is `None` when the stop time was reached or
+/// an instance ended the run ([`End::terminated`]).
 #[derive(Debug)]
 pub struct End {
     pub error: Option<Error>,
+    /// Set when an instance asked to end the run before the stop time.
+    pub terminated: Option<Termination>,
     pub algorithm: String,
     pub start: f64,
     pub stop: f64,
@@ -289,6 +312,7 @@ impl<S: Simulator> Execution<S> {
         let wall = Instant::now();
         let mut reached = self.start;
         let mut completed = 0;
+        let mut terminated = None;
         let result = (|| -> Result<(), Error> {
             let names: Vec<&str> = self.graph.nodes.iter().map(|n| n.name.as_str()).collect();
             let info = RunStart {
@@ -312,7 +336,30 @@ impl<S: Simulator> Execution<S> {
                 o.communication_point(point, &mut SimulatorValues(&mut self.simulators))?;
             }
             for n in 0..self.steps {
-                self.step(n)?;
+                if let Err(e) = self.step(n) {
+                    let Error::Terminated { instance, time } = e else {
+                        return Err(e);
+                    };
+                    // The last row: the values as the instances hold them
+                    // when one asked to end (that one at its last
+                    // successful time), as fmusim records them. It is the
+                    // run's final point, so observers read every instance.
+                    if time > reached {
+                        reached = time;
+                        let point = Point {
+                            completed: self.steps,
+                            time,
+                        };
+                        for o in observers.iter_mut() {
+                            o.communication_point(
+                                point,
+                                &mut SimulatorValues(&mut self.simulators),
+                            )?;
+                        }
+                    }
+                    terminated = Some(Termination { instance, time });
+                    return Ok(());
+                }
                 completed = n + 1;
                 reached = self.start + completed as f64 * self.step;
                 let point = Point {
@@ -326,6 +373,7 @@ impl<S: Simulator> Execution<S> {
             Ok(())
         })();
         let mut end = self.end(result.err(), reached, completed);
+        end.terminated = terminated;
         end.wall_time = wall.elapsed();
         for o in observers.iter_mut() {
             if let Err(e) = o.finished(&end) {
@@ -374,6 +422,7 @@ impl<S: Simulator> Execution<S> {
         }
         End {
             error,
+            terminated: None,
             algorithm: self.algorithm.name().to_string(),
             start: self.start,
             stop: self.stop,

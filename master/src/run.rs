@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use fmi2::model_description::{Causality, VariableKind};
 
 use crate::algorithm;
-use crate::execution::{End, Execution};
+use crate::execution::{End, Execution, Termination};
 use crate::experiment::Experiment;
 use crate::graph::Graph;
 use crate::import::{kind_of, Instance, InstanceOptions, LogLine};
@@ -69,6 +69,9 @@ pub struct RunOptions {
 pub struct Outcome {
     pub summary: Summary,
     pub error: Option<Error>,
+    /// Which instance ended the run before the stop time, and when (not
+    /// an error).
+    pub terminated: Option<Termination>,
     /// Every line each instantiated instance logged.
     pub logs: Vec<(String, Vec<LogLine>)>,
     /// The variables asked for with [`Simulation::trace`], at every
@@ -275,6 +278,7 @@ impl Simulation {
         };
         let End {
             mut error,
+            terminated,
             instances,
             ..
         } = end;
@@ -290,6 +294,7 @@ impl Simulation {
         Outcome {
             summary,
             error,
+            terminated,
             logs: instances
                 .into_iter()
                 .filter(|i| i.cleanup != "never instantiated")

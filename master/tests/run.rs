@@ -183,32 +183,79 @@ fn an_fmu_panic_mid_run_ends_the_run_cleanly_and_keeps_the_rows() {
     assert!(json["error"].as_str().unwrap().contains("fmi2Fatal"));
 }
 
+/// The chain with lag2 asking to end at t = 0.305 (its `discard_at`: fmi2Discard
+/// with fmi2Terminated = true, fmi2LastSuccessfulTime = 0.305), run with
+/// `isolate` (a worker process per instance) or in process.
+fn run_terminating(
+    dir: &std::path::Path,
+    isolate: bool,
+) -> (pneutronic::Outcome, std::path::PathBuf) {
+    let out = dir.join(if isolate { "isolated" } else { "in-process" });
+    let options = RunOptions {
+        sets: vec![("lag2.discard_at".into(), "0.305".into())],
+        output_dir: Some(out.clone()),
+        isolate: isolate.then(|| pneutronic::simulator::isolated::IsolationOptions {
+            worker: Some(env!("CARGO_BIN_EXE_pneutronic-fmu-worker").into()),
+            ..Default::default()
+        }),
+        ..Default::default()
+    };
+    (Simulation::new(&chain(dir), options).unwrap().run(), out)
+}
+
 #[test]
-fn a_discard_mid_run_names_the_time_and_terminated_status() {
+fn an_fmu_that_asks_to_end_ends_the_run_normally_at_its_last_successful_time() {
     if !packaged(&["lag", "gain"]) {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let options = RunOptions {
-        sets: vec![("lag2.discard_at".into(), "0.305".into())],
-        ..Default::default()
-    };
-    let outcome = Simulation::new(&chain(dir.path()), options).unwrap().run();
-    let message = outcome.error.expect("discard ends the run").to_string();
-    assert!(
-        message.contains("instance lag2: fmi2DoStep returned fmi2Discard at t = 0.3"),
-        "{message}"
-    );
-    assert!(
-        message.contains("fmi2Terminated = true")
-            && message.contains("fmi2LastSuccessfulTime = 0.305"),
-        "{message}"
-    );
-    assert!(outcome
-        .summary
-        .instances
-        .iter()
-        .all(|i| i.cleanup == "terminated and freed"));
+    for isolate in [false, true] {
+        let (outcome, out) = run_terminating(dir.path(), isolate);
+        assert!(outcome.error.is_none(), "{:?}", outcome.error);
+        let t = outcome.terminated.clone().expect("lag2 ended the run");
+        assert_eq!((t.instance.as_str(), t.time), ("lag2", 0.305));
+        assert_eq!(t.to_string(), "terminated by instance lag2 at t = 0.305");
+        let summary = &outcome.summary;
+        assert_eq!(summary.status, "terminated");
+        assert_eq!(summary.time_reached, 0.305);
+        assert_eq!(summary.steps, 30, "the step from 0.3 did not complete");
+        // Every instance ended: lag2 too, whose step was discarded.
+        assert!(
+            summary
+                .instances
+                .iter()
+                .all(|i| i.cleanup.starts_with("terminated and freed")),
+            "{:?}",
+            summary.instances
+        );
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(json["status"], "terminated");
+        assert_eq!(
+            json["terminated"],
+            "terminated by instance lag2 at t = 0.305"
+        );
+        assert!(json["error"].is_null());
+        // The rows at 0, 0.01, ..., 0.3, then one at 0.305.
+        let (header, rows) = read_csv(&out.join("results.csv"));
+        assert_eq!(rows.len(), 32);
+        let (before, last) = (&rows[30], &rows[31]);
+        assert_eq!((before[0], last[0]), (0.3, 0.305));
+        // lag2 (tau 0.1, k 1) integrated for the 5 ms it did: in
+        // Gauss-Seidel order it holds lag1's output of the step (lag1
+        // has stepped to 0.31, and the last row shows lag1 there), so
+        // y2(0.305) = u + (y2(0.3) - u) exp(-0.005 / 0.1). A row of lag2 at
+        // 0.3 (nothing done) or at 0.31 (a whole step) is 4e-4 away.
+        let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+        let u = last[col("lag1.y")];
+        let exact = u + (before[col("lag2.y")] - u) * (-0.05f64).exp();
+        assert!(
+            (last[col("lag2.y")] - exact).abs() < 1e-7,
+            "lag2.y(0.305) = {}, closed form {exact}",
+            last[col("lag2.y")]
+        );
+    }
 }
 
 #[test]
@@ -397,9 +444,10 @@ fn fmu_log_lines_go_to_the_callers_sink_and_observers_see_every_point() {
     let count = Arc::new(Mutex::new((0, None)));
     sim.observe(Box::new(Count(count.clone())));
     let outcome = sim.run();
-    assert!(outcome.error.is_some());
-    // Points 0 ..= 30 were reached before lag2 gave up in the 31st step.
-    assert_eq!(*count.lock().unwrap(), (31, Some(30)));
+    assert!(outcome.terminated.is_some(), "{:?}", outcome.error);
+    // Points 0 ..= 30, then the final one where lag2 asked to end, in the
+    // 31st step.
+    assert_eq!(*count.lock().unwrap(), (32, Some(30)));
     let lines = lines.lock().unwrap();
     assert!(
         lines

@@ -273,8 +273,11 @@ impl Instance {
 
     /// fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true unless a
     /// saved state is held, which the master may still go back to).
-    /// Discard is an error too: FMUs that discard usually cannot go on;
-    /// its message says whether the FMU reports fmi2Terminated.
+    /// fmi2Discard with fmi2Terminated = true is the FMU asking to end
+    /// the simulation: [`Error::Terminated`] at its
+    /// fmi2LastSuccessfulTime, the instance still in step mode (its values
+    /// can be read, then fmi2Terminate). Any other Discard is an error:
+    /// the master does not retry steps.
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
         let no_rollback = if self.live_states == 0 {
@@ -298,25 +301,44 @@ impl Instance {
         let real = fmi2::model_description::format_real;
         let mut detail = format!("step from t = {} to {}", real(t), real(t + h));
         if raw == fmi2Status::Discard as c_int {
-            let f = self.fmu.functions();
-            let mut terminated: c_int = 0;
-            let mut last = f64::NAN;
-            // SAFETY: the component is live; each status function writes
-            // one value to the local it is given.
-            unsafe {
-                if (f.get_boolean_status)(self.component, FMI2_TERMINATED, &mut terminated) == 0
-                    && terminated != 0
-                {
-                    detail += ": the FMU cannot go on (fmi2Terminated = true)";
-                }
-                if (f.get_real_status)(self.component, FMI2_LAST_SUCCESSFUL_TIME, &mut last) == 0 {
-                    detail += &format!(", fmi2LastSuccessfulTime = {}", real(last));
-                }
+            let (terminated, last) = self.discard_status();
+            if terminated {
+                // A time outside the step (or none) would put a row where
+                // the FMU never was: the step's start is all that is known.
+                let time = last.filter(|&l| l >= t && l <= t + h).unwrap_or(t);
+                self.time = Some(time);
+                return Error::Terminated {
+                    instance: self.name.clone(),
+                    time,
+                };
+            }
+            if let Some(last) = last {
+                detail += &format!(", fmi2LastSuccessfulTime = {}", real(last));
             }
         } else if raw == fmi2Status::Pending as c_int {
             detail += ": fmi2Pending, but the master never asks for asynchronous steps";
         }
         self.failure("fmi2DoStep", raw, detail)
+    }
+
+    /// After a discarded step: fmi2Terminated, and fmi2LastSuccessfulTime
+    /// if the FMU gives it.
+    fn discard_status(&mut self) -> (bool, Option<f64>) {
+        let f = self.fmu.functions();
+        let mut terminated: c_int = 0;
+        let mut last = f64::NAN;
+        // SAFETY: the component is live; each status function writes one
+        // value to the local it is given.
+        let (t_ok, l_ok) = unsafe {
+            (
+                (f.get_boolean_status)(self.component, FMI2_TERMINATED, &mut terminated) == 0,
+                (f.get_real_status)(self.component, FMI2_LAST_SUCCESSFUL_TIME, &mut last) == 0,
+            )
+        };
+        (
+            t_ok && terminated != 0,
+            (l_ok && last.is_finite()).then_some(last),
+        )
     }
 
     #[inline]

@@ -65,7 +65,10 @@ pub struct RunStart<'a> {
     pub algorithm: &'a str,
 }
 
-/// A communication point reached: `completed` steps, at `time`.
+/// A communication point reached: `completed` steps, at `time`. The
+/// run's final point has `completed` equal to the run's steps: the stop
+/// time, or the time an instance reached when it asked to end the run
+/// (then `time` may lie between two communication points).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Point {
     pub completed: u64,

@@ -42,10 +42,11 @@ impl Observer for SummaryObserver {
         let wall = end.wall_time.as_secs_f64();
         self.summary = Summary {
             system: self.system.clone(),
-            status: match &end.error {
-                None => "ok",
-                Some(Error::Interrupted { .. }) => "interrupted",
-                Some(_) => "error",
+            status: match (&end.error, &end.terminated) {
+                (None, None) => "ok",
+                (None, Some(_)) => "terminated",
+                (Some(Error::Interrupted { .. }), _) => "interrupted",
+                (Some(_), _) => "error",
             }
             .into(),
             error: end.error.as_ref().map(|e| e.to_string()),
@@ -80,6 +81,13 @@ impl Observer for SummaryObserver {
                 .collect(),
             extra: Default::default(),
         };
+        // "terminated by instance X at t = ...": why a run that is not an
+        // error ended before its stop time.
+        if let (None, Some(t)) = (&end.error, &end.terminated) {
+            self.summary
+                .extra
+                .insert("terminated".into(), t.to_string().into());
+        }
         Ok(())
     }
 }

@@ -433,7 +433,16 @@ impl Simulator for Isolated {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
-        self.call(Request::DoStep { t, h }).map(drop)
+        match self.call(Request::DoStep { t, h })? {
+            Payload::Terminated(time) => {
+                self.time = Some(time);
+                Err(Error::Terminated {
+                    instance: self.name.clone(),
+                    time,
+                })
+            }
+            _ => Ok(()),
+        }
     }
 
     fn set_real_input_derivatives(

@@ -111,6 +111,9 @@ pub enum Payload {
     Integers(Vec<i32>),
     Strings(Vec<String>),
     State(usize),
+    /// fmi2DoStep: the FMU asked to end the run after reaching this time
+    /// (fmi2Terminated, at fmi2LastSuccessfulTime).
+    Terminated(f64),
 }
 
 #[derive(Debug, Serialize, Deserialize)]

@@ -112,7 +112,11 @@ fn answer(
             .get_string(&vrs)
             .map(Payload::Strings)
             .map_err(|e| e.to_string()),
-        Request::DoStep { t, h } => done(i.do_step(t, h)),
+        Request::DoStep { t, h } => match i.do_step(t, h) {
+            // Not an error: the master ends the run normally.
+            Err(crate::Error::Terminated { time, .. }) => Ok(Payload::Terminated(time)),
+            r => done(r),
+        },
         Request::SetRealInputDerivatives {
             vrs,
             orders,
