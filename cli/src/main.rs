@@ -35,7 +35,8 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a system (an SSP .ssd or .ssp, or one .fmu; default: the paper's positioning system)
-    Run(RunArgs),
+    // Boxed: the run's options are most of the enum's size.
+    Run(Box<RunArgs>),
     /// List an FMU's variables and capabilities
     Inspect {
         /// The .fmu file
@@ -94,6 +95,13 @@ struct RunArgs {
     /// instance.variable=value, set before initialization (repeatable)
     #[arg(long = "set", value_name = "INSTANCE.VARIABLE=VALUE")]
     sets: Vec<String>,
+    /// CSV of input values over time: first column the time, then one
+    /// column per input or tunable parameter (its name; instance.name in a
+    /// system of several). Continuous Reals are interpolated linearly,
+    /// everything else holds its last row's value; each value is set at
+    /// every communication point and held over the step
+    #[arg(long, value_name = "FILE")]
+    input: Option<PathBuf>,
     /// instance=N: the instance steps every N communication steps (repeatable)
     #[arg(long = "step-multiple", value_name = "INSTANCE=N")]
     step_multiples: Vec<String>,
@@ -273,6 +281,7 @@ fn run(args: RunArgs) -> Result<bool, Error> {
         sets: sets.clone(),
         step_multiples,
         record: (!args.record.is_empty()).then_some(args.record),
+        input: args.input,
         fmu_dir: Some(args.fmu_dir),
         output_dir: Some(args.output_dir.clone()),
         instance: InstanceOptions {
@@ -487,7 +496,7 @@ fn inspect(path: &Path) -> Result<(), Error> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run(args) => run(args),
+        Command::Run(args) => run(*args),
         Command::Inspect { fmu } => inspect(&fmu).map(|_| true),
         Command::ExportSsp {
             fmu_dir,

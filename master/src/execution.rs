@@ -14,6 +14,7 @@ use crate::algorithm::{Algorithm, Coupling, LoopSolver, StepStats, Topology};
 use crate::exchange::Exchange;
 use crate::graph::{Graph, Node};
 use crate::import::{LogLine, Phase};
+use crate::input::Inputs;
 use crate::observer::{Observer, Point, RunStart, SimulatorValues};
 use crate::simulator::Simulator;
 use crate::wiring::Typed;
@@ -82,6 +83,8 @@ pub struct Execution<S: Simulator> {
     simulators: Vec<S>,
     stats: Vec<StepStats>,
     algorithm: Box<dyn Algorithm<S>>,
+    /// Values from a table (`--input`), set before each step.
+    inputs: Option<Inputs>,
 }
 
 /// `x` as a whole number, if it is one to 1e-9 relative.
@@ -138,7 +141,14 @@ impl<S: Simulator> Execution<S> {
             step,
             steps,
             algorithm,
+            inputs: None,
         })
+    }
+
+    /// Drive unconnected inputs from a table: its values at the start
+    /// time before initialization, then at `t` before each step from `t`.
+    pub fn set_inputs(&mut self, inputs: Inputs) {
+        self.inputs = Some(inputs);
     }
 
     pub fn set_algorithm(&mut self, algorithm: Box<dyn Algorithm<S>>) {
@@ -225,6 +235,9 @@ impl<S: Simulator> Execution<S> {
                 ))
             })?;
         }
+        if let Some(inputs) = &self.inputs {
+            inputs.apply(self.start, &mut self.simulators, |_| true)?;
+        }
         for sim in &mut self.simulators {
             sim.enter_initialization_mode()?;
         }
@@ -283,6 +296,12 @@ impl<S: Simulator> Execution<S> {
     pub fn step(&mut self, n: u64) -> Result<(), Error> {
         let t = self.start + n as f64 * self.step;
         let h = self.step;
+        if let Some(inputs) = &self.inputs {
+            // Only an instance that starts a step now: one in the middle
+            // of a longer step (step multiple > 1) is not at t.
+            let multiples = &self.topology.multiples;
+            inputs.apply(t, &mut self.simulators, |i| n.is_multiple_of(multiples[i]))?;
+        }
         let mut c = Coupling {
             graph: &self.graph,
             topology: &self.topology,

@@ -32,6 +32,7 @@ pub mod execution;
 pub mod experiment;
 pub mod graph;
 pub mod import;
+pub mod input;
 pub mod observer;
 pub mod order;
 pub mod results;

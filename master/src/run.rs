@@ -14,6 +14,7 @@ use crate::execution::{End, Execution, Termination};
 use crate::experiment::Experiment;
 use crate::graph::Graph;
 use crate::import::{kind_of, Instance, InstanceOptions, LogLine};
+use crate::input::{InputTable, Inputs};
 use crate::observer::csv::CsvObserver;
 use crate::observer::sampler::Sampler;
 use crate::observer::summary::SummaryObserver;
@@ -62,6 +63,8 @@ pub struct RunOptions {
     /// Run each FMU instance in a worker process of its own, so that a
     /// crash or hang of an FMU is an error of the run, not of the master.
     pub isolate: Option<IsolationOptions>,
+    /// A CSV table of input values over time ([`crate::input`]).
+    pub input: Option<PathBuf>,
 }
 
 /// How a run ended. `error` is `None` when the stop time was reached.
@@ -128,7 +131,18 @@ impl Simulation {
         warnings.splice(0..0, wiring.warnings.iter().cloned());
         let x = Experiment::resolve(system, &wiring, &options)?;
         let graph = Graph::from_wiring(&wiring, order.clone(), &x.tolerances)?;
-        let execution = Execution::new(graph, x.start, x.stop, x.step, x.algorithm.build())?;
+        let mut execution = Execution::new(graph, x.start, x.stop, x.step, x.algorithm.build())?;
+        if let Some(path) = &options.input {
+            let inputs = Inputs::bind(InputTable::read(path)?, &wiring)?;
+            // The table gives these inputs their values now.
+            warnings.retain(|w| {
+                !inputs
+                    .signals
+                    .iter()
+                    .any(|s| w.starts_with(&format!("input {} is not connected", s.label)))
+            });
+            execution.set_inputs(inputs);
+        }
 
         // Recorded variables.
         let record: Vec<VarRef> = match &options.record {

@@ -518,3 +518,67 @@ fn every_algorithm_is_chosen_by_its_name_in_the_ssd_annotation() {
         "{e}"
     );
 }
+
+#[test]
+fn an_input_file_drives_unconnected_inputs_sampled_at_each_communication_point() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    // src.u ramps from 0 to 1 over the run; src.k (tunable) steps to 2 at 0.5.
+    let table = write(
+        dir.path(),
+        "in.csv",
+        "time,src.u,src.k\n0,0,1\n0.5,0.5,1\n0.5,0.5,2\n1,1,2\n",
+    );
+    let options = RunOptions {
+        input: Some(table),
+        output_dir: Some(out.clone()),
+        ..Default::default()
+    };
+    let sim = Simulation::new(&chain(dir.path()), options).unwrap();
+    assert!(
+        !sim.warnings.iter().any(|w| w.contains("src.u")),
+        "the file gives src.u its values: {:?}",
+        sim.warnings
+    );
+    let outcome = sim.run();
+    assert!(outcome.error.is_none(), "{:?}", outcome.error);
+    let (header, rows) = read_csv(&out.join("results.csv"));
+    let y = header.iter().position(|h| h == "src.y").unwrap();
+    // The gain's y after the step from t is k(t) u(t) + offset (1 in the
+    // chain), the inputs as the file has them at t and held over the step.
+    assert_eq!(rows[0][y], 1.0, "u(0) = 0 set before initialization");
+    for (n, row) in rows.iter().enumerate().skip(1) {
+        let t = (n - 1) as f64 * 0.01;
+        let k = if t >= 0.5 - 1e-12 { 2.0 } else { 1.0 };
+        let expected = k * t + 1.0;
+        assert!(
+            (row[y] - expected).abs() < 1e-12,
+            "row {n}: src.y = {}, expected {expected}",
+            row[y]
+        );
+    }
+}
+
+#[test]
+fn an_input_file_naming_a_connected_input_is_refused() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let table = write(dir.path(), "in.csv", "time,lag1.u\n0,1\n");
+    let options = RunOptions {
+        input: Some(table.clone()),
+        ..Default::default()
+    };
+    let e = Simulation::new(&chain(dir.path()), options).err().unwrap();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "input file {}, column 'lag1.u': lag1.u is connected; a connected input takes its value from the connection",
+            table.display()
+        )
+    );
+}
