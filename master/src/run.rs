@@ -129,6 +129,15 @@ impl Simulation {
         }
         let (order, mut warnings) = gauss_seidel_order(&wiring);
         warnings.splice(0..0, wiring.warnings.iter().cloned());
+        for n in &wiring.nodes {
+            if n.fmu.co_simulation.needs_execution_tool {
+                warnings.push(format!(
+                    "instance {}: the FMU declares needsExecutionTool = true: it runs only where the \
+                     tool it was exported from is installed",
+                    n.name
+                ));
+            }
+        }
         let x = Experiment::resolve(system, &wiring, &options)?;
         let graph = Graph::from_wiring(&wiring, order.clone(), &x.tolerances)?;
         let mut execution = Execution::new(graph, x.start, x.stop, x.step, x.algorithm.build())?;

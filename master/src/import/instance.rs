@@ -98,7 +98,7 @@ impl Instance {
                     &fmu.path,
                     format!(
                         "cannot create instance {name}: the FMU declares canBeInstantiatedOnlyOncePerProcess \
-                         and an instance of it exists already"
+                         and an instance of it exists already (--isolate runs each instance in a process of its own)"
                     ),
                 ));
             }
@@ -155,9 +155,15 @@ impl Instance {
                 status: "NULL",
                 time: None,
                 detail: format!(
-                    "{} refused to instantiate (GUID {})",
+                    "{} refused to instantiate (GUID {}){}",
                     instance.fmu.path.display(),
-                    instance.fmu.description.guid
+                    instance.fmu.description.guid,
+                    if instance.fmu.co_simulation.needs_execution_tool {
+                        "; the FMU declares needsExecutionTool = true: the tool it was exported \
+                         from must be installed (and licensed) on this machine"
+                    } else {
+                        ""
+                    }
                 ),
                 log: instance.log.tail(LOG_LINES_IN_ERROR),
             });

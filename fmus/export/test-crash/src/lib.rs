@@ -3,6 +3,8 @@
 //! a broken third-party FMU does: a segmentation fault, an abort, an
 //! `exit`, or a hang. The export layer's `catch_unwind` cannot help with
 //! any of these; only running the FMU out of process (`--isolate`) does.
+//! It also passes an Integer and a Boolean through, one step late, for
+//! the master's tests of connections of those types.
 //! It ships only to the tests, not to `dist/`.
 
 use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
@@ -32,12 +34,26 @@ pub struct Crash {
     /// doSteps completed
     #[variable(vr = 4, causality = output, depends_on = [])]
     pub steps: i32,
+    /// An Integer to pass on (for the master's Integer connections)
+    #[variable(vr = 5, causality = input, variability = discrete, start = 0)]
+    pub count_in: i32,
+    /// A Boolean to pass on (for the master's Boolean connections)
+    #[variable(vr = 6, causality = input, variability = discrete, start = false)]
+    pub flag_in: bool,
+    /// `count_in` as it was at the start of the last step
+    #[variable(vr = 7, causality = output, depends_on = [])]
+    pub count_out: i32,
+    /// `flag_in` as it was at the start of the last step
+    #[variable(vr = 8, causality = output, depends_on = [])]
+    pub flag_out: bool,
 }
 
 impl Model for Crash {
     fn initialize(&mut self, _cx: &StepContext, _t0: f64) -> Result<(), ModelError> {
         self.steps = 0;
         self.y = self.u;
+        self.count_out = self.count_in;
+        self.flag_out = self.flag_in;
         Ok(())
     }
 
@@ -47,6 +63,8 @@ impl Model for Crash {
         }
         self.steps += 1;
         self.y = f64::from(self.steps) + self.u;
+        self.count_out = self.count_in;
+        self.flag_out = self.flag_in;
         Ok(StepOutcome::Completed)
     }
 }

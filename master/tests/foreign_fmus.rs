@@ -1,0 +1,221 @@
+//! FMUs the master did not build, as far as their modelDescription can
+//! make them different from ours: each feature either runs or is refused,
+//! before anything is instantiated, with a message that names it. The
+//! FMUs are the test models repacked with an edited description (no
+//! foreign FMU with linux64 binaries ships with the registries' packages).
+
+mod common;
+
+use common::*;
+use pneutronic::{Algorithm, Fmu, RunOptions, Simulation, SystemDescription};
+
+fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+/// Percent-decoded path of a `file://` URI.
+fn uri_path(uri: &str) -> std::path::PathBuf {
+    let raw = uri.strip_prefix("file://").expect("a file URI").as_bytes();
+    let mut bytes = Vec::new();
+    let mut i = 0;
+    while i < raw.len() {
+        if raw[i] == b'%' {
+            let hex = std::str::from_utf8(&raw[i + 1..i + 3]).unwrap();
+            bytes.push(u8::from_str_radix(hex, 16).unwrap());
+            i += 3;
+        } else {
+            bytes.push(raw[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(bytes).unwrap().into()
+}
+
+#[test]
+fn integer_and_boolean_connections_carry_their_values() {
+    if !packaged(&["crash"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let crash = fmu("crash");
+    let text = ssd(
+        &[("c1", &crash, &[]), ("c2", &crash, &[])],
+        &[("c1.steps", "c2.count_in"), ("c1.flag_out", "c2.flag_in")],
+        0.01,
+        1e-3,
+    );
+    let system = SystemDescription::open(&write(dir.path(), "s.ssd", &text)).unwrap();
+    let out = dir.path().join("out");
+    let options = RunOptions {
+        // A Boolean input's start value, passed on by c1 after its first step.
+        sets: vec![("c1.flag_in".into(), "true".into())],
+        output_dir: Some(out.clone()),
+        ..Default::default()
+    };
+    let outcome = Simulation::new(&system, options).unwrap().run();
+    assert!(outcome.error.is_none(), "{:?}", outcome.error);
+    let (header, rows) = read_csv(&out.join("results.csv"));
+    let col = |n: &str| header.iter().position(|h| h == n).unwrap();
+    assert_eq!(rows.len(), 11);
+    // Gauss-Seidel, c1 first: in the step from t_k, c2 takes c1's count
+    // after c1's step k + 1 and passes it on in its own step.
+    for (k, row) in rows.iter().enumerate().skip(1) {
+        assert_eq!(row[col("c1.steps")], k as f64, "row {k}");
+        assert_eq!(row[col("c2.count_out")], k as f64, "row {k}");
+        assert_eq!(row[col("c2.flag_out")], 1.0, "row {k}");
+    }
+}
+
+#[test]
+fn a_string_connection_is_refused_before_anything_runs() {
+    if !packaged(&["lag"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let texts = broken_fmu(dir.path(), "lag", "texts", |e| {
+        edit_description(e, r#"<Real unit="1" start="0"/>"#, r#"<String start=""/>"#);
+        edit_description(e, "<Real/>", "<String/>");
+    });
+    let text = ssd(
+        &[("a", &texts, &[]), ("b", &texts, &[])],
+        &[("a.y", "b.u")],
+        0.01,
+        1e-3,
+    );
+    let system = SystemDescription::open(&write(dir.path(), "s.ssd", &text)).unwrap();
+    let e = Simulation::new(&system, RunOptions::default())
+        .err()
+        .expect("refused");
+    let msg = e.to_string();
+    assert!(msg.contains("a.y"), "{msg}");
+    assert!(
+        msg.contains("String connections are not supported"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn an_fmu_with_resources_gets_their_folder_as_a_file_uri() {
+    if !packaged(&["lag"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = broken_fmu(dir.path(), "lag", "with resources", |e| {
+        e.push(("resources/table.txt".into(), b"0 1\n1 2\n".to_vec()));
+        e.push(("resources/sub dir/é.txt".into(), b"x".to_vec()));
+    });
+    let fmu = Fmu::open(&path).unwrap();
+    let folder = uri_path(&fmu.resource_uri);
+    assert_eq!(
+        std::fs::read(folder.join("table.txt")).unwrap(),
+        b"0 1\n1 2\n"
+    );
+    assert!(folder.join("sub dir/é.txt").is_file(), "{folder:?}");
+    // It runs like the lag it is.
+    drop(fmu);
+    let system = SystemDescription::open(&path).unwrap();
+    let outcome = Simulation::new(
+        &system,
+        RunOptions {
+            stop_time: Some(0.01),
+            ..Default::default()
+        },
+    )
+    .unwrap()
+    .run();
+    assert!(outcome.error.is_none(), "{:?}", outcome.error);
+}
+
+#[test]
+fn a_fixed_step_fmu_runs_at_the_fixed_step_and_the_adaptive_algorithm_refuses_it() {
+    if !packaged(&["lag"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = broken_fmu(dir.path(), "lag", "fixed", |e| {
+        edit_description(
+            e,
+            r#"canHandleVariableCommunicationStepSize="true""#,
+            r#"canHandleVariableCommunicationStepSize="false""#,
+        )
+    });
+    let system = SystemDescription::open(&path).unwrap();
+    let run = |algorithm| {
+        let options = RunOptions {
+            stop_time: Some(0.01),
+            algorithm: Some(algorithm),
+            ..Default::default()
+        };
+        Simulation::new(&system, options).unwrap().run()
+    };
+    let outcome = run(Algorithm::GaussSeidel);
+    assert!(outcome.error.is_none(), "{:?}", outcome.error);
+    assert_eq!(outcome.summary.steps, 10);
+    let e = run(Algorithm::Adaptive).error.expect("refused");
+    assert!(
+        e.to_string().contains(
+            "instance fixed cannot handle a variable communication step (canHandleVariableCommunicationStepSize=false)"
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn an_fmu_that_needs_its_tool_runs_with_a_warning_naming_it() {
+    if !packaged(&["lag"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = broken_fmu(dir.path(), "lag", "tooled", |e| {
+        edit_description(
+            e,
+            r#"needsExecutionTool="false""#,
+            r#"needsExecutionTool="true""#,
+        )
+    });
+    let system = SystemDescription::open(&path).unwrap();
+    let options = RunOptions {
+        stop_time: Some(0.01),
+        ..Default::default()
+    };
+    let sim = Simulation::new(&system, options).unwrap();
+    assert!(
+        sim.warnings.iter().any(|w| w
+            == "instance tooled: the FMU declares needsExecutionTool = true: it runs only where \
+                the tool it was exported from is installed"),
+        "{:?}",
+        sim.warnings
+    );
+    let outcome = sim.run();
+    assert!(outcome.error.is_none(), "{:?}", outcome.error);
+}
+
+#[test]
+fn an_fmu_of_another_fmi_version_is_refused_naming_it() {
+    if !packaged(&["lag"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for version in ["1.0", "3.0"] {
+        let path = broken_fmu(dir.path(), "lag", &format!("v{version}"), |e| {
+            edit_description(
+                e,
+                r#"fmiVersion="2.0""#,
+                &format!(r#"fmiVersion="{version}""#),
+            )
+        });
+        let msg = Fmu::open(&path).expect_err("refused").to_string();
+        assert!(
+            msg.contains(&format!(
+                "fmiVersion is '{version}', only FMI 2.0 is supported"
+            )),
+            "{msg}"
+        );
+    }
+}
