@@ -215,7 +215,28 @@ struct Annotation {
     master: Option<MasterSettings>,
     #[serde(rename = "Component", default)]
     component: Option<ComponentSettings>,
+    /// libcosim's (`com.opensimulationplatform`): `<osp:Algorithm>`.
+    #[serde(rename = "Algorithm", default)]
+    osp_algorithm: Option<OspAlgorithm>,
 }
+
+/// `<osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="..."/>`: the
+/// step libcosim takes for a system (its annotation, in
+/// `OSPAnnotations.xsd`).
+#[derive(Debug, Deserialize)]
+struct OspAlgorithm {
+    #[serde(rename = "FixedStepAlgorithm", default)]
+    fixed_step: Option<OspFixedStep>,
+}
+
+#[derive(Debug, Deserialize)]
+struct OspFixedStep {
+    #[serde(rename = "@baseStepSize", default)]
+    base_step_size: Option<f64>,
+}
+
+/// The type of libcosim's annotations.
+const OSP_ANNOTATION_TYPE: &str = "com.opensimulationplatform";
 
 #[derive(Debug, Deserialize)]
 struct MasterSettings {
@@ -403,6 +424,22 @@ fn read_ssd_in(
             experiment.output_interval = m.output_interval;
             experiment.algorithm = m.algorithm.clone();
         }
+        // A system written for libcosim: its fixed step, unless ours
+        // says otherwise.
+        if experiment.step_size.is_none() {
+            experiment.step_size = de
+                .annotations
+                .iter()
+                .flat_map(|a| &a.annotations)
+                .filter(|a| a.type_ == OSP_ANNOTATION_TYPE)
+                .find_map(|a| {
+                    a.osp_algorithm
+                        .as_ref()?
+                        .fixed_step
+                        .as_ref()?
+                        .base_step_size
+                });
+        }
     }
     let annotations = super::annotation::system_annotations(xml)
         .map_err(|e| Error::system(format!("{origin}: annotations: {e}")))?;
@@ -585,6 +622,36 @@ mod tests {
             ]
         );
         assert!(values.iter().all(|p| p.origin == "s.ssv"));
+    }
+
+    fn experiment_of(default_experiment: &str) -> Experiment {
+        let xml = format!(
+            r#"<ssd:SystemStructureDescription version="1.0" name="s" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations">
+    <ssd:System name="s"/>{default_experiment}</ssd:SystemStructureDescription>"#
+        );
+        read_ssd(&xml, Path::new("."), "s.ssd").unwrap().experiment
+    }
+
+    #[test]
+    fn libcosims_fixed_step_annotation_gives_the_step_unless_ours_does() {
+        let osp = r#"<ssc:Annotation type="com.opensimulationplatform"><osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="1e-4"/></osp:Algorithm></ssc:Annotation>"#;
+        let theirs = experiment_of(&format!(
+            r#"<ssd:DefaultExperiment stopTime="2"><ssd:Annotations>{osp}</ssd:Annotations></ssd:DefaultExperiment>"#
+        ));
+        assert_eq!(
+            (theirs.step_size, theirs.stop_time),
+            (Some(1e-4), Some(2.0))
+        );
+        let both = experiment_of(&format!(
+            r#"<ssd:DefaultExperiment><ssd:Annotations>{osp}<ssc:Annotation type="{ANNOTATION_TYPE}"><Master stepSize="1e-3"/></ssc:Annotation></ssd:Annotations></ssd:DefaultExperiment>"#
+        ));
+        assert_eq!(both.step_size, Some(1e-3));
+        // Another tool's annotation of the same shape is not libcosim's.
+        let other = experiment_of(&format!(
+            r#"<ssd:DefaultExperiment><ssd:Annotations>{}</ssd:Annotations></ssd:DefaultExperiment>"#,
+            osp.replace("com.opensimulationplatform", "org.example")
+        ));
+        assert_eq!(other.step_size, None);
     }
 
     /// Two components `a` (output `y`, unit m) and `b` (input `u`, unit
