@@ -219,3 +219,46 @@ fn an_fmu_of_another_fmi_version_is_refused_naming_it() {
         );
     }
 }
+
+#[test]
+fn an_fmu_allowed_once_per_process_runs_twice_when_isolated() {
+    if !packaged(&["lag"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let once = broken_fmu(dir.path(), "lag", "once", |e| {
+        edit_description(
+            e,
+            r#"canBeInstantiatedOnlyOncePerProcess="false""#,
+            r#"canBeInstantiatedOnlyOncePerProcess="true""#,
+        )
+    });
+    let text = ssd(
+        &[("a", &once, &[]), ("b", &once, &[])],
+        &[("a.y", "b.u")],
+        0.01,
+        1e-3,
+    );
+    let system = SystemDescription::open(&write(dir.path(), "s.ssd", &text)).unwrap();
+    let run = |isolate| {
+        let options = RunOptions {
+            isolate,
+            ..Default::default()
+        };
+        Simulation::new(&system, options).unwrap().run()
+    };
+    let e = run(None).error.expect("refused in one process");
+    assert!(
+        e.to_string().contains(
+            "cannot create instance b: the FMU declares canBeInstantiatedOnlyOncePerProcess"
+        ),
+        "{e}"
+    );
+    assert!(e.to_string().contains("--isolate"), "{e}");
+    let isolated = run(Some(pneutronic::simulator::isolated::IsolationOptions {
+        worker: Some(env!("CARGO_BIN_EXE_pneutronic-fmu-worker").into()),
+        ..Default::default()
+    }));
+    assert!(isolated.error.is_none(), "{:?}", isolated.error);
+    assert_eq!(isolated.summary.steps, 10);
+}
