@@ -50,6 +50,10 @@ struct Ports {
     in_real_vr: Vec<u32>,
     in_real_src: Vec<usize>,
     in_real: Vec<f64>,
+    /// `(k, factor, offset)`: Real input k gets `factor · value + offset`
+    /// (only the connections with a LinearTransformation, so that the
+    /// others pass their value on bit for bit).
+    in_real_linear: Vec<(usize, f64, f64)>,
     in_int_vr: Vec<u32>,
     in_int_src: Vec<usize>,
     in_int: Vec<i32>,
@@ -62,6 +66,16 @@ struct Ports {
     out_int_at: usize,
     out_bool_vr: Vec<u32>,
     out_bool_at: usize,
+}
+
+impl Ports {
+    /// Apply the connections' LinearTransformations to the Real inputs.
+    #[inline]
+    fn transform_reals(&mut self) {
+        for &(k, factor, offset) in &self.in_real_linear {
+            self.in_real[k] = factor * self.in_real[k] + offset;
+        }
+    }
 }
 
 #[derive(Debug, Default)]
@@ -111,6 +125,9 @@ impl Exchange {
             let src = slots[&(c.from, c.kind)];
             match c.kind {
                 ValueKind::Real => {
+                    if let Some(l) = c.linear {
+                        x.in_real_linear.push((x.in_real.len(), l.factor, l.offset));
+                    }
                     x.in_real_vr.push(c.to.vr);
                     x.in_real_src.push(src);
                     x.in_real.push(0.0);
@@ -147,6 +164,7 @@ impl Exchange {
         for (v, &s) in x.in_real.iter_mut().zip(&x.in_real_src) {
             *v = p.real[s];
         }
+        x.transform_reals();
         for (v, &s) in x.in_int.iter_mut().zip(&x.in_int_src) {
             *v = p.int[s];
         }
@@ -172,6 +190,7 @@ impl Exchange {
         for (k, (v, &s)) in x.in_real.iter_mut().zip(&x.in_real_src).enumerate() {
             *v = real(p, k, s);
         }
+        x.transform_reals();
         for (v, &s) in x.in_int.iter_mut().zip(&x.in_int_src) {
             *v = p.int[s];
         }

@@ -6,6 +6,7 @@
 
 use fmi2::model_description::{Variability, VariableKind};
 
+use crate::system::LinearTransformation;
 use crate::wiring::{Typed, Wiring};
 use crate::Error;
 
@@ -39,6 +40,9 @@ pub struct Connection {
     /// A Real output of continuous variability: a signal an algorithm may
     /// interpolate or extrapolate over a step (not a sampled, discrete one).
     pub continuous: bool,
+    /// The input gets `factor · output + offset` (SSP's
+    /// LinearTransformation; Real only).
+    pub linear: Option<LinearTransformation>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -105,6 +109,7 @@ impl Graph {
                     feeds_through: w.nodes[l.to.instance].fmu.input_feeds_through(l.to.index),
                     continuous: kind == ValueKind::Real
                         && w.var(l.from).variability == Variability::Continuous,
+                    linear: l.linear,
                 })
             })
             .collect::<Result<_, Error>>()?;
@@ -197,6 +202,7 @@ impl Graph {
             label,
             feeds_through,
             continuous: true,
+            linear: None,
         });
         self
     }

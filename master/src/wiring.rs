@@ -11,7 +11,7 @@ use std::sync::Arc;
 use fmi2::model_description::{Causality, Initial, ScalarVariable, Variability, VariableKind};
 
 use crate::import::{kind_of, Fmu};
-use crate::system::{SystemDescription, Value};
+use crate::system::{LinearTransformation, SystemDescription, Value};
 use crate::Error;
 
 /// One variable of one instance.
@@ -38,6 +38,8 @@ pub struct Link {
     pub kind: VariableKind,
     /// `a.y -> b.u`, for messages.
     pub label: String,
+    /// The input gets `factor · output + offset` (Real only).
+    pub linear: Option<LinearTransformation>,
 }
 
 /// A value to set before initialization, parsed to the variable's type.
@@ -250,11 +252,19 @@ pub fn wire(
                 other.label
             )));
         }
+        if c.linear.is_some() && fk != VariableKind::Real {
+            return Err(Error::system(format!(
+                "{context}: a LinearTransformation needs Real connectors, and {} is {}",
+                w.name(from),
+                kind_name(fk)
+            )));
+        }
         w.links.push(Link {
             from,
             to,
             kind: tk,
             label,
+            linear: c.linear,
         });
     }
 

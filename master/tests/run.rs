@@ -582,3 +582,59 @@ fn an_input_file_naming_a_connected_input_is_refused() {
         )
     );
 }
+
+#[test]
+fn a_linear_transformation_scales_and_offsets_the_value_and_its_slope() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let gain = fmu("gain");
+    let plain = ssd(
+        &[("src", &gain, &[("offset", 1.0)]), ("b", &gain, &[])],
+        &[("src.y", "b.u")],
+        0.1,
+        0.01,
+    );
+    let from = r#"<ssd:Connection startElement="src" startConnector="y" endElement="b" endConnector="u"/>"#;
+    assert!(plain.contains(from));
+    let text = plain.replace(
+        from,
+        r#"<ssd:Connection startElement="src" startConnector="y" endElement="b" endConnector="u"><ssc:LinearTransformation factor="2" offset="0.5"/></ssd:Connection>"#,
+    );
+    let system = SystemDescription::open(&write(dir.path(), "s.ssd", &text)).unwrap();
+    // Written back as it was read.
+    let back =
+        pneutronic::system::ssd::read_ssd(&to_ssd(&system), dir.path(), "round trip").unwrap();
+    assert_eq!(back.connections, system.connections);
+    // src.u ramps with time (1 per second), so src.y does too.
+    let table = write(dir.path(), "in.csv", "time,src.u\n0,0\n1,1\n");
+    for algorithm in [Algorithm::GaussSeidel, Algorithm::GaussSeidelInterpolating] {
+        let options = RunOptions {
+            input: Some(table.clone()),
+            algorithm: Some(algorithm),
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(&system, options).unwrap();
+        sim.trace(&["src.y".into(), "b.y".into()]).unwrap();
+        let outcome = sim.run();
+        assert!(outcome.error.is_none(), "{:?}", outcome.error);
+        let t = &outcome.trace;
+        let (src, b) = (t.column("src.y").unwrap(), t.column("b.y").unwrap());
+        for n in 0..t.time.len() {
+            // b (gain 1) passes its input on: 2 src.y + 0.5 where the
+            // input holds src's value of the point (Gauss-Seidel: src
+            // has stepped first), and, interpolated, its value at the
+            // end of the step too: only a slope scaled by the factor
+            // gets there (unscaled, b would lag by src's change, 0.01).
+            let expected = 2.0 * src[n] + 0.5;
+            assert!(
+                (b[n] - expected).abs() < 1e-12,
+                "{algorithm:?}, t = {}: b.y = {}, expected {expected}",
+                t.time[n],
+                b[n]
+            );
+        }
+        assert!(src[10] > src[1], "src.y ramps");
+    }
+}

@@ -28,6 +28,9 @@ use crate::Error;
 struct Slope {
     slot: usize,
     source: usize,
+    /// The connection's LinearTransformation factor (1 without one): the
+    /// input's slope is the output's times it.
+    factor: f64,
 }
 
 /// The slopes one receiver gets, and its call's buffers.
@@ -104,7 +107,11 @@ impl InputSlopes {
                 r.interpolated.resize(k + 1, false);
             }
             r.interpolated[k] = true;
-            r.slopes.push(Slope { slot, source: src });
+            r.slopes.push(Slope {
+                slot,
+                source: src,
+                factor: conn.linear.map_or(1.0, |l| l.factor),
+            });
             r.vrs.push(conn.to.vr);
             r.orders.push(1);
             r.values.push(0.0);
@@ -226,10 +233,15 @@ impl InputSlopes {
         }
         let now = &c.exchange.pools.real;
         for (v, s) in r.values.iter_mut().zip(&r.slopes) {
-            *v = if stepped(s.source) {
+            let slope = if stepped(s.source) {
                 (now[s.slot] - self.start[s.slot]) / h
             } else {
                 self.extrapolated[s.slot]
+            };
+            *v = if s.factor == 1.0 {
+                slope
+            } else {
+                s.factor * slope
             };
         }
         let (start, interpolated) = (&self.start, &r.interpolated);

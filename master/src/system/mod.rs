@@ -62,12 +62,22 @@ pub struct Connector {
     pub type_name: Option<String>,
 }
 
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Connection {
     pub start_element: String,
     pub start_connector: String,
     pub end_element: String,
     pub end_connector: String,
+    /// `<ssc:LinearTransformation>`: the input gets `factor · output +
+    /// offset` (Real connections only).
+    pub linear: Option<LinearTransformation>,
+}
+
+/// SSP 1.0 `ssc:LinearTransformation` of a Real connection.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearTransformation {
+    pub factor: f64,
+    pub offset: f64,
 }
 
 impl std::fmt::Display for Connection {

@@ -14,7 +14,8 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::{
-    Component, Connection, Connector, Experiment, ParameterValue, SystemDescription, Value,
+    Component, Connection, Connector, Experiment, LinearTransformation, ParameterValue,
+    SystemDescription, Value,
 };
 use crate::Error;
 
@@ -121,13 +122,23 @@ struct SsdConnection {
     #[serde(rename = "@suppressUnitConversion", default)]
     suppress_unit_conversion: Option<String>,
     #[serde(rename = "LinearTransformation", default)]
-    linear: Option<serde::de::IgnoredAny>,
+    linear: Option<SsdLinear>,
     #[serde(rename = "BooleanMappingTransformation", default)]
     boolean_mapping: Option<serde::de::IgnoredAny>,
     #[serde(rename = "IntegerMappingTransformation", default)]
     integer_mapping: Option<serde::de::IgnoredAny>,
     #[serde(rename = "EnumerationMappingTransformation", default)]
     enumeration_mapping: Option<serde::de::IgnoredAny>,
+}
+
+/// `<ssc:LinearTransformation factor="1" offset="0"/>` (the schema's
+/// defaults).
+#[derive(Debug, Deserialize)]
+struct SsdLinear {
+    #[serde(rename = "@factor", default)]
+    factor: Option<f64>,
+    #[serde(rename = "@offset", default)]
+    offset: Option<f64>,
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -373,11 +384,22 @@ fn read_ssd_in(
             start_connector: k.start_connector,
             end_element,
             end_connector: k.end_connector,
+            linear: k.linear.map(|l| LinearTransformation {
+                factor: l.factor.unwrap_or(1.0),
+                offset: l.offset.unwrap_or(0.0),
+            }),
         };
-        // A transformation changes the value on its way: passing it on
-        // unchanged would be a silently wrong result.
+        if let Some(l) = connection.linear {
+            if !(l.factor.is_finite() && l.offset.is_finite()) {
+                return Err(Error::system(format!(
+                    "{origin}: connection {connection}: LinearTransformation factor {} offset {}: both must be finite numbers",
+                    l.factor, l.offset
+                )));
+            }
+        }
+        // A mapping changes the value on its way: passing it on unchanged
+        // would be a silently wrong result.
         let transformation = [
-            (k.linear.is_some(), "LinearTransformation"),
             (k.boolean_mapping.is_some(), "BooleanMappingTransformation"),
             (k.integer_mapping.is_some(), "IntegerMappingTransformation"),
             (
@@ -699,9 +721,8 @@ mod tests {
     }
 
     #[test]
-    fn transformations_on_connections_are_refused_naming_them() {
+    fn mappings_on_connections_are_refused_naming_them() {
         for name in [
-            "LinearTransformation",
             "BooleanMappingTransformation",
             "IntegerMappingTransformation",
             "EnumerationMappingTransformation",
@@ -719,6 +740,41 @@ mod tests {
                 "{e}"
             );
         }
+    }
+
+    #[test]
+    fn a_linear_transformation_is_read_with_the_schemas_defaults() {
+        let linear = |extra: &str| {
+            read_ssd(&two("m", "", extra, ""), Path::new("."), "s.ssd")
+                .unwrap()
+                .connections[0]
+                .linear
+        };
+        assert_eq!(
+            linear(r#"<ssc:LinearTransformation factor="1000" offset="-2.5"/>"#),
+            Some(LinearTransformation {
+                factor: 1000.0,
+                offset: -2.5
+            })
+        );
+        assert_eq!(
+            linear(r#"<ssc:LinearTransformation offset="3"/>"#),
+            Some(LinearTransformation {
+                factor: 1.0,
+                offset: 3.0
+            })
+        );
+        assert_eq!(linear(""), None);
+        let e = error(&two(
+            "m",
+            "",
+            r#"<ssc:LinearTransformation factor="INF"/>"#,
+            "",
+        ));
+        assert!(
+            e.contains("connection a.y -> b.u: LinearTransformation factor inf"),
+            "{e}"
+        );
     }
 
     #[test]

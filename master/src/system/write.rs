@@ -145,14 +145,27 @@ pub fn to_ssd_with_set_name(system: &SystemDescription, set_name: &str) -> Strin
     if !system.connections.is_empty() {
         let _ = writeln!(s, "    <ssd:Connections>");
         for k in &system.connections {
-            let _ = writeln!(
+            let _ = write!(
                 s,
-                r#"      <ssd:Connection startElement="{}" startConnector="{}" endElement="{}" endConnector="{}"/>"#,
+                r#"      <ssd:Connection startElement="{}" startConnector="{}" endElement="{}" endConnector="{}""#,
                 esc(&k.start_element),
                 esc(&k.start_connector),
                 esc(&k.end_element),
                 esc(&k.end_connector)
             );
+            match k.linear {
+                None => {
+                    let _ = writeln!(s, "/>");
+                }
+                Some(l) => {
+                    let _ = writeln!(
+                        s,
+                        r#"><ssc:LinearTransformation factor="{}" offset="{}"/></ssd:Connection>"#,
+                        fmi2::model_description::format_real(l.factor),
+                        fmi2::model_description::format_real(l.offset)
+                    );
+                }
+            }
         }
         let _ = writeln!(s, "    </ssd:Connections>");
     }
