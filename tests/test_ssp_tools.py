@@ -284,3 +284,71 @@ def test_the_scenario_chosen_on_export_is_the_one_libcosim_applies(pneutronic, t
     # two archives really carry different scenarios (here 263 vs 250 mm).
     ends = {s: r[-1]["mpl.y"] for s, r in runs.items()}
     assert ends["paper-simulation"] - ends["paper-experiment"] > 1e-3, ends
+
+
+def test_a_linear_transformation_is_applied_as_libcosim_applies_it(pneutronic, tmp_path):
+    """A lag decaying from y0 = 1 drives a gain through factor 2 and offset 0.5
+    (the order matters: 2 y + 0.5, not 2 (y + 0.5)); libcosim, Jacobi like our
+    ``--algorithm jacobi``, must give the gain's output at every point."""
+    pytest.importorskip("libcosimpy")
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    fmus = {s: next((d / f"{s}.fmu" for d in fmu_dirs() if (d / f"{s}.fmu").is_file()), None) for s in ("lag", "gain")}
+    if None in fmus.values():
+        pytest.skip("the test FMUs lag and gain are not built: run `cargo xtask dist`")
+    ssd = tmp_path / "linear.ssd"
+    ssd.write_text(f"""<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription version="1.0" name="linear"
+    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+    xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations">
+  <ssd:System name="linear"><ssd:Elements>
+    <ssd:Component name="src" source="{fmus['lag']}">
+      <ssd:Connectors><ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>
+      <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+        <ssv:ParameterSet version="1.0" name="initial"><ssv:Parameters>
+          <ssv:Parameter name="y0"><ssv:Real value="1"/></ssv:Parameter>
+        </ssv:Parameters></ssv:ParameterSet>
+      </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+    </ssd:Component>
+    <ssd:Component name="b" source="{fmus['gain']}">
+      <ssd:Connectors><ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>
+        <ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>
+    </ssd:Component>
+  </ssd:Elements><ssd:Connections>
+    <ssd:Connection startElement="src" startConnector="y" endElement="b" endConnector="u">
+      <ssc:LinearTransformation factor="2" offset="0.5"/>
+    </ssd:Connection>
+  </ssd:Connections></ssd:System>
+  <ssd:DefaultExperiment startTime="0" stopTime="0.2"><ssd:Annotations>
+    <ssc:Annotation type="com.opensimulationplatform"><osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="0.01"/></osp:Algorithm></ssc:Annotation>
+  </ssd:Annotations></ssd:DefaultExperiment>
+</ssd:SystemStructureDescription>
+""")
+    validate(ssd.read_bytes(), ssd.name)
+    out = tmp_path / "ours"
+    done = subprocess.run([str(pneutronic), "run", str(ssd), "--algorithm", "jacobi", "--quiet",
+                           "--output-dir", str(out)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    with open(out / "results.csv", newline="") as f:
+        ours = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    assert len(ours) == 21
+
+    log_output_level(CosimLogLevel.ERROR)
+    ex = CosimExecution.from_ssp_file(str(ssd))
+    observer = CosimObserver.create_last_value()
+    ex.add_observer(observer)
+    refs = {f"{i.name.decode()}.{v.name.decode()}": (i.index, v.reference)
+            for i in ex.slave_infos() for v in ex.slave_variables(i.index)}
+    theirs = [None]
+    for _ in range(1, len(ours)):
+        assert ex.step()
+        theirs.append({n: observer.last_real_values(refs[n][0], [refs[n][1]])[0] for n in ("src.y", "b.y")})
+    assert_agree("libcosim", theirs[1:], ours[1:], ("src.y", "b.y"))
+    # Jacobi: b holds the lag's value of the point before.
+    for k in range(1, len(ours)):
+        assert ours[k]["b.y"] == pytest.approx(2 * ours[k - 1]["src.y"] + 0.5, rel=1e-12)
+    assert ours[-1]["src.y"] < 0.2, "the lag decayed: the values moved"
