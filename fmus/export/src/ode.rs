@@ -264,6 +264,8 @@ enum Segment {
         t: f64,
         x: Vec<f64>,
         index: usize,
+        /// The indicators at the last accepted step before `t`.
+        before: Vec<f64>,
         h_last: f64,
         steps: u64,
     },
@@ -359,12 +361,22 @@ fn segment<T: OdeModel + ?Sized>(
         .set_stop_time(t_end)
         .map_err(|e| solver_error(t0, e))?;
     let mut steps = 0;
+    // The indicators at the last accepted step: where diffsol reports one
+    // root, others may have crossed in the same step (two valves driven by
+    // the same command release at the same instant), see
+    // [`simultaneous`].
+    let mut g_last = vec![0.0; n_roots];
+    m.event_indicators(t0, x0, &mut g_last);
     loop {
         let reason = solver
             .step()
             .map_err(|e| solver_error(solver.state().t, e))?;
         steps += 1;
         let h_last = solver.state().h.abs();
+        if n_roots > 0 && matches!(reason, OdeSolverStopReason::InternalTimestep) {
+            let state = solver.state();
+            m.event_indicators(state.t, &state.y.clone_as_vec(), &mut g_last);
+        }
         match reason {
             OdeSolverStopReason::InternalTimestep => {}
             OdeSolverStopReason::TstopReached => {
@@ -383,12 +395,36 @@ fn segment<T: OdeModel + ?Sized>(
                     t,
                     x,
                     index,
+                    before: g_last,
                     h_last,
                     steps,
                 });
             }
         }
     }
+}
+
+/// The indicators other than `index` that crossed zero by `(t, x)` since
+/// they were `before` (the last accepted step): a root diffsol did not
+/// report because another one came first in the same step. Handled at the
+/// same instant, in index order; otherwise the next segment would start
+/// beyond their zero and never see them cross.
+fn simultaneous<T: OdeModel + ?Sized>(
+    m: &T,
+    t: f64,
+    x: &[f64],
+    index: usize,
+    before: &[f64],
+) -> Vec<usize> {
+    let mut now = vec![0.0; before.len()];
+    m.event_indicators(t, x, &mut now);
+    before
+        .iter()
+        .zip(&now)
+        .enumerate()
+        .filter(|&(j, (a, b))| j != index && ((*a > 0.0 && *b <= 0.0) || (*a < 0.0 && *b >= 0.0)))
+        .map(|(j, _)| j)
+        .collect()
 }
 
 /// Advance a continuous model from `t0` to `t0 + h`, handling events on
@@ -447,6 +483,7 @@ fn integrate_restarted<T: OdeModel + ?Sized>(
                 t: te,
                 x: xe,
                 index,
+                before,
                 h_last,
                 steps,
             } => {
@@ -464,11 +501,14 @@ fn integrate_restarted<T: OdeModel + ?Sized>(
                 }
                 x = xe;
                 m.set_states(&x);
-                cx.log_event(|| format!("state event: indicator {index} crossed zero at t = {te}"));
-                match m.on_event(cx, te, &mut x, index) {
-                    EventAction::Continue => m.set_states(&x),
-                    EventAction::Terminate(reason) => {
-                        return Ok(StepOutcome::Terminated { at: te, reason })
+                let others = simultaneous(m, te, &x, index, &before);
+                for i in std::iter::once(index).chain(others) {
+                    cx.log_event(|| format!("state event: indicator {i} crossed zero at t = {te}"));
+                    match m.on_event(cx, te, &mut x, i) {
+                        EventAction::Continue => m.set_states(&x),
+                        EventAction::Terminate(reason) => {
+                            return Ok(StepOutcome::Terminated { at: te, reason })
+                        }
                     }
                 }
                 t = te;

@@ -796,11 +796,21 @@ fn run<T: OdeModel + ?Sized>(
                 }
                 x = p.x;
                 m.set_states(&x[..n]);
-                cx.log_event(|| format!("state event: indicator {index} crossed zero at t = {te}"));
-                match m.on_event(cx, te, &mut x[..n], index) {
-                    EventAction::Continue => m.set_states(&x[..n]),
-                    EventAction::Terminate(reason) => {
-                        return Ok(StepOutcome::Terminated { at: te, reason })
+                // Others may have crossed by te too (two indicators with
+                // the same zero): handle them here, in index order, or the
+                // next step would start beyond their zero and miss them.
+                // p.g still holds the indicators at the step's start.
+                let mut g_te = [0.0; MAX_EVENT_INDICATORS];
+                m.event_indicators(te, &x[..n], &mut g_te[..s.ne]);
+                let before = p.g;
+                let others = (0..s.ne).filter(|&j| j != index && crossed(before[j], g_te[j]));
+                for i in std::iter::once(index).chain(others) {
+                    cx.log_event(|| format!("state event: indicator {i} crossed zero at t = {te}"));
+                    match m.on_event(cx, te, &mut x[..n], i) {
+                        EventAction::Continue => m.set_states(&x[..n]),
+                        EventAction::Terminate(reason) => {
+                            return Ok(StepOutcome::Terminated { at: te, reason })
+                        }
                     }
                 }
                 // The dynamics jumped: a new Jacobian and a new first step.

@@ -206,3 +206,66 @@ fn a_watched_input_restarts_the_integrator_only_when_it_jumps() {
     assert_eq!(step(&mut m, 20, 2.0), (true, j0 + 1));
     assert_eq!(step(&mut m, 21, 2.0), (false, j0 + 1));
 }
+
+/// Two identical decays x_i' = -x_i from 1 with an event each where
+/// x_i = 1/2 (t = ln 2): the two indicators cross zero at the same
+/// instant, as two valves driven by one command release together.
+#[derive(Default)]
+struct Twins {
+    x: [f64; 2],
+    fired: [Option<f64>; 2],
+    ig: Integrator,
+}
+
+impl OdeModel for Twins {
+    fn n_states(&self) -> usize {
+        2
+    }
+    fn n_events(&self) -> usize {
+        2
+    }
+    fn states(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.x);
+    }
+    fn set_states(&mut self, x: &[f64]) {
+        self.x.copy_from_slice(x);
+    }
+    fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        dx[0] = -x[0];
+        dx[1] = -x[1];
+    }
+    fn event_indicators(&self, _t: f64, x: &[f64], g: &mut [f64]) {
+        for i in 0..2 {
+            // Once fired, the indicator stays positive (the mode changed).
+            g[i] = if self.fired[i].is_some() {
+                1.0
+            } else {
+                x[i] - 0.5
+            };
+        }
+    }
+    fn on_event(&mut self, _cx: &StepContext, t: f64, _x: &mut [f64], index: usize) -> EventAction {
+        self.fired[index] = Some(t);
+        EventAction::Continue
+    }
+    fn integrator(&mut self) -> &mut Integrator {
+        &mut self.ig
+    }
+}
+
+#[test]
+fn indicators_that_cross_at_the_same_instant_are_all_handled_there() {
+    let logger = Logger::silent();
+    for method in [Method::DiffsolBdfRestart, Method::Rosenbrock34] {
+        let mut m = Twins {
+            x: [1.0; 2],
+            ig: Integrator::with_method(method),
+            ..Default::default()
+        };
+        integrate(&mut m, &cx(&logger, 1e-8), 0.0, 1.0).unwrap();
+        for (i, fired) in m.fired.iter().enumerate() {
+            let t = fired.unwrap_or_else(|| panic!("{method:?}: event {i} never handled"));
+            assert!((t - 2f64.ln()).abs() < 1e-6, "{method:?}: event {i} at {t}");
+        }
+    }
+}
