@@ -100,3 +100,61 @@ fn adaptive_needs_every_instance_to_get_and_set_its_state() {
     );
     assert_eq!(end.steps, 0);
 }
+
+/// lag1 -> lag2 in the natural order: lag2 follows the chord between
+/// lag1's two known values over each step, and the chord misses the bend
+/// of lag1's exponential. The error control estimates that bend and
+/// subdivides the steps where it is large.
+#[test]
+fn adaptive_substeps_where_the_chord_of_an_upstream_output_bends() {
+    let run_in_order = |algorithm: Box<dyn Algorithm<InProcess>>| {
+        let mut g = Graph::chain(&["lag1", "lag2"]);
+        g.connect_real(0, 1, 1, 0);
+        g.order = vec![0, 1];
+        let lag2 = InProcess::interpolating_lag("lag2", TAU, 0.0, 0.0);
+        let probe = lag2.probe();
+        let mut sims = [Some(InProcess::lag("lag1", TAU, 1.0, 0.0)), Some(lag2)];
+        let mut sampler = Sampler::new(2);
+        sampler.add(1, VariableKind::Real, 1);
+        let mut trace = TraceObserver::new(vec!["lag2.y".into()], sampler);
+        let execution = Execution::new(g, 0.0, STOP, H, algorithm).unwrap();
+        let end = execution.run(|i, _| Ok(sims[i].take().unwrap()), &mut [&mut trace]);
+        assert!(end.error.is_none(), "{:?}", end.error);
+        let t = &trace.trace;
+        let gap = t
+            .time
+            .iter()
+            .zip(t.column("lag2.y").unwrap())
+            .map(|(&t, &y)| (y - monolithic(t)).abs())
+            .fold(0.0, f64::max);
+        (gap, end, probe)
+    };
+    let (fixed, _, _) = run_in_order(Builtin::GaussSeidelInterpolating.build());
+    let settings = AdaptiveSettings {
+        tolerance: 1e-4,
+        min_fraction: 1.0 / 64.0,
+    };
+    let (adaptive, end, probe) = run_in_order(Box::new(Adaptive::new(settings)));
+    assert!(
+        probe.calls().steps.len() > 2 * end.steps as usize,
+        "{} substeps for {} steps",
+        probe.calls().steps.len(),
+        end.steps
+    );
+    assert!(
+        adaptive < fixed / 5.0,
+        "adaptive gap {adaptive} vs fixed-step {fixed}"
+    );
+}
+
+/// A receiver that declares no continuous states sees its inputs only at
+/// the points it is stepped from, where they are exact: what it assumed
+/// in between is no error, and the adaptive steps stay whole.
+#[test]
+fn inputs_of_a_receiver_without_continuous_states_are_not_checked() {
+    let lag2 = InProcess::interpolating_lag("lag2", TAU, 0.0, 0.0).with_continuous_states(0);
+    let (_, end, probe) = run(lag2, Builtin::Adaptive.build());
+    assert!(end.error.is_none(), "{:?}", end.error);
+    assert_eq!(probe.calls().steps.len(), end.steps as usize);
+    assert_eq!(probe.calls().restores, 0);
+}

@@ -1,18 +1,37 @@
 //! Adaptive steps with error control: each communication step `[t, t+h]`
 //! is covered by substeps of Gauss-Seidel with input interpolation whose
-//! size follows the coupling error, estimated per substep as the
-//! difference between what a receiver assumed of an input over the
-//! substep (the value held, or extrapolated) and what its source then
-//! gave. A substep whose error exceeds the tolerance is rolled back
-//! (`fmi2SetFMUstate` on every instance) and repeated smaller; the next
-//! one grows again, between the minimum substep and `h`.
+//! size follows the coupling error. A substep whose error exceeds the
+//! tolerance is rolled back (`fmi2SetFMUstate` on every instance) and
+//! repeated smaller; the next one grows again, between the minimum substep
+//! and `h`.
+//!
+//! The error is estimated per continuous connection, from what the
+//! receiver assumed of its input over the substep and what its source
+//! gave:
+//! - a source later in the order (a feedback): the receiver held the value
+//!   of the substep's start, or followed the extrapolated slope; the error
+//!   is the distance to the value the source then reached;
+//! - a source earlier in the order: the receiver followed the chord
+//!   between the two known values (or held the new one). The chord is
+//!   wrong where the signal bends inside the substep, e.g. at a valve
+//!   section's kinks as the spool passes its overlap and meets its stop.
+//!   With the source's output derivatives at both ends the chord's
+//!   largest deviation from a parabola through them is `hs·|u'(s+hs) -
+//!   u'(s)|/8`; the start derivative also catches a signal that moved
+//!   where both end derivatives are zero (`|Δu - u'(s)·hs|/4`, the same
+//!   parabola's measure). Without derivatives, the extrapolation from the
+//!   points before stands in for `u'(s)`.
+//!
+//! A receiver that declares no continuous states and does not feed the
+//! input through to an output sees its inputs only at the points it is
+//! stepped from, where they are exact (a sampled controller): its inputs
+//! are not checked. Otherwise such a controller's input, moving with the
+//! load, would force the smallest substeps whenever the load moves.
 //!
 //! The communication points stay `t0 + n·h`: a substep never jumps over
 //! one, so the results, the observers and a controller's sample grid
 //! (choose `h` as its sample time or a divisor of it) are those of a
-//! fixed-step run. Connections from a source earlier in the order are
-//! interpolated between two known values and not estimated; a system
-//! without any other connection takes whole steps.
+//! fixed-step run.
 
 use super::interpolation::InputSlopes;
 use super::{Algorithm, Coupling};
@@ -40,12 +59,25 @@ impl Default for AdaptiveSettings {
     }
 }
 
+/// What a receiver assumed of one input over a substep.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Assumed {
+    /// The value at the substep's start, held (a feedback).
+    HeldStart,
+    /// The start value moving along the extrapolated slope (a feedback).
+    Extrapolated,
+    /// The source's new value, held (a source earlier in the order).
+    HeldEnd,
+    /// The chord between the two known values (a source earlier in the
+    /// order, into a receiver that interpolates).
+    Chord,
+}
+
 /// A connection whose receiver assumed its input over a substep.
 #[derive(Debug, Clone)]
 struct Check {
     slot: usize,
-    /// The receiver followed the extrapolated slope (else held the value).
-    slope: bool,
+    assumed: Assumed,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -71,7 +103,8 @@ impl Adaptive {
     }
 
     /// The estimated error of the substep just taken, relative to the
-    /// tolerance (<= 1: accept).
+    /// tolerance (<= 1: accept). The sources' end derivatives must have
+    /// been read ([`InputSlopes::read_end_slopes`]).
     fn error<S: Simulator>(&mut self, c: &Coupling<'_, S>, slopes: &InputSlopes, hs: f64) -> f64 {
         let now = &c.pools().real;
         for (m, x) in self.scale.iter_mut().zip(now) {
@@ -80,14 +113,22 @@ impl Adaptive {
         self.checks
             .iter()
             .map(|k| {
-                let assumed = slopes.start_value(k.slot)
-                    + if k.slope {
-                        slopes.extrapolated(k.slot) * hs
-                    } else {
-                        0.0
-                    };
+                let (u0, u1) = (slopes.start_value(k.slot), now[k.slot]);
+                let slope = slopes.extrapolated(k.slot);
+                let error = match k.assumed {
+                    Assumed::HeldStart | Assumed::HeldEnd => (u1 - u0).abs(),
+                    Assumed::Extrapolated => (u1 - u0 - slope * hs).abs(),
+                    Assumed::Chord if slopes.derived(k.slot) => {
+                        let bend = hs * (slopes.end_slope(k.slot) - slope).abs() / 8.0;
+                        bend.max((u1 - u0 - slope * hs).abs() / 4.0)
+                    }
+                    Assumed::Chord if slopes.has_history() => (u1 - u0 - slope * hs).abs() / 4.0,
+                    // Nothing known of the signal before: as far off as
+                    // the chord could be from a signal that moved by Δu.
+                    Assumed::Chord => (u1 - u0).abs() / 2.0,
+                };
                 let scale = self.scale[k.slot].max(f64::MIN_POSITIVE);
-                (now[k.slot] - assumed).abs() / (self.settings.tolerance * scale)
+                error / (self.settings.tolerance * scale)
             })
             .fold(0.0, f64::max)
     }
@@ -150,15 +191,22 @@ impl<S: Simulator> Algorithm<S> for Adaptive {
             let i = conn.to.instance;
             let k = k_of[i];
             k_of[i] += 1;
-            let stepped_first = position[conn.from.instance] < position[i];
-            if !conn.continuous || stepped_first {
+            if !conn.continuous {
                 continue;
             }
+            let receiver = c.simulator(i).capabilities();
+            if receiver.continuous_states == Some(0) && !conn.feeds_through {
+                continue;
+            }
+            let interpolated = slopes.interpolates(i, k);
+            let assumed = match (position[conn.from.instance] < position[i], interpolated) {
+                (true, true) => Assumed::Chord,
+                (true, false) => Assumed::HeldEnd,
+                (false, true) => Assumed::Extrapolated,
+                (false, false) => Assumed::HeldStart,
+            };
             if let Some(slot) = c.slot(conn.from, conn.kind) {
-                self.checks.push(Check {
-                    slot,
-                    slope: slopes.interpolates(i, k),
-                });
+                self.checks.push(Check { slot, assumed });
             }
         }
         self.scale = c.pools().real.iter().map(|x| x.abs()).collect();
@@ -192,6 +240,7 @@ impl<S: Simulator> Algorithm<S> for Adaptive {
                 c.read_outputs(i)?;
             }
             c.solve_loop(n, s + hs)?;
+            slopes.read_end_slopes(c)?;
             let err = self.error(c, &slopes, hs);
             // Error of a held or extrapolated input grows about linearly
             // with the substep: scale it by 1/err, within [0.2, 2].

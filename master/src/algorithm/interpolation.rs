@@ -65,6 +65,13 @@ pub struct InputSlopes {
     previous_step: Option<f64>,
     /// Extrapolated slope of every Real slot at `t`.
     extrapolated: Vec<f64>,
+    /// The source's own output derivative of each slot that has one, at
+    /// the end of the step (see [`Self::read_end_slopes`]).
+    end_slope: Vec<f64>,
+    /// Does the slot's slope come from its source's output derivative?
+    derived: Vec<bool>,
+    /// Did [`Self::begin`] have a point before the step?
+    history: bool,
     /// Where each instance is in the Gauss-Seidel order.
     position: Vec<usize>,
 }
@@ -112,7 +119,7 @@ impl InputSlopes {
                 derivative_slots[src].push((conn.from.vr, slot));
             }
         }
-        let sources = derivative_slots
+        let sources: Vec<Source> = derivative_slots
             .into_iter()
             .enumerate()
             .filter(|(_, d)| !d.is_empty())
@@ -129,9 +136,18 @@ impl InputSlopes {
             position[i] = p;
         }
         let reals = c.pools().real.len();
+        let mut derived = vec![false; reals];
+        for s in &sources {
+            for &slot in &s.slots {
+                derived[slot] = true;
+            }
+        }
         Self {
             receivers,
             sources,
+            end_slope: vec![0.0; reals],
+            derived,
+            history: false,
             start: c.pools().real.clone(),
             previous: vec![0.0; reals],
             previous_step: None,
@@ -171,6 +187,7 @@ impl InputSlopes {
     /// two points).
     pub fn begin<S: Simulator>(&mut self, c: &mut Coupling<'_, S>, h: f64) -> Result<(), Error> {
         let now = &c.pools().real;
+        self.history = self.previous_step.is_some();
         std::mem::swap(&mut self.previous, &mut self.start);
         self.start.copy_from_slice(now);
         match self.previous_step {
@@ -198,6 +215,40 @@ impl InputSlopes {
         }
         self.previous_step = Some(h);
         Ok(())
+    }
+
+    /// Were the slopes of this step extrapolated from a point before it
+    /// (else they are zero, where no output derivative gave them)?
+    pub fn has_history(&self) -> bool {
+        self.history
+    }
+
+    /// Does the slope of pool slot `slot` come from its source's output
+    /// derivative?
+    pub fn derived(&self, slot: usize) -> bool {
+        self.derived[slot]
+    }
+
+    /// After a step: read the output derivatives of the sources that give
+    /// them, at the step's end (see [`Self::end_slope`]).
+    pub fn read_end_slopes<S: Simulator>(&mut self, c: &mut Coupling<'_, S>) -> Result<(), Error> {
+        for s in &mut self.sources {
+            c.simulator(s.instance).get_real_output_derivatives(
+                &s.vrs,
+                &s.orders,
+                &mut s.values,
+            )?;
+            for (&slot, &d) in s.slots.iter().zip(&s.values) {
+                self.end_slope[slot] = d;
+            }
+        }
+        Ok(())
+    }
+
+    /// The source's output derivative of slot `slot` at the end of the
+    /// step, as [`Self::read_end_slopes`] read it last.
+    pub fn end_slope(&self, slot: usize) -> f64 {
+        self.end_slope[slot]
     }
 
     /// Forget the history (after a rollback the last point is no longer

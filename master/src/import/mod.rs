@@ -61,6 +61,18 @@ impl std::fmt::Debug for Fmu {
 }
 
 impl Fmu {
+    /// The number of continuous states the FMU declares: the entries of
+    /// `<ModelStructure><Derivatives>`, or 0 for an FMU that also offers
+    /// `<ModelExchange>` (which must list every state derivative there)
+    /// and lists none; `None` for a co-simulation FMU that says nothing.
+    pub fn continuous_states(&self) -> Option<usize> {
+        match &self.description.model_structure.derivatives {
+            Some(list) => Some(list.unknowns.len()),
+            None if self.description.model_exchange.is_some() => Some(0),
+            None => None,
+        }
+    }
+
     /// Import the FMU at `path` (see the module docs). The error names the
     /// file and what is wrong with it.
     pub fn open(path: &Path) -> Result<Self, Error> {

@@ -66,6 +66,8 @@ pub struct InProcess {
     derivative: Option<DerivativeFn>,
     /// Declares `canGetAndSetFMUstate` (and the state calls work).
     has_state: bool,
+    /// What it declares of its continuous states (`None`: nothing).
+    continuous_states: Option<usize>,
     phase: Phase,
     saved: Vec<Option<Vec<f64>>>,
     probe: Probe,
@@ -90,6 +92,7 @@ impl InProcess {
             slopes: Some(vec![0.0; variables.len()]),
             derivative: None,
             has_state: true,
+            continuous_states: None,
             variables,
             step,
             outputs: None,
@@ -121,6 +124,12 @@ impl InProcess {
     /// Declare `canGetAndSetFMUstate=false`: the state calls fail.
     pub fn without_state(mut self) -> Self {
         self.has_state = false;
+        self
+    }
+
+    /// Declare how many continuous states it integrates.
+    pub fn with_continuous_states(mut self, n: usize) -> Self {
+        self.continuous_states = Some(n);
         self
     }
 
@@ -235,6 +244,7 @@ impl Simulator for InProcess {
             can_handle_variable_step: true,
             can_interpolate_inputs: self.slopes.is_some(),
             max_output_derivative_order: self.derivative.is_some() as u32,
+            continuous_states: self.continuous_states,
         }
     }
 

@@ -29,6 +29,12 @@ pub struct Capabilities {
     pub can_interpolate_inputs: bool,
     /// `maxOutputDerivativeOrder`.
     pub max_output_derivative_order: u32,
+    /// How many continuous states the simulator integrates, where it says
+    /// (an FMU's `<ModelStructure><Derivatives>`, or 0 for one that offers
+    /// `<ModelExchange>` and lists no derivatives); `None`: unknown. A
+    /// simulator with none sees its inputs only at the points it is
+    /// stepped from, so what it assumed of them in between cannot matter.
+    pub continuous_states: Option<usize>,
 }
 
 /// A saved simulator state, valid for the simulator that returned it
