@@ -52,9 +52,13 @@ pub struct AdaptiveSettings {
 
 impl Default for AdaptiveSettings {
     fn default() -> Self {
+        // Measured on the paper system at h = 1 ms against the monolithic
+        // reference: 1/32 leaves the piezo's response to the brake's slam
+        // 13 um off (the slide's acceleration jumps inside a substep);
+        // 1/128 brings every trial's stop within 1 um.
         Self {
             tolerance: 1e-4,
-            min_fraction: 1.0 / 32.0,
+            min_fraction: 1.0 / 128.0,
         }
     }
 }
