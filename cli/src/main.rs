@@ -92,6 +92,13 @@ struct RunArgs {
     /// Coupling algorithm
     #[arg(long, value_parser = algorithm_parser())]
     algorithm: Option<Algorithm>,
+    /// With --algorithm adaptive: the coupling error a substep may leave,
+    /// relative to each coupled value's largest magnitude so far [default: 1e-4]
+    #[arg(long, value_name = "VALUE", allow_negative_numbers = true)]
+    coupling_tolerance: Option<f64>,
+    /// With --algorithm adaptive: the smallest substep [s] [default: 1/128 of the step]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    min_substep: Option<f64>,
     /// instance.variable=value, set before initialization (repeatable)
     #[arg(long = "set", value_name = "INSTANCE.VARIABLE=VALUE")]
     sets: Vec<String>,
@@ -278,6 +285,8 @@ fn run(args: RunArgs) -> Result<bool, Error> {
         tolerance,
         instance_tolerances,
         algorithm: args.algorithm,
+        coupling_tolerance: args.coupling_tolerance,
+        min_substep: args.min_substep,
         sets: sets.clone(),
         step_multiples,
         record: (!args.record.is_empty()).then_some(args.record),

@@ -320,6 +320,57 @@ fn negative_times_are_accepted_without_an_equals_sign() {
 }
 
 #[test]
+fn the_adaptive_error_control_is_set_from_the_command_line_and_checked() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let system = gain_lag_system(dir.path(), 0.1);
+    let run = |extra: &[&str]| {
+        let done = pneutronic()
+            .args(["run"])
+            .arg(&system)
+            .args(extra)
+            .arg("--output-dir")
+            .arg(dir.path().join("out"))
+            .output()
+            .unwrap();
+        (
+            done.status.code(),
+            String::from_utf8_lossy(&done.stderr).into_owned(),
+        )
+    };
+    let (code, stderr) = run(&[
+        "--algorithm",
+        "adaptive",
+        "--coupling-tolerance",
+        "1e-6",
+        "--min-substep",
+        "0.001",
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let (code, stderr) = run(&["--coupling-tolerance", "1e-6"]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(
+        stderr
+            .contains("set the error control of the algorithm adaptive; the run uses gauss-seidel"),
+        "{stderr}"
+    );
+    let (code, stderr) = run(&["--algorithm", "adaptive", "--min-substep", "5"]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(
+        stderr.contains("--min-substep 5 s: must be > 0 and at most the communication step"),
+        "{stderr}"
+    );
+    let (code, stderr) = run(&["--algorithm", "adaptive", "--coupling-tolerance", "-1"]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(
+        stderr.contains("--coupling-tolerance -1: must be a finite number > 0"),
+        "{stderr}"
+    );
+}
+
+#[test]
 fn isolate_turns_a_segfaulting_fmu_into_exit_status_1_with_the_rows_before_it() {
     if !packaged(&["crash", "lag"]) {
         return;

@@ -46,6 +46,12 @@ pub struct RunOptions {
     /// instance = tolerance, over [`Self::tolerance`] for that instance.
     pub instance_tolerances: BTreeMap<String, f64>,
     pub algorithm: Option<Algorithm>,
+    /// Error control of `adaptive`: the accepted coupling error (relative
+    /// to each coupled value's largest magnitude) and the smallest substep
+    /// [s]; `None`: [`crate::algorithm::AdaptiveSettings::default`]. Given
+    /// with another algorithm, the run is refused.
+    pub coupling_tolerance: Option<f64>,
+    pub min_substep: Option<f64>,
     /// `instance.variable` = value text.
     pub sets: Vec<(String, String)>,
     /// instance = step multiple.
@@ -140,7 +146,8 @@ impl Simulation {
         }
         let x = Experiment::resolve(system, &wiring, &options)?;
         let graph = Graph::from_wiring(&wiring, order.clone(), &x.tolerances)?;
-        let mut execution = Execution::new(graph, x.start, x.stop, x.step, x.algorithm.build())?;
+        let algorithm = build_algorithm(x.algorithm, x.step, &options)?;
+        let mut execution = Execution::new(graph, x.start, x.stop, x.step, algorithm)?;
         if let Some(path) = &options.input {
             let inputs = Inputs::bind(InputTable::read(path)?, &wiring)?;
             // The table gives these inputs their values now.
@@ -359,4 +366,41 @@ fn simulator(
         Some(isolation) => Isolated::spawn(fmu, name, options.instance.debug_logging, isolation)
             .map(FmuSimulator::Isolated),
     }
+}
+
+/// The algorithm `chosen`, with the adaptive error control of `options`
+/// (refused with any other algorithm: it would silently do nothing).
+fn build_algorithm(
+    chosen: Algorithm,
+    step: f64,
+    options: &RunOptions,
+) -> Result<Box<dyn algorithm::Algorithm<FmuSimulator>>, Error> {
+    if options.coupling_tolerance.is_none() && options.min_substep.is_none() {
+        return Ok(chosen.build());
+    }
+    if chosen != Algorithm::Adaptive {
+        return Err(Error::system(format!(
+            "--coupling-tolerance and --min-substep set the error control of the algorithm \
+             adaptive; the run uses {}",
+            chosen.name()
+        )));
+    }
+    let mut settings = algorithm::AdaptiveSettings::default();
+    if let Some(tol) = options.coupling_tolerance {
+        if !(tol.is_finite() && tol > 0.0) {
+            return Err(Error::system(format!(
+                "--coupling-tolerance {tol}: must be a finite number > 0"
+            )));
+        }
+        settings.tolerance = tol;
+    }
+    if let Some(min) = options.min_substep {
+        if !(min.is_finite() && min > 0.0 && min <= step) {
+            return Err(Error::system(format!(
+                "--min-substep {min} s: must be > 0 and at most the communication step {step} s"
+            )));
+        }
+        settings.min_fraction = min / step;
+    }
+    Ok(Box::new(algorithm::Adaptive::new(settings)))
 }
