@@ -11,32 +11,24 @@ use fmu_export::ode::{override_method, Method};
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// Allocations inside doStep during steps `warm..warm + steps` of `case`
-/// (setting the inputs between steps is not counted: fmi2SetReal keeps a
-/// copy of the old values to restore should a tunable parameter be
-/// refused).
+/// Allocations during steps `warm..warm + steps` of `case`: fmi2SetReal
+/// of the inputs (and, for the cylinder's drive, the valve's own steps and
+/// fmi2GetReal of its outputs) and fmi2DoStep.
 fn allocations_in(case: &mut dyn Case, warm: u64, steps: u64) -> u64 {
     for k in 0..warm {
         case.step(k);
     }
-    let mut n = 0;
+    let before = allocations();
     for k in warm..warm + steps {
-        case.set_inputs(k);
-        let before = allocations();
-        case.do_step(k);
-        n += allocations() - before;
+        case.step(k);
     }
-    n
+    allocations() - before
 }
 
 // One test: the integrator override of the last check is process-wide,
 // and tests of one binary run in parallel.
 #[test]
 fn steady_stepping_allocates_nothing() {
-    // The shipped valve still integrates with the restarted diffsol BDF
-    // (valve physics: why), which allocates at every step; its own code
-    // allocates nothing under the integrator it is to switch to.
-    override_method(Some(Method::Rosenbrock34));
     let mut valve = ValveCase::new(true);
     // 0.8 s: two periods of coil switching, every spool event on the way.
     assert_eq!(allocations_in(&mut valve, 50, 800), 0, "valve, driven");
@@ -46,7 +38,6 @@ fn steady_stepping_allocates_nothing() {
         0,
         "valve, at rest"
     );
-    override_method(None);
 
     let mut cylinder = CylinderCase::new(true);
     assert_eq!(

@@ -537,16 +537,27 @@ impl<M: Model> Instance<M> {
                 }
             }
         }
-        let old: Vec<T> = vrs
-            .iter()
-            .map(|vr| T::get(&self.model, *vr).expect("checked above"))
-            .collect();
-        for (vr, v) in vrs.iter().zip(values) {
-            T::set(&mut self.model, *vr, *v);
-        }
         let parameter_changed = vrs
             .iter()
             .any(|vr| M::spec(*vr).is_some_and(|s| s.causality == Causality::Parameter));
+        // Only a tunable parameter change while stepping can be refused
+        // (below) and rolled back: the old values are copied for that case
+        // alone, so setting inputs between steps allocates nothing.
+        let rollback_possible = parameter_changed
+            && !matches!(
+                self.run.state,
+                State::Instantiated | State::InitializationMode
+            );
+        let old: Vec<T> = if rollback_possible {
+            vrs.iter()
+                .map(|vr| T::get(&self.model, *vr).expect("checked above"))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        for (vr, v) in vrs.iter().zip(values) {
+            T::set(&mut self.model, *vr, *v);
+        }
         match self.run.state {
             State::Instantiated | State::InitializationMode => self.run.values_dirty = true,
             _ if !parameter_changed => self.run.outputs_dirty = true,

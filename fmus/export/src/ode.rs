@@ -148,6 +148,9 @@ pub struct Integrator {
     /// Whether the inputs change inside the current step (interpolated
     /// from input derivatives), see [`Integrator::set_inputs_vary`].
     inputs_vary: bool,
+    /// The model's own tolerance as a fraction of the host's, see
+    /// [`Integrator::with_tolerance_factor`]; `None`: the host's.
+    tolerance_factor: Option<f64>,
 }
 
 /// Most discontinuous inputs [`Integrator::reset_on_jump`] watches.
@@ -160,6 +163,24 @@ impl Integrator {
             method,
             ..Self::default()
         }
+    }
+
+    /// Integrate at `factor` times the relative tolerance the host gives
+    /// (`0 < factor <= 1`). For a model whose outputs feed a system that
+    /// is judged below the host's tolerance: its own solver error then
+    /// stays well under the coupling error.
+    pub fn with_tolerance_factor(mut self, factor: f64) -> Self {
+        assert!(
+            factor > 0.0 && factor <= 1.0,
+            "a tolerance factor is in (0, 1], got {factor}"
+        );
+        self.tolerance_factor = Some(factor);
+        self
+    }
+
+    /// The relative tolerance to integrate at, from the host's.
+    pub fn tolerance(&self, host: f64) -> f64 {
+        host * self.tolerance_factor.unwrap_or(1.0)
     }
 
     /// Tell the integrator that the dynamics jumped between steps (an
@@ -431,7 +452,8 @@ fn integrate_restarted<T: OdeModel + ?Sized>(
             .unwrap_or(remaining * 1e-3)
             .min(remaining)
             .max(remaining * 1e-9);
-        match segment(m, cx.tolerance, t, t_end, &x, h0)? {
+        let rtol = m.integrator().tolerance(cx.tolerance);
+        match segment(m, rtol, t, t_end, &x, h0)? {
             Segment::Reached {
                 x: xe,
                 h_last,

@@ -733,7 +733,7 @@ pub(super) fn integrate<T: OdeModel + ?Sized>(
     if ne > MAX_EVENT_INDICATORS {
         return Err(too_big("event indicators", ne, MAX_EVENT_INDICATORS));
     }
-    let rtol = cx.tolerance;
+    let rtol = m.integrator().tolerance(cx.tolerance);
     if !(rtol > 0.0 && rtol.is_finite()) {
         return Err(ModelError::new(format!(
             "the Rosenbrock integrator needs a relative tolerance > 0, got {rtol}"

@@ -95,6 +95,14 @@ impl ValveParams {
     }
 }
 
+/// The valve integrates at this fraction of the host's tolerance. At the
+/// host's own (1e-7) the ROS34PW2 error in the spool's switching times
+/// showed in the paper run's final position at the sub-µm level, where the
+/// co-simulation is compared with the monolithic reference (its gap must
+/// shrink when the step halves): the valve's solver error has to sit well
+/// below the coupling error.
+pub const VALVE_TOLERANCE_FACTOR: f64 = 0.01;
+
 /// The valve's continuous and discrete state, its inputs, and the
 /// integrator memory: everything `fmu_export::ode::integrate` needs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -127,14 +135,10 @@ impl Valve {
             z: 0.0,
             v: 0.0,
             mode: Mode::Held(Place::LowerStop),
-            // Still the restarted diffsol BDF: with ROS34PW2 in the valve
-            // (8-19x cheaper per doStep in the paper run, same trials and
-            // time to done) the co-simulation's gap to the monolithic
-            // reference, itself integrated by that BDF, no longer shrinks
-            // from h = 1 ms (0.43 µm) to 0.5 ms (0.58 µm), which the
-            // reference comparison requires. The reset calls below are
-            // ready for the switch.
-            integrator: Integrator::with_method(Method::DiffsolBdfRestart),
+            // ROS34PW2 at a tolerance below the host's: see
+            // VALVE_TOLERANCE_FACTOR.
+            integrator: Integrator::with_method(Method::Rosenbrock34)
+                .with_tolerance_factor(VALVE_TOLERANCE_FACTOR),
         };
         valve.mode = params.spool.settle(0.0, 0.0, None);
         valve
