@@ -6,7 +6,7 @@
 //! timed steps after 500 steps into the regime.
 
 use fmu_bench::{time_case, Case, CylinderCase, LagCase, PiezoCase, ValveCase};
-use fmu_export::ode::{override_method, Method};
+use fmu_export::ode::{override_method, Integrator, Method};
 
 const WARM: u64 = 500;
 const STEPS: u64 = 2000;
@@ -40,6 +40,44 @@ fn cost(repeats: usize, driven: bool, name: &str) -> f64 {
             })
             .collect(),
     )
+}
+
+/// Per doStep of the models' own method over `STEPS` driven steps after
+/// `WARM`: accepted and rejected internal steps, Jacobians, events, and the
+/// share of doSteps skipped at rest.
+fn print_stats() {
+    println!("\nper driven doStep, models' own method (ROS34PW2)");
+    println!(
+        "{:<10} {:>8} {:>9} {:>10} {:>8} {:>8}",
+        "FMU", "steps", "rejected", "jacobians", "events", "quiet"
+    );
+    let row = |name: &str, before: &Integrator, after: &Integrator| {
+        let per = |a: u64, b: u64| (a - b) as f64 / STEPS as f64;
+        println!(
+            "{:<10} {:>8.2} {:>9.3} {:>10.3} {:>8.3} {:>7.0}%",
+            name,
+            per(after.steps, before.steps),
+            per(after.rejected, before.rejected),
+            per(after.jacobians, before.jacobians),
+            per(after.events, before.events),
+            100.0 * per(after.quiet_steps, before.quiet_steps)
+        );
+    };
+    let mut v = ValveCase::new(true);
+    (0..WARM).for_each(|k| v.step(k));
+    let before = v.i.model().physics().integrator.clone();
+    (WARM..WARM + STEPS).for_each(|k| v.step(k));
+    row("valve", &before, &v.i.model().physics().integrator);
+    let mut c = CylinderCase::new(true);
+    (0..WARM).for_each(|k| c.step(k));
+    let before = c.i.model().integrator_stats().clone();
+    (WARM..WARM + STEPS).for_each(|k| c.step(k));
+    row("cylinder", &before, c.i.model().integrator_stats());
+    let mut p = PiezoCase::new(true);
+    (0..WARM).for_each(|k| p.step(k));
+    let before = p.i.model().integrator_stats().clone();
+    (WARM..WARM + STEPS).for_each(|k| p.step(k));
+    row("piezo", &before, p.i.model().integrator_stats());
 }
 
 fn main() {
@@ -78,4 +116,5 @@ fn main() {
             row[2] / row[3]
         );
     }
+    print_stats();
 }

@@ -353,6 +353,11 @@ impl Cylinder {
         (self.integrator.steps, self.integrator.events)
     }
 
+    /// The integrator's memory and statistics (for benchmarks).
+    pub fn integrator_stats(&self) -> &Integrator {
+        &self.integrator
+    }
+
     /// Outputs and diagnostics from the state, with the inputs `u` of the
     /// same instant.
     fn update_outputs(&mut self, u: Inputs) {

@@ -175,6 +175,11 @@ mod vr {
 const DERIVATIVE_DT: f64 = 1e-8;
 
 impl Piezo {
+    /// The integrator's memory and statistics (for benchmarks).
+    pub fn integrator_stats(&self) -> &Integrator {
+        &self.integrator
+    }
+
     fn kind(&self) -> Result<Kind, ModelError> {
         Kind::from_index(self.hysteresis).ok_or_else(|| {
             ModelError::parameter(

@@ -23,6 +23,10 @@ pub const RELEASE_ABOVE: f64 = 0.55;
 /// Normalised brake pressure below which the brake is engaged [1].
 pub const ENGAGE_BELOW: f64 = 0.45;
 
+/// ln(1/[`ENGAGE_BELOW`]): the response time over the time constant.
+/// A constant, not a logarithm in every right-hand side.
+const LN_INV_ENGAGE_BELOW: f64 = 0.798_507_696_217_771_6;
+
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Brake {
     /// Static holding force [N].
@@ -47,7 +51,7 @@ impl Brake {
         } else {
             self.t_engage
         };
-        (opening - p) * (1.0 / ENGAGE_BELOW).ln() / t
+        (opening - p) * LN_INV_ENGAGE_BELOW / t
     }
 
     /// Event indicator of the brake's switch: crosses zero when the state
@@ -97,6 +101,12 @@ impl Brake {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_rate_constant_is_the_log_of_the_engage_threshold() {
+        let exact = (1.0 / ENGAGE_BELOW).ln();
+        assert!((LN_INV_ENGAGE_BELOW - exact).abs() <= f64::EPSILON * exact);
+    }
 
     const B: Brake = Brake {
         holding: 900.0,

@@ -39,8 +39,8 @@ pub struct FlowLaw {
     b: f64,
     /// Start of the laminar branch b_lam [1].
     b_lam: f64,
-    /// Adiabatic exponent χ [1].
-    chi: f64,
+    /// 1/χ, χ the adiabatic exponent [1].
+    inv_chi: f64,
     /// K/√T_a [s/m]: eq. 11's constant over the root of the temperature.
     k_over_sqrt_t: f64,
     /// 1/ψ(b): normalises the Saint-Venant shape to 1 at b.
@@ -64,7 +64,7 @@ impl FlowLaw {
             shape,
             b,
             b_lam,
-            chi,
+            inv_chi: 1.0 / chi,
             k_over_sqrt_t: k / t_a.sqrt(),
             inv_psi_b: 1.0,
             n_lam: 1.0,
@@ -74,11 +74,12 @@ impl FlowLaw {
         law
     }
 
-    /// Isentropic nozzle function ψ(x) = √(x^(2/χ) - x^((χ+1)/χ)).
+    /// Isentropic nozzle function ψ(x) = √(x^(2/χ) - x^((χ+1)/χ)),
+    /// computed as √(y·(y - x)) with y = x^(1/χ): one power instead of
+    /// two (it is most of the cost of a cylinder's right-hand side).
     fn psi(&self, x: f64) -> f64 {
-        let l = x.ln();
-        let d = (2.0 * l / self.chi).exp() - ((self.chi + 1.0) * l / self.chi).exp();
-        d.max(0.0).sqrt()
+        let y = (x.ln() * self.inv_chi).exp();
+        (y * (y - x)).max(0.0).sqrt()
     }
 
     /// The subsonic curve, 1 at x = b.

@@ -36,6 +36,55 @@ pub struct SeriesFlow {
 /// (never reached in the tests: convergence takes 10-30).
 const MAX_ITERATIONS: usize = 200;
 
+/// Where the search for p_mid starts: the pressure divides as it would
+/// between two incompressible orifices (Δp ∝ (q/S)², so p_mid - p_2 :
+/// p_1 - p_mid = S_1² : S_2²), then steps of a growing length away from it,
+/// towards the root, until g changes sign. Regula falsi then starts on an
+/// interval a few per cent of p_1 - p_2 wide around the root, not on the
+/// whole of it: fewer evaluations of the orifice law per right-hand side.
+/// Returns `(a, g(a), b, g(b))` with g of opposite signs (or one zero).
+fn narrow_bracket(
+    g: &impl Fn(f64) -> f64,
+    s_1: f64,
+    s_2: f64,
+    p_1: f64,
+    p_2: f64,
+) -> (f64, f64, f64, f64) {
+    // p(λ) runs from p_2 (λ = 0, where g has the sign of p_1 - p_2:
+    // nothing leaves through s_2) to p_1 (λ = 1, the opposite sign).
+    let at = |lambda: f64| p_2 + lambda * (p_1 - p_2);
+    let sign_at_0 = (p_1 - p_2).signum();
+    let mut lambda = s_1 * s_1 / (s_1 * s_1 + s_2 * s_2);
+    let mut p = at(lambda);
+    let mut f = g(p);
+    if f == 0.0 {
+        return (p, f, p, f);
+    }
+    // Root above λ if g still has its sign at λ = 0.
+    let up = f.signum() == sign_at_0;
+    let mut step = 0.02;
+    loop {
+        let next = if up {
+            (lambda + step).min(1.0)
+        } else {
+            (lambda - step).max(0.0)
+        };
+        let p_next = if next == 1.0 {
+            p_1
+        } else if next == 0.0 {
+            p_2
+        } else {
+            at(next)
+        };
+        let f_next = g(p_next);
+        if f_next == 0.0 || f_next.signum() != f.signum() || next == 0.0 || next == 1.0 {
+            return (p, f, p_next, f_next);
+        }
+        (lambda, p, f) = (next, p_next, f_next);
+        step *= 4.0;
+    }
+}
+
 /// Flow through section `s_1` (on the side at `p_1`) then section `s_2`
 /// (on the side at `p_2`).
 pub fn series_flow(law: &FlowLaw, s_1: f64, s_2: f64, p_1: f64, p_2: f64) -> SeriesFlow {
@@ -50,9 +99,7 @@ pub fn series_flow(law: &FlowLaw, s_1: f64, s_2: f64, p_1: f64, p_2: f64) -> Ser
     }
     // g(p_m) = flow in through s_1 minus flow out through s_2: decreasing.
     let g = |pm: f64| law.mass_flow(s_1, p_1, pm) - law.mass_flow(s_2, pm, p_2);
-    // Bracket: at p_m = p_2, g > 0 if p_1 > p_2 (nothing leaves through s_2).
-    let (mut a, mut b) = (p_2, p_1);
-    let (mut fa, mut fb) = (g(a), g(b));
+    let (mut a, mut fa, mut b, mut fb) = narrow_bracket(&g, s_1, s_2, p_1, p_2);
     for _ in 0..MAX_ITERATIONS {
         if fb == 0.0 {
             a = b;
