@@ -6,6 +6,7 @@
 //! cargo xtask test [--python-only] [--debug] [-- PYTEST_ARGS...]
 //! cargo xtask venv                                  create/update tests/.venv
 //! cargo xtask run [-- ARGS...]                      dist, reference, `pneutronic run ARGS` (the main job)
+//! cargo xtask bench [--repeats N]                   the speed figures, side by side with the baseline
 //! ```
 //!
 //! Dependencies, and why each is worth its place:
@@ -26,6 +27,7 @@
 //! not justify clap's compile time.
 
 mod archive;
+mod bench;
 mod cmd;
 mod dist;
 mod fmu_lib;
@@ -58,6 +60,11 @@ commands:
   run [-- ARGS...]    the main job: dist, the monolithic reference, then
                       `pneutronic run ARGS` (no ARGS: the paper's experiment,
                       results, figures and report.md in out/)
+  bench [--repeats N] the speed figures: fmu-bench (old and new integrator),
+                      then the paper system at h = 1 ms and 0.1 ms against
+                      the baseline master and FMUs in $PNEUTRONIC_BASELINE
+                      (default /work/baseline) when present; medians of N
+                      (default 5)
   help                show this text";
 
 /// One parsed command line.
@@ -67,6 +74,7 @@ enum Command {
     Test(test::Options),
     Venv,
     Run(Vec<OsString>),
+    Bench(usize),
     Help,
 }
 
@@ -110,6 +118,7 @@ fn run(command: Command) -> Result<()> {
             venv::ensure(&ws.root)?;
         }
         Command::Run(args) => run::run(&args)?,
+        Command::Bench(repeats) => bench::run(repeats)?,
         Command::Help => println!("{USAGE}"),
     }
     Ok(())
@@ -163,6 +172,19 @@ fn parse(args: Vec<OsString>) -> Result<Command> {
                 "`run` passes its arguments to `pneutronic run` after `--`, got {arg:?}\n\n{USAGE}"
             ),
         },
+        "bench" => {
+            let mut repeats = 5;
+            while let Some(arg) = args.next() {
+                match arg.to_str() {
+                    Some("--repeats") => match args.next().and_then(|n| n.to_str()?.parse().ok()) {
+                        Some(n) if n > 0 => repeats = n,
+                        _ => bail!("`--repeats` needs a count > 0\n\n{USAGE}"),
+                    },
+                    _ => bail!("`bench` does not take {arg:?}\n\n{USAGE}"),
+                }
+            }
+            Ok(Command::Bench(repeats))
+        }
         "help" | "--help" | "-h" => Ok(Command::Help),
         other => bail!("unknown command `{other}`\n\n{USAGE}"),
     }
@@ -209,6 +231,13 @@ mod tests {
     #[test]
     fn run_passes_arguments_after_double_dash_to_the_master() {
         assert_eq!(parse_str(&["run"]).unwrap(), Command::Run(vec![]));
+        assert_eq!(parse_str(&["bench"]).unwrap(), Command::Bench(5));
+        assert_eq!(
+            parse_str(&["bench", "--repeats", "3"]).unwrap(),
+            Command::Bench(3)
+        );
+        assert!(parse_str(&["bench", "--repeats", "0"]).is_err());
+        assert!(parse_str(&["bench", "--fast"]).is_err());
         assert_eq!(
             parse_str(&["run", "--", "--scenario", "paper-simulation"]).unwrap(),
             Command::Run(vec!["--scenario".into(), "paper-simulation".into()])

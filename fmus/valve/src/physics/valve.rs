@@ -99,9 +99,12 @@ impl ValveParams {
 /// host's own (1e-7) the ROS34PW2 error in the spool's switching times
 /// showed in the paper run's final position at the sub-µm level, where the
 /// co-simulation is compared with the monolithic reference (its gap must
-/// shrink when the step halves): the valve's solver error has to sit well
-/// below the coupling error.
-pub const VALVE_TOLERANCE_FACTOR: f64 = 0.01;
+/// shrink when the step halves): 0.43 µm at h = 1 ms, 0.58 µm at 0.5 ms.
+/// At a tenth of it the gaps are 0.43 / 0.33 / 0.18 µm at 1 / 0.5 /
+/// 0.25 ms, and at a hundredth 0.42 / 0.34 / 0.20 µm: the valve's solver
+/// error then sits below the coupling error, and a hundredth would only
+/// cost steps.
+pub const VALVE_TOLERANCE_FACTOR: f64 = 0.1;
 
 /// The valve's continuous and discrete state, its inputs, and the
 /// integrator memory: everything `fmu_export::ode::integrate` needs.
