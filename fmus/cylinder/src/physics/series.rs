@@ -9,7 +9,7 @@
 //!
 //! The left side falls and the right side rises with p_m, so there is
 //! exactly one root between p_1 and p_2; it is found per evaluation by
-//! the Illinois variant of regula falsi, to a few ulps.
+//! the Anderson-Björck variant of regula falsi, to a few ulps.
 //!
 //! Why not an effective section (`1/S² = 1/S_1² + 1/S_2²`, or the
 //! `1/S³` rule of catalogues): they are fits. For the default pair (2 mm²
@@ -17,8 +17,8 @@
 //! solution, but for comparable sections, which occur every time the spool
 //! opens or closes (the edge passes through 2 mm²) or with the throttle
 //! opened up, they are off by 5 % (1/S³) to 12 % (1/S²); see the test
-//! `lumped_rules_vs_exact`. The exact solution costs about 20 evaluations
-//! of the orifice law, microseconds per right-hand side, and is smooth to
+//! `lumped_rules_vs_exact`. The exact solution costs 10-20 evaluations
+//! of the orifice law per right-hand side and is smooth to
 //! rounding, which the solver's finite-difference Jacobian needs.
 
 use super::orifice::FlowLaw;
@@ -33,7 +33,8 @@ pub struct SeriesFlow {
 }
 
 /// Iterations after which the root search stops even if not converged
-/// (never reached in the tests: convergence takes 10-30).
+/// (never reached in the tests: convergence takes 5-10 from the narrow
+/// bracket).
 const MAX_ITERATIONS: usize = 200;
 
 /// Where the search for p_mid starts: the pressure divides as it would
@@ -117,13 +118,22 @@ pub fn series_flow(law: &FlowLaw, s_1: f64, s_2: f64, p_1: f64, p_2: f64) -> Ser
         } else {
             c
         };
+        // Converged to rounding when the secant moves the estimate by a
+        // few ulps: waiting for the far end of the bracket to close in
+        // as well costs several more evaluations for nothing.
+        if (c - b).abs() <= 4.0 * f64::EPSILON * b.abs() {
+            (a, b) = (c, c);
+            break;
+        }
         let fc = g(c);
         if fc * fb < 0.0 {
             a = b;
             fa = fb;
         } else {
-            // Illinois: halve the retained end's value so it moves too.
-            fa *= 0.5;
+            // Anderson-Björck: scale the retained end's value down so it
+            // moves too (by half, Illinois, when the ratio says nothing).
+            let m = 1.0 - fc / fb;
+            fa *= if m > 0.0 { m } else { 0.5 };
         }
         b = c;
         fb = fc;
