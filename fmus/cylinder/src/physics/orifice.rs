@@ -82,6 +82,84 @@ impl FlowLaw {
         (y * (y - x)).max(0.0).sqrt()
     }
 
+    /// ψ(x) and ψ'(x) (`ψ² = y² - x·y`, `y' = y/(χ·x)`), with the same
+    /// one power as [`FlowLaw::psi`].
+    fn psi_with_slope(&self, x: f64) -> (f64, f64) {
+        let y = (x.ln() * self.inv_chi).exp();
+        let psi = (y * (y - x)).max(0.0).sqrt();
+        if psi == 0.0 {
+            return (0.0, 0.0);
+        }
+        let dy = y * self.inv_chi / x;
+        (psi, (dy * (2.0 * y - x) - y) / (2.0 * psi))
+    }
+
+    /// N(x) and N'(x) on the subsonic curve (see [`FlowLaw::subsonic`]).
+    fn subsonic_with_slope(&self, x: f64) -> (f64, f64) {
+        match self.shape {
+            Shape::SaintVenant => {
+                let (psi, dpsi) = self.psi_with_slope(x);
+                let n = psi * self.inv_psi_b;
+                if n >= 1.0 {
+                    (1.0, 0.0)
+                } else {
+                    (n, dpsi * self.inv_psi_b)
+                }
+            }
+            Shape::Iso6358 => {
+                let r = (x - self.b) / (1.0 - self.b);
+                let n = (1.0 - r * r).max(0.0).sqrt();
+                if n == 0.0 {
+                    (0.0, 0.0)
+                } else {
+                    (n, -r / (n * (1.0 - self.b)))
+                }
+            }
+        }
+    }
+
+    /// N(x) and its slope N'(x) (one-sided at the corners b and b_lam).
+    pub fn n_with_slope(&self, x: f64) -> (f64, f64) {
+        if x <= self.b {
+            (1.0, 0.0)
+        } else if x <= self.b_lam {
+            self.subsonic_with_slope(x)
+        } else {
+            let n = self.n_lam * (1.0 - x) / (1.0 - self.b_lam);
+            (n, -self.n_lam / (1.0 - self.b_lam))
+        }
+    }
+
+    /// [`FlowLaw::mass_flow`] with its partial derivatives: `(q, ∂q/∂p_a,
+    /// ∂q/∂p_b)`. For `p_a > p_b`, `q = c·p_a·N(p_b/p_a)` (c = K·s/√T), so
+    /// `∂q/∂p_b = c·N'(x)` and `∂q/∂p_a = c·(N(x) - x·N'(x))`; the other
+    /// direction by symmetry.
+    pub fn mass_flow_with_slopes(&self, s: f64, p_a: f64, p_b: f64) -> (f64, f64, f64) {
+        if s <= 0.0 {
+            return (0.0, 0.0, 0.0);
+        }
+        let (hi, lo, sign) = if p_a >= p_b {
+            (p_a, p_b, 1.0)
+        } else {
+            (p_b, p_a, -1.0)
+        };
+        let x = lo / hi;
+        let (n, dn) = self.n_with_slope(x);
+        // The flow exactly as mass_flow computes it.
+        let q = if p_a == p_b {
+            0.0
+        } else {
+            sign * self.k_over_sqrt_t * s * hi * n
+        };
+        let c = sign * self.k_over_sqrt_t * s;
+        let (d_hi, d_lo) = (c * (n - x * dn), c * dn);
+        if p_a >= p_b {
+            (q, d_hi, d_lo)
+        } else {
+            (q, d_lo, d_hi)
+        }
+    }
+
     /// The subsonic curve, 1 at x = b.
     fn subsonic(&self, x: f64) -> f64 {
         match self.shape {
@@ -297,6 +375,41 @@ mod tests {
         let q1 = l.mass_flow(s, pa, pa - 10.0);
         let q2 = l.mass_flow(s, pa, pa - 20.0);
         assert!((q2 / q1 - 2.0).abs() < 1e-9, "{}", q2 / q1);
+    }
+
+    /// The slopes of the orifice law against central differences. The
+    /// difference's own error is relative, about (δ/(p·(1 - x)))² with
+    /// δ = 1 Pa: at most (1e-5/2e-3)² = 2.5e-5 for the ratios x <= 0.998
+    /// here, where N curves most, hence the bound 1e-4 (rounding adds
+    /// ~1e-16·q/δ, far below; the corners b and b_lam are avoided).
+    #[test]
+    fn mass_flow_slopes_match_central_differences() {
+        for shape in [Shape::SaintVenant, Shape::Iso6358] {
+            let l = law(shape, 0.528);
+            let s = 2e-6;
+            for (pa, pb) in [
+                (4e5, 3e5),
+                (2e5, 1.5e5),
+                (1e5, 3e5),
+                (1.0e5, 1.002e5),
+                (1.0005e5, 1e5),
+                (7e5, 5e5),
+            ] {
+                let (q, dqa, dqb) = l.mass_flow_with_slopes(s, pa, pb);
+                assert_eq!(q, l.mass_flow(s, pa, pb));
+                let d = 1.0;
+                let fa = (l.mass_flow(s, pa + d, pb) - l.mass_flow(s, pa - d, pb)) / (2.0 * d);
+                let fb = (l.mass_flow(s, pa, pb + d) - l.mass_flow(s, pa, pb - d)) / (2.0 * d);
+                assert!(
+                    (dqa - fa).abs() <= 1e-4 * fa.abs(),
+                    "{shape:?} {pa} {pb}: dq/dpa {dqa} vs {fa}"
+                );
+                assert!(
+                    (dqb - fb).abs() <= 1e-4 * fb.abs(),
+                    "{shape:?} {pa} {pb}: dq/dpb {dqb} vs {fb}"
+                );
+            }
+        }
     }
 
     #[test]

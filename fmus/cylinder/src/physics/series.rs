@@ -9,7 +9,8 @@
 //!
 //! The left side falls and the right side rises with p_m, so there is
 //! exactly one root between p_1 and p_2; it is found per evaluation by
-//! the Anderson-Björck variant of regula falsi, to a few ulps.
+//! Newton's method on the law's analytic slope, kept inside the bracket
+//! (bisection where a step would leave it), to a few ulps.
 //!
 //! Why not an effective section (`1/S² = 1/S_1² + 1/S_2²`, or the
 //! `1/S³` rule of catalogues): they are fits. For the default pair (2 mm²
@@ -17,8 +18,8 @@
 //! solution, but for comparable sections, which occur every time the spool
 //! opens or closes (the edge passes through 2 mm²) or with the throttle
 //! opened up, they are off by 5 % (1/S³) to 12 % (1/S²); see the test
-//! `lumped_rules_vs_exact`. The exact solution costs 10-20 evaluations
-//! of the orifice law per right-hand side and is smooth to
+//! `lumped_rules_vs_exact`. The exact solution costs 2-8 evaluations of
+//! the orifice law and its slope per right-hand side and is smooth to
 //! rounding, which the solver's finite-difference Jacobian needs.
 
 use super::orifice::FlowLaw;
@@ -33,58 +34,8 @@ pub struct SeriesFlow {
 }
 
 /// Iterations after which the root search stops even if not converged
-/// (never reached in the tests: convergence takes 5-10 from the narrow
-/// bracket).
-const MAX_ITERATIONS: usize = 200;
-
-/// Where the search for p_mid starts: the pressure divides as it would
-/// between two incompressible orifices (Δp ∝ (q/S)², so p_mid - p_2 :
-/// p_1 - p_mid = S_1² : S_2²), then steps of a growing length away from it,
-/// towards the root, until g changes sign. Regula falsi then starts on an
-/// interval a few per cent of p_1 - p_2 wide around the root, not on the
-/// whole of it: fewer evaluations of the orifice law per right-hand side.
-/// Returns `(a, g(a), b, g(b))` with g of opposite signs (or one zero).
-fn narrow_bracket(
-    g: &impl Fn(f64) -> f64,
-    s_1: f64,
-    s_2: f64,
-    p_1: f64,
-    p_2: f64,
-) -> (f64, f64, f64, f64) {
-    // p(λ) runs from p_2 (λ = 0, where g has the sign of p_1 - p_2:
-    // nothing leaves through s_2) to p_1 (λ = 1, the opposite sign).
-    let at = |lambda: f64| p_2 + lambda * (p_1 - p_2);
-    let sign_at_0 = (p_1 - p_2).signum();
-    let mut lambda = s_1 * s_1 / (s_1 * s_1 + s_2 * s_2);
-    let mut p = at(lambda);
-    let mut f = g(p);
-    if f == 0.0 {
-        return (p, f, p, f);
-    }
-    // Root above λ if g still has its sign at λ = 0.
-    let up = f.signum() == sign_at_0;
-    let mut step = 0.02;
-    loop {
-        let next = if up {
-            (lambda + step).min(1.0)
-        } else {
-            (lambda - step).max(0.0)
-        };
-        let p_next = if next == 1.0 {
-            p_1
-        } else if next == 0.0 {
-            p_2
-        } else {
-            at(next)
-        };
-        let f_next = g(p_next);
-        if f_next == 0.0 || f_next.signum() != f.signum() || next == 0.0 || next == 1.0 {
-            return (p, f, p_next, f_next);
-        }
-        (lambda, p, f) = (next, p_next, f_next);
-        step *= 4.0;
-    }
-}
+/// (never reached in the tests: convergence takes 2-8).
+const MAX_ITERATIONS: usize = 100;
 
 /// Flow through section `s_1` (on the side at `p_1`) then section `s_2`
 /// (on the side at `p_2`).
@@ -98,50 +49,46 @@ pub fn series_flow(law: &FlowLaw, s_1: f64, s_2: f64, p_1: f64, p_2: f64) -> Ser
             p_mid,
         };
     }
-    // g(p_m) = flow in through s_1 minus flow out through s_2: decreasing.
-    let g = |pm: f64| law.mass_flow(s_1, p_1, pm) - law.mass_flow(s_2, pm, p_2);
-    let (mut a, mut fa, mut b, mut fb) = narrow_bracket(&g, s_1, s_2, p_1, p_2);
+    // g(p_m) = flow in through s_1 minus flow out through s_2, decreasing
+    // from the sign of p_1 - p_2 at p_m = p_2 (nothing leaves through s_2)
+    // to the opposite sign at p_m = p_1, with its slope.
+    let g = |pm: f64| {
+        let (q_1, _, dq_1) = law.mass_flow_with_slopes(s_1, p_1, pm);
+        let (q_2, dq_2, _) = law.mass_flow_with_slopes(s_2, pm, p_2);
+        (q_1 - q_2, dq_1 - dq_2)
+    };
+    // Safeguarded Newton: the bracket (lo where g has the sign of
+    // p_1 - p_2) shrinks with every evaluation; a Newton step that leaves
+    // it (a corner of the law, a flat slope) bisects instead. The first
+    // guess: the pressure divides as between incompressible orifices
+    // (Δp ∝ (q/S)²: p_m - p_2 : p_1 - p_m = S_1² : S_2²).
+    let sign_lo = (p_1 - p_2).signum();
+    let (mut lo, mut hi) = (p_2, p_1);
+    let mut pm = p_2 + (p_1 - p_2) * (s_1 * s_1 / (s_1 * s_1 + s_2 * s_2));
     for _ in 0..MAX_ITERATIONS {
-        if fb == 0.0 {
-            a = b;
+        let (f, df) = g(pm);
+        if f == 0.0 {
             break;
         }
-        if fa == 0.0 {
-            b = a;
-            break;
-        }
-        let c = b - fb * (b - a) / (fb - fa);
-        // Regula falsi stays inside the bracket in exact arithmetic; guard
-        // against rounding at convergence.
-        let c = if (c - a) * (c - b) > 0.0 {
-            0.5 * (a + b)
+        if f.signum() == sign_lo {
+            lo = pm;
         } else {
-            c
-        };
-        // Converged to rounding when the secant moves the estimate by a
-        // few ulps: waiting for the far end of the bracket to close in
-        // as well costs several more evaluations for nothing.
-        if (c - b).abs() <= 4.0 * f64::EPSILON * b.abs() {
-            (a, b) = (c, c);
+            hi = pm;
+        }
+        let newton = pm - f / df;
+        // Converged to rounding: the Newton step is a few ulps (tested
+        // before the bracket, which such a step may touch).
+        if (newton - pm).abs() <= 4.0 * f64::EPSILON * pm.abs() {
+            pm = newton;
             break;
         }
-        let fc = g(c);
-        if fc * fb < 0.0 {
-            a = b;
-            fa = fb;
-        } else {
-            // Anderson-Björck: scale the retained end's value down so it
-            // moves too (by half, Illinois, when the ratio says nothing).
-            let m = 1.0 - fc / fb;
-            fa *= if m > 0.0 { m } else { 0.5 };
-        }
-        b = c;
-        fb = fc;
-        if (b - a).abs() <= 4.0 * f64::EPSILON * a.abs().max(b.abs()) {
+        let inside = (newton - lo) * (newton - hi) < 0.0;
+        pm = if inside { newton } else { 0.5 * (lo + hi) };
+        if (hi - lo).abs() <= 4.0 * f64::EPSILON * lo.abs().max(hi.abs()) {
             break;
         }
     }
-    let p_mid = if fa.abs() < fb.abs() { a } else { b };
+    let p_mid = pm;
     // Report the flow of the section whose ratio is further from 1: the
     // less steep one, least sensitive to the last ulp of p_mid.
     let ratio = |x: f64, y: f64| x.min(y) / x.max(y);
