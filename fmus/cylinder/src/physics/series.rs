@@ -9,7 +9,8 @@
 //!
 //! The left side falls and the right side rises with p_m, so there is
 //! exactly one root between p_1 and p_2; it is found per evaluation by
-//! the Illinois variant of regula falsi, to a few ulps.
+//! Newton's method on the law's analytic slope, kept inside the bracket
+//! (bisection where a step would leave it), to a few ulps.
 //!
 //! Why not an effective section (`1/S² = 1/S_1² + 1/S_2²`, or the
 //! `1/S³` rule of catalogues): they are fits. For the default pair (2 mm²
@@ -17,8 +18,8 @@
 //! solution, but for comparable sections, which occur every time the spool
 //! opens or closes (the edge passes through 2 mm²) or with the throttle
 //! opened up, they are off by 5 % (1/S³) to 12 % (1/S²); see the test
-//! `lumped_rules_vs_exact`. The exact solution costs about 20 evaluations
-//! of the orifice law, microseconds per right-hand side, and is smooth to
+//! `lumped_rules_vs_exact`. The exact solution costs 2-8 evaluations of
+//! the orifice law and its slope per right-hand side and is smooth to
 //! rounding, which the solver's finite-difference Jacobian needs.
 
 use super::orifice::FlowLaw;
@@ -33,8 +34,8 @@ pub struct SeriesFlow {
 }
 
 /// Iterations after which the root search stops even if not converged
-/// (never reached in the tests: convergence takes 10-30).
-const MAX_ITERATIONS: usize = 200;
+/// (never reached in the tests: convergence takes 2-8).
+const MAX_ITERATIONS: usize = 100;
 
 /// Flow through section `s_1` (on the side at `p_1`) then section `s_2`
 /// (on the side at `p_2`).
@@ -48,43 +49,46 @@ pub fn series_flow(law: &FlowLaw, s_1: f64, s_2: f64, p_1: f64, p_2: f64) -> Ser
             p_mid,
         };
     }
-    // g(p_m) = flow in through s_1 minus flow out through s_2: decreasing.
-    let g = |pm: f64| law.mass_flow(s_1, p_1, pm) - law.mass_flow(s_2, pm, p_2);
-    // Bracket: at p_m = p_2, g > 0 if p_1 > p_2 (nothing leaves through s_2).
-    let (mut a, mut b) = (p_2, p_1);
-    let (mut fa, mut fb) = (g(a), g(b));
+    // g(p_m) = flow in through s_1 minus flow out through s_2, decreasing
+    // from the sign of p_1 - p_2 at p_m = p_2 (nothing leaves through s_2)
+    // to the opposite sign at p_m = p_1, with its slope.
+    let g = |pm: f64| {
+        let (q_1, _, dq_1) = law.mass_flow_with_slopes(s_1, p_1, pm);
+        let (q_2, dq_2, _) = law.mass_flow_with_slopes(s_2, pm, p_2);
+        (q_1 - q_2, dq_1 - dq_2)
+    };
+    // Safeguarded Newton: the bracket (lo where g has the sign of
+    // p_1 - p_2) shrinks with every evaluation; a Newton step that leaves
+    // it (a corner of the law, a flat slope) bisects instead. The first
+    // guess: the pressure divides as between incompressible orifices
+    // (Δp ∝ (q/S)²: p_m - p_2 : p_1 - p_m = S_1² : S_2²).
+    let sign_lo = (p_1 - p_2).signum();
+    let (mut lo, mut hi) = (p_2, p_1);
+    let mut pm = p_2 + (p_1 - p_2) * (s_1 * s_1 / (s_1 * s_1 + s_2 * s_2));
     for _ in 0..MAX_ITERATIONS {
-        if fb == 0.0 {
-            a = b;
+        let (f, df) = g(pm);
+        if f == 0.0 {
             break;
         }
-        if fa == 0.0 {
-            b = a;
+        if f.signum() == sign_lo {
+            lo = pm;
+        } else {
+            hi = pm;
+        }
+        let newton = pm - f / df;
+        // Converged to rounding: the Newton step is a few ulps (tested
+        // before the bracket, which such a step may touch).
+        if (newton - pm).abs() <= 4.0 * f64::EPSILON * pm.abs() {
+            pm = newton;
             break;
         }
-        let c = b - fb * (b - a) / (fb - fa);
-        // Regula falsi stays inside the bracket in exact arithmetic; guard
-        // against rounding at convergence.
-        let c = if (c - a) * (c - b) > 0.0 {
-            0.5 * (a + b)
-        } else {
-            c
-        };
-        let fc = g(c);
-        if fc * fb < 0.0 {
-            a = b;
-            fa = fb;
-        } else {
-            // Illinois: halve the retained end's value so it moves too.
-            fa *= 0.5;
-        }
-        b = c;
-        fb = fc;
-        if (b - a).abs() <= 4.0 * f64::EPSILON * a.abs().max(b.abs()) {
+        let inside = (newton - lo) * (newton - hi) < 0.0;
+        pm = if inside { newton } else { 0.5 * (lo + hi) };
+        if (hi - lo).abs() <= 4.0 * f64::EPSILON * lo.abs().max(hi.abs()) {
             break;
         }
     }
-    let p_mid = if fa.abs() < fb.abs() { a } else { b };
+    let p_mid = pm;
     // Report the flow of the section whose ratio is further from 1: the
     // less steep one, least sensitive to the last ulp of p_mid.
     let ratio = |x: f64, y: f64| x.min(y) / x.max(y);
