@@ -245,6 +245,58 @@ pub type fmi2GetBooleanStatusTYPE =
 pub type fmi2GetStringStatusTYPE =
     unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2StatusRaw;
 
+/// `fmi2EventInfo`, filled by `fmi2NewDiscreteStates`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct fmi2EventInfo {
+    pub new_discrete_states_needed: fmi2Boolean,
+    pub terminate_simulation: fmi2Boolean,
+    pub nominals_of_continuous_states_changed: fmi2Boolean,
+    pub values_of_continuous_states_changed: fmi2Boolean,
+    pub next_event_time_defined: fmi2Boolean,
+    pub next_event_time: fmi2Real,
+}
+
+// The function types of the model-exchange API (section 3.2), checked and
+// loaded the same way as the ones above.
+pub type fmi2EnterEventModeTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2StatusRaw;
+pub type fmi2NewDiscreteStatesTYPE =
+    unsafe extern "C" fn(fmi2Component, *mut fmi2EventInfo) -> fmi2StatusRaw;
+pub type fmi2EnterContinuousTimeModeTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2StatusRaw;
+pub type fmi2CompletedIntegratorStepTYPE = unsafe extern "C" fn(
+    c: fmi2Component,
+    no_set_fmu_state_prior_to_current_point: fmi2Boolean,
+    enter_event_mode: *mut fmi2Boolean,
+    terminate_simulation: *mut fmi2Boolean,
+) -> fmi2StatusRaw;
+pub type fmi2SetTimeTYPE = unsafe extern "C" fn(fmi2Component, fmi2Real) -> fmi2StatusRaw;
+pub type fmi2SetContinuousStatesTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2Real, usize) -> fmi2StatusRaw;
+pub type fmi2GetDerivativesTYPE =
+    unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2StatusRaw;
+pub type fmi2GetEventIndicatorsTYPE =
+    unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2StatusRaw;
+pub type fmi2GetContinuousStatesTYPE =
+    unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2StatusRaw;
+pub type fmi2GetNominalsOfContinuousStatesTYPE =
+    unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2StatusRaw;
+
+/// The 10 functions only model exchange has (section 3.2), in the order
+/// of the standard; an FMU offering `<ModelExchange>` defines them beside
+/// [`COSIMULATION_FUNCTIONS`].
+pub const MODEL_EXCHANGE_FUNCTIONS: [&str; 10] = [
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep",
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2GetDerivatives",
+    "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates",
+    "fmi2GetNominalsOfContinuousStates",
+];
+
 /// The 34 functions of FMI 2.0 common + co-simulation API, in the order of
 /// the standard (section 2.1 and 4.2). Both sides use the list: the export
 /// layer's tests check it, `xtask dist` refuses a library without one of

@@ -99,12 +99,26 @@ pub struct ModelDescription {
     pub model_structure: ModelStructure,
 }
 
-/// `<ModelExchange>`: only read (to report an FMU that offers no
-/// co-simulation), never written by this project.
+/// `<ModelExchange>` with its capability flags (attributes in the XSD's
+/// order). A flag left out of a third-party description means `false`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct ModelExchange {
     #[serde(rename = "@modelIdentifier")]
     pub model_identifier: String,
+    #[serde(rename = "@needsExecutionTool", default)]
+    pub needs_execution_tool: bool,
+    #[serde(rename = "@completedIntegratorStepNotNeeded", default)]
+    pub completed_integrator_step_not_needed: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
+    pub can_be_instantiated_only_once_per_process: bool,
+    #[serde(rename = "@canNotUseMemoryManagementFunctions", default)]
+    pub can_not_use_memory_management_functions: bool,
+    #[serde(rename = "@canGetAndSetFMUstate", default)]
+    pub can_get_and_set_fmu_state: bool,
+    #[serde(rename = "@canSerializeFMUstate", default)]
+    pub can_serialize_fmu_state: bool,
+    #[serde(rename = "@providesDirectionalDerivative", default)]
+    pub provides_directional_derivative: bool,
 }
 
 /// `<CoSimulation>` with its capability flags. A flag left out of a
@@ -474,6 +488,14 @@ pub struct Unknown {
         skip_serializing_if = "Option::is_none"
     )]
     pub dependencies: Option<String>,
+    /// One kind per entry of `dependencies` (`dependent`, `constant`,
+    /// `fixed`, `tunable`, `discrete`), space-separated.
+    #[serde(
+        rename = "@dependenciesKind",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub dependencies_kind: Option<String>,
 }
 
 impl Unknown {

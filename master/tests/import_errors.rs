@@ -114,7 +114,10 @@ fn a_model_exchange_only_fmu_is_refused() {
         let md = description(e);
         let start = md.find("<CoSimulation").unwrap();
         let end = start + md[start..].find("/>").unwrap() + 2;
-        let me = md[..start].to_string() + r#"<ModelExchange modelIdentifier="lag"/>"# + &md[end..];
+        // The lag offers both interfaces: without <CoSimulation> it is
+        // a model-exchange FMU only.
+        assert!(md.contains("<ModelExchange"), "{md}");
+        let me = md[..start].to_string() + &md[end..];
         e.iter_mut()
             .find(|(n, _)| n == "modelDescription.xml")
             .unwrap()

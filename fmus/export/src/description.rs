@@ -74,21 +74,63 @@ fn scalar_variable(v: &VariableSpec) -> md::ScalarVariable {
     sv
 }
 
+/// The variables of `M` in `<ModelVariables>` order (by value reference):
+/// its own, and for model exchange the states it does not declare and
+/// the derivatives, with for each derivative the state it belongs to.
+fn all_variables<M: Model>() -> Vec<(&'static VariableSpec, Option<u32>)> {
+    let mut vars: Vec<(&'static VariableSpec, Option<u32>)> =
+        M::VARIABLES.iter().map(|v| (v, None)).collect();
+    for s in M::CONTINUOUS_STATES {
+        if let Some(added) = &s.added {
+            vars.push((added, None));
+        }
+        vars.push((&s.derivative, Some(s.state)));
+    }
+    vars.sort_by_key(|(v, _)| v.value_reference);
+    vars
+}
+
+/// `dependencies` from value references (1-based indices into `vars`).
+fn index_list(vars: &[(&VariableSpec, Option<u32>)], vrs: &[u32]) -> String {
+    let mut indices: Vec<usize> = vrs
+        .iter()
+        .filter_map(|vr| vars.iter().position(|(v, _)| v.value_reference == *vr))
+        .map(|i| i + 1)
+        .collect();
+    indices.sort_unstable();
+    indices.dedup();
+    indices
+        .iter()
+        .map(|i| i.to_string())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// The description of `M`, without its GUID yet.
 fn build<M: Model>() -> Result<md::ModelDescription, String> {
-    let vars = M::VARIABLES;
+    let model_exchange = Instance::<M>::offers_model_exchange();
+    let n_states = Instance::<M>::number_of_states();
+    if n_states != M::CONTINUOUS_STATES.len() {
+        return Err(format!(
+            "{} has {n_states} continuous states for model exchange but CONTINUOUS_STATES names {}",
+            M::MODEL_IDENTIFIER,
+            M::CONTINUOUS_STATES.len()
+        ));
+    }
+    let vars = all_variables::<M>();
     // The derive sorts the table and refuses duplicates; a hand-written
-    // table must keep that too, or lookups by value reference would miss.
+    // table, or an added variable, must keep that too, or lookups by value
+    // reference would miss.
     for pair in vars.windows(2) {
-        if pair[0].value_reference >= pair[1].value_reference {
+        if pair[0].0.value_reference >= pair[1].0.value_reference {
             return Err(format!(
                 "variables '{}' (value reference {}) and '{}' ({}) are not in increasing value-reference order",
-                pair[0].name, pair[0].value_reference, pair[1].name, pair[1].value_reference
+                pair[0].0.name, pair[0].0.value_reference, pair[1].0.name, pair[1].0.value_reference
             ));
         }
     }
     let mut units: Vec<md::Unit> = Vec::new();
-    for u in vars.iter().filter_map(|v| v.unit) {
+    for u in vars.iter().filter_map(|(v, _)| v.unit) {
         if units.iter().any(|x| x.name == u) {
             continue;
         }
@@ -101,38 +143,71 @@ fn build<M: Model>() -> Result<md::ModelDescription, String> {
     }
     // <ModelStructure> names a variable by its 1-based position in
     // <ModelVariables>, not by its value reference.
-    let index = |vr: u32| M::position(vr).map_or(0, |i| i as u32 + 1);
+    let index = |vr: u32| {
+        vars.iter()
+            .position(|(v, _)| v.value_reference == vr)
+            .map_or(0, |i| i as u32 + 1)
+    };
+    let state_vrs: Vec<u32> = M::CONTINUOUS_STATES.iter().map(|s| s.state).collect();
+    // An output depends on the inputs it names, and (for a host that
+    // integrates the states) on the states: on itself if it is one, else
+    // on all of them, the safe assumption. A discrete output changes only
+    // at events, so between them it depends on no state.
     let outputs: Vec<md::Unknown> = vars
         .iter()
-        .filter(|v| v.causality == md::Causality::Output)
-        .map(|v| md::Unknown {
-            index: index(v.value_reference),
-            dependencies: Some(
-                v.depends_on
-                    .iter()
-                    .map(|d| index(*d).to_string())
-                    .collect::<Vec<_>>()
-                    .join(" "),
-            ),
+        .filter(|(v, _)| v.causality == md::Causality::Output)
+        .map(|(v, _)| {
+            let mut deps: Vec<u32> = v.depends_on.to_vec();
+            if v.kind == Kind::Real {
+                if state_vrs.contains(&v.value_reference) {
+                    deps.push(v.value_reference);
+                } else {
+                    deps.extend(&state_vrs);
+                }
+            }
+            md::Unknown {
+                index: index(v.value_reference),
+                dependencies: Some(index_list(&vars, &deps)),
+                dependencies_kind: None,
+            }
         })
         .collect();
-    // Outputs and calculated parameters computed during initialization.
+    let derivatives: Vec<md::Unknown> = M::CONTINUOUS_STATES
+        .iter()
+        .map(|s| md::Unknown {
+            index: index(s.derivative.value_reference),
+            dependencies: s.depends_on.map(|d| index_list(&vars, d)),
+            dependencies_kind: None,
+        })
+        .collect();
+    // Outputs, calculated parameters, states and derivatives computed
+    // during initialization.
     let initial_unknowns: Vec<md::Unknown> = vars
         .iter()
-        .filter(|v| {
+        .filter(|(v, _)| {
             matches!(
                 v.causality,
-                md::Causality::Output | md::Causality::CalculatedParameter
+                md::Causality::Output | md::Causality::CalculatedParameter | md::Causality::Local
             ) && matches!(
                 v.initial,
                 Some(md::Initial::Approx) | Some(md::Initial::Calculated)
-            )
+            ) && (v.causality != md::Causality::Local
+                || Instance::<M>::me_variable(v.value_reference).is_some()
+                || state_vrs.contains(&v.value_reference))
         })
-        .map(|v| md::Unknown {
+        .map(|(v, _)| md::Unknown {
             index: index(v.value_reference),
             dependencies: None,
+            dependencies_kind: None,
         })
         .collect();
+    let scalar = |(v, derivative_of): &(&VariableSpec, Option<u32>)| {
+        let mut sv = scalar_variable(v);
+        if let (Some(real), Some(state)) = (sv.real.as_mut(), derivative_of) {
+            real.derivative = Some(index(*state));
+        }
+        sv
+    };
     let de = M::DEFAULT_EXPERIMENT;
     Ok(md::ModelDescription {
         fmi_version: "2.0".into(),
@@ -157,6 +232,19 @@ fn build<M: Model>() -> Result<md::ModelDescription, String> {
             can_serialize_fmu_state: true,
             provides_directional_derivative: false,
         }),
+        model_exchange: model_exchange.then(|| md::ModelExchange {
+            model_identifier: M::MODEL_IDENTIFIER.into(),
+            needs_execution_tool: false,
+            // fmi2CompletedIntegratorStep does nothing: no step events.
+            completed_integrator_step_not_needed: true,
+            can_be_instantiated_only_once_per_process: false,
+            can_not_use_memory_management_functions: true,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivative: false,
+        }),
+        number_of_event_indicators: model_exchange
+            .then(|| Instance::<M>::number_of_event_indicators() as u32),
         unit_definitions: (!units.is_empty()).then_some(md::UnitDefinitions { units }),
         log_categories: Some(md::LogCategories {
             categories: LOG_CATEGORIES
@@ -174,11 +262,13 @@ fn build<M: Model>() -> Result<md::ModelDescription, String> {
             step_size: de.step_size,
         }),
         model_variables: md::ModelVariables {
-            variables: vars.iter().map(scalar_variable).collect(),
+            variables: vars.iter().map(scalar).collect(),
         },
         model_structure: md::ModelStructure {
             outputs: (!outputs.is_empty()).then_some(md::UnknownList { unknowns: outputs }),
-            derivatives: None,
+            derivatives: (!derivatives.is_empty()).then_some(md::UnknownList {
+                unknowns: derivatives,
+            }),
             initial_unknowns: (!initial_unknowns.is_empty()).then_some(md::UnknownList {
                 unknowns: initial_unknowns,
             }),

@@ -1,4 +1,5 @@
-//! The C ABI: generic bodies of the 34 fmi2 functions.
+//! The C ABI: generic bodies of the 44 fmi2 functions (34 common and
+//! co-simulation, 10 model exchange).
 //!
 //! [`crate::export_fmu!`] instantiates them for one model as `#[no_mangle]
 //! extern "C"` symbols. Each body: null checks, turn C arrays into slices,
@@ -158,8 +159,9 @@ pub unsafe fn instantiate<M: Model>(
             if name.is_empty() {
                 return Err("instanceName is empty".into());
             }
-            match fmu_type {
-                FMI2_CO_SIMULATION => {}
+            let model_exchange = match fmu_type {
+                FMI2_CO_SIMULATION => false,
+                FMI2_MODEL_EXCHANGE if Instance::<M>::offers_model_exchange() => true,
                 FMI2_MODEL_EXCHANGE => {
                     return Err(format!(
                         "fmuType fmi2ModelExchange is not supported: '{}' is a co-simulation FMU",
@@ -167,7 +169,7 @@ pub unsafe fn instantiate<M: Model>(
                     ))
                 }
                 other => return Err(format!("fmuType {other} is not a valid fmi2Type")),
-            }
+            };
             let given = str_arg(guid).ok_or("fmuGUID is NULL or not UTF-8")?;
             if given != d.guid {
                 return Err(format!(
@@ -178,11 +180,12 @@ pub unsafe fn instantiate<M: Model>(
             }
             // NULL resourceLocation is tolerated: these models need no files.
             let resources = str_arg(resource_location).map(str::to_string);
-            Ok(Box::new(Instance::<M>::new(
-                &d.guid,
-                logger.clone(),
-                resources,
-            )))
+            let logger = logger.clone();
+            Ok(Box::new(if model_exchange {
+                Instance::<M>::new_model_exchange(&d.guid, logger, resources)
+            } else {
+                Instance::<M>::new(&d.guid, logger, resources)
+            }))
         }));
         match result {
             Ok(Ok(inst)) => Box::into_raw(inst) as fmi2Component,
@@ -819,6 +822,189 @@ pub unsafe fn get_string_status<M: Model>(
                 Err(s) => s,
             }
         })
+    }
+}
+
+// ---- model exchange ------------------------------------------------------
+
+fn boolean(b: bool) -> fmi2Boolean {
+    if b {
+        FMI2_TRUE
+    } else {
+        FMI2_FALSE
+    }
+}
+
+pub unsafe fn enter_event_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model.
+    unsafe { with_instance::<M>(c, "fmi2EnterEventMode", |i| i.enter_event_mode()) }
+}
+
+pub unsafe fn new_discrete_states<M: Model>(
+    c: fmi2Component,
+    info: *mut fmi2EventInfo,
+) -> fmi2Status {
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, `info` (if not NULL) is writable.
+    unsafe {
+        const F: &str = "fmi2NewDiscreteStates";
+        with_instance::<M>(c, F, |inst| {
+            if info.is_null() {
+                return inst.fail(F, "fmi2EventInfo is NULL");
+            }
+            match inst.new_discrete_states() {
+                Ok(e) => {
+                    *info = fmi2EventInfo {
+                        new_discrete_states_needed: boolean(e.new_discrete_states_needed),
+                        terminate_simulation: boolean(e.terminate_simulation),
+                        nominals_of_continuous_states_changed: boolean(
+                            e.nominals_of_continuous_states_changed,
+                        ),
+                        values_of_continuous_states_changed: boolean(
+                            e.values_of_continuous_states_changed,
+                        ),
+                        next_event_time_defined: boolean(e.next_event_time.is_some()),
+                        next_event_time: e.next_event_time.unwrap_or(0.0),
+                    };
+                    fmi2Status::OK
+                }
+                Err(s) => s,
+            }
+        })
+    }
+}
+
+pub unsafe fn enter_continuous_time_mode<M: Model>(c: fmi2Component) -> fmi2Status {
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model.
+    unsafe {
+        with_instance::<M>(c, "fmi2EnterContinuousTimeMode", |i| {
+            i.enter_continuous_time_mode()
+        })
+    }
+}
+
+pub unsafe fn completed_integrator_step<M: Model>(
+    c: fmi2Component,
+    _no_set_fmu_state_prior: fmi2Boolean,
+    enter_event_mode: *mut fmi2Boolean,
+    terminate_simulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, the two flags (if not NULL) are
+    // writable.
+    unsafe {
+        const F: &str = "fmi2CompletedIntegratorStep";
+        with_instance::<M>(c, F, |inst| {
+            if enter_event_mode.is_null() || terminate_simulation.is_null() {
+                return inst.fail(F, "enterEventMode or terminateSimulation is NULL");
+            }
+            match inst.completed_integrator_step() {
+                Ok((event, stop)) => {
+                    *enter_event_mode = boolean(event);
+                    *terminate_simulation = boolean(stop);
+                    fmi2Status::OK
+                }
+                Err(s) => s,
+            }
+        })
+    }
+}
+
+pub unsafe fn set_time<M: Model>(c: fmi2Component, time: f64) -> fmi2Status {
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model.
+    unsafe { with_instance::<M>(c, "fmi2SetTime", |i| i.set_time(time)) }
+}
+
+pub unsafe fn set_continuous_states<M: Model>(
+    c: fmi2Component,
+    x: *const f64,
+    nx: usize,
+) -> fmi2Status {
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, `x` has `nx` elements.
+    unsafe {
+        const F: &str = "fmi2SetContinuousStates";
+        with_instance::<M>(c, F, |inst| match slice(x, nx) {
+            Some(x) => inst.set_continuous_states(x),
+            None => inst.fail(F, "x is NULL with nx > 0"),
+        })
+    }
+}
+
+/// The four functions that fill an array of the host's.
+unsafe fn fill<M: Model>(
+    c: fmi2Component,
+    func: &'static str,
+    out: *mut f64,
+    n: usize,
+    f: fn(&mut Instance<M>, &mut [f64]) -> fmi2Status,
+) -> fmi2Status {
+    // SAFETY: the module contract: `c` (if not NULL) came from
+    // fmi2Instantiate of this model, `out` has `n` writable elements.
+    unsafe {
+        with_instance::<M>(c, func, |inst| match slice_mut(out, n) {
+            Some(out) => f(inst, out),
+            None => inst.fail(func, "the array is NULL with a length > 0"),
+        })
+    }
+}
+
+pub unsafe fn get_derivatives<M: Model>(c: fmi2Component, dx: *mut f64, nx: usize) -> fmi2Status {
+    // SAFETY: forwarded under the module contract.
+    unsafe { fill::<M>(c, "fmi2GetDerivatives", dx, nx, Instance::get_derivatives) }
+}
+
+pub unsafe fn get_event_indicators<M: Model>(
+    c: fmi2Component,
+    g: *mut f64,
+    ni: usize,
+) -> fmi2Status {
+    // SAFETY: forwarded under the module contract.
+    unsafe {
+        fill::<M>(
+            c,
+            "fmi2GetEventIndicators",
+            g,
+            ni,
+            Instance::get_event_indicators,
+        )
+    }
+}
+
+pub unsafe fn get_continuous_states<M: Model>(
+    c: fmi2Component,
+    x: *mut f64,
+    nx: usize,
+) -> fmi2Status {
+    // SAFETY: forwarded under the module contract.
+    unsafe {
+        fill::<M>(
+            c,
+            "fmi2GetContinuousStates",
+            x,
+            nx,
+            Instance::get_continuous_states,
+        )
+    }
+}
+
+pub unsafe fn get_nominals_of_continuous_states<M: Model>(
+    c: fmi2Component,
+    x: *mut f64,
+    nx: usize,
+) -> fmi2Status {
+    // SAFETY: forwarded under the module contract.
+    unsafe {
+        fill::<M>(
+            c,
+            "fmi2GetNominalsOfContinuousStates",
+            x,
+            nx,
+            Instance::get_nominals_of_continuous_states,
+        )
     }
 }
 

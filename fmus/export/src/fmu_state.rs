@@ -25,7 +25,7 @@ use crate::state_machine::allowed;
 const MAGIC: &[u8; 8] = b"PNTSTATE";
 const MAGIC_U64: u64 = u64::from_le_bytes(*MAGIC);
 /// Bump when the layout of the snapshot changes.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// Identifies the snapshot layout of this build: the model's type and the
 /// sizes of what is serialized, with the layer's version. FNV-1a, so that

@@ -16,7 +16,9 @@ use serde::{Deserialize, Serialize};
 use crate::logger::Logger;
 use crate::model::{Model, StepContext, StepOutcome};
 use crate::state_machine::{allowed, Mask, State};
-use crate::variables::{Causality, Kind, ModelVariables, VariableSpec};
+use crate::variables::{Causality, Kind, ModelVariables, Variability, VariableSpec};
+use model_exchange::MeRun;
+pub use model_exchange::{EventInfo, Interface};
 
 /// Marks a live instance; checked on every call so that a freed or foreign
 /// pointer is refused instead of used, as far as such a check can.
@@ -36,8 +38,11 @@ pub(crate) struct RunState {
     /// initial values must be recomputed before they are read.
     pub values_dirty: bool,
     /// Set by an input change between steps: outputs with direct
-    /// feedthrough must be recomputed before they are read.
+    /// feedthrough must be recomputed before they are read. In model
+    /// exchange also by a new time or new states.
     pub outputs_dirty: bool,
+    /// The interface and what model exchange remembers.
+    pub me: MeRun,
 }
 
 impl RunState {
@@ -52,6 +57,7 @@ impl RunState {
             last_successful_time: 0.0,
             values_dirty: true,
             outputs_dirty: false,
+            me: MeRun::default(),
         }
     }
 }
@@ -229,6 +235,9 @@ impl<M: Model> Instance<M> {
         self.run.state = State::StepComplete;
         self.run.time = self.run.start_time;
         self.run.last_successful_time = self.run.start_time;
+        if self.is_model_exchange() {
+            self.start_event_mode();
+        }
         fmi2Status::OK
     }
 
@@ -246,7 +255,9 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.check("fmi2Reset", allowed::RESET) {
             return s;
         }
+        let interface = self.run.me.interface;
         self.run = RunState::new();
+        self.run.me.interface = interface;
         self.model = M::start();
         fmi2Status::OK
     }
@@ -359,7 +370,7 @@ impl<M: Model> Instance<M> {
     // ---- variables -----------------------------------------------------
 
     fn spec(&self, func: &str, vr: u32, kind: Kind) -> Result<&'static VariableSpec, fmi2Status> {
-        match M::spec(vr) {
+        match M::spec(vr).or_else(|| Self::me_variable(vr).map(|(s, _)| s)) {
             Some(s) if s.kind == kind => Ok(s),
             Some(s) => Err(self.fail(
                 func,
@@ -387,7 +398,12 @@ impl<M: Model> Instance<M> {
             self.refresh_initial_values(func)?;
         }
         if self.run.outputs_dirty {
-            self.model.calculate_outputs();
+            if self.is_model_exchange() {
+                let t = self.run.time;
+                self.me_update_outputs(t);
+            } else {
+                self.model.calculate_outputs();
+            }
             self.run.outputs_dirty = false;
         }
         Ok(())
@@ -400,7 +416,16 @@ impl<M: Model> Instance<M> {
         }
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
             match self.spec(F, *vr, Kind::Real) {
-                Ok(_) => *out = self.model.get_real(*vr).expect("table and dispatch agree"),
+                Ok(_) => {
+                    *out = match self.model.get_real(*vr) {
+                        Some(v) => v,
+                        None => {
+                            let (_, var) =
+                                Self::me_variable(*vr).expect("table and dispatch agree");
+                            self.me_real(var)
+                        }
+                    }
+                }
                 Err(s) => return s,
             }
         }
@@ -472,6 +497,11 @@ impl<M: Model> Instance<M> {
     fn writable(&self, func: &str, spec: &VariableSpec) -> Result<(), fmi2Status> {
         let ok = match self.run.state {
             State::Instantiated | State::InitializationMode => spec.settable_before_init(),
+            // Model exchange (section 3.2.3): between events only the
+            // continuous inputs move; the rest changes at events.
+            State::ContinuousTimeMode => {
+                spec.causality == Causality::Input && spec.variability == Variability::Continuous
+            }
             _ => spec.settable_after_init(),
         };
         if ok {
@@ -479,6 +509,9 @@ impl<M: Model> Instance<M> {
         }
         let when = match self.run.state {
             State::Instantiated | State::InitializationMode => "",
+            State::ContinuousTimeMode => {
+                " in continuous-time mode (only continuous inputs; the rest in event mode)"
+            }
             _ => " after initialization",
         };
         Err(self.fail(
@@ -650,6 +683,7 @@ impl Scalar for bool {
 }
 
 mod derivatives;
+mod model_exchange;
 
 #[cfg(test)]
 mod tests;

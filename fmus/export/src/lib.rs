@@ -1,4 +1,5 @@
-//! FMI 2.0 co-simulation export, written once, generic over a model.
+//! FMI 2.0 export (co-simulation and model exchange in one binary),
+//! written once, generic over a model.
 //!
 //! A model crate holds only its physics:
 //!
@@ -39,7 +40,9 @@ pub mod fmu_state;
 pub mod input_ramps;
 pub mod instance;
 pub mod logger;
+pub mod me_state_machine;
 pub mod model;
+pub mod model_exchange;
 pub mod ode;
 pub mod state_machine;
 pub mod variables;
@@ -48,12 +51,14 @@ pub use description::{describe, Described};
 pub use fmi2;
 pub use fmu_export_derive::FmuModel;
 pub use input_ramps::InputRamps;
-pub use instance::Instance;
+pub use instance::{EventInfo, Instance, Interface};
 pub use logger::{LogLine, Logger};
 pub use model::{Model, ModelError, StepContext, StepOutcome};
+pub use model_exchange::{ContinuousState, ModelExchange};
 pub use variables::{DefaultExperiment, Kind, ModelVariables, Value, VariableSpec};
 
-/// Export the 34 fmi2 functions (and `fmu_export_model_description`, which
+/// Export the 44 fmi2 functions (34 common and co-simulation, 10 model
+/// exchange) (and `fmu_export_model_description`, which
 /// `cargo xtask dist` reads to write modelDescription.xml) for one model.
 /// Use it once, in the model's shell crate (a `cdylib` of a few lines, e.g.
 /// `fmus/valve/fmu/`), never in the model crate itself: a `#[no_mangle]`
@@ -121,6 +126,16 @@ macro_rules! export_fmu {
             const _: fmi2GetIntegerStatusTYPE = fmi2GetIntegerStatus;
             const _: fmi2GetBooleanStatusTYPE = fmi2GetBooleanStatus;
             const _: fmi2GetStringStatusTYPE = fmi2GetStringStatus;
+            const _: fmi2EnterEventModeTYPE = fmi2EnterEventMode;
+            const _: fmi2NewDiscreteStatesTYPE = fmi2NewDiscreteStates;
+            const _: fmi2EnterContinuousTimeModeTYPE = fmi2EnterContinuousTimeMode;
+            const _: fmi2CompletedIntegratorStepTYPE = fmi2CompletedIntegratorStep;
+            const _: fmi2SetTimeTYPE = fmi2SetTime;
+            const _: fmi2SetContinuousStatesTYPE = fmi2SetContinuousStates;
+            const _: fmi2GetDerivativesTYPE = fmi2GetDerivatives;
+            const _: fmi2GetEventIndicatorsTYPE = fmi2GetEventIndicators;
+            const _: fmi2GetContinuousStatesTYPE = fmi2GetContinuousStates;
+            const _: fmi2GetNominalsOfContinuousStatesTYPE = fmi2GetNominalsOfContinuousStates;
 
             #[no_mangle]
             pub extern "C" fn fmu_export_model_description() -> *const ::std::ffi::c_char {
@@ -388,6 +403,77 @@ macro_rules! export_fmu {
                 v: *mut fmi2Boolean,
             ) -> fmi2StatusRaw {
                 ffi::get_boolean_status::<M>(c, k, v) as fmi2StatusRaw
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2StatusRaw {
+                ffi::enter_event_mode::<M>(c) as fmi2StatusRaw
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(
+                c: fmi2Component,
+                info: *mut fmi2EventInfo,
+            ) -> fmi2StatusRaw {
+                ffi::new_discrete_states::<M>(c, info) as fmi2StatusRaw
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(
+                c: fmi2Component,
+            ) -> fmi2StatusRaw {
+                ffi::enter_continuous_time_mode::<M>(c) as fmi2StatusRaw
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+                c: fmi2Component,
+                no_set_prior: fmi2Boolean,
+                enter_event_mode: *mut fmi2Boolean,
+                terminate: *mut fmi2Boolean,
+            ) -> fmi2StatusRaw {
+                ffi::completed_integrator_step::<M>(c, no_set_prior, enter_event_mode, terminate)
+                    as fmi2StatusRaw
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, t: fmi2Real) -> fmi2StatusRaw {
+                ffi::set_time::<M>(c, t) as fmi2StatusRaw
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(
+                c: fmi2Component,
+                x: *const fmi2Real,
+                nx: usize,
+            ) -> fmi2StatusRaw {
+                ffi::set_continuous_states::<M>(c, x, nx) as fmi2StatusRaw
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetDerivatives(
+                c: fmi2Component,
+                dx: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2StatusRaw {
+                ffi::get_derivatives::<M>(c, dx, nx) as fmi2StatusRaw
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetEventIndicators(
+                c: fmi2Component,
+                g: *mut fmi2Real,
+                ni: usize,
+            ) -> fmi2StatusRaw {
+                ffi::get_event_indicators::<M>(c, g, ni) as fmi2StatusRaw
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(
+                c: fmi2Component,
+                x: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2StatusRaw {
+                ffi::get_continuous_states::<M>(c, x, nx) as fmi2StatusRaw
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+                c: fmi2Component,
+                x: *mut fmi2Real,
+                nx: usize,
+            ) -> fmi2StatusRaw {
+                ffi::get_nominals_of_continuous_states::<M>(c, x, nx) as fmi2StatusRaw
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetStringStatus(

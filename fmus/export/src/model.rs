@@ -4,6 +4,7 @@ use serde::{de::DeserializeOwned, Serialize};
 
 use crate::input_ramps::InputRamps;
 use crate::logger::Logger;
+use crate::model_exchange::{ContinuousState, ModelExchange};
 use crate::variables::ModelVariables;
 
 /// A failure of the model that the host should hear about: the call
@@ -123,6 +124,18 @@ pub trait Model: ModelVariables + Clone + Serialize + DeserializeOwned + Send + 
     /// output the model has no derivative of (a bug of the model: the
     /// host gets an error naming the output).
     fn output_derivative(&self, _vr: u32, _order: u32) -> Option<f64> {
+        None
+    }
+
+    /// The continuous states as model variables, in the order of
+    /// [`crate::ode::OdeModel::states`], for model exchange. A model that
+    /// offers model exchange lists every state (possibly none).
+    const CONTINUOUS_STATES: &'static [ContinuousState] = &[];
+
+    /// The model's model-exchange side, if it offers that interface
+    /// (`<ModelExchange>` in its description, `fmi2ModelExchange` accepted
+    /// by `fmi2Instantiate`). `None` (the default): co-simulation only.
+    fn model_exchange(&mut self) -> Option<&mut dyn ModelExchange> {
         None
     }
 }

@@ -1,4 +1,6 @@
-//! The FMI 2.0 co-simulation state machine (standard, section 4.2.4).
+//! The FMI 2.0 co-simulation state machine (standard, section 4.2.4),
+//! with the two states model exchange adds (section 3.2.3); the functions
+//! only model exchange has are in [`crate::me_state_machine`].
 //!
 //! Each function has a mask of the states it may be called in; a call
 //! outside its mask is refused with `fmi2Error` and an "illegal call
@@ -19,6 +21,12 @@ pub enum State {
     Error,
     /// A call returned `fmi2Fatal` (a panic in model code).
     Fatal,
+    /// Model exchange: discrete equations active (after initialization,
+    /// `fmi2EnterEventMode`). Last, so the serialized states of the
+    /// co-simulation ones keep their codes.
+    EventMode,
+    /// Model exchange: the host integrates the continuous states.
+    ContinuousTimeMode,
 }
 
 impl State {
@@ -56,6 +64,8 @@ impl Mask {
             Terminated,
             Error,
             Fatal,
+            EventMode,
+            ContinuousTimeMode,
         ]
         .into_iter()
         .filter(|s| self.contains(*s))
@@ -67,7 +77,9 @@ impl Mask {
 
 use State::*;
 
-/// The masks, named after the functions. Where the standard is silent we
+/// The masks, named after the functions. The functions both interfaces
+/// have allow the states of both (an instance only ever enters those of
+/// its own). Where the standard is silent we
 /// are lenient only in harmless ways: `fmi2FreeInstance` is allowed after
 /// fmi2Fatal too, so a host can release the memory.
 pub mod allowed {
@@ -79,11 +91,14 @@ pub mod allowed {
         StepFailed,
         Terminated,
         Error,
+        EventMode,
+        ContinuousTimeMode,
     ]);
     pub const SETUP_EXPERIMENT: Mask = Mask::of(&[Instantiated]);
     pub const ENTER_INITIALIZATION_MODE: Mask = Mask::of(&[Instantiated]);
     pub const EXIT_INITIALIZATION_MODE: Mask = Mask::of(&[InitializationMode]);
-    pub const TERMINATE: Mask = Mask::of(&[StepComplete, StepFailed]);
+    pub const TERMINATE: Mask =
+        Mask::of(&[StepComplete, StepFailed, EventMode, ContinuousTimeMode]);
     pub const RESET: Mask = Mask::of(&[
         Instantiated,
         InitializationMode,
@@ -91,6 +106,8 @@ pub mod allowed {
         StepFailed,
         Terminated,
         Error,
+        EventMode,
+        ContinuousTimeMode,
     ]);
     pub const FREE_INSTANCE: Mask = Mask::of(&[
         Instantiated,
@@ -100,6 +117,8 @@ pub mod allowed {
         Terminated,
         Error,
         Fatal,
+        EventMode,
+        ContinuousTimeMode,
     ]);
     pub const GET: Mask = Mask::of(&[
         InitializationMode,
@@ -107,8 +126,16 @@ pub mod allowed {
         StepFailed,
         Terminated,
         Error,
+        EventMode,
+        ContinuousTimeMode,
     ]);
-    pub const SET: Mask = Mask::of(&[Instantiated, InitializationMode, StepComplete]);
+    pub const SET: Mask = Mask::of(&[
+        Instantiated,
+        InitializationMode,
+        StepComplete,
+        EventMode,
+        ContinuousTimeMode,
+    ]);
     pub const FMU_STATE: Mask = Mask::of(&[
         Instantiated,
         InitializationMode,
@@ -116,6 +143,8 @@ pub mod allowed {
         StepFailed,
         Terminated,
         Error,
+        EventMode,
+        ContinuousTimeMode,
     ]);
     pub const DIRECTIONAL_DERIVATIVE: Mask = Mask::of(&[
         InitializationMode,
@@ -123,6 +152,8 @@ pub mod allowed {
         StepFailed,
         Terminated,
         Error,
+        EventMode,
+        ContinuousTimeMode,
     ]);
     pub const SET_INPUT_DERIVATIVES: Mask =
         Mask::of(&[Instantiated, InitializationMode, StepComplete]);

@@ -5,7 +5,10 @@
 //! from outside, through FMPy. It ships only to the tests, not to `dist/`.
 
 use fmu_export::ode::{self, EventAction, Integrator, Method, OdeModel};
-use fmu_export::{FmuModel, InputRamps, Model, ModelError, StepContext, StepOutcome};
+use fmu_export::{
+    ContinuousState, FmuModel, InputRamps, Model, ModelError, ModelExchange, StepContext,
+    StepOutcome,
+};
 use serde::{Deserialize, Serialize};
 
 /// First-order lag with a threshold event (pneutronic export-layer test model).
@@ -54,9 +57,11 @@ pub struct Lag {
     ramps: InputRamps,
 }
 
-/// Value references of `u` and `y`.
+/// Value references of `u` and `y`, and of `der(y)`, which model
+/// exchange adds after the model's own.
 const U: u32 = 0;
 const Y: u32 = 7;
+const DER_Y: u32 = 10;
 
 impl Lag {
     /// The input the right-hand side sees at `t`.
@@ -119,6 +124,18 @@ impl Model for Lag {
 
     /// At the communication point, with u as held now (and its slope, if
     /// the host already gave it for the coming step).
+    /// The state is the output y itself.
+    const CONTINUOUS_STATES: &'static [ContinuousState] = &[ContinuousState {
+        state: Y,
+        added: None,
+        derivative: ContinuousState::derivative("der(y)", DER_Y, "dy/dt", Some("1/s")),
+        depends_on: Some(&[Y, U]),
+    }];
+
+    fn model_exchange(&mut self) -> Option<&mut dyn ModelExchange> {
+        Some(self)
+    }
+
     fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
         if vr != Y {
             return None;
@@ -131,6 +148,10 @@ impl Model for Lag {
         }
     }
 }
+
+/// y is the state and the other outputs change only at events: nothing
+/// to do between them, and no discrete update but the state event's.
+impl ModelExchange for Lag {}
 
 impl OdeModel for Lag {
     fn n_states(&self) -> usize {
@@ -155,6 +176,11 @@ impl OdeModel for Lag {
 
     fn event_indicators(&self, _t: f64, x: &[f64], g: &mut [f64]) {
         g[0] = x[0] - self.threshold;
+    }
+
+    fn jacobian(&self, _t: f64, _x: &[f64], jac: &mut [f64]) -> bool {
+        jac[0] = -1.0 / self.tau;
+        true
     }
 
     fn on_event(&mut self, cx: &StepContext, t: f64, x: &mut [f64], _index: usize) -> EventAction {
