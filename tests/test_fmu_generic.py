@@ -38,8 +38,14 @@ FMI2_FUNCTIONS = frozenset({
     "fmi2DoStep", "fmi2CancelStep",
     "fmi2GetStatus", "fmi2GetRealStatus", "fmi2GetIntegerStatus",
     "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+    # model exchange: export_fmu! defines them in every binary; a
+    # co-simulation-only model refuses fmi2ModelExchange at fmi2Instantiate
+    "fmi2EnterEventMode", "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep", "fmi2SetTime", "fmi2SetContinuousStates",
+    "fmi2GetDerivatives", "fmi2GetEventIndicators", "fmi2GetContinuousStates",
+    "fmi2GetNominalsOfContinuousStates",
 })
-assert len(FMI2_FUNCTIONS) == 34
+assert len(FMI2_FUNCTIONS) == 44
 
 WRONG_GUID = "{00000000-0000-0000-0000-000000000000}"
 STEPS = 20  # communication steps of the state / independence / reset runs
@@ -92,7 +98,7 @@ def test_exactly_the_fmi2_functions_are_exported(fmu: ExtractedFMU):
     fmi2 = {s for s in symbols if s.startswith("fmi2")}
     assert sorted(fmi2 - FMI2_FUNCTIONS) == [], "unexpected fmi2* symbols"
     assert sorted(FMI2_FUNCTIONS - fmi2) == [], "missing fmi2* symbols"
-    assert len(fmi2) == 34
+    assert len(fmi2) == 44
 
 
 def test_version_and_types_platform(fmu: ExtractedFMU, make_slave):

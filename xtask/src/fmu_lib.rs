@@ -46,13 +46,15 @@ pub fn model_description(path: &Path) -> Result<String> {
     Ok(xml)
 }
 
-/// Refuses a library that lacks any of the 34 fmi2 functions: a shell crate
+/// Refuses a library that lacks any of the 44 fmi2 functions (34 common and
+/// co-simulation, 10 model exchange: `export_fmu!` defines them all): a shell crate
 /// that forgot `export_fmu!`, or a linker that dropped a symbol, would
 /// otherwise ship an FMU that every host rejects.
 pub fn check_fmi2_exports(path: &Path) -> Result<()> {
     let library = open(path)?;
     let missing: Vec<&str> = fmi2::c_api::COSIMULATION_FUNCTIONS
         .iter()
+        .chain(&fmi2::c_api::MODEL_EXCHANGE_FUNCTIONS)
         .copied()
         // SAFETY: only looks the symbol up; the pointer (typed as an
         // opaque data address) is neither called nor dereferenced.
@@ -60,7 +62,7 @@ pub fn check_fmi2_exports(path: &Path) -> Result<()> {
         .collect();
     if !missing.is_empty() {
         bail!(
-            "{} does not export {} of the 34 fmi2 functions: {}",
+            "{} does not export {} of the 44 fmi2 functions: {}",
             path.display(),
             missing.len(),
             missing.join(", ")

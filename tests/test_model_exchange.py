@@ -1,0 +1,171 @@
+"""Model exchange from FMPy: every FMU that offers <ModelExchange> beside
+<CoSimulation>, integrated by FMPy's CVode and compared with its own
+co-simulation run; the FMI misuse checks of test_fmu_generic.py, in model
+exchange (wrong state, NaN, unknown value reference, state restore).
+
+Tolerances: CVode at rtol 1e-8 keeps each step's local error below about
+1e-8 relative; over a run the global error grows to a few tens of that
+(measured on the lag against its closed form: 2e-7 over 5 time
+constants), and the co-simulation run at rtol 1e-8 has the same order of
+error. Their difference is bounded by the sum, so 1e-6 of the signal's
+range is the bound asserted for continuous signals."""
+
+from __future__ import annotations
+
+import math
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy.fmi2 import FMU2Model
+from fmpy.validation import validate_fmu
+
+from conftest import ExtractedFMU, bits, make_callbacks, raises_status
+
+RTOL = 1e-8
+
+
+def model_exchange(fmu: ExtractedFMU) -> None:
+    if fmu.md.modelExchange is None:
+        pytest.skip(f"{fmu.path.name} offers co-simulation only")
+
+
+class MeInstance:
+    """One FMPy FMU2Model instance with the recording logger."""
+
+    def __init__(self, fmu: ExtractedFMU):
+        self.log: list = []
+        self.callbacks = make_callbacks(self.log)
+        self.fmu = FMU2Model(guid=fmu.md.guid, unzipDirectory=str(fmu.unzipdir),
+                             modelIdentifier=fmu.md.modelExchange.modelIdentifier,
+                             instanceName="me")
+        self.fmu.instantiate(callbacks=self.callbacks)
+        self.nx = fmu.md.numberOfContinuousStates
+        self.ni = fmu.md.numberOfEventIndicators
+
+    def initialize(self, values: dict[int, float] | None = None) -> None:
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        for vr, value in (values or {}).items():
+            self.fmu.setReal([vr], [value])
+        self.fmu.exitInitializationMode()
+        # FMPy: (newDiscreteStatesNeeded, terminateSimulation, nominalsChanged,
+        # valuesChanged, nextEventTimeDefined, nextEventTime)
+        info = self.fmu.newDiscreteStates()
+        assert not info[1], "terminateSimulation"
+        self.fmu.enterContinuousTimeMode()
+
+    def states(self) -> np.ndarray:
+        x = np.zeros(self.nx)
+        self.fmu.getContinuousStates(x.ctypes.data_as(fmpy.fmi2.POINTER(fmpy.fmi2.fmi2Real)), self.nx)
+        return x
+
+    def derivatives(self) -> np.ndarray:
+        dx = np.zeros(self.nx)
+        self.fmu.getDerivatives(dx.ctypes.data_as(fmpy.fmi2.POINTER(fmpy.fmi2.fmi2Real)), self.nx)
+        return dx
+
+    def set_states(self, x: np.ndarray) -> None:
+        x = np.ascontiguousarray(x, dtype=float)
+        self.fmu.setContinuousStates(x.ctypes.data_as(fmpy.fmi2.POINTER(fmpy.fmi2.fmi2Real)), self.nx)
+
+    def free(self) -> None:
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def test_validate_with_both_interfaces(fmu: ExtractedFMU):
+    model_exchange(fmu)
+    assert fmu.md.coSimulation is not None
+    assert fmu.md.modelExchange.modelIdentifier == fmu.md.coSimulation.modelIdentifier
+    assert validate_fmu(str(fmu.path)) == []
+    # every state has its derivative variable, declared as such
+    derivatives = [v for v in fmu.md.modelVariables if v.derivative is not None]
+    assert len(derivatives) == fmu.md.numberOfContinuousStates
+    assert len(fmu.md.derivatives) == fmu.md.numberOfContinuousStates
+
+
+def test_lag_in_model_exchange_matches_co_simulation(fmu: ExtractedFMU):
+    if fmu.model_identifier != "lag":
+        pytest.skip("the lag's scenario")
+    common = dict(start_values={"u": 1.0}, stop_time=0.5, output_interval=1e-3,
+                  output=["y", "crossings", "above"])
+    me = fmpy.simulate_fmu(str(fmu.path), fmi_type="ModelExchange", solver="CVode",
+                           relative_tolerance=RTOL, **common)
+    cs = fmpy.simulate_fmu(str(fmu.path), fmi_type="CoSimulation",
+                           relative_tolerance=RTOL, step_size=1e-3, **common)
+    # y = 1 - exp(-t/tau), tau = 0.1: ME against the closed form, and ME
+    # against CS at the common output points (ME adds rows at events).
+    t = me["time"]
+    assert np.max(np.abs(me["y"] - (1.0 - np.exp(-t / 0.1)))) < 1e-6
+    y_me = np.interp(cs["time"], t, me["y"])
+    assert np.max(np.abs(y_me - cs["y"])) < 1e-6
+    # one threshold crossing (0.5 at t = tau ln 2), located by CVode's
+    # root finder to its time tolerance
+    assert me["crossings"][-1] == cs["crossings"][-1] == 1
+    t_event = t[np.argmax(me["crossings"] > 0)]
+    assert abs(t_event - 0.1 * math.log(2.0)) < 1e-6
+
+
+def test_wrong_calls_are_errors_in_model_exchange(fmu: ExtractedFMU):
+    model_exchange(fmu)
+    inst = MeInstance(fmu)
+    try:
+        # before initialization: no time
+        with raises_status():
+            inst.fmu.setTime(0.0)
+        inst.initialize()
+        # continuous-time mode: no event iteration, no co-simulation step
+        with raises_status():
+            inst.fmu.newDiscreteStates()
+        with raises_status():
+            inst.fmu.enterContinuousTimeMode()
+        # NaN state and unknown value reference
+        if inst.nx > 0:
+            x = inst.states()
+            with raises_status():
+                inst.set_states(np.full(inst.nx, np.nan))
+            assert bits(inst.states()) == bits(x), "a refused state changes nothing"
+        with raises_status():
+            inst.fmu.setReal([999_999], [1.0])
+        with raises_status():
+            inst.fmu.getReal([999_999])
+        assert any("illegal call sequence" in r.message for r in inst.log)
+        assert any("unknown value reference" in r.message for r in inst.log)
+    finally:
+        inst.free()
+
+
+def test_state_restore_in_model_exchange_is_bit_for_bit(fmu: ExtractedFMU):
+    model_exchange(fmu)
+    if fmu.md.numberOfContinuousStates == 0:
+        pytest.skip("no continuous states")
+    inst = MeInstance(fmu)
+    try:
+        inst.initialize()
+
+        def euler(n: int) -> list:
+            rows, t = [], inst_time[0]
+            for _ in range(n):
+                x, dx = inst.states(), inst.derivatives()
+                t += 1e-4
+                inst.fmu.setTime(t)
+                inst.set_states(x + 1e-4 * dx)
+                rows.append(tuple(inst.states()) + tuple(inst.derivatives()))
+            inst_time[0] = t
+            return rows
+
+        inst_time = [0.0]
+        euler(5)
+        state = inst.fmu.getFMUstate()
+        data = inst.fmu.serializeFMUstate(state)
+        t_saved = inst_time[0]
+        first = euler(20)
+        restored = inst.fmu.deSerializeFMUstate(data)
+        inst.fmu.setFMUstate(restored)
+        inst.fmu.freeFMUstate(restored)
+        inst.fmu.freeFMUstate(state)
+        inst_time[0] = t_saved
+        assert bits(euler(20)) == bits(first)
+    finally:
+        inst.free()
