@@ -230,7 +230,7 @@ fn build<M: Model>() -> Result<md::ModelDescription, String> {
             can_not_use_memory_management_functions: true,
             can_get_and_set_fmu_state: true,
             can_serialize_fmu_state: true,
-            provides_directional_derivative: false,
+            provides_directional_derivative: Instance::<M>::provides_directional_derivative(),
         }),
         model_exchange: model_exchange.then(|| md::ModelExchange {
             model_identifier: M::MODEL_IDENTIFIER.into(),
@@ -241,7 +241,7 @@ fn build<M: Model>() -> Result<md::ModelDescription, String> {
             can_not_use_memory_management_functions: true,
             can_get_and_set_fmu_state: true,
             can_serialize_fmu_state: true,
-            provides_directional_derivative: false,
+            provides_directional_derivative: Instance::<M>::provides_directional_derivative(),
         }),
         number_of_event_indicators: model_exchange
             .then(|| Instance::<M>::number_of_event_indicators() as u32),

@@ -646,18 +646,32 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     }
 }
 
-pub unsafe fn get_directional_derivative<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn get_directional_derivative<M: Model>(
+    c: fmi2Component,
+    unknowns: *const u32,
+    n_unknowns: usize,
+    knowns: *const u32,
+    n_knowns: usize,
+    dv_known: *const f64,
+    dv_unknown: *mut f64,
+) -> fmi2Status {
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
     unsafe {
         const F: &str = "fmi2GetDirectionalDerivative";
-        with_instance::<M>(c, F, |i| {
-            i.unsupported(
-                F,
-                allowed::DIRECTIONAL_DERIVATIVE,
-                "providesDirectionalDerivative is false",
-            )
+        with_instance::<M>(c, F, |inst| {
+            match (
+                slice(unknowns, n_unknowns),
+                slice(knowns, n_knowns),
+                slice(dv_known, n_knowns),
+                slice_mut(dv_unknown, n_unknowns),
+            ) {
+                (Some(u), Some(k), Some(dk), Some(du)) => {
+                    inst.get_directional_derivative(u, k, dk, du)
+                }
+                _ => inst.fail(F, "an array is NULL with a length > 0"),
+            }
         })
     }
 }

@@ -683,6 +683,7 @@ impl Scalar for bool {
 }
 
 mod derivatives;
+mod directional;
 mod model_exchange;
 
 #[cfg(test)]

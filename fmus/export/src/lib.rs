@@ -328,14 +328,16 @@ macro_rules! export_fmu {
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
                 c: fmi2Component,
-                _unknowns: *const fmi2ValueReference,
-                _n_unknowns: usize,
-                _knowns: *const fmi2ValueReference,
-                _n_knowns: usize,
-                _dv_known: *const fmi2Real,
-                _dv_unknown: *mut fmi2Real,
+                unknowns: *const fmi2ValueReference,
+                n_unknowns: usize,
+                knowns: *const fmi2ValueReference,
+                n_knowns: usize,
+                dv_known: *const fmi2Real,
+                dv_unknown: *mut fmi2Real,
             ) -> fmi2StatusRaw {
-                ffi::get_directional_derivative::<M>(c) as fmi2StatusRaw
+                ffi::get_directional_derivative::<M>(
+                    c, unknowns, n_unknowns, knowns, n_knowns, dv_known, dv_unknown,
+                ) as fmi2StatusRaw
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(

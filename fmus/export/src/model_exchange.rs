@@ -70,10 +70,14 @@ impl ContinuousState {
     }
 }
 
-/// The model-exchange side of a model. Its continuous part is the
-/// model's [`OdeModel`]; the export layer calls these in the order of the
-/// standard's event iteration.
-pub trait ModelExchange: OdeModel {
+/// The model-exchange side of a model; the export layer calls these in
+/// the order of the standard's event iteration.
+pub trait ModelExchange {
+    /// The continuous part: the [`OdeModel`] the co-simulation step
+    /// integrates (the model itself, or its physics), with the inputs as
+    /// the host last set them.
+    fn continuous(&mut self) -> &mut dyn OdeModel;
+
     /// Bring the outputs up to date with the states, inputs and time `t`
     /// (the host moved one of them in continuous-time mode). Outputs that
     /// are states themselves need nothing.

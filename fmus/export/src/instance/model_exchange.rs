@@ -17,7 +17,7 @@ use super::Instance;
 use crate::me_state_machine as allowed_me;
 use crate::model::{Model, StepContext};
 use crate::model_exchange::ModelExchange;
-use crate::ode::EventAction;
+use crate::ode::{EventAction, OdeModel};
 use crate::state_machine::State;
 use crate::variables::VariableSpec;
 
@@ -76,7 +76,9 @@ impl<M: Model> Instance<M> {
 
     /// The number of event indicators model exchange declares.
     pub fn number_of_event_indicators() -> usize {
-        M::start().model_exchange().map_or(0, |m| m.n_events())
+        M::start()
+            .model_exchange()
+            .map_or(0, |m| m.continuous().n_events())
     }
 
     /// A new instance for model exchange (`fmi2Instantiate` with
@@ -115,16 +117,21 @@ impl<M: Model> Instance<M> {
         })
     }
 
-    fn me(&mut self) -> &mut dyn ModelExchange {
+    pub(super) fn me(&mut self) -> &mut dyn ModelExchange {
         self.model
             .model_exchange()
             .expect("only a model offering model exchange has added variables or ME instances")
     }
 
+    /// The continuous part, with the inputs as last set.
+    pub(super) fn ode(&mut self) -> &mut dyn OdeModel {
+        self.me().continuous()
+    }
+
     /// The value of an added variable, at the present time and states.
     pub(crate) fn me_real(&mut self, var: MeVariable) -> f64 {
         let t = self.run.time;
-        let me = self.me();
+        let me = self.ode();
         let n = me.n_states();
         let mut buf = [0.0; STACK_STATES];
         let mut heap = Vec::new();
@@ -151,7 +158,7 @@ impl<M: Model> Instance<M> {
 
     fn record_indicators(&mut self) {
         let t = self.run.time;
-        let me = self.me();
+        let me = self.ode();
         let mut x = vec![0.0; me.n_states()];
         let mut g = vec![0.0; me.n_events()];
         me.states(&mut x);
@@ -210,7 +217,7 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.check_me(F, allowed_me::SET_CONTINUOUS_STATES) {
             return s;
         }
-        let n = self.me().n_states();
+        let n = self.ode().n_states();
         if let Err(s) = self.expect_len(F, "nx", x.len(), n) {
             return s;
         }
@@ -224,7 +231,7 @@ impl<M: Model> Instance<M> {
                 ),
             );
         }
-        self.me().set_states(x);
+        self.ode().set_states(x);
         self.run.outputs_dirty = true;
         fmi2Status::OK
     }
@@ -235,12 +242,12 @@ impl<M: Model> Instance<M> {
             return s;
         }
         let t = self.run.time;
-        let me = self.me();
+        let me = self.ode();
         let n = me.n_states();
         if let Err(s) = self.expect_len(F, "nx", dx.len(), n) {
             return s;
         }
-        let me = self.me();
+        let me = self.ode();
         let mut buf = [0.0; STACK_STATES];
         let mut heap = Vec::new();
         let x = scratch(&mut buf, &mut heap, n);
@@ -265,12 +272,12 @@ impl<M: Model> Instance<M> {
             return s;
         }
         let t = self.run.time;
-        let me = self.me();
+        let me = self.ode();
         let (n, ne) = (me.n_states(), me.n_events());
         if let Err(s) = self.expect_len(F, "ni", g.len(), ne) {
             return s;
         }
-        let me = self.me();
+        let me = self.ode();
         let mut buf = [0.0; STACK_STATES];
         let mut heap = Vec::new();
         let x = scratch(&mut buf, &mut heap, n);
@@ -287,11 +294,11 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.prepare_continuous(F) {
             return s;
         }
-        let n = self.me().n_states();
+        let n = self.ode().n_states();
         if let Err(s) = self.expect_len(F, "nx", x.len(), n) {
             return s;
         }
-        self.me().states(x);
+        self.ode().states(x);
         fmi2Status::OK
     }
 
@@ -300,11 +307,11 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.check_me(F, allowed_me::GET_NOMINALS) {
             return s;
         }
-        let n = self.me().n_states();
+        let n = self.ode().n_states();
         if let Err(s) = self.expect_len(F, "nx", nominal.len(), n) {
             return s;
         }
-        self.me().nominals(nominal);
+        self.ode().nominals(nominal);
         fmi2Status::OK
     }
 
@@ -328,30 +335,32 @@ impl<M: Model> Instance<M> {
             .model
             .model_exchange()
             .expect("an ME instance's model offers model exchange");
-        let (n, ne) = (me.n_states(), me.n_events());
+        let ode = me.continuous();
+        let (n, ne) = (ode.n_states(), ode.n_events());
         let mut x = vec![0.0; n];
-        me.states(&mut x);
+        ode.states(&mut x);
         let before = x.clone();
         let mut nominal_before = vec![1.0; n];
-        me.nominals(&mut nominal_before);
+        ode.nominals(&mut nominal_before);
         let mut g = vec![0.0; ne];
-        me.event_indicators(t, &x, &mut g);
+        ode.event_indicators(t, &x, &mut g);
         let pre = &self.run.me.pre_indicators;
         let mut stop = None;
         for i in (0..ne).filter(|&i| pre.get(i).is_some_and(|p| crossed(*p, g[i]))) {
             cx.log_event(|| format!("state event: indicator {i} crossed zero at t = {t}"));
-            if let EventAction::Terminate(reason) = me.on_event(&cx, t, &mut x, i) {
+            if let EventAction::Terminate(reason) = ode.on_event(&cx, t, &mut x, i) {
                 stop = Some(reason);
             }
-            me.set_states(&x);
-            me.integrator().events += 1;
+            ode.set_states(&x);
+            ode.integrator().events += 1;
         }
         let update = me.event_update(&cx, t);
-        let mut nominal = vec![1.0; n];
-        me.nominals(&mut nominal);
-        me.states(&mut x);
         let next = me.next_time_event(t);
         me.update_outputs(t);
+        let ode = me.continuous();
+        let mut nominal = vec![1.0; n];
+        ode.nominals(&mut nominal);
+        ode.states(&mut x);
         match update {
             Ok(EventAction::Continue) => {}
             Ok(EventAction::Terminate(reason)) => stop = Some(reason),
@@ -438,6 +447,8 @@ impl<M: Model> Instance<M> {
 impl<M: Model> Instance<M> {
     /// The number of continuous states model exchange declares.
     pub fn number_of_states() -> usize {
-        M::start().model_exchange().map_or(0, |m| m.n_states())
+        M::start()
+            .model_exchange()
+            .map_or(0, |m| m.continuous().n_states())
     }
 }

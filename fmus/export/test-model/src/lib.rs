@@ -151,7 +151,11 @@ impl Model for Lag {
 
 /// y is the state and the other outputs change only at events: nothing
 /// to do between them, and no discrete update but the state event's.
-impl ModelExchange for Lag {}
+impl ModelExchange for Lag {
+    fn continuous(&mut self) -> &mut dyn OdeModel {
+        self
+    }
+}
 
 impl OdeModel for Lag {
     fn n_states(&self) -> usize {

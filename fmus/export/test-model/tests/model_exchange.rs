@@ -262,3 +262,60 @@ fn the_description_offers_both_interfaces_with_the_derivative() {
         .unknowns;
     assert!(initial.iter().any(|u| u.index == position("der(y)")));
 }
+
+#[test]
+fn directional_derivatives_are_the_lag_s_closed_form_in_both_interfaces() {
+    // der(y) = (k u - y)/tau: d der(y) = (k du - dy)/tau; y is the state.
+    let (k, tau) = (2.0, 0.1);
+    let mut cs = Instance::<Lag>::new(guid(), Logger::silent(), None);
+    let mut me = Instance::<Lag>::new_model_exchange(guid(), Logger::silent(), None);
+    for i in [&mut cs, &mut me] {
+        assert_eq!(i.setup_experiment(None, 0.0, None), OK);
+        assert_eq!(i.enter_initialization_mode(), OK);
+        assert_eq!(i.set_real(&[vr("k"), vr("u")], &[k, 0.7]), OK);
+        assert_eq!(i.exit_initialization_mode(), OK);
+    }
+    assert_eq!(cs.do_step(0.0, 0.05), OK);
+    for i in [&mut cs, &mut me] {
+        for (dy, du) in [(1.0, 0.0), (0.0, 1.0), (0.3, -2.5)] {
+            let mut out = [0.0; 2];
+            assert_eq!(
+                i.get_directional_derivative(
+                    &[DER_Y, vr("y")],
+                    &[vr("y"), vr("u")],
+                    &[dy, du],
+                    &mut out
+                ),
+                OK
+            );
+            let exact = (k * du - dy) / tau;
+            // The state part is the analytic Jacobian; the input part a
+            // central difference of a linear law, exact to rounding.
+            assert!(
+                (out[0] - exact).abs() <= 1e-9 * exact.abs().max(1.0),
+                "{out:?} vs {exact}"
+            );
+            assert_eq!(out[1], dy, "y is the state itself");
+        }
+    }
+    // Knowns must be states or Real inputs, unknowns derivatives or Real outputs.
+    let mut out = [0.0];
+    assert_eq!(
+        me.get_directional_derivative(&[DER_Y], &[vr("k")], &[1.0], &mut out),
+        Error
+    );
+    assert_eq!(
+        me.get_directional_derivative(&[vr("u")], &[vr("y")], &[1.0], &mut out),
+        Error
+    );
+    assert_eq!(
+        me.get_directional_derivative(&[DER_Y], &[vr("y")], &[f64::NAN], &mut out),
+        Error
+    );
+    assert_eq!(
+        me.get_directional_derivative(&[99], &[vr("y")], &[1.0], &mut out),
+        Error
+    );
+}
+
+const DER_Y: u32 = 10;
