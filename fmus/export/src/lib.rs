@@ -40,6 +40,7 @@ pub mod fmu_state;
 pub mod input_ramps;
 pub mod instance;
 pub mod logger;
+pub mod me_driver;
 pub mod me_state_machine;
 pub mod model;
 pub mod model_exchange;

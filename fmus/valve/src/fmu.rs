@@ -2,8 +2,10 @@
 //! checks, and the hand-over to the physics in [`crate::physics`].
 
 use fmu_export::checks::{non_negative, positive};
-use fmu_export::ode::{self, OdeModel};
-use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
+use fmu_export::ode::{self, EventAction, OdeModel};
+use fmu_export::{
+    ContinuousState, FmuModel, Model, ModelError, ModelExchange, StepContext, StepOutcome,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::physics::electromagnet::Electromagnet;
@@ -239,6 +241,74 @@ mod vr {
     pub const Z: u32 = 32;
     pub const I: [u32; 2] = [33, 34];
     pub const PHI: [u32; 2] = [35, 36];
+    pub const V_SPOOL: u32 = 37;
+}
+
+/// The states as model variables for model exchange: the fluxes, the
+/// spool's position (outputs) and velocity (a local), in the order of the
+/// physics' state vector; their derivatives get value references after
+/// the valve's own (39 ..= 42).
+const CONTINUOUS_STATES: &[ContinuousState] = &[
+    ContinuousState {
+        state: vr::PHI[0],
+        added: None,
+        derivative: ContinuousState::derivative(
+            "der(phi1)",
+            39,
+            "Rate of the magnetic flux of coil 1",
+            Some("V"),
+        ),
+        depends_on: None,
+    },
+    ContinuousState {
+        state: vr::PHI[1],
+        added: None,
+        derivative: ContinuousState::derivative(
+            "der(phi2)",
+            40,
+            "Rate of the magnetic flux of coil 2",
+            Some("V"),
+        ),
+        depends_on: None,
+    },
+    ContinuousState {
+        state: vr::Z,
+        added: None,
+        derivative: ContinuousState::derivative("der(z)", 41, "Spool velocity", Some("m/s")),
+        depends_on: None,
+    },
+    ContinuousState {
+        state: vr::V_SPOOL,
+        added: None,
+        derivative: ContinuousState::derivative(
+            "der(v_spool)",
+            42,
+            "Spool acceleration",
+            Some("m/s2"),
+        ),
+        depends_on: None,
+    },
+];
+
+/// Model exchange drives the same physics as the co-simulation step: the
+/// coil voltages are discrete inputs, so they change only at events,
+/// where the spool's mode is made consistent with them as at the start
+/// of a co-simulation step.
+impl ModelExchange for Valve {
+    fn continuous(&mut self) -> &mut dyn OdeModel {
+        self.physics.u = [self.u1, self.u2];
+        &mut self.physics
+    }
+
+    fn update_outputs(&mut self, _t: f64) {
+        self.publish();
+    }
+
+    fn event_update(&mut self, _cx: &StepContext, _t: f64) -> Result<EventAction, ModelError> {
+        self.physics.u = [self.u1, self.u2];
+        self.physics.make_consistent();
+        Ok(EventAction::Continue)
+    }
 }
 
 /// Half-width of the directional difference of the currents (the only
@@ -340,6 +410,12 @@ impl Model for Valve {
     /// eq. 3. A second order would need the spool's acceleration through
     /// the corners of the edges, where dA/dz jumps.
     const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 1;
+
+    const CONTINUOUS_STATES: &'static [ContinuousState] = CONTINUOUS_STATES;
+
+    fn model_exchange(&mut self) -> Option<&mut dyn ModelExchange> {
+        Some(self)
+    }
 
     fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
         if order != 1 {

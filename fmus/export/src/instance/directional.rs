@@ -77,7 +77,8 @@ impl<M: Model> Instance<M> {
                     Known::Input(*vr)
                 }
                 (None, _) => match Self::me_variable(*vr) {
-                    Some((_, super::model_exchange::MeVariable::State(i))) => Known::State(i),                    _ => {
+                    Some((_, super::model_exchange::MeVariable::State(i))) => Known::State(i),
+                    _ => {
                         return self.fail(
                             F,
                             format!("known value reference {vr} is neither a continuous state nor a Real input"),

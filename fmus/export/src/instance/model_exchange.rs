@@ -6,8 +6,7 @@
 //! sign or a time event is due. In event mode
 //! [`Instance::new_discrete_states`] compares the indicators with the
 //! ones the last event iteration left ([`MeRun::pre_indicators`]): each
-//! that changed sign (from > 0 to <= 0 or back, the standard's rule) is a
-//! state event, handled by the model's own [`crate::ode::OdeModel::on_event`]
+//! that changed sign (see [`crossed`]) is a state event, handled by the model's own [`crate::ode::OdeModel::on_event`]
 //! exactly as the co-simulation integrator handles it.
 
 use fmi2::c_api::fmi2Status;
@@ -58,10 +57,14 @@ pub(crate) enum MeVariable {
     Derivative(usize),
 }
 
-/// The standard's rule (section 3.1): an event where an indicator goes
-/// from > 0 to <= 0 or back.
-fn crossed(before: f64, now: f64) -> bool {
-    (before > 0.0) != (now > 0.0)
+/// A state event: an indicator that was not zero and is now zero or of
+/// the other sign; the rule of the co-simulation integrator
+/// ([`crate::ode::rosenbrock`]), so that both interfaces see the same
+/// events. An indicator that starts at zero (a mode entered on its own
+/// boundary, as a spool that starts moving at zero velocity) and leaves
+/// it is no event: that is the mode beginning, not ending.
+pub(crate) fn crossed(before: f64, now: f64) -> bool {
+    before != 0.0 && (now == 0.0 || now.signum() != before.signum())
 }
 
 /// Room for the states on the stack, so that the host's inner loop
