@@ -125,7 +125,7 @@ def test_wrong_calls_are_errors_in_model_exchange(fmu: ExtractedFMU):
             x = inst.states()
             with raises_status():
                 inst.set_states(np.full(inst.nx, np.nan))
-            assert bits(inst.states()) == bits(x), "a refused state changes nothing"
+            assert inst.states().tobytes() == x.tobytes(), "a refused state changes nothing"
         with raises_status():
             inst.fmu.setReal([999_999], [1.0])
         with raises_status():
@@ -169,3 +169,41 @@ def test_state_restore_in_model_exchange_is_bit_for_bit(fmu: ExtractedFMU):
         assert bits(euler(20)) == bits(first)
     finally:
         inst.free()
+
+
+def me_against_cs(fmu: ExtractedFMU, start_values: dict, stop_time: float, h: float,
+                  signals: dict[str, float]) -> dict[str, float]:
+    """Run ``fmu`` in ME (CVode) and CS (step ``h``) at rtol 1e-8; assert each
+    signal's largest difference at the CS points is below its bound times the
+    signal's range; return the differences relative to the range."""
+    common = dict(start_values=start_values, stop_time=stop_time, output_interval=h,
+                  output=list(signals))
+    me = fmpy.simulate_fmu(str(fmu.path), fmi_type="ModelExchange", solver="CVode",
+                           relative_tolerance=RTOL, **common)
+    cs = fmpy.simulate_fmu(str(fmu.path), fmi_type="CoSimulation",
+                           relative_tolerance=RTOL, step_size=h, **common)
+    found = {}
+    for name, bound in signals.items():
+        scale = max(float(np.ptp(cs[name])), float(np.max(np.abs(cs[name]))), 1e-300)
+        diff = np.max(np.abs(np.interp(cs["time"], me["time"], me[name]) - cs[name])) / scale
+        print(f"{fmu.path.name} {name}: ME - CS = {diff:.2e} of its range")
+        found[name] = diff
+        assert diff < bound, f"{name}: ME - CS = {diff:.2e} of its range (bound {bound:.0e})"
+    return found
+
+
+# Bound per signal, as a fraction of its range: 1000 rtol. Each run's local
+# error is below rtol (relative to the state) per step; the global error of
+# the ~300 output intervals adds up to at most a few hundred rtol, and a
+# mode switch (the spool at its stop) turns the solvers' event-time
+# difference dt into a position difference v dt, with CVode's root located
+# to ~1e-10 s and v ~ 1 m/s: ~1e-10 m, 1e-7 of the stroke. Measured (valve
+# step): z 7e-7, phi1 2e-7 of their ranges; the opening is identical.
+BOUND = 1000 * RTOL
+
+
+def test_valve_step_in_model_exchange_matches_co_simulation(fmu: ExtractedFMU):
+    if fmu.model_identifier != "valve":
+        pytest.skip("the valve's scenario")
+    me_against_cs(fmu, {"u1": 24.0}, 0.03, 1e-4,
+                  {"z": BOUND, "phi1": BOUND, "opening": BOUND, "section_supply_1": BOUND})

@@ -81,7 +81,13 @@ def test_interface_variables_and_units(valve: ExtractedFMU):
 def test_no_direct_feedthrough(valve: ExtractedFMU):
     outputs = valve.md.outputs
     assert {o.variable.name for o in outputs} >= set(SECTIONS) | {"opening", "z"}
-    assert all(o.dependencies == [] for o in outputs), "sections depend on the spool state only"
+    # No output depends on an input; for a model-exchange host they list
+    # the states they are computed from.
+    states = {d.variable.derivative.name for d in valve.md.derivatives}
+    for o in outputs:
+        names = {d.name for d in o.dependencies}
+        assert not names & {"u1", "u2"}, f"{o.variable.name} depends on an input"
+        assert names <= states, f"{o.variable.name}: {names - states} are not states"
 
 
 # --- 5/3 valve --------------------------------------------------------------
