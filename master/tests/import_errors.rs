@@ -205,11 +205,14 @@ fn a_second_instance_is_refused_when_only_one_per_process_is_allowed() {
     }
     let dir = tempfile::tempdir().unwrap();
     let path = broken_fmu(dir.path(), "lag", "once", |e| {
-        edit_description(
-            e,
-            r#"canBeInstantiatedOnlyOncePerProcess="false""#,
-            r#"canBeInstantiatedOnlyOncePerProcess="true""#,
-        )
+        // In <ModelExchange> and in <CoSimulation>, which the master reads.
+        for _ in 0..2 {
+            edit_description(
+                e,
+                r#"canBeInstantiatedOnlyOncePerProcess="false""#,
+                r#"canBeInstantiatedOnlyOncePerProcess="true""#,
+            )
+        }
     });
     let fmu = Arc::new(Fmu::open(&path).unwrap());
     let first = Instance::new(fmu.clone(), "a", &InstanceOptions::default()).unwrap();

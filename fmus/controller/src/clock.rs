@@ -36,6 +36,18 @@ impl SampleClock {
         self.t0 + k as f64 * self.ts
     }
 
+    /// The time of the next sample not yet taken: a model-exchange host's
+    /// next time event, `t0 + k·T_s` by the same multiplication.
+    pub fn next_time(&self) -> f64 {
+        self.time(self.next)
+    }
+
+    /// The indices of the samples not yet taken that lie at or before `t`
+    /// (within the edge tolerance): those due at a time event at `t`.
+    pub fn take_at(&mut self, t: f64) -> Range<u64> {
+        self.take_until(t + 2.0 * EDGE_TOLERANCE * self.ts)
+    }
+
     /// The indices of the samples not yet taken that lie before `t_end`
     /// (the end of the current step); they count as taken afterwards.
     pub fn take_until(&mut self, t_end: f64) -> Range<u64> {

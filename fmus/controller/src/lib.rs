@@ -19,7 +19,10 @@
 pub mod bec;
 pub mod clock;
 
-use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
+use fmu_export::ode::{EventAction, Integrator, OdeModel};
+use fmu_export::{
+    ContinuousState, FmuModel, Model, ModelError, ModelExchange, StepContext, StepOutcome,
+};
 use serde::{Deserialize, Serialize};
 
 use bec::learning::LearningGains;
@@ -198,6 +201,9 @@ pub struct Controller {
 
     bec: Bec,
     clock: SampleClock,
+    /// Unused: the controller has no continuous states (see its
+    /// `OdeModel`), but the trait hands out an integrator.
+    integrator: Integrator,
 }
 
 impl Controller {
@@ -277,7 +283,24 @@ impl Model for Controller {
     }
 
     fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
-        for k in self.clock.take_until(t + h) {
+        let due = self.clock.take_until(t + h);
+        self.sample(cx, due);
+        self.publish();
+        Ok(StepOutcome::Completed)
+    }
+
+    /// No continuous states.
+    const CONTINUOUS_STATES: &'static [ContinuousState] = &[];
+
+    fn model_exchange(&mut self) -> Option<&mut dyn ModelExchange> {
+        Some(self)
+    }
+}
+
+impl Controller {
+    /// Run the program at the sample instants `due`, with `y` as held now.
+    fn sample(&mut self, cx: &StepContext, due: std::ops::Range<u64>) {
+        for k in due {
             let terminal = self.bec.phase().is_terminal();
             for note in self.bec.sample(self.y) {
                 let tk = self.clock.time(k);
@@ -293,7 +316,41 @@ impl Model for Controller {
                 break;
             }
         }
+    }
+}
+
+/// Model exchange: the samples are time events at exactly t0 + k·T_s
+/// (`nextEventTime`), where the program runs with `y` as the host set it.
+impl ModelExchange for Controller {
+    fn continuous(&mut self) -> &mut dyn OdeModel {
+        self
+    }
+
+    fn event_update(&mut self, cx: &StepContext, t: f64) -> Result<EventAction, ModelError> {
+        let due = self.clock.take_at(t);
+        self.sample(cx, due);
         self.publish();
-        Ok(StepOutcome::Completed)
+        Ok(EventAction::Continue)
+    }
+
+    fn next_time_event(&self, _t: f64) -> Option<f64> {
+        Some(self.clock.next_time())
+    }
+}
+
+/// A sampled program: no continuous states, no state events.
+impl OdeModel for Controller {
+    fn n_states(&self) -> usize {
+        0
+    }
+
+    fn states(&self, _x: &mut [f64]) {}
+
+    fn set_states(&mut self, _x: &[f64]) {}
+
+    fn derivatives(&self, _t: f64, _x: &[f64], _dx: &mut [f64]) {}
+
+    fn integrator(&mut self) -> &mut Integrator {
+        &mut self.integrator
     }
 }
