@@ -4,7 +4,10 @@
 
 use fmu_export::checks::{non_negative, positive};
 use fmu_export::ode::{self, EventAction, Integrator, Method, OdeModel};
-use fmu_export::{FmuModel, InputRamps, Model, ModelError, StepContext, StepOutcome};
+use fmu_export::{
+    ContinuousState, FmuModel, InputRamps, Model, ModelError, ModelExchange, StepContext,
+    StepOutcome,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::physics::brake::Brake;
@@ -372,6 +375,65 @@ impl Cylinder {
     }
 }
 
+/// One scaled state (the solver's variable: the physical one divided by
+/// `SCALE`) as a model variable, with its derivative; value references
+/// after the cylinder's own (51 ..= 64).
+const fn scaled_state(
+    name: &'static str,
+    vr: u32,
+    description: &'static str,
+    derivative: &'static str,
+) -> ContinuousState {
+    ContinuousState {
+        state: vr,
+        added: Some(ContinuousState::local(name, vr, description, Some("1"))),
+        derivative: ContinuousState::derivative(derivative, vr + 7, "", Some("1/s")),
+        depends_on: None,
+    }
+}
+
+/// The solver's state vector, in the order of `State::to_scaled`.
+const CONTINUOUS_STATES: &[ContinuousState] = &[
+    scaled_state("x_y", 51, "Position y / 0.1 m", "der(x_y)"),
+    scaled_state("x_v", 52, "Velocity v / (1 m/s)", "der(x_v)"),
+    scaled_state("x_P1", 53, "Chamber pressure P1 / 1e5 Pa", "der(x_P1)"),
+    scaled_state("x_P2", 54, "Chamber pressure P2 / 1e5 Pa", "der(x_P2)"),
+    scaled_state("x_m1", 55, "Air mass in chamber 1 / 1e-4 kg", "der(x_m1)"),
+    scaled_state("x_m2", 56, "Air mass in chamber 2 / 1e-4 kg", "der(x_m2)"),
+    scaled_state("x_brake", 57, "Brake chamber state", "der(x_brake)"),
+];
+
+/// Model exchange drives the same system as the co-simulation step: the
+/// motion and brake modes switch at the indicators' events, and at any
+/// event the modes are brought up to date with the inputs first, as where
+/// a co-simulation step begins.
+impl ModelExchange for Cylinder {
+    fn continuous(&mut self) -> &mut dyn OdeModel {
+        self
+    }
+
+    fn update_outputs(&mut self, _t: f64) {
+        self.update_outputs(self.inputs());
+    }
+
+    fn event_update(&mut self, cx: &StepContext, t: f64) -> Result<EventAction, ModelError> {
+        let (p, u) = (self.params, self.inputs());
+        let (mut s, mut modes) = (self.state(), self.modes);
+        p.settle(&u, &mut modes, &mut s);
+        if modes != self.modes {
+            cx.log_event(|| {
+                format!(
+                    "t = {t}: mode {:?} -> {modes:?} after new inputs",
+                    self.modes
+                )
+            });
+        }
+        self.modes = modes;
+        self.set_state(&s);
+        Ok(EventAction::Continue)
+    }
+}
+
 impl Model for Cylinder {
     fn validate(&self) -> Result<(), ModelError> {
         positive("S_P", self.s_p)?;
@@ -531,6 +593,12 @@ impl Model for Cylinder {
     /// derivatives; a second order would need the jerk and the flows'
     /// rates, which the laws do not give in closed form.
     const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 1;
+
+    const CONTINUOUS_STATES: &'static [ContinuousState] = CONTINUOUS_STATES;
+
+    fn model_exchange(&mut self) -> Option<&mut dyn ModelExchange> {
+        Some(self)
+    }
 
     fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
         if order != 1 {
