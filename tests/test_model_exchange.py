@@ -207,3 +207,64 @@ def test_valve_step_in_model_exchange_matches_co_simulation(fmu: ExtractedFMU):
         pytest.skip("the valve's scenario")
     me_against_cs(fmu, {"u1": 24.0}, 0.03, 1e-4,
                   {"z": BOUND, "phi1": BOUND, "opening": BOUND, "section_supply_1": BOUND})
+
+
+def test_controller_samples_on_time_events_at_t0_plus_k_ts(fmu: ExtractedFMU, make_slave):
+    """The controller with test_controller's scripted plant, once in CS (h = T_s)
+    and once in ME driven from its time events: the same outputs at every
+    sample, bit for bit, and every nextEventTime exactly t0 + k T_s."""
+    if fmu.model_identifier != "controller":
+        pytest.skip("the controller's scenario")
+    from test_controller import OUTS, T_S, ScriptedPlant, closed_loop, start
+
+    t_end = 3.0
+    plant = ScriptedPlant()
+    slave = make_slave(fmu)
+    start(slave, plant)
+    cs_rows = closed_loop(slave, plant, t_end)
+
+    plant = ScriptedPlant()
+    inst = MeInstance(fmu)
+    vr = {v.name: v.valueReference for v in fmu.md.modelVariables}
+
+    def read(name: str):
+        getter = {"Real": inst.fmu.getReal, "Integer": inst.fmu.getInteger,
+                  "Boolean": inst.fmu.getBoolean}[fmu.var(name).type]
+        return getter([vr[name]])[0]
+
+    try:
+        inst.fmu.setupExperiment(startTime=0.0)
+        inst.fmu.enterInitializationMode()
+        inst.fmu.setReal([vr["y"]], [plant.reading()])
+        inst.fmu.exitInitializationMode()
+        # the initial event iteration takes sample 0, as CS's first step does
+        info = inst.fmu.newDiscreteStates()
+        me_rows, event_times = [], []
+        for k in range(1, len(cs_rows) + 1):
+            assert info[4], "nextEventTimeDefined"
+            event_times.append(info[5])
+            row = {name: read(name) for name in OUTS}
+            me_rows.append(row)
+            inst.fmu.enterContinuousTimeMode()
+            plant.step(row["u1"], row["u2"], row["u3"], row["u_a"], T_S)
+            inst.fmu.setTime(info[5])
+            inst.fmu.setReal([vr["y"]], [plant.reading()])
+            inst.fmu.enterEventMode()
+            info = inst.fmu.newDiscreteStates()
+    finally:
+        inst.free()
+    assert [t for t in event_times] == [k * T_S for k in range(1, len(cs_rows) + 1)]
+    for k, (a, b) in enumerate(zip(me_rows, cs_rows)):
+        assert bits([float(a[n]) for n in OUTS]) == bits([float(b[n]) for n in OUTS]), f"sample {k}"
+    assert len({r["phase"] for r in me_rows}) > 2, "the program went through its phases"
+
+
+def test_cylinder_advance_in_model_exchange_matches_co_simulation(fmu: ExtractedFMU):
+    """The first phase of test_cylinder's ideal-valve cycle: supply 1 and
+    exhaust 2 open at the nominal section, brake released; the slide
+    breaks away (a state event) and accelerates."""
+    if fmu.model_identifier != "cylinder":
+        pytest.skip("the cylinder's scenario")
+    s_nominal = math.pi * 4e-3 ** 2 / 4
+    start = {"section_supply_1": s_nominal, "section_2_exhaust": s_nominal, "brake_opening": 1.0}
+    me_against_cs(fmu, start, 0.15, 1e-3, {"y": BOUND, "v": BOUND, "P1": BOUND, "P2": BOUND})
