@@ -67,9 +67,13 @@ def test_interface_variables(cylinder: ExtractedFMU):
     for name in outputs:
         assert cylinder.var(name).causality == "output", name
     assert cylinder.var("brake_engaged").type == "Boolean"
-    # no direct feedthrough: every output depends on no input
+    # no direct feedthrough: every output depends on no input (for a
+    # model-exchange host, only on the states)
+    states = {d.variable.derivative.name for d in cylinder.md.derivatives}
     for unknown in cylinder.md.outputs:
-        assert not unknown.dependencies, f"{unknown.variable.name} depends on {unknown.dependencies}"
+        names = {d.name for d in unknown.dependencies}
+        assert not names & set(inputs), f"{unknown.variable.name} depends on {names & set(inputs)}"
+        assert names <= states, f"{unknown.variable.name}: {names - states} are not states"
 
 
 def test_ideal_valve_cycle(cylinder: ExtractedFMU, make_slave):
