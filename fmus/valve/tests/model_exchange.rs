@@ -4,7 +4,7 @@
 //! the spool travels to its stop).
 
 use fmu_export::fmi2::c_api::fmi2Status::OK;
-use fmu_export::{me_driver, Instance, Interface, Logger, ModelVariables};
+use fmu_export::{me_driver, Instance, Interface, Logger, Model, ModelVariables};
 use valve::Valve;
 
 fn vr(name: &str) -> u32 {
@@ -68,4 +68,70 @@ fn the_step_in_model_exchange_follows_the_co_simulation_run() {
     assert!(worst[0] < 1e-5 * z_max, "z: {worst:?}");
     assert!(worst[1] < 1e-5 * phi_range, "phi1: {worst:?}");
     assert!(worst[2] < 1e-4, "opening: {worst:?}");
+}
+
+/// A seeded uniform in [0, 1) (64-bit LCG, Knuth's constants).
+fn uniform(seed: &mut u64) -> f64 {
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    (*seed >> 11) as f64 / (1u64 << 53) as f64
+}
+
+#[test]
+fn directional_derivatives_agree_with_differences_through_the_interface() {
+    let mut me = started(Interface::ModelExchange);
+    me.new_discrete_states().unwrap();
+    assert_eq!(me.enter_continuous_time_mode(), OK);
+    let states: Vec<u32> = Valve::CONTINUOUS_STATES.iter().map(|s| s.state).collect();
+    let ders: Vec<u32> = Valve::CONTINUOUS_STATES
+        .iter()
+        .map(|s| s.derivative.value_reference)
+        .collect();
+    let z_max = Valve::start().z_max;
+    let f = |i: &mut Instance<Valve>, x: &[f64]| {
+        assert_eq!(i.set_continuous_states(x), OK);
+        let mut dx = [0.0; 4];
+        assert_eq!(i.get_derivatives(&mut dx), OK);
+        dx
+    };
+    let mut seed = 7;
+    for point in 0..100 {
+        // Fluxes up to 4e-5 Wb, the spool inside its stroke at up to 1 m/s
+        // (in the mode the run is in: the spool held at its rest place).
+        let x = [
+            4e-5 * uniform(&mut seed),
+            4e-5 * uniform(&mut seed),
+            z_max * (2.0 * uniform(&mut seed) - 1.0) * 0.9,
+            2.0 * uniform(&mut seed) - 1.0,
+        ];
+        let v: Vec<f64> = (0..4).map(|_| 2.0 * uniform(&mut seed) - 1.0).collect();
+        let scale = [4e-5, 4e-5, z_max, 1.0];
+        assert_eq!(me.set_continuous_states(&x), OK);
+        let mut jv = [0.0; 4];
+        let seed_v: Vec<f64> = v.iter().zip(scale).map(|(v, s)| v * s).collect();
+        assert_eq!(
+            me.get_directional_derivative(&ders, &states, &seed_v, &mut jv),
+            OK
+        );
+        // Independently: central differences through fmi2SetContinuousStates
+        // and fmi2GetDerivatives, with a step of 1e-4 of each state's
+        // scale (truncation ~1e-8 relative for these smooth laws).
+        let e = 1e-4;
+        let xp: Vec<f64> = x.iter().zip(&seed_v).map(|(x, s)| x + e * s).collect();
+        let xm: Vec<f64> = x.iter().zip(&seed_v).map(|(x, s)| x - e * s).collect();
+        let (fp, fm) = (f(&mut me, &xp), f(&mut me, &xm));
+        // 1e-6 relative to the component, or to a thousandth of the
+        // largest one for a component that is (near) zero.
+        let largest = jv.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        for k in 0..4 {
+            let fd = (fp[k] - fm[k]) / (2.0 * e);
+            let size = fd.abs().max(1e-3 * largest);
+            assert!(
+                (jv[k] - fd).abs() <= 1e-6 * size,
+                "point {point}, derivative {k}: {} vs {fd}",
+                jv[k]
+            );
+        }
+    }
 }
