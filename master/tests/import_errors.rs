@@ -114,7 +114,10 @@ fn a_model_exchange_only_fmu_is_refused() {
         let md = description(e);
         let start = md.find("<CoSimulation").unwrap();
         let end = start + md[start..].find("/>").unwrap() + 2;
-        let me = md[..start].to_string() + r#"<ModelExchange modelIdentifier="lag"/>"# + &md[end..];
+        // The lag offers both interfaces: without <CoSimulation> it is
+        // a model-exchange FMU only.
+        assert!(md.contains("<ModelExchange"), "{md}");
+        let me = md[..start].to_string() + &md[end..];
         e.iter_mut()
             .find(|(n, _)| n == "modelDescription.xml")
             .unwrap()
@@ -202,11 +205,14 @@ fn a_second_instance_is_refused_when_only_one_per_process_is_allowed() {
     }
     let dir = tempfile::tempdir().unwrap();
     let path = broken_fmu(dir.path(), "lag", "once", |e| {
-        edit_description(
-            e,
-            r#"canBeInstantiatedOnlyOncePerProcess="false""#,
-            r#"canBeInstantiatedOnlyOncePerProcess="true""#,
-        )
+        // In <ModelExchange> and in <CoSimulation>, which the master reads.
+        for _ in 0..2 {
+            edit_description(
+                e,
+                r#"canBeInstantiatedOnlyOncePerProcess="false""#,
+                r#"canBeInstantiatedOnlyOncePerProcess="true""#,
+            )
+        }
     });
     let fmu = Arc::new(Fmu::open(&path).unwrap());
     let first = Instance::new(fmu.clone(), "a", &InstanceOptions::default()).unwrap();
