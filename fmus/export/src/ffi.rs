@@ -550,8 +550,13 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstat
                 return s;
             }
             let b = Box::from_raw(*state as *mut StateBox<M>);
-            *state = std::ptr::null_mut();
-            inst.free_fmu_state(b)
+            // A refused free keeps the box (leaked, never freed twice), so
+            // the host's pointer stays as it was.
+            let status = inst.free_fmu_state(b);
+            if status == fmi2Status::OK {
+                *state = std::ptr::null_mut();
+            }
+            status
         })
     }
 }

@@ -7,25 +7,33 @@
 //!
 //! ```text
 //! "PNTSTATE" | format version u32 LE | GUID length u32 LE | GUID
-//!            | build fingerprint u64 LE | payload length u64 LE | postcard(snapshot)
+//!            | build fingerprint u64 LE | payload length u64 LE
+//!            | SHA-256(payload) | postcard(snapshot)
 //! ```
 //!
 //! so a state from another FMU (another GUID), another build of it (another
 //! fingerprint: the GUID only covers what a host sees, not the model's
 //! internal fields) or another format version is refused with a message,
-//! never misread.
+//! never misread. The digest catches a damaged buffer (a flipped byte in a
+//! float decodes fine otherwise); a buffer made on purpose can carry a
+//! right digest, so what decodes is then checked as a model value: the
+//! same checks as a parameter change, and every float finite.
 
 use fmi2::c_api::fmi2Status;
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 
+use crate::checks::declared_bounds;
 use crate::instance::{Instance, RunState};
 use crate::model::Model;
-use crate::state_machine::allowed;
+use crate::state_machine::{allowed, State};
+
+mod non_finite;
 
 const MAGIC: &[u8; 8] = b"PNTSTATE";
 const MAGIC_U64: u64 = u64::from_le_bytes(*MAGIC);
 /// Bump when the layout of the snapshot changes.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// Identifies the snapshot layout of this build: the model's type and the
 /// sizes of what is serialized, with the layer's version. FNV-1a, so that
@@ -123,7 +131,7 @@ impl<M: Model> Instance<M> {
     pub fn free_fmu_state(&self, b: Box<StateBox<M>>) -> fmi2Status {
         const F: &str = "fmi2FreeFMUstate";
         if let Err(s) = self
-            .check(F, allowed::FMU_STATE)
+            .check(F, allowed::FREE_FMU_STATE)
             .and_then(|_| self.check_box(F, &b))
         {
             // Not ours: leak it rather than free foreign memory.
@@ -148,6 +156,7 @@ impl<M: Model> Instance<M> {
         out.extend_from_slice(self.guid.as_bytes());
         out.extend_from_slice(&build_fingerprint::<M>().to_le_bytes());
         out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        out.extend_from_slice(&Sha256::digest(&payload));
         out.extend_from_slice(&payload);
         Ok(out)
     }
@@ -190,17 +199,65 @@ impl<M: Model> Instance<M> {
                 build_fingerprint::<M>()
             )));
         }
-        let len = u64::from_le_bytes(take(8, "payload length")?.try_into().unwrap()) as usize;
-        let payload = take(len, "payload")?;
+        let len = u64::from_le_bytes(take(8, "payload length")?.try_into().unwrap());
+        let digest: [u8; 32] = take(32, "payload digest")?.try_into().unwrap();
+        let payload = take(usize::try_from(len).unwrap_or(usize::MAX), "payload")?;
         if !rest.is_empty() {
             return Err(bad(format!("{} bytes beyond the payload", rest.len())));
         }
+        if Sha256::digest(payload)[..] != digest {
+            return Err(bad(
+                "the payload does not match its digest (the buffer was altered)".into(),
+            ));
+        }
         let snapshot: Snapshot<M> = postcard::from_bytes(payload)
             .map_err(|e| bad(format!("payload does not decode: {e}")))?;
+        check_snapshot(&snapshot).map_err(|why| {
+            self.fail(
+                F,
+                format!("the serialized state decodes but is no valid state: {why}"),
+            )
+        })?;
         Ok(Box::new(StateBox {
             magic: MAGIC_U64,
             guid: self.guid,
             snapshot,
         }))
     }
+}
+
+/// What a decoded snapshot must satisfy to be restored: what the layer
+/// itself could have stored. The instance accepted every value of a state
+/// it took through the checks of the setters and `validate`, and only
+/// states that `fmi2GetFMUstate` may be called in are ever stored.
+fn check_snapshot<M: Model>(s: &Snapshot<M>) -> Result<(), String> {
+    let run = &s.run;
+    if !allowed::FMU_STATE.contains(run.state) {
+        return Err(format!(
+            "its instance state {:?} is none that a state is taken in",
+            run.state
+        ));
+    }
+    if let Some(at) = non_finite::first_non_finite(s) {
+        return Err(format!("a value that must be finite is not: {at}"));
+    }
+    if run.tolerance.is_some_and(|tol| tol <= 0.0) {
+        return Err(format!("tolerance {:?} is not positive", run.tolerance));
+    }
+    if run.stop_time.is_some_and(|stop| stop < run.start_time) || run.time < run.start_time {
+        return Err(format!(
+            "its times are out of order (start {}, time {}, stop {:?})",
+            run.start_time, run.time, run.stop_time
+        ));
+    }
+    declared_bounds(&s.model).map_err(|e| e.0)?;
+    // Before initialization ends, parameters may be inconsistent for a
+    // while (validate runs when initialization ends), as through the
+    // setters; after it, the model's own checks held for every value.
+    let unvalidated =
+        run.values_dirty && matches!(run.state, State::Instantiated | State::InitializationMode);
+    if !unvalidated {
+        s.model.validate().map_err(|e| e.0)?;
+    }
+    Ok(())
 }

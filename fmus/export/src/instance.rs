@@ -212,6 +212,12 @@ impl<M: Model> Instance<M> {
         if let Err(e) = self.model.initialize(&cx, self.run.start_time) {
             return Err(self.fail(func, format!("initialization failed: {e}")));
         }
+        if let Err(e) = self.computed_values_finite() {
+            return Err(self.fail(
+                func,
+                format!("initialization failed: {e} (with these parameters)"),
+            ));
+        }
         self.run.values_dirty = false;
         Ok(())
     }
@@ -283,6 +289,11 @@ impl<M: Model> Instance<M> {
         self.run.outputs_dirty = false;
         let outcome = self.model.do_step(&cx, t, h);
         self.end_ramps();
+        let outcome = outcome.and_then(|o| {
+            self.computed_values_finite()
+                .map(|()| o)
+                .map_err(crate::ModelError)
+        });
         match outcome {
             Ok(StepOutcome::Completed) => {
                 self.run.time = t + h;
@@ -400,7 +411,18 @@ impl<M: Model> Instance<M> {
         }
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
             match self.spec(F, *vr, Kind::Real) {
-                Ok(_) => *out = self.model.get_real(*vr).expect("table and dispatch agree"),
+                Ok(spec) => {
+                    let v = self.model.get_real(*vr).expect("table and dispatch agree");
+                    // Outputs with direct feedthrough are computed on
+                    // reading, after the last step's check.
+                    if !v.is_finite() {
+                        return self.fail(
+                            F,
+                            format!("the {} '{}' = {v} is not finite", spec.role(), spec.name),
+                        );
+                    }
+                    *out = v;
+                }
                 Err(s) => return s,
             }
         }
@@ -650,6 +672,7 @@ impl Scalar for bool {
 }
 
 mod derivatives;
+mod finite;
 
 #[cfg(test)]
 mod tests;

@@ -117,6 +117,11 @@ pub mod allowed {
         Terminated,
         Error,
     ]);
+    /// The standard allows freeing a state wherever it allows freeing the
+    /// instance (Error included); after fmi2Fatal we are lenient in the
+    /// same harmless way as for `fmi2FreeInstance`, so that a host that
+    /// cleans up releases the memory instead of leaking it.
+    pub const FREE_FMU_STATE: Mask = FREE_INSTANCE;
     pub const DIRECTIONAL_DERIVATIVE: Mask = Mask::of(&[
         InitializationMode,
         StepComplete,
@@ -151,6 +156,22 @@ mod tests {
         ] {
             assert!(!allowed::DO_STEP.contains(s), "{s:?}");
         }
+    }
+
+    #[test]
+    fn a_state_can_be_freed_in_every_state_an_instance_can() {
+        for s in [
+            Instantiated,
+            InitializationMode,
+            StepComplete,
+            StepFailed,
+            Terminated,
+            Error,
+            Fatal,
+        ] {
+            assert!(allowed::FREE_FMU_STATE.contains(s), "{s:?}");
+        }
+        assert!(!allowed::FMU_STATE.contains(Fatal));
     }
 
     #[test]

@@ -176,6 +176,15 @@ impl<M: Model> Instance<M> {
                 // Piecewise constant between events: zero almost everywhere.
                 0.0
             };
+            if !out.is_finite() {
+                return self.fail(
+                    F,
+                    format!(
+                        "the derivative of order {order} of '{}' = {} is not finite",
+                        spec.name, out
+                    ),
+                );
+            }
         }
         fmi2Status::OK
     }

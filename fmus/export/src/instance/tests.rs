@@ -528,3 +528,5 @@ fn output_derivatives_before_initialization_are_an_illegal_call_sequence() {
     );
     assert!(last_error(&lines).contains("illegal call sequence"));
 }
+
+mod robust;
