@@ -29,6 +29,7 @@ mod archive;
 mod cmd;
 mod dist;
 mod fmu_lib;
+mod fuzz;
 mod model_description;
 mod run;
 mod test;
@@ -55,6 +56,10 @@ commands:
                       with PNEUTRONIC_FMU_DIRS=dist:<target>/test-fmus
                       (--python-only skips cargo test)
   venv                create or update the Python venv tests/.venv
+  fuzz [--sequences N] [--seed S]
+                      dist, then the FMI call-sequence fuzzer (fmu-fuzz) on
+                      every FMU but `crash`: N sequences each (100000), and
+                      the table of what was tried
   run [-- ARGS...]    the main job: dist, the monolithic reference, then
                       `pneutronic run ARGS` (no ARGS: the paper's experiment,
                       results, figures and report.md in out/)
@@ -66,6 +71,7 @@ enum Command {
     Dist(Profile, Vec<String>),
     Test(test::Options),
     Venv,
+    Fuzz(fuzz::Options),
     Run(Vec<OsString>),
     Help,
 }
@@ -109,6 +115,7 @@ fn run(command: Command) -> Result<()> {
             let ws = workspace::Workspace::load()?;
             venv::ensure(&ws.root)?;
         }
+        Command::Fuzz(options) => fuzz::run(&options)?,
         Command::Run(args) => run::run(&args)?,
         Command::Help => println!("{USAGE}"),
     }
@@ -151,6 +158,23 @@ fn parse(args: Vec<OsString>) -> Result<Command> {
                 }
             }
             Ok(Command::Test(options))
+        }
+        "fuzz" => {
+            let mut options = fuzz::Options::default();
+            while let Some(arg) = args.next() {
+                let value = |what: &str, v: Option<OsString>| -> Result<u64> {
+                    let v = v.ok_or_else(|| anyhow::anyhow!("`{what}` needs a number"))?;
+                    v.to_string_lossy()
+                        .parse()
+                        .map_err(|_| anyhow::anyhow!("`{what} {v:?}`: not a whole number"))
+                };
+                match arg.to_str() {
+                    Some("--sequences") => options.sequences = value("--sequences", args.next())?,
+                    Some("--seed") => options.seed = value("--seed", args.next())?,
+                    _ => bail!("`fuzz` does not take {arg:?}\n\n{USAGE}"),
+                }
+            }
+            Ok(Command::Fuzz(options))
         }
         "venv" => match args.next() {
             None => Ok(Command::Venv),
@@ -214,6 +238,23 @@ mod tests {
             Command::Run(vec!["--scenario".into(), "paper-simulation".into()])
         );
         assert!(parse_str(&["run", "--scenario"]).is_err());
+    }
+
+    #[test]
+    fn fuzz_takes_a_budget_and_a_seed() {
+        assert_eq!(
+            parse_str(&["fuzz"]).unwrap(),
+            Command::Fuzz(fuzz::Options::default())
+        );
+        assert_eq!(
+            parse_str(&["fuzz", "--sequences", "500", "--seed", "7"]).unwrap(),
+            Command::Fuzz(fuzz::Options {
+                sequences: 500,
+                seed: 7
+            })
+        );
+        assert!(parse_str(&["fuzz", "--sequences"]).is_err());
+        assert!(parse_str(&["fuzz", "--sequences", "many"]).is_err());
     }
 
     #[test]
