@@ -51,62 +51,62 @@ pub struct Controller {
     #[variable(vr = 1, name = "T_s", causality = parameter, start = S.ts, unit = "s", min = 1e-6, max = 1.0)]
     pub t_s: f64,
     /// Transducer resolution (paper: 0.025 mm)
-    #[variable(vr = 2, causality = parameter, start = S.resolution, unit = "m", min = 1e-9)]
+    #[variable(vr = 2, causality = parameter, start = S.resolution, unit = "m", min = 1e-9, max = 0.01)]
     pub resolution: f64,
     /// Target position y_p (paper: 250 mm)
-    #[variable(vr = 3, causality = parameter, start = S.y_p, unit = "m")]
+    #[variable(vr = 3, causality = parameter, start = S.y_p, unit = "m", min = -1.0, max = 1.0)]
     pub y_p: f64,
     /// Retract (reference) position y_r of the trials after the first (paper: 200 mm)
-    #[variable(vr = 4, causality = parameter, start = S.y_r, unit = "m")]
+    #[variable(vr = 4, causality = parameter, start = S.y_r, unit = "m", min = -1.0, max = 1.0)]
     pub y_r: f64,
     /// Initial braking start y_f,0 (paper: 220 mm); unused if y_f0_from_eq31
-    #[variable(vr = 5, causality = parameter, start = S.y_f0, unit = "m")]
+    #[variable(vr = 5, causality = parameter, start = S.y_f0, unit = "m", min = -1.0, max = 1.0)]
     pub y_f0: f64,
     /// Compute y_f,0 from the AL coast (eq. 31, re-derived) with m_r, c_eta, F_resist, v_f
     #[variable(vr = 6, causality = parameter, start = S.eq31.is_some())]
     pub y_f0_from_eq31: bool,
     /// eq. 31: moving mass (A, parameters.md: 3 kg)
-    #[variable(vr = 7, causality = parameter, start = 3.0, unit = "kg")]
+    #[variable(vr = 7, causality = parameter, start = 3.0, unit = "kg", min = 0.001, max = 10000.0)]
     pub m_r: f64,
     /// eq. 31: viscous friction coefficient (A, parameters.md: 60 N.s/m)
-    #[variable(vr = 8, causality = parameter, start = 60.0, unit = "N.s/m")]
+    #[variable(vr = 8, causality = parameter, start = 60.0, unit = "N.s/m", min = 0.0, max = 100000.0)]
     pub c_eta: f64,
     /// eq. 31: constant resistance F during the AL coast (A: Coulomb friction 20 N)
-    #[variable(vr = 9, name = "F_resist", causality = parameter, start = 20.0, unit = "N")]
+    #[variable(vr = 9, name = "F_resist", causality = parameter, start = 20.0, unit = "N", min = 0.0, max = 100000.0)]
     pub f_resist: f64,
     /// eq. 31: speed at the end of AR (A, parameters.md: ~0.8 m/s)
-    #[variable(vr = 10, causality = parameter, start = 0.8, unit = "m/s")]
+    #[variable(vr = 10, causality = parameter, start = 0.8, unit = "m/s", min = 0.0001, max = 10.0)]
     pub v_f: f64,
     /// The load must never pass this position (just short of the 0.5 m stroke end, A): Failed
-    #[variable(vr = 11, causality = parameter, start = S.y_limit, unit = "m")]
+    #[variable(vr = 11, causality = parameter, start = S.y_limit, unit = "m", min = -1.0, max = 1.0)]
     pub y_limit: f64,
 
     // ---- parameters: error bands ---------------------------------------
     /// Pneumatic error band eps_p (paper, experiment: 1 mm; simulation: 0.25 mm)
-    #[variable(vr = 12, causality = parameter, start = S.eps_p, unit = "m")]
+    #[variable(vr = 12, causality = parameter, start = S.eps_p, unit = "m", min = 1.0e-09, max = 0.1)]
     pub eps_p: f64,
     /// Final error band eps_piezo: one transducer count, the finest band Tp can verify (paper: final error 0.05 mm)
-    #[variable(vr = 13, causality = parameter, start = S.eps_piezo, unit = "m")]
+    #[variable(vr = 13, causality = parameter, start = S.eps_piezo, unit = "m", min = 1.0e-09, max = 0.1)]
     pub eps_piezo: f64,
     /// Largest error the piezo corrects from its nominal input: half its 700 um stroke (paper)
-    #[variable(vr = 14, causality = parameter, start = S.piezo_range, unit = "m")]
+    #[variable(vr = 14, causality = parameter, start = S.piezo_range, unit = "m", min = 1.0e-09, max = 0.01)]
     pub piezo_range: f64,
 
     // ---- parameters: learning (eq. 32) -----------------------------------
     /// Initial convergence factor lambda_0 of eq. 32 (A)
-    #[variable(vr = 15, causality = parameter, start = S.learning.lambda0, unit = "1")]
+    #[variable(vr = 15, causality = parameter, start = S.learning.lambda0, unit = "1", min = 0.001, max = 1000.0)]
     pub lambda0: f64,
     /// lambda is multiplied by this while the sign of eps stays (paper: lambda > 1; A: 1.5)
-    #[variable(vr = 16, causality = parameter, start = S.learning.grow, unit = "1")]
+    #[variable(vr = 16, causality = parameter, start = S.learning.grow, unit = "1", min = 1.0, max = 100.0)]
     pub lambda_grow: f64,
     /// lambda is multiplied by this when the sign of eps alternates (paper: lambda < 1; A: 0.5)
-    #[variable(vr = 17, causality = parameter, start = S.learning.shrink, unit = "1")]
+    #[variable(vr = 17, causality = parameter, start = S.learning.shrink, unit = "1", min = 0.001, max = 1.0)]
     pub lambda_shrink: f64,
     /// Lower bound of lambda (A)
-    #[variable(vr = 18, causality = parameter, start = S.learning.lambda_min, unit = "1")]
+    #[variable(vr = 18, causality = parameter, start = S.learning.lambda_min, unit = "1", min = 0.001, max = 1000.0)]
     pub lambda_min: f64,
     /// Upper bound of lambda (A)
-    #[variable(vr = 19, causality = parameter, start = S.learning.lambda_max, unit = "1")]
+    #[variable(vr = 19, causality = parameter, start = S.learning.lambda_max, unit = "1", min = 0.001, max = 1000.0)]
     pub lambda_max: f64,
     /// Use a secant estimate of the plant slope once two trials allow it (DESIGN.md option)
     #[variable(vr = 20, causality = parameter, start = S.learning.secant)]
@@ -114,48 +114,48 @@ pub struct Controller {
 
     // ---- parameters: piezo PI ------------------------------------------
     /// Proportional gain of the piezo PI (loop gain 0.35 at the stage resonance: 70 um/V times Q = 10)
-    #[variable(vr = 21, causality = parameter, start = S.pi.kp, unit = "V/m")]
+    #[variable(vr = 21, causality = parameter, start = S.pi.kp, unit = "V/m", min = 0.0, max = 1000000000.0)]
     pub kp_piezo: f64,
     /// Integral gain of the piezo PI (crossover 2.2 Hz, closed-loop time constant ~74 ms)
-    #[variable(vr = 22, causality = parameter, start = S.pi.ki, unit = "V/(m.s)")]
+    #[variable(vr = 22, causality = parameter, start = S.pi.ki, unit = "V/(m.s)", min = 1.0e-06, max = 1000000000000.0)]
     pub ki_piezo: f64,
     /// Nominal amplifier input, mid-travel of the piezo (paper, Table 1)
-    #[variable(vr = 23, causality = parameter, start = S.pi.u0, unit = "V")]
+    #[variable(vr = 23, causality = parameter, start = S.pi.u0, unit = "V", min = -100.0, max = 100.0)]
     pub u_a_nominal: f64,
     /// Lowest amplifier input (PI E-472: 0..10 V)
-    #[variable(vr = 24, causality = parameter, start = S.pi.u_min, unit = "V")]
+    #[variable(vr = 24, causality = parameter, start = S.pi.u_min, unit = "V", min = -100.0, max = 100.0)]
     pub u_a_min: f64,
     /// Highest amplifier input (PI E-472: 0..10 V)
-    #[variable(vr = 25, causality = parameter, start = S.pi.u_max, unit = "V")]
+    #[variable(vr = 25, causality = parameter, start = S.pi.u_max, unit = "V", min = -100.0, max = 100.0)]
     pub u_a_max: f64,
 
     // ---- parameters: signals, limits and timing -------------------------
     /// Coil voltage of the valve solenoids (paper, Table 1: 24 V)
-    #[variable(vr = 26, causality = parameter, start = S.u_coil, unit = "V")]
+    #[variable(vr = 26, causality = parameter, start = S.u_coil, unit = "V", min = 0.1, max = 30.0)]
     pub u_coil: f64,
     /// Most trials (AR runs) before Failed (A)
     #[variable(vr = 27, causality = parameter, start = S.max_trials, min = 1, max = 1000)]
     pub max_trials: i32,
     /// Rest = the count stays within rest_band this long (A)
-    #[variable(vr = 28, causality = parameter, start = S.t_standstill, unit = "s")]
+    #[variable(vr = 28, causality = parameter, start = S.t_standstill, unit = "s", min = 1.0e-06, max = 10000.0)]
     pub t_standstill: f64,
     /// Spread of the quantised position still taken as rest (A: one count, the flicker of a position on a count edge)
-    #[variable(vr = 29, causality = parameter, start = S.rest_band, unit = "m")]
+    #[variable(vr = 29, causality = parameter, start = S.rest_band, unit = "m", min = 0.0, max = 0.01)]
     pub rest_band: f64,
     /// Shortest stay in S, brake engaging (A: brake response 20 ms + margin)
-    #[variable(vr = 30, causality = parameter, start = S.t_brake, unit = "s")]
+    #[variable(vr = 30, causality = parameter, start = S.t_brake, unit = "s", min = 1.0e-06, max = 10000.0)]
     pub t_brake: f64,
     /// |eps| <= eps_piezo must hold this long before Done (A)
-    #[variable(vr = 31, causality = parameter, start = S.t_settle, unit = "s")]
+    #[variable(vr = 31, causality = parameter, start = S.t_settle, unit = "s", min = 1.0e-06, max = 10000.0)]
     pub t_settle: f64,
     /// Piezo saturated with |eps| > eps_piezo this long: back to a pneumatic trial (A)
-    #[variable(vr = 32, causality = parameter, start = S.t_piezo_saturation, unit = "s")]
+    #[variable(vr = 32, causality = parameter, start = S.t_piezo_saturation, unit = "s", min = 1.0e-06, max = 10000.0)]
     pub t_piezo_saturation: f64,
     /// AR/RR without advancing this long is a stall: Failed (A)
-    #[variable(vr = 33, causality = parameter, start = S.t_stall, unit = "s")]
+    #[variable(vr = 33, causality = parameter, start = S.t_stall, unit = "s", min = 1.0e-06, max = 10000.0)]
     pub t_stall: f64,
     /// No phase may last longer: Failed (A)
-    #[variable(vr = 34, causality = parameter, start = S.t_timeout, unit = "s")]
+    #[variable(vr = 34, causality = parameter, start = S.t_timeout, unit = "s", min = 1.0e-06, max = 10000.0)]
     pub t_timeout: f64,
     /// Start AL at the sample nearest the crossing of y_f (speed from the last two counts) instead of the first past it
     #[variable(vr = 35, causality = parameter, start = S.predictive_switch)]
@@ -264,6 +264,9 @@ impl Controller {
 
 impl Model for Controller {
     fn validate(&self) -> Result<(), ModelError> {
+        // The declared min/max first: the description and the model
+        // accept the same values.
+        fmu_export::checks::declared_bounds(self)?;
         self.settings()
             .validate()
             .map_err(|(name, value, why)| ModelError::parameter(name, value, &why))

@@ -2,7 +2,7 @@
 //! checks, and the hand-over of [`crate::physics::system`] to the export
 //! layer's stiff integrator.
 
-use fmu_export::checks::{non_negative, positive};
+use fmu_export::checks::{declared_bounds, non_negative, positive};
 use fmu_export::ode::{self, EventAction, Integrator, Method, OdeModel};
 use fmu_export::{FmuModel, InputRamps, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
@@ -43,7 +43,7 @@ pub struct Cylinder {
     #[variable(vr = 4, causality = input, start = 0.0, unit = "1", min = 0.0, max = 1.0)]
     pub brake_opening: f64,
     /// External resistant force on the slide (positive opposes +y)
-    #[variable(vr = 5, name = "F_r", causality = input, start = 0.0, unit = "N")]
+    #[variable(vr = 5, name = "F_r", causality = input, start = 0.0, unit = "N", min = -1000000.0, max = 1000000.0)]
     pub f_r: f64,
     /// Supply pressure (absolute)
     #[variable(vr = 6, name = "P_a", causality = input, start = 7e5, unit = "Pa", min = 1e4, max = 2e6)]
@@ -51,19 +51,19 @@ pub struct Cylinder {
 
     // ---- geometry and mass ------------------------------------------------
     /// Piston area S_P (bore 25 mm)
-    #[variable(vr = 7, name = "S_P", causality = parameter, start = 4.908738521234052e-4, unit = "m2")]
+    #[variable(vr = 7, name = "S_P", causality = parameter, start = 4.908738521234052e-4, unit = "m2", min = 1.0e-06, max = 0.1)]
     pub s_p: f64,
     /// Stroke c
-    #[variable(vr = 8, causality = parameter, start = 0.5, unit = "m")]
+    #[variable(vr = 8, causality = parameter, start = 0.5, unit = "m", min = 0.001, max = 10.0)]
     pub stroke: f64,
     /// Dead volume V_P0 of each chamber
-    #[variable(vr = 9, name = "V_P0", causality = parameter, start = 1e-5, unit = "m3")]
+    #[variable(vr = 9, name = "V_P0", causality = parameter, start = 1e-5, unit = "m3", min = 1.0e-09, max = 10.0)]
     pub v_p0: f64,
     /// Moving mass m_r (piston + slide + load)
-    #[variable(vr = 10, causality = parameter, start = 3.0, unit = "kg")]
+    #[variable(vr = 10, causality = parameter, start = 3.0, unit = "kg", min = 0.001, max = 10000.0)]
     pub m_r: f64,
     /// Viscous friction coefficient c_eta (eq. 15)
-    #[variable(vr = 11, causality = parameter, variability = tunable, start = 60.0, unit = "N.s/m")]
+    #[variable(vr = 11, causality = parameter, variability = tunable, start = 60.0, unit = "N.s/m", min = 0.0, max = 100000.0)]
     pub c_eta: f64,
 
     // ---- friction ---------------------------------------------------------
@@ -71,73 +71,73 @@ pub struct Cylinder {
     #[variable(vr = 12, causality = parameter, start = true)]
     pub friction_on: bool,
     /// Coulomb friction force F_C
-    #[variable(vr = 13, name = "F_coulomb", causality = parameter, variability = tunable, start = 20.0, unit = "N")]
+    #[variable(vr = 13, name = "F_coulomb", causality = parameter, variability = tunable, start = 20.0, unit = "N", min = 0.0, max = 100000.0)]
     pub f_coulomb: f64,
     /// Static (breakaway) friction force F_S >= F_C
-    #[variable(vr = 14, name = "F_static", causality = parameter, variability = tunable, start = 30.0, unit = "N")]
+    #[variable(vr = 14, name = "F_static", causality = parameter, variability = tunable, start = 30.0, unit = "N", min = 0.0, max = 100000.0)]
     pub f_static: f64,
     /// Stribeck velocity
-    #[variable(vr = 15, causality = parameter, variability = tunable, start = 0.01, unit = "m/s")]
+    #[variable(vr = 15, causality = parameter, variability = tunable, start = 0.01, unit = "m/s", min = 1.0e-06, max = 10.0)]
     pub v_stribeck: f64,
 
     // ---- brake ------------------------------------------------------------
     /// Brake holding force (static)
-    #[variable(vr = 16, name = "F_brake_hold", causality = parameter, variability = tunable, start = 900.0, unit = "N")]
+    #[variable(vr = 16, name = "F_brake_hold", causality = parameter, variability = tunable, start = 900.0, unit = "N", min = 0.0, max = 1000000.0)]
     pub f_brake_hold: f64,
     /// Brake force while the slide slides through the engaged brake (<= holding force)
-    #[variable(vr = 17, name = "F_brake_slip", causality = parameter, variability = tunable, start = 900.0, unit = "N")]
+    #[variable(vr = 17, name = "F_brake_slip", causality = parameter, variability = tunable, start = 900.0, unit = "N", min = 0.0, max = 1000000.0)]
     pub f_brake_slip: f64,
     /// Brake engagement time after the brake valve vents
-    #[variable(vr = 18, causality = parameter, variability = tunable, start = 0.02, unit = "s")]
+    #[variable(vr = 18, causality = parameter, variability = tunable, start = 0.02, unit = "s", min = 1.0e-06, max = 10.0)]
     pub t_brake_engage: f64,
     /// Brake release time after the brake valve pressurises
-    #[variable(vr = 19, causality = parameter, variability = tunable, start = 0.02, unit = "s")]
+    #[variable(vr = 19, causality = parameter, variability = tunable, start = 0.02, unit = "s", min = 1.0e-06, max = 10.0)]
     pub t_brake_release: f64,
 
     // ---- air and flow -----------------------------------------------------
     /// Meter-out throttle section behind the exhaust edge of chamber 1
-    #[variable(vr = 20, causality = parameter, variability = tunable, start = 2e-6, unit = "m2")]
+    #[variable(vr = 20, causality = parameter, variability = tunable, start = 2e-6, unit = "m2", min = 1.0e-10, max = 0.001)]
     pub section_throttle_1: f64,
     /// Meter-out throttle section behind the exhaust edge of chamber 2
-    #[variable(vr = 21, causality = parameter, variability = tunable, start = 2e-6, unit = "m2")]
+    #[variable(vr = 21, causality = parameter, variability = tunable, start = 2e-6, unit = "m2", min = 1.0e-10, max = 0.001)]
     pub section_throttle_2: f64,
     /// Choked-flow constant K of eq. 11 [sqrt(K).s/m]
-    #[variable(vr = 22, name = "K", causality = parameter, start = 0.04042)]
+    #[variable(vr = 22, name = "K", causality = parameter, start = 0.04042, min = 0.0001, max = 1.0)]
     pub k: f64,
     /// Critical pressure ratio b (eq. 12)
-    #[variable(vr = 23, causality = parameter, start = 0.528, unit = "1")]
+    #[variable(vr = 23, causality = parameter, start = 0.528, unit = "1", min = 0.01, max = 0.99)]
     pub b: f64,
     /// Pressure ratio where the laminar (linear) branch of the flow function starts
-    #[variable(vr = 24, causality = parameter, start = 0.999, unit = "1")]
+    #[variable(vr = 24, causality = parameter, start = 0.999, unit = "1", min = 0.01, max = 0.99999)]
     pub b_lam: f64,
     /// Subsonic flow function: 0 = paper eq. 12 (Saint-Venant, needs b >= critical ratio), 1 = ISO 6358 ellipse (any b)
     #[variable(vr = 25, causality = parameter, start = 0, min = 0, max = 1)]
     pub flow_law: i32,
     /// Adiabatic exponent chi
-    #[variable(vr = 26, causality = parameter, start = 1.4, unit = "1")]
+    #[variable(vr = 26, causality = parameter, start = 1.4, unit = "1", min = 1.01, max = 2.0)]
     pub chi: f64,
     /// Gas constant of air
-    #[variable(vr = 27, name = "R", causality = parameter, start = 287.0, unit = "J/(kg.K)")]
+    #[variable(vr = 27, name = "R", causality = parameter, start = 287.0, unit = "J/(kg.K)", min = 1.0, max = 10000.0)]
     pub r: f64,
     /// Air temperature T_a (the same along the whole flow path, as in the paper)
-    #[variable(vr = 28, name = "T_a", causality = parameter, start = 293.0, unit = "K")]
+    #[variable(vr = 28, name = "T_a", causality = parameter, start = 293.0, unit = "K", min = 100.0, max = 1000.0)]
     pub t_a: f64,
     /// Atmospheric pressure P_0 behind the exhaust throttles
-    #[variable(vr = 29, name = "P_0", causality = parameter, start = 1.013e5, unit = "Pa")]
+    #[variable(vr = 29, name = "P_0", causality = parameter, start = 1.013e5, unit = "Pa", min = 1000.0, max = 1000000.0)]
     pub p_0: f64,
 
     // ---- initial state ----------------------------------------------------
     /// Initial slide position (0 = blind end of chamber 1)
-    #[variable(vr = 30, causality = parameter, start = 0.0, unit = "m")]
+    #[variable(vr = 30, causality = parameter, start = 0.0, unit = "m", min = 0.0, max = 10.0)]
     pub y_start: f64,
     /// Initial slide velocity
-    #[variable(vr = 31, causality = parameter, start = 0.0, unit = "m/s")]
+    #[variable(vr = 31, causality = parameter, start = 0.0, unit = "m/s", min = -100.0, max = 100.0)]
     pub v_start: f64,
     /// Initial pressure in chamber 1 (default: supply, as after the pressure-centre rest position)
-    #[variable(vr = 32, name = "P1_start", causality = parameter, start = 7e5, unit = "Pa")]
+    #[variable(vr = 32, name = "P1_start", causality = parameter, start = 7e5, unit = "Pa", min = 1000.0, max = 10000000.0)]
     pub p1_start: f64,
     /// Initial pressure in chamber 2
-    #[variable(vr = 33, name = "P2_start", causality = parameter, start = 7e5, unit = "Pa")]
+    #[variable(vr = 33, name = "P2_start", causality = parameter, start = 7e5, unit = "Pa", min = 1000.0, max = 10000000.0)]
     pub p2_start: f64,
 
     // ---- outputs ----------------------------------------------------------
@@ -374,6 +374,9 @@ impl Cylinder {
 
 impl Model for Cylinder {
     fn validate(&self) -> Result<(), ModelError> {
+        // The declared min/max first: the description and the model
+        // accept the same values.
+        declared_bounds(self)?;
         positive("S_P", self.s_p)?;
         positive("stroke", self.stroke)?;
         positive("V_P0", self.v_p0)?;

@@ -2,8 +2,9 @@
 //! (the comparisons are written so that it does), and the message names
 //! the parameter and its value.
 
+use crate::model::Model;
 use crate::model::ModelError;
-use crate::variables::{Causality, Kind, ModelVariables};
+use crate::variables::{Causality, Kind, ModelVariables, VariableSpec};
 
 /// `value` must be finite and > 0.
 pub fn positive(name: &str, value: f64) -> Result<(), ModelError> {
@@ -58,6 +59,99 @@ pub fn declared_bounds<M: ModelVariables>(model: &M) -> Result<(), ModelError> {
         }
     }
     Ok(())
+}
+
+/// For a model's own tests: every Real parameter and input declares both
+/// a min and a max, the start values lie inside and validate, and
+/// `validate` agrees with each declared bound, one variable at a time from
+/// the start values: the nearest value outside is refused, naming the
+/// variable; the bound itself passes the bound check (the model may still
+/// refuse it for a relation with another parameter, as `z_max` below the
+/// air gap `d`, but not for its range). The error lists every
+/// disagreement.
+pub fn declared_bounds_agree<M: Model>() -> Result<(), String> {
+    let mut wrong = Vec::new();
+    if let Err(e) = M::start().validate() {
+        wrong.push(format!("the start values are refused: {e}"));
+    }
+    for spec in M::VARIABLES {
+        if !matches!(spec.causality, Causality::Parameter | Causality::Input) {
+            continue;
+        }
+        if spec.kind == Kind::Real && (spec.min.is_none() || spec.max.is_none()) {
+            wrong.push(format!(
+                "{} '{}' declares no min or no max",
+                spec.role(),
+                spec.name
+            ));
+        }
+        for (bound, outside) in bound_probes(spec) {
+            let Some(mut m) = with_value::<M>(spec, outside) else {
+                continue;
+            };
+            match m.validate() {
+                Ok(()) => wrong.push(format!(
+                    "'{}' = {outside}, outside its declared {bound}, is accepted",
+                    spec.name
+                )),
+                Err(e) if !e.0.contains(&format!("{} = ", spec.name)) => wrong.push(format!(
+                    "'{}' = {outside} is refused without naming it: {e}",
+                    spec.name
+                )),
+                Err(_) => {}
+            }
+            let at = if bound == "min" { spec.min } else { spec.max };
+            if let Some(at) = at {
+                m = with_value::<M>(spec, at).expect("the bound itself is representable");
+                if let Err(e) = m.validate() {
+                    if e.0.contains("its declared") {
+                        wrong.push(format!(
+                            "'{}' = {at}, its declared {bound}, is refused as out of range: {e}",
+                            spec.name
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    if wrong.is_empty() {
+        Ok(())
+    } else {
+        Err(wrong.join("\n"))
+    }
+}
+
+/// ("min" | "max", the nearest value beyond it) for each declared bound.
+fn bound_probes(spec: &VariableSpec) -> Vec<(&'static str, f64)> {
+    let mut probes = Vec::new();
+    let beyond = |x: f64, down: bool| match spec.kind {
+        Kind::Integer => x + if down { -1.0 } else { 1.0 },
+        _ if down => x.next_down(),
+        _ => x.next_up(),
+    };
+    if let Some(min) = spec.min {
+        probes.push(("min", beyond(min, true)));
+    }
+    if let Some(max) = spec.max {
+        probes.push(("max", beyond(max, false)));
+    }
+    probes
+}
+
+/// The start model with `spec` set to `value` (`None` if an Integer
+/// cannot hold it).
+fn with_value<M: ModelVariables>(spec: &VariableSpec, value: f64) -> Option<M> {
+    let mut m = M::start();
+    let vr = spec.value_reference;
+    let set = match spec.kind {
+        Kind::Real => m.set_real(vr, value),
+        Kind::Integer => {
+            let i = value as i32;
+            f64::from(i) == value && m.set_integer(vr, i)
+        }
+        Kind::Boolean => false,
+    };
+    set.then_some(m)
 }
 
 #[cfg(test)]

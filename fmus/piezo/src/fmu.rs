@@ -1,7 +1,7 @@
 //! The FMU glue: variables, parameter checks, and the hand-over of the
 //! SEP system (`physics::sep`) to the export layer's integrator.
 
-use fmu_export::checks::{non_negative, positive};
+use fmu_export::checks::{declared_bounds, non_negative, positive};
 use fmu_export::ode::{self, Integrator, Method, OdeModel};
 use fmu_export::{FmuModel, InputRamps, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
@@ -29,79 +29,79 @@ pub struct Piezo {
     #[variable(vr = 0, causality = input, variability = discrete, start = 0.0, unit = "V", min = 0.0, max = 10.0)]
     pub u: f64,
     /// Position of the pneumatic slide the stage rides on
-    #[variable(vr = 1, causality = input, start = 0.0, unit = "m")]
+    #[variable(vr = 1, causality = input, start = 0.0, unit = "m", min = -10.0, max = 10.0)]
     pub y_base: f64,
     /// Acceleration of the pneumatic slide
-    #[variable(vr = 2, causality = input, start = 0.0, unit = "m/s2")]
+    #[variable(vr = 2, causality = input, start = 0.0, unit = "m/s2", min = -100000.0, max = 100000.0)]
     pub a_base: f64,
 
     // ---- amplifier ----
     /// Amplifier voltage gain (E-472: 100 V/V)
-    #[variable(vr = 3, causality = parameter, start = 100.0, unit = "1")]
+    #[variable(vr = 3, causality = parameter, start = 100.0, unit = "1", min = 0.001, max = 100000.0)]
     pub gain: f64,
     /// Lower output rail of the amplifier
-    #[variable(vr = 4, name = "V_amp_min", causality = parameter, start = 0.0, unit = "V")]
+    #[variable(vr = 4, name = "V_amp_min", causality = parameter, start = 0.0, unit = "V", min = -10000.0, max = 10000.0)]
     pub v_amp_min: f64,
     /// Upper output rail of the amplifier
-    #[variable(vr = 5, name = "V_amp_max", causality = parameter, start = 1000.0, unit = "V")]
+    #[variable(vr = 5, name = "V_amp_max", causality = parameter, start = 1000.0, unit = "V", min = -10000.0, max = 10000.0)]
     pub v_amp_max: f64,
     /// Small-signal bandwidth of the amplifier (first-order pole)
-    #[variable(vr = 6, causality = parameter, start = 2000.0, unit = "Hz")]
+    #[variable(vr = 6, causality = parameter, start = 2000.0, unit = "Hz", min = 0.001, max = 100000000.0)]
     pub bandwidth: f64,
     /// Output current limit of the amplifier (slew rate I_max/C_s)
-    #[variable(vr = 7, name = "I_max", causality = parameter, start = 0.02, unit = "A")]
+    #[variable(vr = 7, name = "I_max", causality = parameter, start = 0.02, unit = "A", min = 1.0e-06, max = 100.0)]
     pub i_max: f64,
 
     // ---- stack (eqs. 16-17) ----
     /// Stack capacitance (catalogue, free actuator)
-    #[variable(vr = 8, name = "C_s", causality = parameter, start = 0.3e-6, unit = "F")]
+    #[variable(vr = 8, name = "C_s", causality = parameter, start = 0.3e-6, unit = "F", min = 1.0e-12, max = 0.01)]
     pub c_s: f64,
     /// Actuator stiffness beta of eq. 16 (0.13 N/um)
-    #[variable(vr = 9, causality = parameter, start = 1.3e5, unit = "N/m")]
+    #[variable(vr = 9, causality = parameter, start = 1.3e5, unit = "N/m", min = 1.0, max = 10000000000.0)]
     pub beta: f64,
     /// Free stroke of the actuator at V_nominal, rising from rest (P-287: 700 um)
-    #[variable(vr = 10, causality = parameter, start = 700e-6, unit = "m")]
+    #[variable(vr = 10, causality = parameter, start = 700e-6, unit = "m", min = 1.0e-07, max = 0.01)]
     pub stroke: f64,
     /// Voltage of the nominal stroke (P-287: 1000 V)
-    #[variable(vr = 11, name = "V_nominal", causality = parameter, start = 1000.0, unit = "V")]
+    #[variable(vr = 11, name = "V_nominal", causality = parameter, start = 1000.0, unit = "V", min = 1.0, max = 10000.0)]
     pub v_nominal: f64,
     /// Hysteresis model: 0 Bouc-Wen, 1 Prandtl-Ishlinskii, 2 none (linear)
     #[variable(vr = 12, causality = parameter, start = 0, min = 0, max = 2)]
     pub hysteresis: i32,
     /// Bouc-Wen alpha (share of the hysteretic part)
-    #[variable(vr = 13, causality = parameter, start = 0.35, unit = "1")]
+    #[variable(vr = 13, causality = parameter, start = 0.35, unit = "1", min = 0.001, max = 0.999)]
     pub bw_alpha: f64,
     /// Bouc-Wen beta
-    #[variable(vr = 14, causality = parameter, start = 0.002, unit = "1/V")]
+    #[variable(vr = 14, causality = parameter, start = 0.002, unit = "1/V", min = 0.0, max = 1.0)]
     pub bw_beta: f64,
     /// Bouc-Wen gamma
-    #[variable(vr = 15, causality = parameter, start = 0.002, unit = "1/V")]
+    #[variable(vr = 15, causality = parameter, start = 0.002, unit = "1/V", min = -1.0, max = 1.0)]
     pub bw_gamma: f64,
     /// Number of Prandtl-Ishlinskii play operators (widths 0, step, 2 step, ...)
     #[variable(vr = 16, causality = parameter, start = 10, min = 1, max = 1000)]
     pub pi_operators: i32,
     /// Width step of the play operators
-    #[variable(vr = 17, causality = parameter, start = 50.0, unit = "V")]
+    #[variable(vr = 17, causality = parameter, start = 50.0, unit = "V", min = 0.001, max = 10000.0)]
     pub pi_threshold_step: f64,
     /// Weight of each play operator of non-zero width relative to the linear one
-    #[variable(vr = 18, causality = parameter, start = 0.1, unit = "1")]
+    #[variable(vr = 18, causality = parameter, start = 0.1, unit = "1", min = 0.0, max = 100.0)]
     pub pi_weight_ratio: f64,
     /// Creep on (logarithmic, Kelvin-Voigt chain 0.1..100 s)
     #[variable(vr = 19, causality = parameter, start = false)]
     pub creep: bool,
     /// Creep per decade of time (PI: 0.01-0.02)
-    #[variable(vr = 20, causality = parameter, start = 0.015, unit = "1")]
+    #[variable(vr = 20, causality = parameter, start = 0.015, unit = "1", min = 0.0, max = 0.5)]
     pub creep_per_decade: f64,
 
     // ---- stage (eq. 18) ----
     /// Moving mass of the stage (plate and carried part)
-    #[variable(vr = 21, causality = parameter, start = 0.5, unit = "kg")]
+    #[variable(vr = 21, causality = parameter, start = 0.5, unit = "kg", min = 0.0001, max = 100.0)]
     pub m: f64,
     /// Damping of the elastic guide and return spring
-    #[variable(vr = 22, causality = parameter, start = 25.0, unit = "N.s/m")]
+    #[variable(vr = 22, causality = parameter, start = 25.0, unit = "N.s/m", min = 0.0, max = 1000000.0)]
     pub c: f64,
     /// Stiffness of the leaf springs L1-L4 and return spring (keep below beta/10)
-    #[variable(vr = 23, causality = parameter, start = 1300.0, unit = "N/m")]
+    #[variable(vr = 23, causality = parameter, start = 1300.0, unit = "N/m", min = 0.0, max = 1000000000.0)]
     pub k: f64,
 
     // ---- calculated parameters ----
@@ -277,6 +277,9 @@ impl Model for Piezo {
     // Negated comparisons on purpose: a NaN parameter must fail them.
     #[allow(clippy::neg_cmp_op_on_partial_ord)]
     fn validate(&self) -> Result<(), ModelError> {
+        // The declared min/max first: the description and the model
+        // accept the same values.
+        declared_bounds(self)?;
         positive("gain", self.gain)?;
         if !(self.v_amp_max > self.v_amp_min) {
             return Err(ModelError::parameter(

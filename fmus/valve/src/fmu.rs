@@ -1,7 +1,7 @@
 //! The FMU: variables (the single source of the modelDescription), parameter
 //! checks, and the hand-over to the physics in [`crate::physics`].
 
-use fmu_export::checks::{non_negative, positive};
+use fmu_export::checks::{declared_bounds, non_negative, positive};
 use fmu_export::ode::{self, OdeModel};
 use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
@@ -39,61 +39,61 @@ pub struct Valve {
     #[variable(vr = 2, causality = parameter, variability = fixed, start = D.configuration as i32, min = 0, max = 1)]
     pub configuration: i32,
     /// Nominal (port) diameter d_n (eq. 4, 9)
-    #[variable(vr = 3, causality = parameter, variability = fixed, start = D.metering.nominal_diameter, unit = "m")]
+    #[variable(vr = 3, causality = parameter, variability = fixed, start = D.metering.nominal_diameter, unit = "m", min = 0.0001, max = 0.05)]
     pub d_n: f64,
     /// Spool diameter d_s (eqs. 5, 6, 9)
-    #[variable(vr = 4, causality = parameter, variability = fixed, start = D.metering.spool_diameter, unit = "m")]
+    #[variable(vr = 4, causality = parameter, variability = fixed, start = D.metering.spool_diameter, unit = "m", min = 0.0001, max = 0.1)]
     pub d_s: f64,
     /// Land length l_s; exhaust edges open after the overlap (l_s + l_a)/2 (eq. 6)
-    #[variable(vr = 5, causality = parameter, variability = fixed, start = D.metering.land_length, unit = "m")]
+    #[variable(vr = 5, causality = parameter, variability = fixed, start = D.metering.land_length, unit = "m", min = 0.0, max = 0.05)]
     pub l_s: f64,
     /// Port (annulus) length l_a of the overlap (l_s + l_a)/2 (eq. 6)
-    #[variable(vr = 6, causality = parameter, variability = fixed, start = D.metering.port_length, unit = "m")]
+    #[variable(vr = 6, causality = parameter, variability = fixed, start = D.metering.port_length, unit = "m", min = 0.0, max = 0.05)]
     pub l_a: f64,
     /// Spool stroke z_max from the rest position to each end stop
-    #[variable(vr = 7, causality = parameter, variability = fixed, start = D.spool.stroke, unit = "m")]
+    #[variable(vr = 7, causality = parameter, variability = fixed, start = D.spool.stroke, unit = "m", min = 1.0e-05, max = 0.05)]
     pub z_max: f64,
     /// Coil resistance R (eq. 3)
-    #[variable(vr = 8, name = "R", causality = parameter, variability = fixed, start = D.magnet.resistance, unit = "Ohm")]
+    #[variable(vr = 8, name = "R", causality = parameter, variability = fixed, start = D.magnet.resistance, unit = "Ohm", min = 0.01, max = 100000.0)]
     pub r: f64,
     /// Number of turns N of each coil (eqs. 2, 3)
-    #[variable(vr = 9, name = "N", causality = parameter, variability = fixed, start = D.magnet.turns, unit = "1")]
+    #[variable(vr = 9, name = "N", causality = parameter, variability = fixed, start = D.magnet.turns, unit = "1", min = 1.0, max = 1000000.0)]
     pub n: f64,
     /// Pole face area A (eqs. 1, 2)
-    #[variable(vr = 10, name = "A", causality = parameter, variability = fixed, start = D.magnet.pole_area, unit = "m2")]
+    #[variable(vr = 10, name = "A", causality = parameter, variability = fixed, start = D.magnet.pole_area, unit = "m2", min = 1.0e-08, max = 0.01)]
     pub a: f64,
     /// Air gap d with the spool at rest (eq. 2); must exceed z_max
-    #[variable(vr = 11, causality = parameter, variability = fixed, start = D.magnet.air_gap, unit = "m")]
+    #[variable(vr = 11, causality = parameter, variability = fixed, start = D.magnet.air_gap, unit = "m", min = 1.0e-05, max = 0.1)]
     pub d: f64,
     /// Magnetic core length l_c (eq. 2)
-    #[variable(vr = 12, causality = parameter, variability = fixed, start = D.magnet.core_length, unit = "m")]
+    #[variable(vr = 12, causality = parameter, variability = fixed, start = D.magnet.core_length, unit = "m", min = 0.0, max = 1.0)]
     pub l_c: f64,
     /// Relative permeability of the core below saturation mu_r (eq. 2, Fig. 8)
-    #[variable(vr = 13, causality = parameter, variability = fixed, start = D.magnet.mu_r, unit = "1")]
+    #[variable(vr = 13, causality = parameter, variability = fixed, start = D.magnet.mu_r, unit = "1", min = 1.0, max = 1000000.0)]
     pub mu_r: f64,
     /// Relative permeability of the core in the saturation zone of Fig. 8 (1: saturated iron is like air)
-    #[variable(vr = 14, causality = parameter, variability = fixed, start = D.magnet.mu_r_sat, unit = "1")]
+    #[variable(vr = 14, causality = parameter, variability = fixed, start = D.magnet.mu_r_sat, unit = "1", min = 1.0, max = 1000000.0)]
     pub mu_r_sat: f64,
     /// Saturation flux density B_s referred to the pole area (Fig. 8)
-    #[variable(vr = 15, name = "B_s", causality = parameter, variability = fixed, start = D.magnet.b_sat, unit = "T")]
+    #[variable(vr = 15, name = "B_s", causality = parameter, variability = fixed, start = D.magnet.b_sat, unit = "T", min = 0.01, max = 10.0)]
     pub b_s: f64,
     /// Eddy-current coefficient alpha (eq. 3)
-    #[variable(vr = 16, causality = parameter, variability = fixed, start = D.magnet.eddy, unit = "1")]
+    #[variable(vr = 16, causality = parameter, variability = fixed, start = D.magnet.eddy, unit = "1", min = 0.0, max = 100.0)]
     pub alpha: f64,
     /// Mass of armature and spool m_r (eq. 1)
-    #[variable(vr = 17, causality = parameter, variability = fixed, start = D.spool.mass, unit = "kg")]
+    #[variable(vr = 17, causality = parameter, variability = fixed, start = D.spool.mass, unit = "kg", min = 1.0e-05, max = 10.0)]
     pub m_r: f64,
     /// Return (centring) spring preload F_0,arc (eq. 1)
-    #[variable(vr = 18, name = "F_0_arc", causality = parameter, variability = fixed, start = D.spool.preload, unit = "N")]
+    #[variable(vr = 18, name = "F_0_arc", causality = parameter, variability = fixed, start = D.spool.preload, unit = "N", min = 0.0, max = 10000.0)]
     pub f_0_arc: f64,
     /// Return (centring) spring rate k_arc (eq. 1)
-    #[variable(vr = 19, causality = parameter, variability = fixed, start = D.spool.rate, unit = "N/m")]
+    #[variable(vr = 19, causality = parameter, variability = fixed, start = D.spool.rate, unit = "N/m", min = 0.0, max = 10000000.0)]
     pub k_arc: f64,
     /// Coulomb friction of the spool F_fe, also its static friction (eq. 1)
-    #[variable(vr = 20, name = "F_fe", causality = parameter, variability = fixed, start = D.spool.friction, unit = "N")]
+    #[variable(vr = 20, name = "F_fe", causality = parameter, variability = fixed, start = D.spool.friction, unit = "N", min = 0.0, max = 1000.0)]
     pub f_fe: f64,
     /// Viscous friction coefficient of the spool
-    #[variable(vr = 21, causality = parameter, variability = fixed, start = D.spool.viscous, unit = "N.s/m")]
+    #[variable(vr = 21, causality = parameter, variability = fixed, start = D.spool.viscous, unit = "N.s/m", min = 0.0, max = 10000.0)]
     pub c_fe: f64,
 
     /// Nominal opening z_n = d_n^2/(4 d_s) (eq. 9)
@@ -248,6 +248,9 @@ const DERIVATIVE_DT: f64 = 1e-8;
 
 impl Model for Valve {
     fn validate(&self) -> Result<(), ModelError> {
+        // The declared min/max first: the description and the model
+        // accept the same values.
+        declared_bounds(self)?;
         if !(0..=1).contains(&self.configuration) {
             return Err(ModelError::parameter(
                 "configuration",

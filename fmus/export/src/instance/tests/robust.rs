@@ -166,3 +166,24 @@ fn the_c_abi_frees_a_state_after_fmi2_fatal_and_clears_the_hosts_pointer() {
         ffi::free_instance::<Probe>(c);
     }
 }
+
+#[test]
+fn the_bounds_checker_finds_a_model_whose_validate_ignores_its_declared_range() {
+    // The probe declares u in [-1, 1] but its validate never looks, and
+    // its gains declare no range at all.
+    let e = crate::checks::declared_bounds_agree::<Probe>().unwrap_err();
+    assert!(
+        e.contains("'u' = 1.0000000000000002, outside its declared max, is accepted"),
+        "{e}"
+    );
+    assert!(
+        e.contains("'u' = -1.0000000000000002, outside its declared min, is accepted"),
+        "{e}"
+    );
+    assert!(
+        e.contains("fixed parameter 'fixed_gain' declares no min or no max"),
+        "{e}"
+    );
+    // Integers step by one past their bounds.
+    assert!(e.contains("'n' = 6, outside its declared max"), "{e}");
+}
