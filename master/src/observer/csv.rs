@@ -70,7 +70,13 @@ impl Observer for CsvObserver {
                 Sample::Text(s) => w.text(s),
             }
         }
-        w.end_row()
+        w.end_row()?;
+        // The start row is on disk before the first doStep too: an FMU
+        // that hangs or crashes in it leaves the header and t = 0.
+        if p.completed == 0 {
+            w.flush()?;
+        }
+        Ok(())
     }
 
     fn finished(&mut self, _end: &End) -> Result<(), Error> {
