@@ -258,6 +258,7 @@ fn check_snapshot<M: Model>(s: &Snapshot<M>) -> Result<(), String> {
         run.values_dirty && matches!(run.state, State::Instantiated | State::InitializationMode);
     if !unvalidated {
         s.model.validate().map_err(|e| e.0)?;
+        s.model.check_restored().map_err(|e| e.0)?;
     }
     Ok(())
 }

@@ -76,6 +76,17 @@ pub trait Model: ModelVariables + Clone + Serialize + DeserializeOwned + Send + 
         Ok(())
     }
 
+    /// Check what a restored FMU state holds beyond the variables (states,
+    /// derived laws, memories) against the parameters, for a state that
+    /// was deserialized from bytes a host handed over: called after
+    /// [`Self::validate`] accepted it, only for a state taken after
+    /// initialization. A model whose internal fields have sizes or
+    /// derivations that its code relies on refuses a state that breaks
+    /// them here, instead of panicking at the next step.
+    fn check_restored(&self) -> Result<(), ModelError> {
+        Ok(())
+    }
+
     /// Derive again what the model precomputes from its parameters (laws
     /// with their constants, calibrations), after a tunable parameter
     /// changed between steps and [`Self::validate`] accepted it. The

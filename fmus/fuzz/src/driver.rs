@@ -53,6 +53,8 @@ pub enum Violation {
     /// fmi2Instantiate with a wrong GUID returned an instance, or with the
     /// right one returned none.
     Instantiate,
+    /// A state the FMU serialized itself, handed back intact, refused.
+    RoundTripRefused,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -860,6 +862,12 @@ impl<'a> Driver<'a> {
         let raw =
             unsafe { (self.f.de_serialize_fmu_state)(self.c, bytes.as_ptr(), bytes.len(), &mut q) };
         let s = self.answer("fmi2DeSerializeFMUstate", raw, allowed::FMU_STATE)?;
+        if !tampered && s == fmi2Status::Error && self.now.within(allowed::FMU_STATE) {
+            return fail(
+                Violation::RoundTripRefused,
+                "its own serialized state, intact, was refused".into(),
+            );
+        }
         if Self::ok(s) {
             if tampered {
                 return fail(

@@ -49,6 +49,11 @@ impl States {
         States(self.0 | other.0)
     }
 
+    /// Every state of `self` is one of `other`'s.
+    pub fn within(self, other: States) -> bool {
+        self.0 & !other.0 == 0
+    }
+
     pub fn meets(self, other: States) -> bool {
         self.0 & other.0 != 0
     }
@@ -136,6 +141,7 @@ mod tests {
         assert!(s.contains(Error) && s.contains(Instantiated) && !s.contains(Fatal));
         assert!(s.meets(allowed::RESET));
         assert!(!s.meets(allowed::DO_STEP));
+        assert!(s.within(allowed::RESET) && !s.within(allowed::SETUP_EXPERIMENT));
         assert_eq!(s.to_string(), "{Instantiated, Error}");
     }
 

@@ -352,6 +352,25 @@ impl Model for Piezo {
         self.build().map(|_| ())
     }
 
+    /// The system, states and memory of a restored state are the ones
+    /// these parameters give: the integrator and the play operators index
+    /// them by the sizes the system implies.
+    fn check_restored(&self) -> Result<(), ModelError> {
+        let sep = self.build()?;
+        let (states, memory) = sep.initial(self.u, self.a_base);
+        if self.sep != sep || self.states.len() != states.len() || self.memory.len() != memory.len()
+        {
+            return Err(ModelError::new(format!(
+                "the restored system does not follow from its parameters ({} states and {} operator memories, these parameters give {} and {})",
+                self.states.len(),
+                self.memory.len(),
+                states.len(),
+                memory.len()
+            )));
+        }
+        Ok(())
+    }
+
     fn initialize(&mut self, _cx: &StepContext, _t0: f64) -> Result<(), ModelError> {
         let sep = self.build()?;
         let (states, memory) = sep.initial(self.u, self.a_base);

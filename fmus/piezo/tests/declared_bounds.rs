@@ -37,3 +37,42 @@ fn an_overflowing_damping_is_refused_by_name_with_any_hysteresis() {
         refused_by_name(&m, "c");
     }
 }
+
+#[test]
+fn a_forged_state_whose_vectors_do_not_fit_its_system_is_refused() {
+    use fmu_export::{Instance, Logger};
+    let guid: &'static str = Box::leak(
+        fmu_export::describe::<Piezo>()
+            .unwrap()
+            .guid
+            .clone()
+            .into_boxed_str(),
+    );
+    let mut i = Instance::<Piezo>::new(guid, Logger::recording(false).0, None);
+    assert_eq!(
+        i.enter_initialization_mode(),
+        fmu_export::fmi2::c_api::fmi2Status::OK
+    );
+    assert_eq!(
+        i.exit_initialization_mode(),
+        fmu_export::fmi2::c_api::fmi2Status::OK
+    );
+    let saved = i.get_fmu_state(None).unwrap().unwrap();
+    let bytes = i
+        .serialize_fmu_state("fmi2SerializeFMUstate", &saved)
+        .unwrap();
+    assert!(
+        i.deserialize_fmu_state(&bytes).is_ok(),
+        "a true state is accepted"
+    );
+    // Prandtl-Ishlinskii hysteresis in the parameters, the Bouc-Wen system
+    // (no operator memory) in the state: what a forger who edits one
+    // field gets. Rebuilt through the model so that the digest is right.
+    let mut forged = i.model().clone();
+    let vr = Piezo::spec_by_name("hysteresis").unwrap().value_reference;
+    assert!(forged.set_integer(vr, 1));
+    assert!(forged.validate().is_ok(), "the parameters alone are valid");
+    let e = forged.check_restored().unwrap_err();
+    assert!(e.0.contains("does not follow from its parameters"), "{e}");
+    assert!(i.model().check_restored().is_ok());
+}
