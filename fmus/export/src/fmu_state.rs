@@ -238,7 +238,20 @@ fn check_snapshot<M: Model>(s: &Snapshot<M>) -> Result<(), String> {
             run.state
         ));
     }
-    if let Some(at) = non_finite::first_non_finite(s) {
+    // Before initialization ends, parameters may be inconsistent for a
+    // while (validate runs when initialization ends), as through the
+    // setters, and what the model computed from them (a failed
+    // initialization's outputs) is computed again before anything is
+    // read; after it, the model's own checks held for every value and
+    // every float it keeps is finite.
+    let unvalidated =
+        run.values_dirty && matches!(run.state, State::Instantiated | State::InitializationMode);
+    let walked = if unvalidated {
+        non_finite::first_non_finite(run)
+    } else {
+        non_finite::first_non_finite(s)
+    };
+    if let Some(at) = walked {
         return Err(format!("a value that must be finite is not: {at}"));
     }
     if run.tolerance.is_some_and(|tol| tol <= 0.0) {
@@ -251,11 +264,6 @@ fn check_snapshot<M: Model>(s: &Snapshot<M>) -> Result<(), String> {
         ));
     }
     declared_bounds(&s.model).map_err(|e| e.0)?;
-    // Before initialization ends, parameters may be inconsistent for a
-    // while (validate runs when initialization ends), as through the
-    // setters; after it, the model's own checks held for every value.
-    let unvalidated =
-        run.values_dirty && matches!(run.state, State::Instantiated | State::InitializationMode);
     if !unvalidated {
         s.model.validate().map_err(|e| e.0)?;
         s.model.check_restored().map_err(|e| e.0)?;

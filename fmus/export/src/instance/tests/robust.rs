@@ -187,3 +187,24 @@ fn the_bounds_checker_finds_a_model_whose_validate_ignores_its_declared_range() 
     // Integers step by one past their bounds.
     assert!(e.contains("'n' = 6, outside its declared max"), "{e}");
 }
+
+#[test]
+fn a_state_taken_after_a_failed_initialization_is_restored() {
+    let (mut i, _) = fresh();
+    assert_eq!(i.set_real(&[vr("fixed_gain")], &[1e308]), OK);
+    assert_eq!(i.enter_initialization_mode(), OK);
+    // y = 10 fixed_gain = inf: refused, and left in the model until the
+    // next initialization computes it again.
+    assert_eq!(i.exit_initialization_mode(), ERR);
+    let saved = i.get_fmu_state(None).unwrap().unwrap();
+    let bytes = i
+        .serialize_fmu_state("fmi2SerializeFMUstate", &saved)
+        .unwrap();
+    let back = i
+        .deserialize_fmu_state(&bytes)
+        .expect("the host's own state");
+    assert_eq!(i.set_fmu_state(&back), OK);
+    assert_eq!(i.set_real(&[vr("fixed_gain")], &[2.0]), OK);
+    assert_eq!(i.exit_initialization_mode(), OK);
+    assert_eq!(y(&mut i), 20.0);
+}
