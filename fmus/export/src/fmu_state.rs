@@ -243,10 +243,12 @@ fn check_snapshot<M: Model>(s: &Snapshot<M>) -> Result<(), String> {
     // setters, and what the model computed from them (a failed
     // initialization's outputs) is computed again before anything is
     // read; after it, the model's own checks held for every value and
-    // every float it keeps is finite.
+    // every float it keeps is finite, unless a step failed (Error): its
+    // results stay behind, unread (a read refuses a non-finite value) and
+    // unused (only a reset or another state leads on from Error).
     let unvalidated =
         run.values_dirty && matches!(run.state, State::Instantiated | State::InitializationMode);
-    let walked = if unvalidated {
+    let walked = if unvalidated || run.state == State::Error {
         non_finite::first_non_finite(run)
     } else {
         non_finite::first_non_finite(s)

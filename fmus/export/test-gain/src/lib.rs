@@ -26,13 +26,13 @@ use serde::{Deserialize, Serialize};
 )]
 pub struct Gain {
     /// Input signal
-    #[variable(vr = 0, causality = input, start = 0.0, unit = "1")]
+    #[variable(vr = 0, causality = input, start = 0.0, unit = "1", min = -1.0e100, max = 1.0e100)]
     pub u: f64,
     /// Gain
-    #[variable(vr = 1, causality = parameter, variability = tunable, start = 1.0, unit = "1")]
+    #[variable(vr = 1, causality = parameter, variability = tunable, start = 1.0, unit = "1", min = -1.0e100, max = 1.0e100)]
     pub k: f64,
     /// Offset added to k·u
-    #[variable(vr = 2, causality = parameter, variability = tunable, start = 0.0, unit = "1")]
+    #[variable(vr = 2, causality = parameter, variability = tunable, start = 0.0, unit = "1", min = -1.0e100, max = 1.0e100)]
     pub offset: f64,
     /// k·u + offset, with u as held over the last step
     #[variable(vr = 3, causality = output, depends_on = [])]

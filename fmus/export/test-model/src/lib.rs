@@ -19,19 +19,19 @@ use serde::{Deserialize, Serialize};
 )]
 pub struct Lag {
     /// Input signal
-    #[variable(vr = 0, causality = input, start = 0.0, unit = "1")]
+    #[variable(vr = 0, causality = input, start = 0.0, unit = "1", min = -1.0e100, max = 1.0e100)]
     pub u: f64,
     /// Static gain
-    #[variable(vr = 1, causality = parameter, variability = tunable, start = 1.0, unit = "1")]
+    #[variable(vr = 1, causality = parameter, variability = tunable, start = 1.0, unit = "1", min = -1.0e100, max = 1.0e100)]
     pub k: f64,
     /// Time constant
-    #[variable(vr = 2, causality = parameter, variability = fixed, start = 0.1, unit = "s", min = 1e-9)]
+    #[variable(vr = 2, causality = parameter, variability = fixed, start = 0.1, unit = "s", min = 1e-9, max = 1.0e9)]
     pub tau: f64,
     /// Initial output
-    #[variable(vr = 3, causality = parameter, variability = fixed, start = 0.0, unit = "1")]
+    #[variable(vr = 3, causality = parameter, variability = fixed, start = 0.0, unit = "1", min = -1.0e100, max = 1.0e100)]
     pub y0: f64,
     /// Level whose crossing by y is a state event
-    #[variable(vr = 4, causality = parameter, variability = tunable, start = 0.5, unit = "1")]
+    #[variable(vr = 4, causality = parameter, variability = tunable, start = 0.5, unit = "1", min = -1.0e100, max = 1.0e100)]
     pub threshold: f64,
     /// Panic (on purpose) in the first step that reaches this time; negative: never
     #[variable(vr = 5, causality = parameter, variability = tunable, start = -1.0, unit = "s")]

@@ -45,6 +45,17 @@ fn a_step_that_overflows_is_an_error_naming_the_output() {
     let mut v = [0.0];
     assert_eq!(i.get_real(&[vr("y")], &mut v), ERR);
     assert_eq!(v[0], 0.0, "the refused value was not written");
+    // A state may be taken in Error, and restored: the failed step's
+    // infinity stays unread.
+    let saved = i.get_fmu_state(None).unwrap().unwrap();
+    let bytes = i
+        .serialize_fmu_state("fmi2SerializeFMUstate", &saved)
+        .unwrap();
+    let back = i
+        .deserialize_fmu_state(&bytes)
+        .expect("a state taken in Error");
+    assert_eq!(i.set_fmu_state(&back), OK);
+    assert_eq!(i.get_real(&[vr("y")], &mut v), ERR);
 }
 
 #[test]
