@@ -220,9 +220,18 @@ fn a_paper_run_that_fails_at_its_start_prints_the_masters_error() {
     }
     for (set, why) in [
         ("bec.T_s=2", "fmi2SetReal: 'T_s' = 2 is above its max = 1"),
-        ("dpa.d_n=0", "fmi2SetReal: 'd_n' = 0 is below its min = 0.0001"),
-        ("mpl.m_r=-1", "fmi2SetReal: 'm_r' = -1 is below its min = 0.001"),
-        ("sep.gain=0", "fmi2SetReal: 'gain' = 0 is below its min = 0.001"),
+        (
+            "dpa.d_n=0",
+            "fmi2SetReal: 'd_n' = 0 is below its min = 0.0001",
+        ),
+        (
+            "mpl.m_r=-1",
+            "fmi2SetReal: 'm_r' = -1 is below its min = 0.001",
+        ),
+        (
+            "sep.gain=0",
+            "fmi2SetReal: 'gain' = 0 is below its min = 0.001",
+        ),
     ] {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("out");

@@ -217,7 +217,10 @@ fn the_reference_refuses_what_the_fmu_refuses() {
         .err()
         .expect("refused")
         .to_string();
-    assert!(e.contains("mpl: parameter m_r = -1: must be > 0"), "{e}");
+    assert!(
+        e.contains("mpl: 'm_r' = -1 is below its min = 0.001"),
+        "{e}"
+    );
 }
 
 /// The plant models the paper system's twelve connections and no other
