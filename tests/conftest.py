@@ -313,6 +313,23 @@ def raises_status(status: int = fmi2Error) -> Iterator[pytest.ExceptionInfo[FMIC
         f"expected {STATUS_NAMES[status]}")
 
 
+def refused_by_name(slave: Slave, name: str, value: float) -> None:
+    """Expect ``name = value`` refused with fmi2Error naming it: by fmi2SetReal
+    when the value lies outside the declared min/max, else when
+    initialization ends (a relation with another parameter)."""
+    try:
+        slave.set(name, value)
+    except FMICallException as e:
+        assert e.status == fmi2Error, STATUS_NAMES[e.status]
+        assert_logged(slave, fmi2Error, f"'{name}' = ")
+        return
+    slave.fmu.setupExperiment(startTime=0.0)
+    slave.fmu.enterInitializationMode()
+    with raises_status(fmi2Error):
+        slave.fmu.exitInitializationMode()
+    assert_logged(slave, fmi2Error, f"parameter {name} = ")
+
+
 def _contains(message: str, needle: str) -> bool:
     """Case-insensitive; spaces ignored, so "step size" matches "communicationStepSize"."""
     m, n = message.lower(), needle.lower()

@@ -16,7 +16,7 @@ import math
 import pytest
 from fmpy.fmi2 import fmi2Error
 
-from conftest import ExtractedFMU, Slave, assert_logged, discover_fmus, fmu_dirs, raises_status
+from conftest import ExtractedFMU, Slave, assert_logged, discover_fmus, fmu_dirs, raises_status, refused_by_name
 
 S_NOMINAL = math.pi * 4e-3 ** 2 / 4  # valve section, d_n = 4 mm (parameters.md)
 Y_AL = 0.220  # AL start [m], the paper's y_f,0
@@ -104,13 +104,7 @@ def test_dry_friction_off_reproduces_the_idealised_model(cylinder: ExtractedFMU,
 
 
 def test_non_physical_parameter_is_refused(cylinder: ExtractedFMU, make_slave):
-    slave = make_slave(cylinder)
-    slave.set("V_P0", 0.0)
-    slave.fmu.setupExperiment(startTime=0.0)
-    slave.fmu.enterInitializationMode()
-    with raises_status(fmi2Error):
-        slave.fmu.exitInitializationMode()
-    assert_logged(slave, fmi2Error, "V_P0")
+    refused_by_name(make_slave(cylinder), "V_P0", 0.0)
 
 
 def test_non_physical_tunable_change_is_refused_and_rolled_back(cylinder: ExtractedFMU, make_slave):

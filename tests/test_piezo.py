@@ -15,7 +15,7 @@ import pytest
 import fmpy
 from fmpy.fmi2 import fmi2Error
 
-from conftest import ExtractedFMU, assert_logged, discover_fmus, fmu_dirs, raises_status
+from conftest import ExtractedFMU, assert_logged, discover_fmus, fmu_dirs, raises_status, refused_by_name
 
 NOMINAL = 700e-6  # m at 10 V (1000 V on the stack), the paper's P-287 stroke
 HALF = 1.0  # s per ramp of the triangle: quasi-static for a ~80 Hz stage
@@ -122,10 +122,4 @@ def test_full_range_step_is_slew_limited(piezo: ExtractedFMU, make_slave):
 
 @pytest.mark.parametrize("name, value", [("m", 0.0), ("C_s", 0.05e-6), ("bw_gamma", 0.01)])
 def test_non_physical_parameters_are_refused(piezo: ExtractedFMU, make_slave, name: str, value: float):
-    slave = make_slave(piezo)
-    slave.set(name, value)
-    slave.fmu.setupExperiment(startTime=0.0)
-    slave.fmu.enterInitializationMode()
-    with raises_status(fmi2Error):
-        slave.fmu.exitInitializationMode()
-    assert_logged(slave, fmi2Error, name)
+    refused_by_name(make_slave(piezo), name, value)

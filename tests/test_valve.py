@@ -14,7 +14,7 @@ import math
 import pytest
 from fmpy.fmi2 import fmi2Error
 
-from conftest import ExtractedFMU, Slave, assert_logged, discover_fmus, fmu_dirs, raises_status
+from conftest import ExtractedFMU, Slave, assert_logged, discover_fmus, fmu_dirs, raises_status, refused_by_name
 
 U = 24.0
 H = 1e-4  # communication step of these tests [s]
@@ -195,10 +195,4 @@ def test_three_two_opens_and_closes_its_port(valve, make_slave):
     ("l_s", 4e-3),    # overlap (l_s + l_a)/2 beyond the stroke
 ])
 def test_non_physical_parameter_is_refused_by_name(valve, make_slave, name, value):
-    slave = make_slave(valve)
-    slave.set(name, value)
-    slave.fmu.setupExperiment(startTime=0.0)
-    slave.fmu.enterInitializationMode()
-    with raises_status(fmi2Error):
-        slave.fmu.exitInitializationMode()
-    assert_logged(slave, fmi2Error, f"parameter {name} = ")
+    refused_by_name(make_slave(valve), name, value)
