@@ -79,8 +79,8 @@ fn a_string_connection_is_refused_before_anything_runs() {
     }
     let dir = tempfile::tempdir().unwrap();
     let texts = broken_fmu(dir.path(), "lag", "texts", |e| {
-        edit_description(e, r#"<Real unit="1" start="0"/>"#, r#"<String start=""/>"#);
-        edit_description(e, "<Real/>", "<String/>");
+        retype_variable(e, "u", r#"<String start=""/>"#);
+        retype_variable(e, "y", "<String/>");
     });
     let text = ssd(
         &[("a", &texts, &[]), ("b", &texts, &[])],
@@ -173,7 +173,7 @@ fn an_fmu_that_needs_its_tool_runs_with_a_warning_naming_it() {
     }
     let dir = tempfile::tempdir().unwrap();
     let path = broken_fmu(dir.path(), "lag", "tooled", |e| {
-        edit_description(
+        edit_description_everywhere(
             e,
             r#"needsExecutionTool="false""#,
             r#"needsExecutionTool="true""#,
@@ -227,7 +227,7 @@ fn an_fmu_allowed_once_per_process_runs_twice_when_isolated() {
     }
     let dir = tempfile::tempdir().unwrap();
     let once = broken_fmu(dir.path(), "lag", "once", |e| {
-        edit_description(
+        edit_description_everywhere(
             e,
             r#"canBeInstantiatedOnlyOncePerProcess="false""#,
             r#"canBeInstantiatedOnlyOncePerProcess="true""#,

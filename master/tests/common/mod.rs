@@ -118,6 +118,35 @@ pub fn edit_description(entries: &mut [(String, Vec<u8>)], from: &str, to: &str)
     md.1 = text.replacen(from, to, 1).into_bytes();
 }
 
+/// Replace text everywhere in modelDescription.xml (a capability flag is
+/// in `<CoSimulation>` and in `<ModelExchange>` when the FMU offers both).
+pub fn edit_description_everywhere(entries: &mut [(String, Vec<u8>)], from: &str, to: &str) {
+    let md = entries
+        .iter_mut()
+        .find(|(n, _)| n == "modelDescription.xml")
+        .unwrap();
+    let text = String::from_utf8(md.1.clone()).unwrap();
+    assert!(text.contains(from), "modelDescription.xml has no {from:?}");
+    md.1 = text.replace(from, to).into_bytes();
+}
+
+/// Give variable `name` another type element (`element`, e.g.
+/// `<String start=""/>`) in modelDescription.xml, whatever attributes its
+/// `<Real .../>` had.
+pub fn retype_variable(entries: &mut [(String, Vec<u8>)], name: &str, element: &str) {
+    let md = entries
+        .iter_mut()
+        .find(|(n, _)| n == "modelDescription.xml")
+        .unwrap();
+    let text = String::from_utf8(md.1.clone()).unwrap();
+    let at = text
+        .find(&format!(r#"name="{name}""#))
+        .unwrap_or_else(|| panic!("modelDescription.xml has no variable {name}"));
+    let start = at + text[at..].find("<Real").expect("a Real variable");
+    let end = start + text[start..].find("/>").expect("an empty Real element") + 2;
+    md.1 = format!("{}{element}{}", &text[..start], &text[end..]).into_bytes();
+}
+
 pub fn description(entries: &[(String, Vec<u8>)]) -> String {
     String::from_utf8(
         entries
