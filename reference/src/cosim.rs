@@ -60,9 +60,11 @@ pub struct Cosim {
     pub trace: Trace,
 }
 
-/// Run the system of `config` (its scenario, its `--set`s) with the
-/// system's own algorithm (Gauss-Seidel) at communication step `step` [s]
-/// to its stop time. Nothing is written to disk.
+/// Run the system of `config` (its scenario, its `--set`s) with plain
+/// Gauss-Seidel, the fixed-step baseline whose first-order convergence the
+/// comparison shows (the system's own algorithm is `adaptive`: see the
+/// convergence study), at communication step `step` [s] to its stop time.
+/// Nothing is written to disk.
 pub fn run(config: &Config, step: f64) -> Result<Cosim, Error> {
     run_with(config, step, Algorithm::GaussSeidel)
 }

@@ -338,6 +338,44 @@ fn cosim_converges_to_the_reference_over_the_first_trial() {
     }
 }
 
+/// The system's own algorithm at the default step (positioning.ssd:
+/// `adaptive` at 1 ms) ends after as many trials as the monolithic
+/// reference, and every trial stops within 10 µm of the reference's stop.
+/// Measured: 6 trials each, the stops 0.0-0.9 µm apart; plain
+/// Gauss-Seidel ends after 4, 60-500 µm off.
+#[test]
+fn the_default_algorithm_gives_the_references_trials_and_stops() {
+    if !packaged() {
+        return;
+    }
+    let config = Config::default();
+    let name = config.system().unwrap().experiment.algorithm;
+    let algorithm = name
+        .as_deref()
+        .and_then(pneutronic::Algorithm::parse)
+        .expect("positioning.ssd names a built-in algorithm");
+    let r = reference::run(&config).unwrap();
+    let c = cosim::run_with(&config, DEFAULT_STEP, algorithm).unwrap();
+    assert_eq!(
+        c.run.trials,
+        r.trials,
+        "{} at {DEFAULT_STEP} s: {} trials, reference {}",
+        algorithm.name(),
+        c.run.trials,
+        r.trials
+    );
+    let gaps = pneutronic_reference::convergence::stop_gaps(&c.run, &r);
+    assert_eq!(gaps.len() as i64, r.trials);
+    for (k, gap) in gaps.iter().enumerate() {
+        assert!(
+            *gap <= 10e-6,
+            "trial {}: stop {gap} m from the reference's ({})",
+            k + 1,
+            algorithm.name()
+        );
+    }
+}
+
 /// The criterion: "The co-simulation's final load position is within 5 µm
 /// of the monolithic reference at the default step, and the gap shrinks
 /// when the step halves."
