@@ -26,10 +26,18 @@ struct Timing {
     per_instance: Vec<(String, f64)>,
 }
 
-fn run_paper(master: &Path, fmu_dir: &Path, step: &str, out: &Path) -> Result<Timing> {
+fn run_paper(
+    master: &Path,
+    fmu_dir: &Path,
+    extra: &[&str],
+    step: &str,
+    out: &Path,
+) -> Result<Timing> {
     let mut command = Command::new(master);
     command
-        .args(["run", "--fmu-dir"])
+        .args(["run"])
+        .args(extra)
+        .args(["--fmu-dir"])
         .arg(fmu_dir)
         .args(["--step", step, "--output-dir"])
         .arg(out);
@@ -65,6 +73,9 @@ fn run_paper(master: &Path, fmu_dir: &Path, step: &str, out: &Path) -> Result<Ti
     })
 }
 
+/// label, master binary, FMU folder, extra `run` arguments.
+type Side = (&'static str, PathBuf, PathBuf, Vec<&'static str>);
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -72,17 +83,12 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 /// The medians of `repeats` runs, the runs of both masters interleaved so
 /// that a change in the machine's load hits both.
-fn paper_table(
-    sides: &[(&str, PathBuf, PathBuf)],
-    step: &str,
-    repeats: usize,
-    scratch: &Path,
-) -> Result<()> {
+fn paper_table(sides: &[Side], step: &str, repeats: usize, scratch: &Path) -> Result<()> {
     let mut timings: Vec<Vec<Timing>> = sides.iter().map(|_| Vec::new()).collect();
     for _ in 0..repeats {
-        for (k, (label, master, fmus)) in sides.iter().enumerate() {
+        for (k, (label, master, fmus, extra)) in sides.iter().enumerate() {
             let out = scratch.join(format!("{label}-{step}"));
-            timings[k].push(run_paper(master, fmus, step, &out)?);
+            timings[k].push(run_paper(master, fmus, extra, step, &out)?);
         }
     }
     println!("\npaper system, h = {step} s, median of {repeats} (simulation only)");
@@ -92,7 +98,7 @@ fn paper_table(
     }
     println!("{header}");
     let mut walls = Vec::new();
-    for (k, (label, _, _)) in sides.iter().enumerate() {
+    for (k, (label, _, _, _)) in sides.iter().enumerate() {
         let t = &timings[k];
         let wall = median(t.iter().map(|x| x.wall_s).collect());
         walls.push(wall);
@@ -136,14 +142,22 @@ pub fn run(repeats: usize) -> Result<()> {
         .map_or_else(|| PathBuf::from("/work/baseline"), PathBuf::from);
     let (old_master, old_fmus) = (baseline.join("pneutronic"), baseline.join("dist"));
     if old_master.is_file() && old_fmus.is_dir() {
-        sides.push(("baseline", old_master, old_fmus));
+        sides.push(("baseline", old_master, old_fmus, Vec::new()));
     } else {
         println!(
             "\nno baseline master and FMUs in {} (set PNEUTRONIC_BASELINE): the paper system is timed without the column before",
             baseline.display()
         );
     }
-    sides.push(("this", master, ws.root.join("dist")));
+    // The baseline master knows only Gauss-Seidel: the same algorithm on
+    // both sides (the paper system's own default is now adaptive), so
+    // that the difference is the FMUs' and the master's cost.
+    sides.push((
+        "this",
+        master,
+        ws.root.join("dist"),
+        vec!["--algorithm", "gauss-seidel"],
+    ));
     let scratch = ws.target_dir.join("bench");
     for step in STEPS {
         paper_table(&sides, step, repeats, &scratch)?;
