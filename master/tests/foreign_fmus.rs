@@ -262,3 +262,86 @@ fn an_fmu_allowed_once_per_process_runs_twice_when_isolated() {
     assert!(isolated.error.is_none(), "{:?}", isolated.error);
     assert_eq!(isolated.summary.steps, 10);
 }
+
+/// A chain of FMUs that declare no output derivatives (the test models
+/// with `maxOutputDerivativeOrder="0"`, as most third-party FMUs are):
+/// a constant 1 -> lag a -> lag b, tau = 0.1 s, at coarse steps. The
+/// algorithms that need slopes take them from the points before
+/// (extrapolation) or from the chord between known values, and the
+/// adaptive one estimates its error from the same points. Judged against
+/// the closed form y_b(t) = 1 - (1 + t/tau) exp(-t/tau).
+#[test]
+fn fmus_without_output_derivatives_run_with_extrapolation_and_adaptive_steps() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let strip = |e: &mut Vec<(String, Vec<u8>)>| {
+        edit_description(
+            e,
+            r#"maxOutputDerivativeOrder="2""#,
+            r#"maxOutputDerivativeOrder="0""#,
+        )
+    };
+    let lag = broken_fmu(dir.path(), "lag", "plainlag", strip);
+    let gain = broken_fmu(dir.path(), "gain", "plaingain", strip);
+    assert!(
+        !Fmu::open(&lag)
+            .unwrap()
+            .co_simulation
+            .max_output_derivative_order
+            > 0
+    );
+    let exact = |t: f64| 1.0 - (1.0 + t / 0.1) * (-t / 0.1f64).exp();
+    // The largest error of b.y over the run.
+    let run = |algorithm: Algorithm, step: f64, coupling_tolerance: Option<f64>| {
+        let text = ssd(
+            &[
+                ("one", &gain, &[("offset", 1.0)]),
+                ("a", &lag, &[]),
+                ("b", &lag, &[]),
+            ],
+            &[("one.y", "a.u"), ("a.y", "b.u")],
+            0.5,
+            step,
+        );
+        let name = format!("{}-{step}", algorithm.name());
+        let system =
+            SystemDescription::open(&write(dir.path(), &format!("{name}.ssd"), &text)).unwrap();
+        let out = dir.path().join(&name);
+        let options = RunOptions {
+            algorithm: Some(algorithm),
+            coupling_tolerance,
+            output_dir: Some(out.clone()),
+            ..Default::default()
+        };
+        let outcome = Simulation::new(&system, options).unwrap().run();
+        assert!(outcome.error.is_none(), "{name}: {:?}", outcome.error);
+        let (header, rows) = read_csv(&out.join("results.csv"));
+        let (t, y) = (
+            header.iter().position(|h| h == "time").unwrap(),
+            header.iter().position(|h| h == "b.y").unwrap(),
+        );
+        rows.iter()
+            .map(|r| (r[y] - exact(r[t])).abs())
+            .fold(0.0, f64::max)
+    };
+    let ratio = |algorithm: Algorithm| run(algorithm, 0.02, None) / run(algorithm, 0.01, None);
+    let (jacobi, extrapolating) = (
+        ratio(Algorithm::Jacobi),
+        ratio(Algorithm::JacobiExtrapolating),
+    );
+    eprintln!("error ratio per halving: jacobi {jacobi}, jacobi-extrapolating {extrapolating}");
+    // Jacobi holds each input at the value of the step's start: first
+    // order. Extrapolating from the last two points makes it second.
+    assert!((1.6..2.6).contains(&jacobi), "jacobi: {jacobi}");
+    assert!(extrapolating > 3.3, "jacobi-extrapolating: {extrapolating}");
+    // The adaptive substeps bring the error far below the fixed step's
+    // (no derivatives to estimate from: the points before stand in).
+    let interpolating = run(Algorithm::GaussSeidelInterpolating, 0.02, None);
+    let adaptive = run(Algorithm::Adaptive, 0.02, Some(1e-5));
+    assert!(
+        adaptive < interpolating / 100.0,
+        "adaptive {adaptive} vs gauss-seidel-interpolating {interpolating}"
+    );
+}
