@@ -222,9 +222,11 @@ def test_master_matches_fmpy_on_the_paper_system(pneutronic, tmp_path, algorithm
     assert_same(rust, py)
 
 
-def test_fmpy_reproduces_the_default_run(pneutronic, tmp_path):
-    """``pneutronic run`` with no arguments (the paper's experiment, 5 s) against
-    the FMPy master on the same system: systems/positioning.ssd with the
+def test_fmpy_reproduces_the_paper_experiment(pneutronic, tmp_path):
+    """``pneutronic run`` with no arguments but the algorithm (the paper's
+    experiment, 5 s) against the FMPy master on the same system. The system's
+    own algorithm is ``adaptive``, which the FMPy master does not implement:
+    both run ``gauss-seidel``. systems/positioning.ssd with the
     scenario bound the SSP way (a system-level ParameterBinding of
     systems/paper-experiment.ssv), and no tolerance: each FMU then runs at its
     own DefaultExperiment tolerance, which is what the Rust master gives each
@@ -235,7 +237,8 @@ def test_fmpy_reproduces_the_default_run(pneutronic, tmp_path):
         pytest.skip(f"the paper's FMUs are not built yet ({', '.join(missing)}.fmu missing)")
     fmu_dir = next(d for d in fmu_dirs() if (d / "valve.fmu").is_file())
     out = tmp_path / "rust"
-    done = subprocess.run([str(pneutronic), "run", "--quiet", "--output-dir", str(out), "--fmu-dir", str(fmu_dir)],
+    done = subprocess.run([str(pneutronic), "run", "--quiet", "--algorithm", "gauss-seidel", "--output-dir", str(out),
+                           "--fmu-dir", str(fmu_dir)],
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
 
@@ -246,7 +249,7 @@ def test_fmpy_reproduces_the_default_run(pneutronic, tmp_path):
     system = tmp_path / "positioning.ssd"
     system.write_text(text)
     py = tmp_path / "fmpy.csv"
-    fmpy_master.run(system, py)
+    fmpy_master.run(system, py, algorithm="gauss-seidel")
     assert_same(out / "results.csv", py)
     header, rows = read_csv(py)
     assert rows[-1][0] == 5.0 and len(rows) == 5001
