@@ -21,7 +21,8 @@ pub mod clock;
 
 use fmu_export::ode::{EventAction, Integrator, OdeModel};
 use fmu_export::{
-    ContinuousState, FmuModel, Model, ModelError, ModelExchange, StepContext, StepOutcome,
+    ContinuousState, FmuModel, InitialDependencies, Model, ModelError, ModelExchange, StepContext,
+    StepOutcome,
 };
 use serde::{Deserialize, Serialize};
 
@@ -294,6 +295,12 @@ impl Model for Controller {
 
     /// No continuous states.
     const CONTINUOUS_STATES: &'static [ContinuousState] = &[];
+
+    /// `initialize` builds the controller from its settings and the
+    /// position y it sees at t0 (`Bec::new`).
+    fn initial_dependencies(_vr: u32) -> Option<InitialDependencies> {
+        Some(InitialDependencies::ParametersAnd(&[0]))
+    }
 
     fn model_exchange(&mut self) -> Option<&mut dyn ModelExchange> {
         Some(self)

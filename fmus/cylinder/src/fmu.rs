@@ -5,8 +5,8 @@
 use fmu_export::checks::{declared_bounds, non_negative, positive};
 use fmu_export::ode::{self, EventAction, Integrator, Method, OdeModel};
 use fmu_export::{
-    ContinuousState, FmuModel, InputRamps, Model, ModelError, ModelExchange, StepContext,
-    StepOutcome,
+    ContinuousState, FmuModel, InitialDependencies, InputRamps, Model, ModelError, ModelExchange,
+    StepContext, StepOutcome,
 };
 use serde::{Deserialize, Serialize};
 
@@ -388,25 +388,91 @@ const fn scaled_state(
     vr: u32,
     description: &'static str,
     derivative: &'static str,
+    depends_on: &'static [u32],
 ) -> ContinuousState {
     ContinuousState {
         state: vr,
         added: Some(ContinuousState::local(name, vr, description, Some("1"))),
         derivative: ContinuousState::derivative(derivative, vr + 7, "", Some("1/s")),
-        depends_on: None,
+        depends_on: Some(depends_on),
     }
 }
 
 /// The solver's state vector, in the order of `State::to_scaled`.
 const CONTINUOUS_STATES: &[ContinuousState] = &[
-    scaled_state("x_y", 51, "Position y / 0.1 m", "der(x_y)"),
-    scaled_state("x_v", 52, "Velocity v / (1 m/s)", "der(x_v)"),
-    scaled_state("x_P1", 53, "Chamber pressure P1 / 1e5 Pa", "der(x_P1)"),
-    scaled_state("x_P2", 54, "Chamber pressure P2 / 1e5 Pa", "der(x_P2)"),
-    scaled_state("x_m1", 55, "Air mass in chamber 1 / 1e-4 kg", "der(x_m1)"),
-    scaled_state("x_m2", 56, "Air mass in chamber 2 / 1e-4 kg", "der(x_m2)"),
-    scaled_state("x_brake", 57, "Brake chamber state", "der(x_brake)"),
+    scaled_state("x_y", 51, "Position y / 0.1 m", "der(x_y)", &[52]),
+    // Eq. 15: the chamber pressures and the load drive, the velocity
+    // brakes (the brake's engagement is a mode, not its state).
+    scaled_state(
+        "x_v",
+        52,
+        "Velocity v / (1 m/s)",
+        "der(x_v)",
+        &[52, 53, 54, vr::F_R],
+    ),
+    // Eq. 13: the volume (y) and its rate (v), the pressure and the net
+    // flow through the supply (from P_a) and exhaust edges.
+    scaled_state(
+        "x_P1",
+        53,
+        "Chamber pressure P1 / 1e5 Pa",
+        "der(x_P1)",
+        &[51, 52, 53, vr::SECTIONS[0], vr::SECTIONS[1], vr::P_A],
+    ),
+    scaled_state(
+        "x_P2",
+        54,
+        "Chamber pressure P2 / 1e5 Pa",
+        "der(x_P2)",
+        &[51, 52, 54, vr::SECTIONS[2], vr::SECTIONS[3], vr::P_A],
+    ),
+    // The net mass flows (eqs. 10-12) at the chamber's pressure.
+    scaled_state(
+        "x_m1",
+        55,
+        "Air mass in chamber 1 / 1e-4 kg",
+        "der(x_m1)",
+        &[53, vr::SECTIONS[0], vr::SECTIONS[1], vr::P_A],
+    ),
+    scaled_state(
+        "x_m2",
+        56,
+        "Air mass in chamber 2 / 1e-4 kg",
+        "der(x_m2)",
+        &[54, vr::SECTIONS[2], vr::SECTIONS[3], vr::P_A],
+    ),
+    scaled_state(
+        "x_brake",
+        57,
+        "Brake chamber state",
+        "der(x_brake)",
+        &[57, vr::BRAKE_OPENING],
+    ),
 ];
+
+/// What `initialize` reads besides the parameters: y, the pressures and
+/// masses start from their parameters; the brake chamber at the brake
+/// valve's opening (and the brake engaged or not from it); the motion
+/// mode, so v, a and the friction, from the drive (the load F_r) against
+/// the static limit (friction and brake); the flows from the sections
+/// and P_a at the start pressures.
+fn initial_inputs(v: u32) -> &'static [u32] {
+    const S: [u32; 4] = vr::SECTIONS;
+    const B: u32 = vr::BRAKE_OPENING;
+    const F: u32 = vr::F_R;
+    const P: u32 = vr::P_A;
+    match v {
+        vr::Y | vr::P1 | vr::P2 | 51 | 53 | 54 | 55 | 56 => &[],
+        vr::V | vr::A | vr::F_FRICTION | 52 | 58 | 59 => &[B, F],
+        vr::QM1 | 62 => &[S[0], S[1], P],
+        vr::QM2 | 63 => &[S[2], S[3], P],
+        41 | 57 | 64 => &[B],
+        60 => &[S[0], S[1], B, F, P],
+        61 => &[S[2], S[3], B, F, P],
+        // Anything else (none today): all inputs.
+        _ => &[S[0], S[1], S[2], S[3], B, F, P],
+    }
+}
 
 /// Model exchange drives the same system as the co-simulation step: the
 /// motion and brake modes switch at the indicators' events, and at any
@@ -603,6 +669,10 @@ impl Model for Cylinder {
     const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 1;
 
     const CONTINUOUS_STATES: &'static [ContinuousState] = CONTINUOUS_STATES;
+
+    fn initial_dependencies(vr: u32) -> Option<InitialDependencies> {
+        Some(InitialDependencies::ParametersAnd(initial_inputs(vr)))
+    }
 
     fn model_exchange(&mut self) -> Option<&mut dyn ModelExchange> {
         Some(self)

@@ -11,7 +11,7 @@ use sha2::{Digest, Sha256};
 
 use crate::instance::Instance;
 use crate::logger::LOG_CATEGORIES;
-use crate::model::Model;
+use crate::model::{InitialDependencies, Model};
 use crate::variables::{Kind, Value, VariableSpec};
 
 /// A generated description: the XML (also as a C string, for the symbol
@@ -106,6 +106,23 @@ fn index_list(vars: &[(&VariableSpec, Option<u32>)], vrs: &[u32]) -> String {
         .join(" ")
 }
 
+/// One `<Unknown>` at `index`: `deps` (value references) as its
+/// `dependencies`, or none written (depends on all knowns). Each
+/// dependency is "dependent", the kind that holds for any law; a stronger
+/// one ("constant", "fixed", ...) would need a proof per model.
+fn unknown(index: u32, deps: Option<&[u32]>, vars: &[(&VariableSpec, Option<u32>)]) -> md::Unknown {
+    let dependencies = deps.map(|d| index_list(vars, d));
+    let dependencies_kind = dependencies
+        .as_deref()
+        .filter(|d| !d.is_empty())
+        .map(|d| vec!["dependent"; d.split(' ').count()].join(" "));
+    md::Unknown {
+        index,
+        dependencies,
+        dependencies_kind,
+    }
+}
+
 /// The description of `M`, without its GUID yet.
 fn build<M: Model>() -> Result<md::ModelDescription, String> {
     let model_exchange = Instance::<M>::offers_model_exchange();
@@ -165,20 +182,21 @@ fn build<M: Model>() -> Result<md::ModelDescription, String> {
                     deps.extend(&state_vrs);
                 }
             }
-            md::Unknown {
-                index: index(v.value_reference),
-                dependencies: Some(index_list(&vars, &deps)),
-                dependencies_kind: None,
-            }
+            unknown(index(v.value_reference), Some(&deps), &vars)
         })
         .collect();
     let derivatives: Vec<md::Unknown> = M::CONTINUOUS_STATES
         .iter()
-        .map(|s| md::Unknown {
-            index: index(s.derivative.value_reference),
-            dependencies: s.depends_on.map(|d| index_list(&vars, d)),
-            dependencies_kind: None,
+        .map(|s| unknown(index(s.derivative.value_reference), s.depends_on, &vars))
+        .collect();
+    // The knowns of initialization that `ParametersAnd` stands for.
+    let exact_parameters: Vec<u32> = vars
+        .iter()
+        .filter(|(v, _)| {
+            v.causality == md::Causality::Parameter
+                && matches!(v.initial, None | Some(md::Initial::Exact))
         })
+        .map(|(v, _)| v.value_reference)
         .collect();
     // Outputs, calculated parameters, states and derivatives computed
     // during initialization.
@@ -195,10 +213,16 @@ fn build<M: Model>() -> Result<md::ModelDescription, String> {
                 || Instance::<M>::me_variable(v.value_reference).is_some()
                 || state_vrs.contains(&v.value_reference))
         })
-        .map(|(v, _)| md::Unknown {
-            index: index(v.value_reference),
-            dependencies: None,
-            dependencies_kind: None,
+        .map(|(v, _)| {
+            let deps = M::initial_dependencies(v.value_reference).map(|d| match d {
+                InitialDependencies::ParametersAnd(others) => exact_parameters
+                    .iter()
+                    .chain(others)
+                    .copied()
+                    .collect::<Vec<u32>>(),
+                InitialDependencies::Only(knowns) => knowns.to_vec(),
+            });
+            unknown(index(v.value_reference), deps.as_deref(), &vars)
         })
         .collect();
     let scalar = |(v, derivative_of): &(&VariableSpec, Option<u32>)| {

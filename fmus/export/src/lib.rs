@@ -46,6 +46,7 @@ pub mod model;
 pub mod model_exchange;
 pub mod ode;
 pub mod state_machine;
+pub mod structure_probe;
 pub mod variables;
 
 pub use description::{describe, Described};
@@ -54,7 +55,7 @@ pub use fmu_export_derive::FmuModel;
 pub use input_ramps::InputRamps;
 pub use instance::{EventInfo, Instance, Interface};
 pub use logger::{LogLine, Logger};
-pub use model::{Model, ModelError, StepContext, StepOutcome};
+pub use model::{InitialDependencies, Model, ModelError, StepContext, StepOutcome};
 pub use model_exchange::{ContinuousState, ModelExchange};
 pub use variables::{DefaultExperiment, Kind, ModelVariables, Value, VariableSpec};
 

@@ -143,10 +143,30 @@ pub trait Model: ModelVariables + Clone + Serialize + DeserializeOwned + Send + 
     /// offers model exchange lists every state (possibly none).
     const CONTINUOUS_STATES: &'static [ContinuousState] = &[];
 
+    /// What the initial unknown `vr` (an output or calculated parameter
+    /// with initial approx/calculated, a state or a derivative computed in
+    /// initialization) depends on at the end of [`Self::initialize`]: the
+    /// knowns that code reads for it. `None` (the default): on all knowns,
+    /// the standard's default, which a host must treat as an algebraic
+    /// loop through every input.
+    fn initial_dependencies(_vr: u32) -> Option<InitialDependencies> {
+        None
+    }
+
     /// The model's model-exchange side, if it offers that interface
     /// (`<ModelExchange>` in its description, `fmi2ModelExchange` accepted
     /// by `fmi2Instantiate`). `None` (the default): co-simulation only.
     fn model_exchange(&mut self) -> Option<&mut dyn ModelExchange> {
         None
     }
+}
+
+/// The knowns an initial unknown depends on (`<InitialUnknowns>`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InitialDependencies {
+    /// Every parameter with initial exact (the model reads its whole
+    /// parameter set to initialize), and these inputs.
+    ParametersAnd(&'static [u32]),
+    /// Exactly these knowns (value references of inputs and parameters).
+    Only(&'static [u32]),
 }

@@ -3,7 +3,9 @@
 
 use fmu_export::checks::{declared_bounds, non_negative, positive};
 use fmu_export::ode::{self, Integrator, Method, OdeModel};
-use fmu_export::{FmuModel, InputRamps, Model, ModelError, StepContext, StepOutcome};
+use fmu_export::{
+    FmuModel, InitialDependencies, InputRamps, Model, ModelError, StepContext, StepOutcome,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::physics::amplifier::Amplifier;
@@ -401,6 +403,17 @@ impl Model for Piezo {
     /// after initialization, when an input changed between steps.
     fn calculate_outputs(&mut self) {
         self.update_outputs_at((self.y_base, self.a_base));
+    }
+
+    /// The calculated parameters come from the parameters alone; the
+    /// outputs from the initial equilibrium at the inputs (`initial(u,
+    /// a_base)`, y_load = y_base + x).
+    fn initial_dependencies(vr: u32) -> Option<InitialDependencies> {
+        Some(if (24..=27).contains(&vr) {
+            InitialDependencies::ParametersAnd(&[])
+        } else {
+            InitialDependencies::ParametersAnd(&[0, 1, 2])
+        })
     }
 
     fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError> {

@@ -4,7 +4,8 @@
 use fmu_export::checks::{declared_bounds, non_negative, positive};
 use fmu_export::ode::{self, EventAction, OdeModel};
 use fmu_export::{
-    ContinuousState, FmuModel, Model, ModelError, ModelExchange, StepContext, StepOutcome,
+    ContinuousState, FmuModel, InitialDependencies, Model, ModelError, ModelExchange, StepContext,
+    StepOutcome,
 };
 use serde::{Deserialize, Serialize};
 
@@ -258,7 +259,7 @@ const CONTINUOUS_STATES: &[ContinuousState] = &[
             "Rate of the magnetic flux of coil 1",
             Some("V"),
         ),
-        depends_on: None,
+        depends_on: Some(&[vr::PHI[0], vr::Z]),
     },
     ContinuousState {
         state: vr::PHI[1],
@@ -269,13 +270,13 @@ const CONTINUOUS_STATES: &[ContinuousState] = &[
             "Rate of the magnetic flux of coil 2",
             Some("V"),
         ),
-        depends_on: None,
+        depends_on: Some(&[vr::PHI[1], vr::Z]),
     },
     ContinuousState {
         state: vr::Z,
         added: None,
         derivative: ContinuousState::derivative("der(z)", 41, "Spool velocity", Some("m/s")),
-        depends_on: None,
+        depends_on: Some(&[vr::V_SPOOL]),
     },
     ContinuousState {
         state: vr::V_SPOOL,
@@ -286,7 +287,7 @@ const CONTINUOUS_STATES: &[ContinuousState] = &[
             "Spool acceleration",
             Some("m/s2"),
         ),
-        depends_on: None,
+        depends_on: Some(&[vr::PHI[0], vr::PHI[1], vr::Z, vr::V_SPOOL]),
     },
 ];
 
@@ -415,6 +416,17 @@ impl Model for Valve {
     const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 1;
 
     const CONTINUOUS_STATES: &'static [ContinuousState] = CONTINUOUS_STATES;
+
+    /// `initialize` starts the valve de-energised at rest from its
+    /// parameters alone (`Physics::new`); the coil voltages enter only the
+    /// flux rates (eq. 3), each its own coil's.
+    fn initial_dependencies(vr: u32) -> Option<InitialDependencies> {
+        Some(match vr {
+            39 => InitialDependencies::ParametersAnd(&[0]),
+            40 => InitialDependencies::ParametersAnd(&[1]),
+            _ => InitialDependencies::ParametersAnd(&[]),
+        })
+    }
 
     fn model_exchange(&mut self) -> Option<&mut dyn ModelExchange> {
         Some(self)

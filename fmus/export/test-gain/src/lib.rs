@@ -13,7 +13,9 @@
 //! `t + h`, and the output's derivatives are the polynomial's there times
 //! k: what the signal did at the sample instant.
 
-use fmu_export::{FmuModel, InputRamps, Model, ModelError, StepContext, StepOutcome};
+use fmu_export::{
+    FmuModel, InitialDependencies, InputRamps, Model, ModelError, StepContext, StepOutcome,
+};
 use serde::{Deserialize, Serialize};
 
 /// Sample-and-hold gain (pneutronic master test model).
@@ -67,6 +69,11 @@ impl Model for Gain {
     }
 
     const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 2;
+
+    /// y = k u + offset from the start.
+    fn initial_dependencies(vr: u32) -> Option<InitialDependencies> {
+        (vr == Y).then_some(InitialDependencies::Only(&[0, 1, 2]))
+    }
 
     fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
         (vr == Y && (1..=2).contains(&order)).then(|| self.dy[order as usize - 1])

@@ -6,8 +6,8 @@
 
 use fmu_export::ode::{self, EventAction, Integrator, Method, OdeModel};
 use fmu_export::{
-    ContinuousState, FmuModel, InputRamps, Model, ModelError, ModelExchange, StepContext,
-    StepOutcome,
+    ContinuousState, FmuModel, InitialDependencies, InputRamps, Model, ModelError, ModelExchange,
+    StepContext, StepOutcome,
 };
 use serde::{Deserialize, Serialize};
 
@@ -131,6 +131,18 @@ impl Model for Lag {
         derivative: ContinuousState::derivative("der(y)", DER_Y, "dy/dt", Some("1/s")),
         depends_on: Some(&[Y, U]),
     }];
+
+    /// y starts at y0; above compares it with the threshold; the
+    /// derivative is (k u - y0) / tau there; the count starts at zero.
+    fn initial_dependencies(vr: u32) -> Option<InitialDependencies> {
+        Some(InitialDependencies::Only(match vr {
+            Y => &[3],
+            8 => &[],
+            9 => &[3, 4],
+            DER_Y => &[U, 1, 2, 3],
+            _ => return None,
+        }))
+    }
 
     fn model_exchange(&mut self) -> Option<&mut dyn ModelExchange> {
         Some(self)
