@@ -69,3 +69,71 @@ fn samples_are_time_events_at_t0_plus_k_ts_with_the_co_simulation_outputs() {
     // The program did something: the outputs moved.
     assert_ne!(cs_rows[0], cs_rows[n]);
 }
+
+/// A seeded uniform in [0, 1) (64-bit LCG, Knuth's constants).
+fn uniform(seed: &mut u64) -> f64 {
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    (*seed >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// The controller has no continuous states: its outputs are discrete,
+/// held between samples, so their derivative along the position y is
+/// exactly zero at any point of continuous time. Checked at 100 seeded
+/// points through a run (half of them between samples, half at them),
+/// each at a random y: fmi2GetDirectionalDerivative against central
+/// differences through fmi2SetReal / fmi2GetReal.
+#[test]
+fn outputs_have_zero_directional_derivative_along_y_between_samples() {
+    let ts = Controller::start().t_s;
+    let y_vr = Controller::spec_by_name("y").unwrap().value_reference;
+    let out_vrs: Vec<u32> = Controller::VARIABLES
+        .iter()
+        .filter(|v| v.causality == fmu_export::variables::Causality::Output)
+        .filter(|v| v.kind == fmu_export::Kind::Real)
+        .map(|v| v.value_reference)
+        .collect();
+    let mut me = started(Interface::ModelExchange, 0.0);
+    let mut seed = 17;
+    let mut points = 0;
+    let mut moved = false;
+    let mut first: Option<Vec<f64>> = None;
+    me_driver::run(
+        &mut me,
+        T0,
+        T0 + 50.0 * ts,
+        10.0 * ts,
+        1e-12,
+        ts / 2.0,
+        |i, _| {
+            points += 1;
+            let mut held = [0.0];
+            assert_eq!(i.get_real(&[y_vr], &mut held), OK);
+            let y = 0.2 * (2.0 * uniform(&mut seed) - 1.0);
+            assert_eq!(i.set_real(&[y_vr], &[y]), OK);
+            let mut jv = vec![f64::NAN; out_vrs.len()];
+            assert_eq!(
+                i.get_directional_derivative(&out_vrs, &[y_vr], &[1.0], &mut jv),
+                OK
+            );
+            let e = 1e-4;
+            let at = |i: &mut Instance<Controller>, y: f64| {
+                assert_eq!(i.set_real(&[y_vr], &[y]), OK);
+                outputs(i)
+            };
+            let (fp, fm) = (at(i, y + e), at(i, y - e));
+            for k in 0..out_vrs.len() {
+                let fd = (fp[k] - fm[k]) / (2.0 * e);
+                assert_eq!(fd, 0.0, "output {k} moved with y between samples");
+                assert_eq!(jv[k], 0.0, "output {k}: directional derivative {}", jv[k]);
+            }
+            assert_eq!(i.set_real(&[y_vr], &held), OK);
+            let now = outputs(i);
+            moved |= first.get_or_insert_with(|| now.clone()) != &now;
+        },
+    )
+    .unwrap();
+    assert_eq!(points, 100);
+    assert!(moved, "the samples changed the outputs during the run");
+}

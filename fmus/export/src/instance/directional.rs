@@ -6,14 +6,16 @@
 //! state-to-derivative part from the model's analytic Jacobian
 //! ([`crate::ode::OdeModel::jacobian`]) when it gives one, everything
 //! else by central differences of the same right-hand side and outputs,
-//! along the whole direction at once (two evaluations however many
-//! knowns). The modes are held: the derivative is that of the present
+//! along the whole direction at once (four evaluations however many
+//! knowns: two steps, extrapolated). The modes are held: the derivative is that of the present
 //! mode's equations, as a host's Newton iteration needs it.
 //!
 //! The difference step: a central difference has a truncation error of
 //! order h² and a rounding error of order ε/h (relative to the scale of
 //! each known), smallest together at h ≈ ε^(1/3) ≈ 6e-6 of that scale:
-//! about ε^(2/3) ≈ 4e-11 relative for smooth laws. The scale of a known
+//! about ε^(2/3) ≈ 4e-11 relative for smooth laws whose third derivative
+//! is of the size of the function; a law curved more sharply than that
+//! needs the Richardson step below. The scale of a known
 //! is max(|value|, nominal) (1 for inputs), so that a pressure of 7e5 Pa
 //! and a position of 1e-3 m are each moved by their own measure.
 
@@ -207,14 +209,13 @@ impl<M: Model> Instance<M> {
             .fold(0.0f64, f64::max);
         let mut fd = vec![0.0; unknowns.len()];
         if reach > 0.0 {
-            let h = f64::EPSILON.cbrt() / reach;
-            let mut plus = vec![0.0; unknowns.len()];
-            let mut minus = vec![0.0; unknowns.len()];
-            self.unknowns_at(knowns, unknowns, &rest, h, &mut plus);
-            self.unknowns_at(knowns, unknowns, &rest, -h, &mut minus);
-            for ((d, p), m) in fd.iter_mut().zip(&plus).zip(&minus) {
-                *d = (p - m) / (2.0 * h);
-            }
+            self.extrapolated(
+                knowns,
+                unknowns,
+                &rest,
+                f64::EPSILON.cbrt() / reach,
+                &mut fd,
+            );
         }
         for ((u, o), d) in unknowns.iter().zip(out.iter_mut()).zip(&fd) {
             *o = *d;
@@ -268,10 +269,40 @@ impl<M: Model> Instance<M> {
         if reach == 0.0 {
             return 0.0;
         }
-        let h = f64::EPSILON.cbrt() / reach;
-        let (mut p, mut m) = ([0.0], [0.0]);
-        self.unknowns_at(knowns, &[u], seed, h, &mut p);
-        self.unknowns_at(knowns, &[u], seed, -h, &mut m);
-        (p[0] - m[0]) / (2.0 * h)
+        let mut d = [0.0];
+        self.extrapolated(knowns, &[u], seed, f64::EPSILON.cbrt() / reach, &mut d);
+        d[0]
+    }
+
+    /// Central differences along `seed` with steps `h` and `h/2`,
+    /// extrapolated (Richardson: (4 D(h/2) - D(h)) / 3) to a truncation
+    /// error of order h^4. A plain central difference at this step is
+    /// 1e-6 relative off where a law is strongly curved (the cylinder's
+    /// supply flow near its critical pressure ratio); the extrapolation
+    /// keeps the small step (no wider reach across a law's kink) and adds
+    /// only rounding of order eps/h.
+    fn extrapolated(
+        &self,
+        knowns: &[Known],
+        unknowns: &[Unknown],
+        seed: &[f64],
+        h: f64,
+        out: &mut [f64],
+    ) {
+        let n = unknowns.len();
+        let central = |h: f64, d: &mut [f64]| {
+            let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
+            self.unknowns_at(knowns, unknowns, seed, h, &mut plus);
+            self.unknowns_at(knowns, unknowns, seed, -h, &mut minus);
+            for ((d, p), m) in d.iter_mut().zip(&plus).zip(&minus) {
+                *d = (p - m) / (2.0 * h);
+            }
+        };
+        let mut coarse = vec![0.0; n];
+        central(h, &mut coarse);
+        central(h / 2.0, out);
+        for (o, c) in out.iter_mut().zip(&coarse) {
+            *o = (4.0 * *o - c) / 3.0;
+        }
     }
 }
