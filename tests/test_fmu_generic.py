@@ -407,3 +407,38 @@ def test_output_derivatives_before_initialization_are_an_error(fmu: ExtractedFMU
     with raises_status(fmi2Error):
         slave.fmu.getRealOutputDerivatives([outputs[0].valueReference], [1])
     assert_logged(slave, fmi2Error, "illegal call sequence")
+
+
+# --- ModelStructure dependencies --------------------------------------------
+
+DEPENDENCY_KINDS = frozenset({"dependent", "constant", "fixed", "tunable", "discrete"})
+
+
+def test_model_structure_lists_knowns_of_the_right_causality(fmu: ExtractedFMU):
+    """FMI 2.0 section 2.2.8: outputs and derivatives depend on inputs and
+    continuous states; initial unknowns on inputs and variables with
+    initial="exact". Each initial unknown lists its own (none written would
+    mean "all knowns": an algebraic loop to a host through every input)."""
+    md = fmu.md
+    states = {id(u.variable.derivative) for u in md.derivatives}
+    inputs = {id(v) for v in md.modelVariables if v.causality == "input"}
+    exact = {id(v) for v in md.modelVariables
+             if v.causality in ("parameter", "input") or v.initial == "exact"}
+    lists = [("output", u, inputs | states) for u in md.outputs]
+    lists += [("derivative", u, inputs | states) for u in md.derivatives]
+    lists += [("initial unknown", u, exact) for u in md.initialUnknowns]
+    for what, unknown, allowed in lists:
+        name = unknown.variable.name
+        if what == "output":
+            assert unknown.variable.causality == "output", name
+        if what == "derivative":
+            assert unknown.variable.derivative is not None, name
+        if what == "initial unknown":
+            assert unknown.dependencies is not None, f"initial unknown {name} depends on all knowns"
+        for dep in unknown.dependencies or []:
+            assert id(dep) in allowed, f"{what} {name} depends on {dep.name} ({dep.causality}, initial {dep.initial})"
+        kinds = unknown.dependenciesKind
+        if unknown.dependencies:
+            assert kinds is not None and len(kinds) == len(unknown.dependencies), name
+        for kind in kinds or []:
+            assert kind in DEPENDENCY_KINDS, f"{what} {name}: dependenciesKind {kind!r}"

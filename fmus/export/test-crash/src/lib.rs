@@ -7,7 +7,7 @@
 //! the master's tests of connections of those types.
 //! It ships only to the tests, not to `dist/`.
 
-use fmu_export::{FmuModel, Model, ModelError, StepContext, StepOutcome};
+use fmu_export::{FmuModel, InitialDependencies, Model, ModelError, StepContext, StepOutcome};
 use serde::{Deserialize, Serialize};
 
 /// Step counter that crashes on purpose (pneutronic master test model).
@@ -66,6 +66,16 @@ impl Model for Crash {
         self.count_out = self.count_in;
         self.flag_out = self.flag_in;
         Ok(StepOutcome::Completed)
+    }
+
+    /// `initialize` copies each input to its output and zeroes the count.
+    fn initial_dependencies(vr: u32) -> Option<InitialDependencies> {
+        Some(InitialDependencies::Only(match vr {
+            3 => &[0],
+            7 => &[5],
+            8 => &[6],
+            _ => &[],
+        }))
     }
 }
 
