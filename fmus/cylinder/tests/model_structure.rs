@@ -4,38 +4,21 @@
 //! unknowns that list it.
 
 use cylinder::Cylinder;
-use fmu_export::{describe, structure_probe};
+use fmu_export::structure_probe;
 
 #[test]
 fn every_initial_unknown_lists_its_dependencies() {
-    let d = describe::<Cylinder>().unwrap().description;
-    let list = d
-        .model_structure
-        .initial_unknowns
-        .expect("initial unknowns");
-    for u in &list.unknowns {
-        assert!(
-            u.dependencies.is_some(),
-            "unknown {} depends on all",
-            u.index
-        );
-    }
+    structure_probe::assert_initial_unknowns_list_dependencies::<Cylinder>();
 }
 
 #[test]
 fn initial_unknowns_move_only_with_the_knowns_they_list() {
-    let found = structure_probe::initial_unknowns::<Cylinder>();
-    println!(
-        "not probed (no perturbation accepted): {:?}",
-        found.not_probed
-    );
-    println!("dependencies seen to act: {}", found.moved.len());
-    assert!(found.unlisted.is_empty(), "{:#?}", found.unlisted);
+    structure_probe::assert_initial_unknowns_move_only_with_their_list::<Cylinder>();
 }
 
 #[test]
 fn derivatives_move_only_with_the_states_and_inputs_they_list() {
-    let found = structure_probe::derivatives::<Cylinder>(
+    structure_probe::assert_derivatives_move_only_with_their_list::<Cylinder>(
         &[
             (0, 2e-6),
             (1, 1e-6),
@@ -47,6 +30,4 @@ fn derivatives_move_only_with_the_states_and_inputs_they_list() {
         20,
         0.05,
     );
-    println!("dependencies seen to act: {}", found.moved.len());
-    assert!(found.unlisted.is_empty(), "{:#?}", found.unlisted);
 }

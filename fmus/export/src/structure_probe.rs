@@ -310,3 +310,46 @@ pub fn derivatives<M: Model>(inputs: &[(u32, f64)], points: usize, spread: f64) 
     }
     findings
 }
+
+/// Panic unless every initial unknown of `M` has its own dependency list
+/// (none means "all knowns", an algebraic loop to a host).
+pub fn assert_initial_unknowns_list_dependencies<M: Model>() {
+    let d = describe::<M>()
+        .expect("the model describes itself")
+        .description;
+    let list = d
+        .model_structure
+        .initial_unknowns
+        .expect("initial unknowns");
+    for u in &list.unknowns {
+        assert!(
+            u.dependencies.is_some(),
+            "unknown {} depends on all",
+            u.index
+        );
+    }
+}
+
+/// Panic if [`initial_unknowns`] saw an unknown move with a known it does
+/// not list.
+pub fn assert_initial_unknowns_move_only_with_their_list<M: Model>() {
+    let found = initial_unknowns::<M>();
+    println!(
+        "not probed (no perturbation accepted): {:?}",
+        found.not_probed
+    );
+    println!("dependencies seen to act: {}", found.moved.len());
+    assert!(found.unlisted.is_empty(), "{:#?}", found.unlisted);
+}
+
+/// Panic if [`derivatives`] (same arguments) saw a derivative move with a
+/// state or input it does not list.
+pub fn assert_derivatives_move_only_with_their_list<M: Model>(
+    inputs: &[(u32, f64)],
+    points: usize,
+    spread: f64,
+) {
+    let found = derivatives::<M>(inputs, points, spread);
+    println!("dependencies seen to act: {}", found.moved.len());
+    assert!(found.unlisted.is_empty(), "{:#?}", found.unlisted);
+}

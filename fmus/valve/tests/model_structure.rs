@@ -3,39 +3,20 @@
 //! algebraic loop to a host), and perturbing a known moves only the
 //! unknowns that list it.
 
-use fmu_export::{describe, structure_probe};
+use fmu_export::structure_probe;
 use valve::Valve;
 
 #[test]
 fn every_initial_unknown_lists_its_dependencies() {
-    let d = describe::<Valve>().unwrap().description;
-    let list = d
-        .model_structure
-        .initial_unknowns
-        .expect("initial unknowns");
-    for u in &list.unknowns {
-        assert!(
-            u.dependencies.is_some(),
-            "unknown {} depends on all",
-            u.index
-        );
-    }
+    structure_probe::assert_initial_unknowns_list_dependencies::<Valve>();
 }
 
 #[test]
 fn initial_unknowns_move_only_with_the_knowns_they_list() {
-    let found = structure_probe::initial_unknowns::<Valve>();
-    println!(
-        "not probed (no perturbation accepted): {:?}",
-        found.not_probed
-    );
-    println!("dependencies seen to act: {}", found.moved.len());
-    assert!(found.unlisted.is_empty(), "{:#?}", found.unlisted);
+    structure_probe::assert_initial_unknowns_move_only_with_their_list::<Valve>();
 }
 
 #[test]
 fn derivatives_move_only_with_the_states_and_inputs_they_list() {
-    let found = structure_probe::derivatives::<Valve>(&[(0, 24.0)], 20, 0.5);
-    println!("dependencies seen to act: {}", found.moved.len());
-    assert!(found.unlisted.is_empty(), "{:#?}", found.unlisted);
+    structure_probe::assert_derivatives_move_only_with_their_list::<Valve>(&[(0, 24.0)], 20, 0.5);
 }
