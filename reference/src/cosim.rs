@@ -71,11 +71,22 @@ pub fn run(config: &Config, step: f64) -> Result<Cosim, Error> {
 
 /// As [`run`], with `algorithm`.
 pub fn run_with(config: &Config, step: f64, algorithm: Algorithm) -> Result<Cosim, Error> {
+    run_tuned(config, step, algorithm, |_| {})
+}
+
+/// As [`run_with`], with the master's options adjusted by `tune` (e.g. the
+/// adaptive algorithm's coupling tolerance) after the defaults are set.
+pub fn run_tuned(
+    config: &Config,
+    step: f64,
+    algorithm: Algorithm,
+    tune: impl FnOnce(&mut RunOptions),
+) -> Result<Cosim, Error> {
     let wall = Instant::now();
     let err = |e: pneutronic::Error| Error::new(e.to_string());
     let system = config.system()?;
     let sets = &config.sets;
-    let options = RunOptions {
+    let mut options = RunOptions {
         step_size: Some(step),
         stop_time: Some(config.stop_time),
         sets: sets.clone(),
@@ -84,6 +95,7 @@ pub fn run_with(config: &Config, step: f64, algorithm: Algorithm) -> Result<Cosi
         algorithm: Some(algorithm),
         ..Default::default()
     };
+    tune(&mut options);
     let mut sim = Simulation::new(&system, options).map_err(err)?;
     let paper = PaperSystem::from_system(&sim, &system, sets)
         .map_err(err)?
