@@ -32,6 +32,11 @@ pub fn install() {
     }
 }
 
+/// Whether SIGINT or SIGTERM has come (a sweep starts no run after it).
+pub fn received() -> bool {
+    RECEIVED.load(Ordering::Relaxed) != 0
+}
+
 /// Ends the run at the first communication point after a signal.
 #[derive(Default)]
 pub struct StopOnSignal;

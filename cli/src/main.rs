@@ -20,6 +20,7 @@ use pneutronic::{Algorithm, Error, Fmu, RunOptions, Simulation, SystemDescriptio
 use pneutronic_paper::{self as paper, PaperSystem, RunInfo, Scenario};
 
 mod export;
+mod sweep;
 
 #[derive(Parser)]
 #[command(
@@ -37,6 +38,9 @@ enum Command {
     /// Run a system (an SSP .ssd or .ssp, or one .fmu; default: the paper's positioning system)
     // Boxed: the run's options are most of the enum's size.
     Run(Box<RunArgs>),
+    /// Run a parameter sweep or Monte Carlo study (a TOML spec) on this machine's cores
+    #[command(after_help = sweep::AFTER_HELP)]
+    Sweep(sweep::SweepArgs),
     /// List an FMU's variables and capabilities
     Inspect {
         /// The .fmu file
@@ -506,6 +510,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run(*args),
+        Command::Sweep(args) => sweep::sweep(args),
         Command::Inspect { fmu } => inspect(&fmu).map(|_| true),
         Command::ExportSsp {
             fmu_dir,

@@ -14,9 +14,10 @@
 //! - [`run`]: one run ([`run_one`]), many on a rayon pool ([`run_indices`]);
 //! - [`row`]: a run as a row; [`table`]: `sweep.csv` (and appending to it),
 //!   [`parquet_file`]: `sweep.parquet`;
-//! - [`summary`], `sweep.json`.
+//! - [`summary`], `sweep.json`; [`figures`]: its PNG figures.
 
 pub mod check;
+pub mod figures;
 pub mod parquet_file;
 pub mod row;
 pub mod run;

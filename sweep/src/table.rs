@@ -82,14 +82,18 @@ impl Table {
     }
 
     /// Read a table written by [`Self::write_csv`] or [`CsvRows`]; a last
-    /// line cut short (a sweep killed mid-write) is left out.
+    /// row cut short (a sweep killed mid-write: no line end after it) is
+    /// left out.
     pub fn read_csv(path: &Path) -> Result<Table, Error> {
         let bad = |what: String| Error::system(format!("{}: {what}", path.display()));
+        let text = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        // A file not ending on a line end was cut during its last row
+        // (written whole with its line end, or not at all, by CsvRows).
+        let cut = !text.is_empty() && !text.ends_with(b"\n");
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(true)
             .flexible(true)
-            .from_path(path)
-            .map_err(|e| bad(e.to_string()))?;
+            .from_reader(text.as_slice());
         let header: Vec<String> = reader
             .headers()
             .map_err(|e| bad(e.to_string()))?
@@ -98,14 +102,21 @@ impl Table {
             .collect();
         let mut table = from_header(&header).map_err(bad)?;
         let width = header.len();
-        for (line, record) in reader.records().enumerate() {
-            let record = record.map_err(|e| bad(e.to_string()))?;
+        let records: Vec<csv::StringRecord> = reader
+            .records()
+            .collect::<Result<_, _>>()
+            .map_err(|e| bad(e.to_string()))?;
+        let whole = records.len() - usize::from(cut && !records.is_empty());
+        for (line, record) in records[..whole].iter().enumerate() {
             if record.len() != width {
-                // Only the last record may be cut short.
-                continue;
+                return Err(bad(format!(
+                    "row {} has {} fields, the header {width}",
+                    line + 1,
+                    record.len()
+                )));
             }
-            let row = parse_row(&table, &header, &record)
-                .map_err(|e| bad(format!("line {}: {e}", line + 2)))?;
+            let row = parse_row(&table, &header, record)
+                .map_err(|e| bad(format!("row {}: {e}", line + 1)))?;
             table.rows.push(row);
         }
         table.sort();
