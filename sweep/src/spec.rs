@@ -374,6 +374,13 @@ impl Spec {
         self.load_system()
     }
 
+    /// Run another system file (`None`: the embedded paper system), e.g.
+    /// the `.ssp` a remote worker received; the scenario stays as given.
+    pub fn set_system(&mut self, path: Option<PathBuf>) -> Result<(), Error> {
+        self.system_path = path;
+        self.load_system()
+    }
+
     fn load_system(&mut self) -> Result<(), Error> {
         let mut system = match &self.system_path {
             Some(p) => SystemDescription::open(p)?,
