@@ -153,3 +153,29 @@ fn a_follower_is_its_leader_scaled_and_offset() {
         assert_eq!(v[2].1, 2.0 * v[0].1);
     }
 }
+
+#[test]
+fn the_draws_of_one_run_are_uncorrelated() {
+    let s = spec(&format!(
+        "samples = {N}\nseed = 2026\n\
+         [[parameter]]\nname = \"a.w\"\nuniform = [0.0, 1.0]\n\
+         [[parameter]]\nname = \"a.x\"\nuniform = [0.0, 1.0]\n\
+         [[parameter]]\nname = \"a.y\"\nnormal = {{ mean = 0.0, sd = 1.0 }}\n\
+         [[parameter]]\nname = \"a.z\"\nuniform = [0.0, 1.0]\n"
+    ));
+    let columns: Vec<Vec<f64>> = (0..4).map(|k| column(&s, k)).collect();
+    // Pearson's r of independent columns has the standard error 1/sqrt(N).
+    for a in 0..4 {
+        for b in a + 1..4 {
+            let ((ma, sa), (mb, sb)) = (mean_sd(&columns[a]), mean_sd(&columns[b]));
+            let cov = columns[a]
+                .iter()
+                .zip(&columns[b])
+                .map(|(x, y)| (x - ma) * (y - mb))
+                .sum::<f64>()
+                / (N as f64 - 1.0);
+            let r = cov / (sa * sb);
+            assert!(r.abs() < 5.0 / (N as f64).sqrt(), "r({a}, {b}) = {r}");
+        }
+    }
+}
