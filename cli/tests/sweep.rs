@@ -118,7 +118,7 @@ fn sigint_keeps_the_rows_written_and_resume_finishes() {
     }
     let dir = tempfile::tempdir().unwrap();
     // Long enough runs that the signal comes while the sweep is running.
-    let spec = spec(dir.path(), 30, 2.0);
+    let spec = spec(dir.path(), 60, 10.0);
     let out = dir.path().join("out");
     let mut child = pneutronic()
         .arg("sweep")
@@ -154,15 +154,15 @@ fn sigint_keeps_the_rows_written_and_resume_finishes() {
     assert!(stderr.contains("interrupted;"), "{stderr}");
     let kept = rows();
     assert!(
-        (2..30).contains(&kept),
+        (2..60).contains(&kept),
         "{kept} rows after the interrupt: {stderr}"
     );
     let resumed = sweep(&spec, &out, &["--resume"]);
     let stderr = String::from_utf8_lossy(&resumed.stderr);
     assert!(resumed.status.success(), "{stderr}");
     assert!(
-        stderr.contains(&format!("; {} run now", 30 - kept)),
+        stderr.contains(&format!("; {} run now", 60 - kept)),
         "{stderr}"
     );
-    assert_eq!(rows(), 30);
+    assert_eq!(rows(), 60);
 }
