@@ -5,7 +5,8 @@
 //! code), then the paper system's simulation wall and real-time factor at
 //! h = 1 ms and 0.1 ms, this master with `dist/` against a baseline master
 //! with its FMUs (`$PNEUTRONIC_BASELINE`, default `/work/baseline`:
-//! `pneutronic` and `dist/` in it; skipped with a note when absent).
+//! `pneutronic` and `dist/` in it; skipped with a note when absent); last
+//! the runs per second of `pneutronic sweep` with 1 and 2 jobs.
 
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
@@ -162,5 +163,7 @@ pub fn run(repeats: usize) -> Result<()> {
     for step in STEPS {
         paper_table(&sides, step, repeats, &scratch)?;
     }
+    let this = ws.target_dir.join("release/pneutronic");
+    crate::sweep_bench::table(&ws.root, &this, repeats, &scratch)?;
     Ok(())
 }

@@ -34,6 +34,7 @@ mod fmu_lib;
 mod fuzz;
 mod model_description;
 mod run;
+mod sweep_bench;
 mod test;
 mod venv;
 mod workspace;
@@ -68,8 +69,9 @@ commands:
   bench [--repeats N] the speed figures: fmu-bench (old and new integrator),
                       then the paper system at h = 1 ms and 0.1 ms against
                       the baseline master and FMUs in $PNEUTRONIC_BASELINE
-                      (default /work/baseline) when present; medians of N
-                      (default 5)
+                      (default /work/baseline) when present, and the runs
+                      per second of `pneutronic sweep` with 1 and 2 jobs;
+                      medians of N (default 5)
   help                show this text";
 
 /// One parsed command line.
