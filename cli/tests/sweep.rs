@@ -166,3 +166,38 @@ fn sigint_keeps_the_rows_written_and_resume_finishes() {
     );
     assert_eq!(rows(), 60);
 }
+
+#[test]
+fn a_row_is_what_pneutronic_run_gives_with_its_values_set() {
+    if !common::packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let spec = spec(dir.path(), 3, 0.3);
+    let out = dir.path().join("out");
+    assert!(sweep(&spec, &out, &[]).status.success());
+    let table = pneutronic_sweep::Table::read_csv(&out.join("sweep.csv")).unwrap();
+    let row = &table.rows[1];
+    let mut run = pneutronic();
+    run.arg("run")
+        .arg(dir.path().join("s.ssd"))
+        .args(["--quiet", "--record", "lag1.y", "--output-dir"])
+        .arg(dir.path().join("run"));
+    for (name, value) in &row.parameters {
+        run.args(["--set", &format!("{name}={value}")]);
+    }
+    let done = run.output().unwrap();
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let results = std::fs::read_to_string(dir.path().join("run/results.csv")).unwrap();
+    let last = results.lines().last().unwrap();
+    let y: f64 = last.split(',').nth(1).unwrap().parse().unwrap();
+    assert_eq!(
+        Some(y.to_bits()),
+        row.figure("final:lag1.y").map(f64::to_bits),
+        "{row:?}"
+    );
+}
