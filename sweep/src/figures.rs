@@ -106,17 +106,43 @@ pub fn draw_all(table: &Table, summary: &Summary, dir: &Path) -> Result<Vec<Path
     Ok(written)
 }
 
-fn histogram(values: &[f64], label: &str, runs: usize, path: &Path) -> DrawResult {
+/// The bar edges of a histogram of `values`: equal widths, or equal
+/// ratios (a log axis) for positive values spanning more than two decades
+/// (an error figure whose failed runs are mm off and whose done ones are
+/// µm off).
+fn edges(values: &[f64]) -> (Vec<f64>, bool) {
     let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let n = HISTOGRAM_BARS;
+    if lo > 0.0 && hi / lo > 100.0 {
+        let ratio = hi / lo;
+        let e = (0..=n)
+            .map(|k| {
+                if k == n {
+                    hi
+                } else {
+                    lo * ratio.powf(k as f64 / n as f64)
+                }
+            })
+            .collect();
+        return (e, true);
+    }
     let width = if hi > lo {
-        (hi - lo) / HISTOGRAM_BARS as f64
+        (hi - lo) / n as f64
     } else {
         lo.abs().max(1e-12)
     };
+    ((0..=n).map(|k| lo + width * k as f64).collect(), false)
+}
+
+fn histogram(values: &[f64], label: &str, runs: usize, path: &Path) -> DrawResult {
+    let (edges, log) = edges(values);
     let mut counts = [0usize; HISTOGRAM_BARS];
     for v in values {
-        let k = (((v - lo) / width) as usize).min(HISTOGRAM_BARS - 1);
+        // The last edge closes the last bar.
+        let k = edges[1..]
+            .partition_point(|e| e < v)
+            .min(HISTOGRAM_BARS - 1);
         counts[k] += 1;
     }
     let top = counts.iter().copied().max().unwrap_or(1) as f64 * 1.1;
@@ -126,22 +152,35 @@ fn histogram(values: &[f64], label: &str, runs: usize, path: &Path) -> DrawResul
         &format!("{label}: {} of {runs} runs have a value", values.len()),
         (FONT, 24),
     )?;
-    let x1 = lo + width * HISTOGRAM_BARS as f64;
-    let mut c = ChartBuilder::on(&root)
-        .margin(20)
-        .x_label_area_size(50)
-        .y_label_area_size(70)
-        .build_cartesian_2d(lo..x1, 0.0..top)?;
-    c.configure_mesh()
-        .x_desc(label)
-        .y_desc("runs")
-        .label_style((FONT, 16))
-        .axis_desc_style((FONT, 18))
-        .draw()?;
-    c.draw_series(counts.iter().enumerate().map(|(k, &n)| {
-        let x0 = lo + width * k as f64;
-        Rectangle::new([(x0, 0.0), (x0 + width, n as f64)], BLUE.filled())
-    }))?;
+    let (x0, x1) = (edges[0], edges[HISTOGRAM_BARS]);
+    let bars = counts
+        .iter()
+        .enumerate()
+        .map(|(k, &n)| Rectangle::new([(edges[k], 0.0), (edges[k + 1], n as f64)], BLUE.filled()));
+    let builder = |c: &mut ChartBuilder<'_, '_, BitMapBackend<'_>>| {
+        c.margin(20).x_label_area_size(50).y_label_area_size(70);
+    };
+    let mut b = ChartBuilder::on(&root);
+    builder(&mut b);
+    if log {
+        let mut c = b.build_cartesian_2d((x0..x1).log_scale(), 0.0..top)?;
+        c.configure_mesh()
+            .x_desc(format!("{label}, log scale"))
+            .y_desc("runs")
+            .label_style((FONT, 16))
+            .axis_desc_style((FONT, 18))
+            .draw()?;
+        c.draw_series(bars)?;
+    } else {
+        let mut c = b.build_cartesian_2d(x0..x1, 0.0..top)?;
+        c.configure_mesh()
+            .x_desc(label)
+            .y_desc("runs")
+            .label_style((FONT, 16))
+            .axis_desc_style((FONT, 18))
+            .draw()?;
+        c.draw_series(bars)?;
+    }
     root.present()?;
     Ok(())
 }
@@ -230,4 +269,24 @@ fn by_parameter(table: &Table, summary: &Summary, name: &str, path: &Path) -> Dr
     )?;
     root.present()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_spanning_decades_get_log_bars() {
+        let (e, log) = edges(&[1e-3, 2e-3, 5.0, 14.0]);
+        assert!(log);
+        assert_eq!((e[0], e[HISTOGRAM_BARS]), (1e-3, 14.0));
+        // Equal ratios: every bar spans the same factor.
+        let r = e[1] / e[0];
+        assert!(e.windows(2).all(|w| (w[1] / w[0] / r - 1.0).abs() < 1e-9));
+        let (e, log) = edges(&[1.0, 2.0, 50.0]);
+        assert!(!log);
+        assert!((e[1] - e[0] - 49.0 / HISTOGRAM_BARS as f64).abs() < 1e-12);
+        // A zero cannot be on a log axis.
+        assert!(!edges(&[0.0, 1e-3, 10.0]).1);
+    }
 }
