@@ -159,7 +159,7 @@ pub fn sweep(args: SweepArgs) -> Result<bool, Error> {
     let count = |s: &str| summary.all.status.get(s).copied().unwrap_or(0);
     eprintln!(
         "sweep: {} of {} runs in the table (done {}, failed {}, error {}){}; {ran} run now in \
-         {wall:.1} s ({:.2} runs/s, {} jobs); results and {} figures in {}",
+         {wall:.1} s ({:.2} runs/s, {}); results and {} figures in {}",
         table.rows.len(),
         spec.samples,
         count("done"),
@@ -170,10 +170,10 @@ pub fn sweep(args: SweepArgs) -> Result<bool, Error> {
             .done_rate
             .map_or(String::new(), |r| format!(", positioning done rate {r:.3}")),
         ran as f64 / wall.max(1e-9),
-        if args.jobs == 0 {
-            "all cores".to_string()
-        } else {
-            args.jobs.to_string()
+        match args.jobs {
+            0 => "a job per core".to_string(),
+            1 => "1 job".to_string(),
+            n => format!("{n} jobs"),
         },
         drawn.len(),
         dir.display()

@@ -7,14 +7,15 @@ use pneutronic::{Error, Simulation};
 use pneutronic_paper::PaperSystem;
 
 use crate::run::run_options;
-use crate::spec::{real_text, Spec};
+use crate::spec::{real_text, Law, Spec};
 
 impl Spec {
     /// Check the spec against the system's FMUs (loaded, not
     /// instantiated): the master checks the names, causalities and types
     /// of the first run's settings and of the traced figures; then every
-    /// sample of every run is checked against its variable's range. The
-    /// error names the parameter, the run, the value and the range.
+    /// uniform law's bounds and every sample of every run are checked
+    /// against the variable's range. The error names the parameter, the
+    /// law or the run and value, and the range.
     pub fn check(&self) -> Result<(), Error> {
         let first = self.sample(0);
         let options = run_options(self, &first);
@@ -39,6 +40,24 @@ impl Spec {
                 real.min.unwrap_or(f64::NEG_INFINITY),
                 real.max.unwrap_or(f64::INFINITY),
             ));
+        }
+        // A uniform law must stay inside the range over its whole support
+        // (more samples would reach any part of it); a normal law only
+        // with the values actually drawn.
+        for (p, (min, max)) in self.parameters.iter().zip(&ranges) {
+            if let Law::Uniform { low, high } = p.law {
+                if low < *min || high > *max {
+                    return Err(Error::system(format!(
+                        "sweep spec: parameter {}: uniform = [{}, {}] reaches outside its \
+                         declared range [{}, {}]",
+                        p.name,
+                        real_text(low),
+                        real_text(high),
+                        real_text(*min),
+                        real_text(*max)
+                    )));
+                }
+            }
         }
         for index in 0..self.samples {
             for ((name, x), (min, max)) in self.sample(index).iter().zip(&ranges) {

@@ -128,6 +128,21 @@ fn out_of_range_values_are_refused_naming_the_range() {
     for part in ["lag1.tau", "declared range [1e-9, 1000000000.0]"] {
         assert!(e.contains(part), "'{part}' not in: {e}");
     }
+    // A uniform law reaching below min is refused even where no run's
+    // draw happens to fall there.
+    let mut spec = lag_spec(dir.path(), "");
+    spec.parameters[1].law = pneutronic_sweep::Law::Uniform {
+        low: 0.0,
+        high: 0.1,
+    };
+    let e = spec.check().unwrap_err().to_string();
+    for part in [
+        "lag1.tau",
+        "uniform = [0.0, 0.1]",
+        "declared range [1e-9, 1000000000.0]",
+    ] {
+        assert!(e.contains(part), "'{part}' not in: {e}");
+    }
     let mut spec = lag_spec(dir.path(), "");
     spec.parameters[0].name = "src.gain_typo".into();
     let e = spec.check().unwrap_err().to_string();

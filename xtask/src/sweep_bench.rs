@@ -79,7 +79,7 @@ mod tests {
     #[test]
     fn the_rate_is_read_from_the_cli_s_line() {
         let line = "sweep: 20 of 20 runs in the table (done 20, failed 0, error 0); 20 run now in \
-                    7.6 s (2.62 runs/s, 1 jobs); results and 12 figures in out";
+                    7.6 s (2.62 runs/s, 1 job); results and 12 figures in out";
         assert_eq!(runs_per_second(line), Some(2.62));
         assert_eq!(runs_per_second("sweep: no rate"), None);
     }
