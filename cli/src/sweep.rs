@@ -65,14 +65,31 @@ fn previous_rows(spec: &Spec, csv: &Path) -> Result<Table, Error> {
             expected.columns().join(",")
         )));
     }
-    Ok(Table {
-        rows: table
-            .rows
-            .into_iter()
-            .filter(|r| r.index < spec.samples)
-            .collect(),
-        ..expected
-    })
+    let rows: Vec<_> = table
+        .rows
+        .into_iter()
+        .filter(|r| r.index < spec.samples)
+        .collect();
+    // Same columns but another seed or law would mix two sweeps in one
+    // table: every kept row must hold the values the spec gives its index.
+    for r in &rows {
+        let now = spec.sample(r.index);
+        let same = now.len() == r.parameters.len()
+            && now
+                .iter()
+                .zip(&r.parameters)
+                .all(|(a, b)| a.1.to_bits() == b.1.to_bits());
+        if !same {
+            return Err(Error::system(format!(
+                "--resume: row {} of {} holds other values than the spec gives run {} (its seed \
+                 or a law changed): finish it with the spec that wrote it, or start anew",
+                r.index,
+                csv.display(),
+                r.index
+            )));
+        }
+    }
+    Ok(Table { rows, ..expected })
 }
 
 fn progress_bar(total: u64, done: u64, quiet: bool) -> indicatif::ProgressBar {

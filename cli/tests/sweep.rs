@@ -201,3 +201,27 @@ fn a_row_is_what_pneutronic_run_gives_with_its_values_set() {
         "{row:?}"
     );
 }
+
+#[test]
+fn resume_refuses_rows_of_another_seed() {
+    if !common::packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let spec = spec(dir.path(), 3, 0.1);
+    let out = dir.path().join("out");
+    assert!(sweep(&spec, &out, &[]).status.success());
+    let written = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let text = std::fs::read_to_string(&spec).unwrap();
+    std::fs::write(&spec, text.replace("seed = 9", "seed = 10")).unwrap();
+    let again = sweep(&spec, &out, &["--resume"]);
+    let stderr = String::from_utf8_lossy(&again.stderr);
+    assert!(!again.status.success(), "{stderr}");
+    assert!(stderr.contains("--resume: row 0 of"), "{stderr}");
+    assert!(stderr.contains("its seed or a law changed"), "{stderr}");
+    // The table it refused is left as it was.
+    assert_eq!(
+        std::fs::read_to_string(out.join("sweep.csv")).unwrap(),
+        written
+    );
+}
