@@ -14,8 +14,9 @@ use crate::physics::brake::Brake;
 use crate::physics::chamber::{Air, Geometry};
 use crate::physics::friction::Friction;
 use crate::physics::motion::{Motion, Slide};
-use crate::physics::orifice::{critical_ratio, FlowLaw, Shape};
+use crate::physics::orifice::{critical_ratio, section_of_conductance, FlowLaw, Shape};
 use crate::physics::system::{Inputs, Modes, Params, State, EVENT_NAMES, N_EVENTS, N_STATES};
+use crate::physics::thermal::{Thermal, ThermalModel};
 
 /// Pneumatic linear motor MPL (rodless slide, equal areas) with meter-out
 /// exhaust throttles, seal friction, end stops and the spring-applied brake
@@ -198,6 +199,42 @@ pub struct Cylinder {
     #[variable(vr = 50, causality = local, variability = discrete)]
     pub motion_mode: i32,
 
+    // ---- plant refinements (all off by default: the paper's model) ---------
+    // (value references after the scaled states 51..=64)
+    /// Chamber energy balance: 0 = paper eqs. 13-14, air in and out at T_a, no wall heat (default); 1 = energy equation: outflow at the chamber temperature, flow scaled by sqrt(T_a/T_upstream), wall heat hA_wall (T_wall - T)
+    #[variable(vr = 65, causality = parameter, start = 0, min = 0, max = 1)]
+    pub thermal_model: i32,
+    /// Wall heat-transfer coefficient times area hA of each chamber (thermal_model = 1). Assumption: h ~ 25 W/(m2.K) over the ~0.02 m2 wall of a 25 mm chamber at half stroke; relaxation time m c_v / hA ~ 1.6 s at 7 bar
+    #[variable(vr = 66, name = "hA_wall", causality = parameter, start = 0.5, unit = "W/K", min = 0.0, max = 1000.0)]
+    pub h_a_wall: f64,
+    /// Wall temperature T_wall the chamber air exchanges heat with (thermal_model = 1). Assumption: the room, T_a
+    #[variable(vr = 67, name = "T_wall", causality = parameter, start = 293.0, unit = "K", min = 100.0, max = 1000.0)]
+    pub t_wall: f64,
+    /// Tubing volume between valve port and chamber 1, added to its dead volume (0 = valve on the cylinder, default). E.g. 1 m of 4 mm bore tube: 1.26e-5 m3
+    #[variable(vr = 68, name = "V_tube_1", causality = parameter, start = 0.0, unit = "m3", min = 0.0, max = 1.0)]
+    pub v_tube_1: f64,
+    /// Tubing volume between valve port and chamber 2 (0 = none, default)
+    #[variable(vr = 69, name = "V_tube_2", causality = parameter, start = 0.0, unit = "m3", min = 0.0, max = 1.0)]
+    pub v_tube_2: f64,
+    /// ISO 6358-1:2013 subsonic index m of the flow function (flow_law = 1): (1 - ((x - b)/(1 - b))^2)^m; 0.5 = the classical ellipse (default)
+    #[variable(vr = 70, name = "m_iso", causality = parameter, start = 0.5, unit = "1", min = 0.1, max = 1.0)]
+    pub m_iso: f64,
+    /// Critical pressure ratio of the meter-out throttles; 0 = the valve edges' b (default). Catalogue flow controls: b ~ 0.2-0.5 (needs flow_law = 1 below 0.528)
+    #[variable(vr = 71, causality = parameter, start = 0.0, unit = "1", min = 0.0, max = 0.99)]
+    pub b_throttle: f64,
+    /// ISO 6358 sonic conductance C of the meter-out throttle of chamber 1 (catalogue value); 0 = use section_throttle_1 (default). Replaces the section by S = C rho_0 sqrt(T_0)/K (ISO 8778 air: S [mm2] = 5.02 C [dm3/(s.bar)])
+    #[variable(vr = 72, name = "C_throttle_1", causality = parameter, variability = tunable, start = 0.0, unit = "m3/(s.Pa)", min = 0.0, max = 1e-5)]
+    pub c_throttle_1: f64,
+    /// ISO 6358 sonic conductance C of the meter-out throttle of chamber 2; 0 = use section_throttle_2 (default)
+    #[variable(vr = 73, name = "C_throttle_2", causality = parameter, variability = tunable, start = 0.0, unit = "m3/(s.Pa)", min = 0.0, max = 1e-5)]
+    pub c_throttle_2: f64,
+    /// Brake force rise time from pad contact to full force, linear in the venting brake pressure; 0 = full force at once (default). Assumption: a few ms for a clamping unit
+    #[variable(vr = 74, causality = parameter, variability = tunable, start = 0.0, unit = "s", min = 0.0, max = 10.0)]
+    pub t_brake_rise: f64,
+    /// Slide travel after the brake engages before its pads bite (jaw clearance and compliance); 0 = bites at once (default)
+    #[variable(vr = 75, causality = parameter, variability = tunable, start = 0.0, unit = "m", min = 0.0, max = 0.1)]
+    pub brake_travel: f64,
+
     /// The laws with their constants (the flow function's ln/exp terms
     /// included), derived from the parameters when they are set, not on
     /// every right-hand side. Zero until initialization.
@@ -248,20 +285,41 @@ impl Cylinder {
         } else {
             Shape::SaintVenant
         };
+        let law = |b| {
+            FlowLaw::new(shape, self.k, b, self.b_lam, self.chi, self.t_a).with_exponent(self.m_iso)
+        };
+        let throttle = |section, conductance: f64| {
+            if conductance > 0.0 {
+                section_of_conductance(conductance, self.k)
+            } else {
+                section
+            }
+        };
         Params {
             geometry: Geometry {
                 area: self.s_p,
                 stroke: self.stroke,
                 dead_volume: self.v_p0,
+                tube_volume: [self.v_tube_1, self.v_tube_2],
             },
             air: Air {
                 chi: self.chi,
                 r: self.r,
                 t_a: self.t_a,
             },
-            law: FlowLaw::new(shape, self.k, self.b, self.b_lam, self.chi, self.t_a),
+            law: law(self.b),
+            throttle_law: law(self.throttle_b()),
+            thermal: Thermal {
+                // validate refused any other code
+                model: ThermalModel::from_code(self.thermal_model).unwrap_or_default(),
+                h_a: self.h_a_wall,
+                t_wall: self.t_wall,
+            },
             p_0: self.p_0,
-            throttle: [self.section_throttle_1, self.section_throttle_2],
+            throttle: [
+                throttle(self.section_throttle_1, self.c_throttle_1),
+                throttle(self.section_throttle_2, self.c_throttle_2),
+            ],
             slide: Slide {
                 mass: self.m_r,
                 c_eta: self.c_eta,
@@ -278,7 +336,18 @@ impl Cylinder {
                 sliding: self.f_brake_slip,
                 t_engage: self.t_brake_engage,
                 t_release: self.t_brake_release,
+                rise_time: self.t_brake_rise,
+                engagement_travel: self.brake_travel,
             },
+        }
+    }
+
+    /// The throttles' critical ratio: their own, or the edges' b.
+    fn throttle_b(&self) -> f64 {
+        if self.b_throttle > 0.0 {
+            self.b_throttle
+        } else {
+            self.b
         }
     }
 
@@ -557,13 +626,37 @@ impl Model for Cylinder {
             ));
         }
         let b_crit = critical_ratio(self.chi);
-        if self.flow_law == 0 && self.b < b_crit - 1e-3 {
+        for (name, b) in [("b", self.b), ("b_throttle", self.throttle_b())] {
+            if self.flow_law == 0 && b < b_crit - 1e-3 {
+                return Err(ModelError::parameter(
+                    name,
+                    b,
+                    &format!("eq. 12 (flow_law = 0) rises above 1 below its critical ratio {b_crit:.4}: use flow_law = 1 (ISO 6358) for such b"),
+                ));
+            }
+        }
+        if !(self.b_throttle == 0.0 || (self.b_throttle > 0.0 && self.b_throttle < self.b_lam)) {
             return Err(ModelError::parameter(
-                "b",
-                self.b,
-                &format!("eq. 12 (flow_law = 0) rises above 1 below its critical ratio {b_crit:.4}: use flow_law = 1 (ISO 6358) for such b"),
+                "b_throttle",
+                self.b_throttle,
+                "must be 0 (the edges' b) or in (0, b_lam)",
             ));
         }
+        if ThermalModel::from_code(self.thermal_model).is_none() {
+            return Err(ModelError::parameter(
+                "thermal_model",
+                self.thermal_model,
+                "must be 0 (paper eqs. 13-14) or 1 (energy equation)",
+            ));
+        }
+        non_negative("hA_wall", self.h_a_wall)?;
+        positive("T_wall", self.t_wall)?;
+        non_negative("V_tube_1", self.v_tube_1)?;
+        non_negative("V_tube_2", self.v_tube_2)?;
+        non_negative("C_throttle_1", self.c_throttle_1)?;
+        non_negative("C_throttle_2", self.c_throttle_2)?;
+        non_negative("t_brake_rise", self.t_brake_rise)?;
+        non_negative("brake_travel", self.brake_travel)?;
         positive("R", self.r)?;
         positive("T_a", self.t_a)?;
         positive("P_0", self.p_0)?;
@@ -600,9 +693,13 @@ impl Model for Cylinder {
             // Assumption: the brake chamber starts in equilibrium with its valve.
             brake: self.brake_opening,
         };
+        let engaged = Brake::engaged_at_rest(s.brake);
         let mut modes = Modes {
             motion: Motion::Free,
-            brake_engaged: Brake::engaged_at_rest(s.brake),
+            brake_engaged: engaged,
+            // Assumption: a brake engaged from the start has bitten.
+            brake_bitten: engaged,
+            brake_anchor: s.y,
         };
         p.settle(&u, &mut modes, &mut s);
         self.modes = modes;

@@ -60,6 +60,17 @@ const PUBLISHED: &[(u32, &str, Kind)] = &[
     (48, "P_exhaust_1", Kind::Real),
     (49, "P_exhaust_2", Kind::Real),
     (50, "motion_mode", Kind::Integer),
+    (65, "thermal_model", Kind::Integer),
+    (66, "hA_wall", Kind::Real),
+    (67, "T_wall", Kind::Real),
+    (68, "V_tube_1", Kind::Real),
+    (69, "V_tube_2", Kind::Real),
+    (70, "m_iso", Kind::Real),
+    (71, "b_throttle", Kind::Real),
+    (72, "C_throttle_1", Kind::Real),
+    (73, "C_throttle_2", Kind::Real),
+    (74, "t_brake_rise", Kind::Real),
+    (75, "brake_travel", Kind::Real),
 ];
 
 #[test]

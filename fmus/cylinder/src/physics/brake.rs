@@ -15,6 +15,20 @@
 //! Engaged, the brake holds the slide against any net force up to the
 //! holding force (900 N, the Sitema KFPA 40-16 class); above it, or when
 //! it engages on a moving slide, it slides with the kinetic brake force.
+//!
+//! Two refinements, both off by default (today's brake: the full force
+//! the instant it engages):
+//! - a force rise time t_rise: from pad contact (the pressure falls through
+//!   [`ENGAGE_BELOW`]) the force grows linearly with the venting pressure,
+//!   reaching full force t_rise after contact for a full vent
+//!   (p_b = 0.45·e^(-t/τ): full at p_b = 0.45^(1 + t_rise/t_engage)). The
+//!   springs press the pads with their force minus what the remaining air
+//!   still pushes back: linear in p_b. No new state: the brake chamber is
+//!   the lag.
+//! - an engagement travel d_e: the slide moves d_e after engagement
+//!   before the pads bite (clearance and compliance of the clamping jaws);
+//!   until then the brake holds nothing. The bite is an event of the
+//!   slide's position ([`Brake::bite_indicator`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -37,6 +51,10 @@ pub struct Brake {
     pub t_engage: f64,
     /// Response time of release (opening 0 -> 1 until released) [s].
     pub t_release: f64,
+    /// Force rise time t_rise from pad contact to full force [s] (0: a step).
+    pub rise_time: f64,
+    /// Slide travel d_e from engagement until the pads bite [m].
+    pub engagement_travel: f64,
 }
 
 impl Brake {
@@ -79,22 +97,51 @@ impl Brake {
         p < 0.5 * (RELEASE_ABOVE + ENGAGE_BELOW)
     }
 
-    /// Force it holds at rest [N].
-    pub fn static_limit(&self, engaged: bool) -> f64 {
-        if engaged {
-            self.holding
+    /// The share of the full force [1] the pads press with at brake
+    /// pressure `p`: 1 with no rise time, else linear in p from 0 at pad
+    /// contact to 1 where the rise time ends.
+    pub fn force_fraction(&self, p: f64) -> f64 {
+        if self.rise_time <= 0.0 {
+            return 1.0;
+        }
+        let full_below =
+            ENGAGE_BELOW * (-self.rise_time * LN_INV_ENGAGE_BELOW / self.t_engage).exp();
+        ((ENGAGE_BELOW - p) / (ENGAGE_BELOW - full_below)).clamp(0.0, 1.0)
+    }
+
+    /// Force it holds at rest [N], `bitten` once the engagement travel is
+    /// used up, at brake pressure `p`.
+    pub fn static_limit(&self, engaged: bool, bitten: bool, p: f64) -> f64 {
+        if engaged && bitten {
+            self.holding * self.force_fraction(p)
         } else {
             0.0
         }
     }
 
     /// Force while sliding [N].
-    pub fn sliding_force(&self, engaged: bool) -> f64 {
-        if engaged {
-            self.sliding
+    pub fn sliding_force(&self, engaged: bool, bitten: bool, p: f64) -> f64 {
+        if engaged && bitten {
+            self.sliding * self.force_fraction(p)
         } else {
             0.0
         }
+    }
+
+    /// Event indicator of the bite: crosses zero when the slide has moved
+    /// the engagement travel from `anchor` (its position at engagement);
+    /// positive and constant when there is nothing to bite.
+    pub fn bite_indicator(&self, engaged: bool, bitten: bool, anchor: f64, y: f64) -> f64 {
+        if engaged && !bitten {
+            self.engagement_travel - (y - anchor).abs()
+        } else {
+            1.0
+        }
+    }
+
+    /// Whether an engaging brake bites at once (no engagement travel).
+    pub fn bites_at_once(&self) -> bool {
+        self.engagement_travel <= 0.0
     }
 }
 
@@ -113,6 +160,8 @@ mod tests {
         sliding: 900.0,
         t_engage: 0.02,
         t_release: 0.03,
+        rise_time: 0.0,
+        engagement_travel: 0.0,
     };
 
     /// Time until the switch after a full step of the opening, explicit Euler.
@@ -140,6 +189,64 @@ mod tests {
         // the indicator of the state after a switch is not zero
         assert!(Brake::switch_indicator(false, RELEASE_ABOVE) != 0.0);
         assert!(Brake::switch_indicator(true, ENGAGE_BELOW) != 0.0);
+    }
+
+    #[test]
+    fn with_no_rise_time_the_force_steps_to_full() {
+        assert_eq!(B.static_limit(true, true, ENGAGE_BELOW), 900.0);
+        assert_eq!(B.sliding_force(true, true, 0.3), 900.0);
+        assert_eq!(B.static_limit(false, true, 0.0), 0.0);
+        assert_eq!(B.static_limit(true, false, 0.0), 0.0);
+    }
+
+    #[test]
+    fn the_force_reaches_full_the_rise_time_after_pad_contact() {
+        // Vent from full (opening 1 -> 0), integrate the brake chamber and
+        // time the force from contact (engaged) to 99.99 % and 100 %.
+        let b = Brake {
+            rise_time: 0.008,
+            ..B
+        };
+        let (mut p, mut t, dt) = (1.0, 0.0, 1e-7);
+        let mut contact = None;
+        let mut full = None;
+        let mut last = 0.0;
+        while full.is_none() {
+            p += dt * b.pressure_rate(0.0, p);
+            t += dt;
+            let engaged = p <= ENGAGE_BELOW;
+            if engaged && contact.is_none() {
+                contact = Some(t);
+            }
+            let f = b.static_limit(engaged, true, p);
+            assert!(f >= last, "the force rises monotonically");
+            last = f;
+            if f >= 900.0 {
+                full = Some(t);
+            }
+        }
+        let rise = full.unwrap() - contact.unwrap();
+        assert!((rise - 0.008).abs() < 1e-6, "rise time {rise}");
+        // halfway in pressure is a little before halfway in time (the
+        // exponential vent is fastest first)
+        let half = ENGAGE_BELOW - 0.5 * (ENGAGE_BELOW - ENGAGE_BELOW * 0.45f64.powf(0.4));
+        assert!((b.force_fraction(half) - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_bite_indicator_crosses_after_the_engagement_travel() {
+        let b = Brake {
+            engagement_travel: 0.5e-3,
+            ..B
+        };
+        assert!(!b.bites_at_once() && B.bites_at_once());
+        assert!(b.bite_indicator(true, false, 0.2, 0.2) > 0.0);
+        assert!(b.bite_indicator(true, false, 0.2, 0.2004) > 0.0);
+        assert!(b.bite_indicator(true, false, 0.2, 0.2006) < 0.0);
+        assert!(b.bite_indicator(true, false, 0.2, 0.1994) < 0.0);
+        // nothing to bite: released, or already bitten
+        assert_eq!(b.bite_indicator(false, false, 0.2, 0.3), 1.0);
+        assert_eq!(b.bite_indicator(true, true, 0.2, 0.3), 1.0);
     }
 
     #[test]

@@ -24,7 +24,14 @@
 //! at T_a ("the same air temperature T_a along the whole flowing path").
 //! The chamber's own temperature, T = P·V/(m·R), drifts away from T_a under
 //! compression; it is reported (from the air mass, integrated separately)
-//! but does not feed back.
+//! but does not feed back. This is the default form; the energy
+//! equation with outflow at the chamber's own temperature and wall heat
+//! is [`Air::pressure_rate_energy`], chosen by
+//! [`super::thermal::ThermalModel`].
+//!
+//! With the energy equation the temperature is a state too, carried as
+//! the pair (P, m): T = P·V/(m·R) is exact at every instant, so a third
+//! variable per chamber would only add a constraint to drift from.
 
 use serde::{Deserialize, Serialize};
 
@@ -37,14 +44,17 @@ pub struct Geometry {
     pub stroke: f64,
     /// Dead volume V_P0 of each chamber at its end of stroke [m³].
     pub dead_volume: f64,
+    /// Tubing volume between the valve and each chamber's port [m³]: a
+    /// lumped dead volume added to the chamber (0 = no tubing).
+    pub tube_volume: [f64; 2],
 }
 
 impl Geometry {
     /// Volumes [V1, V2] [m³] at slide position `y` [m].
     pub fn volumes(&self, y: f64) -> [f64; 2] {
         [
-            self.dead_volume + self.area * y,
-            self.dead_volume + self.area * (self.stroke - y),
+            self.dead_volume + self.tube_volume[0] + self.area * y,
+            self.dead_volume + self.tube_volume[1] + self.area * (self.stroke - y),
         ]
     }
 
@@ -78,6 +88,38 @@ impl Air {
         self.chi / volume * (mass_flow_in * self.r * self.t_a - pressure * volume_rate)
     }
 
+    /// dP/dt [Pa/s] from the energy equation of an open chamber:
+    ///
+    /// ```text
+    /// d(P·V)/dt / (χ-1) = c_p·Σ qm_k·T_k + Q - P·dV/dt
+    /// =>  dP/dt = (χ·(R·Σ qm_k·T_k - P·dV/dt) + (χ-1)·Q) / V
+    /// ```
+    ///
+    /// `enthalpy_flow` is Σ qm_k·T_k [kg·K/s] over the flows into the
+    /// chamber (an outflow counts negative and carries the chamber's
+    /// temperature), `heat` the heat flow into the air [W].
+    pub fn pressure_rate_energy(
+        &self,
+        volume: f64,
+        volume_rate: f64,
+        pressure: f64,
+        enthalpy_flow: f64,
+        heat: f64,
+    ) -> f64 {
+        (self.chi * (self.r * enthalpy_flow - pressure * volume_rate) + (self.chi - 1.0) * heat)
+            / volume
+    }
+
+    /// Specific heat at constant volume c_v = R/(χ-1) [J/(kg·K)].
+    pub fn cv(&self) -> f64 {
+        self.r / (self.chi - 1.0)
+    }
+
+    /// Internal energy U = m·c_v·T = P·V/(χ-1) [J] of a chamber.
+    pub fn internal_energy(&self, pressure: f64, volume: f64) -> f64 {
+        pressure * volume / (self.chi - 1.0)
+    }
+
     /// Air mass [kg] of a chamber at `pressure`, `volume` and temperature `t`.
     pub fn mass(&self, pressure: f64, volume: f64, t: f64) -> f64 {
         pressure * volume / (self.r * t)
@@ -97,6 +139,7 @@ mod tests {
         area: 4.9087e-4,
         stroke: 0.5,
         dead_volume: 1e-5,
+        tube_volume: [0.0; 2],
     };
     const AIR: Air = Air {
         chi: 1.4,
@@ -108,6 +151,12 @@ mod tests {
     fn volumes_add_up_and_rates_are_their_derivatives() {
         let [v1, v2] = GEO.volumes(0.2);
         assert!((v1 + v2 - (2.0 * GEO.dead_volume + GEO.area * GEO.stroke)).abs() < 1e-18);
+        let tubed = Geometry {
+            tube_volume: [3e-6, 5e-6],
+            ..GEO
+        }
+        .volumes(0.2);
+        assert!((tubed[0] - v1 - 3e-6).abs() < 1e-18 && (tubed[1] - v2 - 5e-6).abs() < 1e-18);
         let h = 1e-6;
         let [a1, a2] = GEO.volumes(0.2 + h);
         let [r1, r2] = GEO.volume_rates(1.0);

@@ -9,6 +9,7 @@
 //! | seal/guide friction: Coulomb, Stribeck, static | [`friction`] | (added) |
 //! | brake DF | [`brake`] | (added) |
 //! | slide motion, sticking, end stops, eq. 31 | [`motion`] | eq. 15, 31 |
+//! | energy balance: paper form or first law, wall heat | [`thermal`] | 13-14 or (added) |
 //! | all of it as one hybrid ODE | [`system`] | |
 
 pub mod brake;
@@ -18,3 +19,4 @@ pub mod motion;
 pub mod orifice;
 pub mod series;
 pub mod system;
+pub mod thermal;

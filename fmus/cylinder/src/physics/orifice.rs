@@ -12,7 +12,15 @@
 //!   continuous at `b`. (The printed factor 2.6143 leaves a jump at b = 0.528:
 //!   N(0.528+) = 0.68; the factor that closes it is 1/ψ(0.528) = 3.863.)
 //! - [`Shape::Iso6358`], the ellipse of ISO 6358 `√(1 - ((x-b)/(1-b))²)`,
-//!   valid for any b, e.g. the 0.2-0.37 measured on real 5/3 valves.
+//!   valid for any b, e.g. the 0.2-0.37 measured on real 5/3 valves; with
+//!   the subsonic index m of ISO 6358-1:2013, `(1 - ((x-b)/(1-b))²)^m`
+//!   (m = 0.5 is the classical ellipse, the default).
+//!
+//! Catalogues give a component's sonic conductance C [m³/(s·Pa)] instead of
+//! a section: ISO 6358's choked flow `qm = C·ρ_0·p_up·√(T_0/T_up)` is eq. 11's
+//! `K·S·p_up/√T_up` for the section [`section_of_conductance`]
+//! `S = C·ρ_0·√T_0/K` (ANR reference air, ISO 8778: ρ_0 = 1.185 kg/m³ at
+//! T_0 = 293.15 K): S [mm²] = 5.02 × C [dm³/(s·bar)] for K = 0.04042.
 //!
 //! Both have an infinite slope at x = 1, which makes the chamber equations
 //! infinitely stiff at equal pressures. Above `b_lam` (0.999) the curve is
@@ -47,6 +55,20 @@ pub struct FlowLaw {
     inv_psi_b: f64,
     /// N(b_lam), the height of the laminar branch at its start.
     n_lam: f64,
+    /// Subsonic index m of the ISO 6358 shape [1] (0.5: the ellipse).
+    exponent: f64,
+}
+
+/// Density ρ_0 [kg/m³] of the ISO 8778 (ANR) reference air of ISO 6358.
+pub const RHO_0: f64 = 1.185;
+/// Temperature T_0 [K] of the ISO 8778 reference air.
+pub const T_0: f64 = 293.15;
+
+/// The section [m²] whose choked flow under eq. 11 (constant `k`
+/// [√K·s/m]) equals that of the sonic conductance `c` [m³/(s·Pa)] of
+/// ISO 6358: S = C·ρ_0·√T_0/K.
+pub fn section_of_conductance(c: f64, k: f64) -> f64 {
+    c * RHO_0 * T_0.sqrt() / k
 }
 
 /// The critical pressure ratio of an isentropic nozzle, (2/(χ+1))^(χ/(χ-1)):
@@ -68,10 +90,33 @@ impl FlowLaw {
             k_over_sqrt_t: k / t_a.sqrt(),
             inv_psi_b: 1.0,
             n_lam: 1.0,
+            exponent: 0.5,
         };
         law.inv_psi_b = 1.0 / law.psi(b);
         law.n_lam = law.subsonic(b_lam);
         law
+    }
+
+    /// The same law with the ISO 6358 subsonic index `m` (used by
+    /// [`Shape::Iso6358`] only; 0.5 is the ellipse).
+    pub fn with_exponent(mut self, m: f64) -> Self {
+        self.exponent = m;
+        self.n_lam = self.subsonic(self.b_lam);
+        self
+    }
+
+    /// ISO 6358's (1 - r²)^m and its derivative in 1 - r² (both 0 past r = 1).
+    fn iso_power(&self, one_minus_r2: f64) -> (f64, f64) {
+        if one_minus_r2 <= 0.0 {
+            return (0.0, 0.0);
+        }
+        if self.exponent == 0.5 {
+            let n = one_minus_r2.sqrt();
+            (n, 0.5 / n)
+        } else {
+            let n = one_minus_r2.powf(self.exponent);
+            (n, self.exponent * n / one_minus_r2)
+        }
     }
 
     /// Isentropic nozzle function ψ(x) = √(x^(2/χ) - x^((χ+1)/χ)),
@@ -108,12 +153,9 @@ impl FlowLaw {
             }
             Shape::Iso6358 => {
                 let r = (x - self.b) / (1.0 - self.b);
-                let n = (1.0 - r * r).max(0.0).sqrt();
-                if n == 0.0 {
-                    (0.0, 0.0)
-                } else {
-                    (n, -r / (n * (1.0 - self.b)))
-                }
+                // d/dx (1 - r²)^m = m·(1 - r²)^(m-1)·(-2r)/(1 - b)
+                let (n, dn_d) = self.iso_power(1.0 - r * r);
+                (n, -2.0 * r * dn_d / (1.0 - self.b))
             }
         }
     }
@@ -168,7 +210,7 @@ impl FlowLaw {
             Shape::SaintVenant => (self.psi(x) * self.inv_psi_b).min(1.0),
             Shape::Iso6358 => {
                 let r = (x - self.b) / (1.0 - self.b);
-                (1.0 - r * r).max(0.0).sqrt()
+                self.iso_power(1.0 - r * r).0
             }
         }
     }
@@ -410,6 +452,97 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// ISO 6358-1 written out for a catalogue component: qm = C·ρ_0·p_1·
+    /// √(T_0/T_1) in the choked range, times (1 - ((x-b)/(1-b))²)^m above b.
+    fn iso_closed_form(c: f64, b: f64, m: f64, p_1: f64, p_2: f64, t_1: f64) -> f64 {
+        let x = p_2 / p_1;
+        let choked = c * RHO_0 * p_1 * (T_0 / t_1).sqrt();
+        if x <= b {
+            choked
+        } else {
+            choked * (1.0 - ((x - b) / (1.0 - b)).powi(2)).powf(m)
+        }
+    }
+
+    #[test]
+    fn iso_6358_matches_its_closed_form_at_b_and_in_the_choked_and_subsonic_ranges() {
+        // A catalogue valve: C = 2.5 dm³/(s·bar), b = 0.3, fed at 6 bar.
+        let c = 2.5e-8;
+        let s = section_of_conductance(c, K);
+        let p_1 = 6e5;
+        let mut worst: f64 = 0.0;
+        for (b, m) in [(0.3, 0.5), (0.2, 0.5), (0.35, 0.62)] {
+            let l = FlowLaw::new(Shape::Iso6358, K, b, 0.999, 1.4, 293.0).with_exponent(m);
+            // the choked range, b itself, and the subsonic range to b_lam
+            for x in [
+                0.0,
+                0.05,
+                0.1,
+                0.5 * b,
+                b,
+                b + 1e-6,
+                0.4,
+                0.6,
+                0.8,
+                0.95,
+                0.999,
+            ] {
+                let exact = iso_closed_form(c, b, m, p_1, x * p_1, 293.0);
+                let q = l.mass_flow(s, p_1, x * p_1);
+                let e = (q / exact - 1.0).abs();
+                worst = worst.max(e);
+                assert!(e < 1e-12, "b = {b}, m = {m}, x = {x}: {q} vs {exact}");
+            }
+        }
+        println!("ISO 6358 against its closed form: worst relative error {worst:e}");
+    }
+
+    #[test]
+    fn iso_6358_with_an_index_is_continuous_at_b_and_monotone() {
+        for m in [0.4, 0.5, 0.62, 0.8] {
+            let l = FlowLaw::new(Shape::Iso6358, K, 0.3, 0.999, 1.4, 293.0).with_exponent(m);
+            for delta in [1e-4, 1e-7, 1e-10] {
+                assert_continuous(|x| l.n(x), 0.3, delta, &format!("m = {m}: N at b"));
+                assert_continuous(|x| l.n(x), 0.999, delta, &format!("m = {m}: N at b_lam"));
+            }
+            let mut last = f64::INFINITY;
+            for i in 0..=4000 {
+                let x = i as f64 / 4000.0;
+                let n = l.n(x);
+                assert!(n <= last, "m = {m}: N rises at x = {x}");
+                last = n;
+            }
+            assert_eq!(l.n(1.0), 0.0);
+            // slopes against central differences inside the subsonic range
+            for x in [0.35, 0.5, 0.7, 0.9, 0.99] {
+                let (_, dn) = l.n_with_slope(x);
+                let d = 1e-6;
+                let fd = (l.n(x + d) - l.n(x - d)) / (2.0 * d);
+                assert!(
+                    (dn - fd).abs() <= 1e-5 * fd.abs(),
+                    "m = {m}, x = {x}: {dn} vs {fd}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_paper_valve_section_is_a_catalogue_conductance_of_2_5_dm3_per_s_bar() {
+        // The section with the same choked flow as C: S = C·ρ_0·√T_0/K, so
+        // the paper's 4 mm edge (π·(4 mm)²/4 = 12.57 mm²) is C = 2.50e-8
+        // m³/(s·Pa) = 2.50 dm³/(s·bar); the docs' rule S [mm²] = 5.02·C
+        // [dm³/(s·bar)].
+        let s_n = std::f64::consts::PI * 4e-3 * 4e-3 / 4.0;
+        let c = s_n * K / (RHO_0 * T_0.sqrt());
+        assert!((c - 2.503e-8).abs() < 1e-11, "{c}");
+        assert!((section_of_conductance(c, K) / s_n - 1.0).abs() < 1e-15);
+        let per_unit = section_of_conductance(1e-8, K) / 1e-6;
+        assert!(
+            (per_unit - 5.02).abs() < 0.005,
+            "{per_unit} mm² per dm³/(s·bar)"
+        );
     }
 
     #[test]

@@ -38,8 +38,17 @@ pub struct SeriesFlow {
 const MAX_ITERATIONS: usize = 100;
 
 /// Flow through section `s_1` (on the side at `p_1`) then section `s_2`
-/// (on the side at `p_2`).
-pub fn series_flow(law: &FlowLaw, s_1: f64, s_2: f64, p_1: f64, p_2: f64) -> SeriesFlow {
+/// (on the side at `p_2`), each with its own law (a valve edge and a
+/// throttle of different critical ratios b); the same law twice for
+/// eq. 12.
+pub fn series_flow(
+    law_1: &FlowLaw,
+    law_2: &FlowLaw,
+    s_1: f64,
+    s_2: f64,
+    p_1: f64,
+    p_2: f64,
+) -> SeriesFlow {
     if s_1 <= 0.0 || s_2 <= 0.0 || p_1 == p_2 {
         // A closed section stops the flow; the middle takes the pressure of
         // the side it is still open to (irrelevant for the flow).
@@ -53,8 +62,8 @@ pub fn series_flow(law: &FlowLaw, s_1: f64, s_2: f64, p_1: f64, p_2: f64) -> Ser
     // from the sign of p_1 - p_2 at p_m = p_2 (nothing leaves through s_2)
     // to the opposite sign at p_m = p_1, with its slope.
     let g = |pm: f64| {
-        let (q_1, _, dq_1) = law.mass_flow_with_slopes(s_1, p_1, pm);
-        let (q_2, dq_2, _) = law.mass_flow_with_slopes(s_2, pm, p_2);
+        let (q_1, _, dq_1) = law_1.mass_flow_with_slopes(s_1, p_1, pm);
+        let (q_2, dq_2, _) = law_2.mass_flow_with_slopes(s_2, pm, p_2);
         (q_1 - q_2, dq_1 - dq_2)
     };
     // Safeguarded Newton: the bracket (lo where g has the sign of
@@ -93,9 +102,9 @@ pub fn series_flow(law: &FlowLaw, s_1: f64, s_2: f64, p_1: f64, p_2: f64) -> Ser
     // less steep one, least sensitive to the last ulp of p_mid.
     let ratio = |x: f64, y: f64| x.min(y) / x.max(y);
     let mass_flow = if ratio(p_1, p_mid) < ratio(p_mid, p_2) {
-        law.mass_flow(s_1, p_1, p_mid)
+        law_1.mass_flow(s_1, p_1, p_mid)
     } else {
-        law.mass_flow(s_2, p_mid, p_2)
+        law_2.mass_flow(s_2, p_mid, p_2)
     };
     SeriesFlow { mass_flow, p_mid }
 }
@@ -122,7 +131,7 @@ mod tests {
             (0.3e-6, 2e-6),
         ] {
             for p1 in [1.02e5, 1.1e5, 2e5, 4e5, 7e5, 1.2e6] {
-                let r = series_flow(&l, s1, s2, p1, P0);
+                let r = series_flow(&l, &l, s1, s2, p1, P0);
                 let q1 = l.mass_flow(s1, p1, r.p_mid);
                 let q2 = l.mass_flow(s2, r.p_mid, P0);
                 assert!(
@@ -140,13 +149,37 @@ mod tests {
     }
 
     #[test]
+    fn sections_with_laws_of_their_own_pass_the_same_flow() {
+        // An ISO 6358 throttle (b = 0.3) behind an eq. 12 edge (b = 0.528),
+        // and the other way round.
+        let edge = law();
+        let iso = FlowLaw::new(Shape::Iso6358, 0.04042, 0.3, 0.999, 1.4, 293.0);
+        for (l1, l2) in [(&edge, &iso), (&iso, &edge), (&iso, &iso)] {
+            for (s1, s2) in [(12.6e-6, 2e-6), (3e-6, 2.5e-6)] {
+                for p1 in [1.1e5, 3e5, 7e5] {
+                    let r = series_flow(l1, l2, s1, s2, p1, P0);
+                    let q1 = l1.mass_flow(s1, p1, r.p_mid);
+                    let q2 = l2.mass_flow(s2, r.p_mid, P0);
+                    assert!(r.p_mid > P0 && r.p_mid < p1);
+                    assert!((q1 - q2).abs() <= 1e-9 * q1.abs(), "{q1} vs {q2}");
+                }
+            }
+        }
+        // A lower b on the throttle means less flow at the same pressures
+        // (the ellipse starts below 1 at x = 0.3 instead of 0.528).
+        let a = series_flow(&edge, &edge, 3e-6, 2.5e-6, 2e5, P0).mass_flow;
+        let b = series_flow(&edge, &iso, 3e-6, 2.5e-6, 2e5, P0).mass_flow;
+        assert!(b < a, "{b} vs {a}");
+    }
+
+    #[test]
     fn a_choked_throttle_behind_a_wide_valve_sets_the_flow() {
         // 2 mm² throttle behind 12.6 mm²: the throttle chokes, the valve
         // edge sees a ratio near 1; the flow is within a per cent of the
         // throttle's choked flow at the chamber pressure.
         let l = law();
         let p1 = 5e5;
-        let r = series_flow(&l, 12.6e-6, 2e-6, p1, P0);
+        let r = series_flow(&l, &l, 12.6e-6, 2e-6, p1, P0);
         let choked = l.choked_flow(2e-6, r.p_mid);
         assert!(
             (r.mass_flow - choked).abs() < 1e-12 * choked,
@@ -162,7 +195,7 @@ mod tests {
     fn a_huge_second_section_leaves_the_first_alone() {
         let l = law();
         for p1 in [1.2e5, 3e5, 7e5] {
-            let r = series_flow(&l, 5e-6, 1.0, p1, P0);
+            let r = series_flow(&l, &l, 5e-6, 1.0, p1, P0);
             let single = l.mass_flow(5e-6, p1, P0);
             assert!(
                 (r.mass_flow - single).abs() < 1e-6 * single,
@@ -175,8 +208,8 @@ mod tests {
     #[test]
     fn reversing_the_chain_reverses_the_flow() {
         let l = law();
-        let a = series_flow(&l, 12.6e-6, 2e-6, 6e5, P0);
-        let b = series_flow(&l, 2e-6, 12.6e-6, P0, 6e5);
+        let a = series_flow(&l, &l, 12.6e-6, 2e-6, 6e5, P0);
+        let b = series_flow(&l, &l, 2e-6, 12.6e-6, P0, 6e5);
         assert!((a.mass_flow + b.mass_flow).abs() < 1e-12 * a.mass_flow);
         assert!((a.p_mid - b.p_mid).abs() < 1e-6);
     }
@@ -184,9 +217,9 @@ mod tests {
     #[test]
     fn a_closed_section_stops_the_flow() {
         let l = law();
-        assert_eq!(series_flow(&l, 0.0, 2e-6, 7e5, P0).mass_flow, 0.0);
-        assert_eq!(series_flow(&l, 12.6e-6, 0.0, 7e5, P0).mass_flow, 0.0);
-        assert_eq!(series_flow(&l, 12.6e-6, 2e-6, P0, P0).mass_flow, 0.0);
+        assert_eq!(series_flow(&l, &l, 0.0, 2e-6, 7e5, P0).mass_flow, 0.0);
+        assert_eq!(series_flow(&l, &l, 12.6e-6, 0.0, 7e5, P0).mass_flow, 0.0);
+        assert_eq!(series_flow(&l, &l, 12.6e-6, 2e-6, P0, P0).mass_flow, 0.0);
     }
 
     #[test]
@@ -196,7 +229,7 @@ mod tests {
         let l = law();
         let p1 = 4e5;
         let h = 0.04;
-        let q = |p: f64| series_flow(&l, 12.6e-6, 2e-6, p, P0).mass_flow;
+        let q = |p: f64| series_flow(&l, &l, 12.6e-6, 2e-6, p, P0).mass_flow;
         let d1 = (q(p1 + h) - q(p1)) / h;
         let d2 = (q(p1) - q(p1 - h)) / h;
         assert!((d1 - d2).abs() < 1e-4 * d1.abs(), "{d1} vs {d2}");
@@ -219,7 +252,7 @@ mod effective_section {
         let mut worst_default: [f64; 2] = [0.0; 2];
         for (s1, s2) in [(12.6e-6, 2e-6), (5e-6, 5e-6), (3e-6, 2e-6)] {
             for p1 in [1.5e5, 2e5, 3e5, 5e5, 7e5] {
-                let exact = series_flow(&l, s1, s2, p1, 1.013e5).mass_flow;
+                let exact = series_flow(&l, &l, s1, s2, p1, 1.013e5).mass_flow;
                 let quad = 1.0 / (1.0 / (s1 * s1) + 1.0 / (s2 * s2)).sqrt();
                 let cube = 1.0 / (1.0 / (s1 * s1 * s1) + 1.0 / (s2 * s2 * s2)).cbrt();
                 let e = [quad, cube].map(|s| l.mass_flow(s, p1, 1.013e5) / exact - 1.0);

@@ -10,6 +10,17 @@
 //! brake:      dp_b/dt = (opening - p_b)/τ                              (brake chamber, normalised)
 //! ```
 //!
+//! With the energy equation ([`ThermalModel::EnergyEquation`]) the pressure
+//! rate is the first law instead, with T_i = P_i V_i/(m_i R):
+//!
+//! ```text
+//! dP_i/dt = (χ (R Σ_k qm_k T_k - P_i dV_i/dt) + (χ-1) hA (T_wall - T_i)) / V_i
+//! ```
+//!
+//! each flow k into the chamber carrying the temperature of its upstream
+//! side (T_a from the supply or the atmosphere, T_i out of the chamber)
+//! and scaled by √(T_a/T_up) (eq. 11's √T of the upstream air).
+//!
 //! Assumption: the meter-out throttles sit behind the valve's exhaust
 //! edges (throttling silencers in the exhaust ports 3 and 5), so they act
 //! on the exhaust flow only; air pushed back to the supply in the
@@ -23,13 +34,19 @@ use super::friction::Friction;
 use super::motion::{drive_force, Contact, Motion, Slide};
 use super::orifice::FlowLaw;
 use super::series::{series_flow, SeriesFlow};
+use super::thermal::{Thermal, ThermalModel};
 
 /// Everything constant during a step.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Params {
     pub geometry: Geometry,
     pub air: Air,
+    /// The law of the valve edges.
     pub law: FlowLaw,
+    /// The law of the meter-out throttles (the edges' law unless the
+    /// throttles have a b of their own).
+    pub throttle_law: FlowLaw,
+    pub thermal: Thermal,
     /// Atmospheric pressure P_0 [Pa], behind the exhaust throttles.
     pub p_0: f64,
     /// Meter-out throttle sections [chamber 1, chamber 2] [m²].
@@ -111,6 +128,10 @@ impl State {
 pub struct Modes {
     pub motion: Motion,
     pub brake_engaged: bool,
+    /// The engaged brake's pads have bitten (its engagement travel is used up).
+    pub brake_bitten: bool,
+    /// Slide position where the brake engaged [m].
+    pub brake_anchor: f64,
 }
 
 /// Mass flows of both chambers.
@@ -122,10 +143,14 @@ pub struct Flows {
     pub exhaust: [SeriesFlow; 2],
     /// Net flow into each chamber [kg/s].
     pub net: [f64; 2],
+    /// Σ qm·T of the flows into each chamber [kg·K/s] (energy equation
+    /// only; the paper's form carries T_a: net·T_a).
+    pub enthalpy: [f64; 2],
 }
 
-/// Number of event indicators: brake switch, then the five of the slide.
-pub const N_EVENTS: usize = 6;
+/// Number of event indicators: brake switch, the five of the slide, the
+/// brake's bite.
+pub const N_EVENTS: usize = 7;
 pub const EVENT_NAMES: [&str; N_EVENTS] = [
     "brake switch",
     "breakaway +",
@@ -133,6 +158,7 @@ pub const EVENT_NAMES: [&str; N_EVENTS] = [
     "velocity reversal",
     "lower end stop",
     "upper end stop",
+    "brake bite",
 ];
 
 /// Outputs that follow from state, modes and inputs.
@@ -155,24 +181,74 @@ impl Params {
         let mut net = [0.0; 2];
         for i in 0..2 {
             supply[i] = self.law.mass_flow(u.supply[i], u.p_a, s.p[i]);
-            exhaust[i] = series_flow(&self.law, u.exhaust[i], self.throttle[i], s.p[i], self.p_0);
-            net[i] = supply[i] - exhaust[i].mass_flow;
+            exhaust[i] = series_flow(
+                &self.law,
+                &self.throttle_law,
+                u.exhaust[i],
+                self.throttle[i],
+                s.p[i],
+                self.p_0,
+            );
+        }
+        let mut enthalpy = [0.0; 2];
+        match self.thermal.model {
+            ThermalModel::InflowTemperature => {
+                for i in 0..2 {
+                    net[i] = supply[i] - exhaust[i].mass_flow;
+                }
+            }
+            ThermalModel::EnergyEquation => {
+                // The laws are set up for air at T_a upstream: a flow out
+                // of a chamber at T_i passes √(T_a/T_i) of it. Between the
+                // exhaust edge and the throttle the air keeps T_i
+                // (isenthalpic throttling of an ideal gas), so both
+                // sections scale alike and p_mid is unchanged.
+                let t_a = self.air.t_a;
+                let temps = self.temperatures(s);
+                for i in 0..2 {
+                    let t_i = temps[i];
+                    let out_factor = (t_a / t_i).sqrt();
+                    if supply[i] < 0.0 {
+                        supply[i] *= out_factor;
+                    }
+                    if exhaust[i].mass_flow > 0.0 {
+                        exhaust[i].mass_flow *= out_factor;
+                    }
+                    let t_supply = if supply[i] > 0.0 { t_a } else { t_i };
+                    let t_exhaust = if exhaust[i].mass_flow > 0.0 { t_i } else { t_a };
+                    net[i] = supply[i] - exhaust[i].mass_flow;
+                    enthalpy[i] = supply[i] * t_supply - exhaust[i].mass_flow * t_exhaust;
+                }
+            }
         }
         Flows {
             supply,
             exhaust,
             net,
+            enthalpy,
         }
     }
 
+    /// Air temperatures [T1, T2] [K] the state implies, P·V/(m·R).
+    pub fn temperatures(&self, s: &State) -> [f64; 2] {
+        let vol = self.geometry.volumes(s.y);
+        [0, 1].map(|i| self.air.temperature(s.p[i], vol[i], s.m[i]))
+    }
+
     /// Dry force held at rest now: friction plus engaged brake [N].
-    pub fn static_limit(&self, modes: &Modes) -> f64 {
-        self.friction.static_limit() + self.brake.static_limit(modes.brake_engaged)
+    pub fn static_limit(&self, modes: &Modes, s: &State) -> f64 {
+        self.friction.static_limit()
+            + self
+                .brake
+                .static_limit(modes.brake_engaged, modes.brake_bitten, s.brake)
     }
 
     /// Magnitude of the dry force while sliding at `speed` [N].
-    pub fn dry_sliding(&self, modes: &Modes, speed: f64) -> f64 {
-        self.friction.sliding(speed) + self.brake.sliding_force(modes.brake_engaged)
+    pub fn dry_sliding(&self, modes: &Modes, s: &State, speed: f64) -> f64 {
+        self.friction.sliding(speed)
+            + self
+                .brake
+                .sliding_force(modes.brake_engaged, modes.brake_bitten, s.brake)
     }
 
     pub fn drive(&self, u: &Inputs, s: &State) -> f64 {
@@ -190,15 +266,30 @@ impl Params {
             modes.motion,
             v,
             self.drive(u, s),
-            self.dry_sliding(modes, v.abs()),
+            self.dry_sliding(modes, s, v.abs()),
         );
-        State {
-            y: v,
-            v: dv,
-            p: [0, 1].map(|i| {
+        let p = match self.thermal.model {
+            ThermalModel::InflowTemperature => [0, 1].map(|i| {
                 self.air
                     .pressure_rate(vol[i], dvol[i], s.p[i], flows.net[i])
             }),
+            ThermalModel::EnergyEquation => {
+                let temps = self.temperatures(s);
+                [0, 1].map(|i| {
+                    self.air.pressure_rate_energy(
+                        vol[i],
+                        dvol[i],
+                        s.p[i],
+                        flows.enthalpy[i],
+                        self.thermal.wall_heat(temps[i]),
+                    )
+                })
+            }
+        };
+        State {
+            y: v,
+            v: dv,
+            p,
             m: flows.net,
             brake: self.brake.pressure_rate(u.brake_opening, s.brake),
         }
@@ -210,7 +301,7 @@ impl Params {
             s.y,
             s.v,
             self.drive(u, s),
-            self.static_limit(modes),
+            self.static_limit(modes, s),
         );
         [
             Brake::switch_indicator(modes.brake_engaged, s.brake),
@@ -219,6 +310,12 @@ impl Params {
             m[2],
             m[3],
             m[4],
+            self.brake.bite_indicator(
+                modes.brake_engaged,
+                modes.brake_bitten,
+                modes.brake_anchor,
+                s.y,
+            ),
         ]
     }
 
@@ -227,27 +324,36 @@ impl Params {
     pub fn on_event(&self, u: &Inputs, modes: &mut Modes, s: &mut State, index: usize) {
         match index {
             0 => {
-                modes.brake_engaged = Brake::engaged_after(modes.brake_engaged, s.brake);
+                let was = modes.brake_engaged;
+                modes.brake_engaged = Brake::engaged_after(was, s.brake);
+                if modes.brake_engaged && !was {
+                    modes.brake_anchor = s.y;
+                    modes.brake_bitten = self.brake.bites_at_once();
+                }
+                self.settle(u, modes, s);
+            }
+            6 => {
+                modes.brake_bitten = true;
                 self.settle(u, modes, s);
             }
             1 | 2 => {
-                modes.motion = self
-                    .slide
-                    .at_rest(s.y, self.drive(u, s), self.static_limit(modes))
+                modes.motion =
+                    self.slide
+                        .at_rest(s.y, self.drive(u, s), self.static_limit(modes, s))
             }
             3 => {
                 s.v = 0.0;
-                modes.motion = self
-                    .slide
-                    .at_rest(s.y, self.drive(u, s), self.static_limit(modes));
+                modes.motion =
+                    self.slide
+                        .at_rest(s.y, self.drive(u, s), self.static_limit(modes, s));
             }
             4 | 5 => {
                 // Plastic impact on the stop.
                 s.y = if index == 4 { 0.0 } else { self.slide.stroke };
                 s.v = 0.0;
-                modes.motion = self
-                    .slide
-                    .at_rest(s.y, self.drive(u, s), self.static_limit(modes));
+                modes.motion =
+                    self.slide
+                        .at_rest(s.y, self.drive(u, s), self.static_limit(modes, s));
             }
             _ => unreachable!("no event indicator {index}"),
         }
@@ -265,7 +371,7 @@ impl Params {
             s.v = 0.0;
         }
         let drive = self.drive(u, s);
-        let limit = self.static_limit(modes);
+        let limit = self.static_limit(modes, s);
         modes.motion = match modes.motion {
             Motion::Stuck(_) => self.slide.at_rest(s.y, drive, limit),
             Motion::Sliding(d) if s.v * f64::from(d) <= 0.0 => {
@@ -283,11 +389,11 @@ impl Params {
         let flows = self.flows(u, s);
         let rate = self.derivatives(u, modes, s);
         let drive = self.drive(u, s);
-        let limit = self.static_limit(modes);
+        let limit = self.static_limit(modes, s);
         let f_friction = match modes.motion {
             Motion::Free => -self.slide.c_eta * s.v,
             Motion::Sliding(d) => {
-                -self.slide.c_eta * s.v - f64::from(d) * self.dry_sliding(modes, s.v.abs())
+                -self.slide.c_eta * s.v - f64::from(d) * self.dry_sliding(modes, s, s.v.abs())
             }
             // Into a stop the stop reacts; otherwise friction and brake hold.
             Motion::Stuck(Contact::Lower) if drive < 0.0 => 0.0,
