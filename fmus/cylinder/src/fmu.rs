@@ -471,44 +471,48 @@ const fn scaled_state(
 const CONTINUOUS_STATES: &[ContinuousState] = &[
     scaled_state("x_y", 51, "Position y / 0.1 m", "der(x_y)", &[52]),
     // Eq. 15: the chamber pressures and the load drive, the velocity
-    // brakes (the brake's engagement is a mode, not its state).
+    // brakes; the brake state only with a force rise time (t_brake_rise
+    // > 0: the force follows the venting pressure; its engagement is a
+    // mode).
     scaled_state(
         "x_v",
         52,
         "Velocity v / (1 m/s)",
         "der(x_v)",
-        &[52, 53, 54, vr::F_R],
+        &[52, 53, 54, 57, vr::F_R],
     ),
     // Eq. 13: the volume (y) and its rate (v), the pressure and the net
-    // flow through the supply (from P_a) and exhaust edges.
+    // flow through the supply (from P_a) and exhaust edges; the air mass
+    // too with the energy equation (thermal_model = 1: T = P V/(m R)).
     scaled_state(
         "x_P1",
         53,
         "Chamber pressure P1 / 1e5 Pa",
         "der(x_P1)",
-        &[51, 52, 53, vr::SECTIONS[0], vr::SECTIONS[1], vr::P_A],
+        &[51, 52, 53, 55, vr::SECTIONS[0], vr::SECTIONS[1], vr::P_A],
     ),
     scaled_state(
         "x_P2",
         54,
         "Chamber pressure P2 / 1e5 Pa",
         "der(x_P2)",
-        &[51, 52, 54, vr::SECTIONS[2], vr::SECTIONS[3], vr::P_A],
+        &[51, 52, 54, 56, vr::SECTIONS[2], vr::SECTIONS[3], vr::P_A],
     ),
-    // The net mass flows (eqs. 10-12) at the chamber's pressure.
+    // The net mass flows (eqs. 10-12) at the chamber's pressure; with the
+    // energy equation at its temperature too (y, P, m).
     scaled_state(
         "x_m1",
         55,
         "Air mass in chamber 1 / 1e-4 kg",
         "der(x_m1)",
-        &[53, vr::SECTIONS[0], vr::SECTIONS[1], vr::P_A],
+        &[51, 53, 55, vr::SECTIONS[0], vr::SECTIONS[1], vr::P_A],
     ),
     scaled_state(
         "x_m2",
         56,
         "Air mass in chamber 2 / 1e-4 kg",
         "der(x_m2)",
-        &[54, vr::SECTIONS[2], vr::SECTIONS[3], vr::P_A],
+        &[51, 54, 56, vr::SECTIONS[2], vr::SECTIONS[3], vr::P_A],
     ),
     scaled_state(
         "x_brake",

@@ -318,7 +318,7 @@ fn the_brake_engages_after_its_response_time_and_stops_a_moving_slide() {
 #[test]
 fn non_physical_parameters_are_refused_by_name() {
     type Change = fn(&mut Cylinder);
-    let cases: [(&str, Change); 8] = [
+    let cases: [(&str, Change); 13] = [
         ("V_P0", |c| c.v_p0 = 0.0),
         ("m_r", |c| c.m_r = -1.0),
         ("F_static", |c| c.f_static = 10.0),
@@ -327,6 +327,11 @@ fn non_physical_parameters_are_refused_by_name() {
         ("b", |c| c.b = 0.3),
         ("y_start", |c| c.y_start = 0.6),
         ("section_throttle_2", |c| c.section_throttle_2 = 0.0),
+        ("thermal_model", |c| c.thermal_model = 2),
+        ("b_throttle", |c| c.b_throttle = 0.3),
+        ("hA_wall", |c| c.h_a_wall = -0.1),
+        ("V_tube_1", |c| c.v_tube_1 = -1e-6),
+        ("brake_travel", |c| c.brake_travel = -1e-3),
     ];
     for (name, f) in cases {
         let mut c = Cylinder::start();
@@ -339,4 +344,42 @@ fn non_physical_parameters_are_refused_by_name() {
     c.b = 0.3;
     c.flow_law = 1;
     c.validate().unwrap();
+    // and so is a throttle with a catalogue b of its own
+    c.b_throttle = 0.25;
+    c.validate().unwrap();
+}
+
+#[test]
+fn tubing_volume_slows_the_choked_filling_by_its_share() {
+    // The closed form of the choked filling above with the chamber's
+    // volume V1 + V_tube: the time grows in proportion.
+    let y = 0.1;
+    let fill_time = |v_tube: f64| {
+        let mut r = Run::new(cylinder(|c| {
+            c.y_start = y;
+            c.p1_start = P0;
+            c.p2_start = P0;
+            c.v_tube_1 = v_tube;
+        }));
+        r.c.section_supply_1 = S_NOMINAL;
+        let target = 0.5 * r.c.p_a;
+        let h = 1e-4;
+        let (mut t_prev, mut p_prev) = (0.0, r.c.p1);
+        loop {
+            r.step(h);
+            if r.c.p1 >= target {
+                break t_prev + (target - p_prev) / (r.c.p1 - p_prev) * h;
+            }
+            (t_prev, p_prev) = (r.t, r.c.p1);
+        }
+    };
+    let v1 = 1e-5 + 4.908738521234052e-4 * y;
+    let v_tube = 1.26e-5; // 1 m of 4 mm bore tube
+    let ratio = fill_time(v_tube) / fill_time(0.0);
+    let expected = (v1 + v_tube) / v1;
+    println!("tubing {v_tube} m3: filling {ratio:.6} times slower, closed form {expected:.6}");
+    assert!(
+        (ratio / expected - 1.0).abs() < 1e-4,
+        "{ratio} vs {expected}"
+    );
 }
