@@ -153,6 +153,11 @@ pub struct Valve {
     #[variable(vr = 38, name = "F_magnetic", causality = local, unit = "N")]
     pub f_magnetic: f64,
 
+    // ---- catalogue rating (value reference after the derivatives 39..=42)
+    /// ISO 6358 sonic conductance C of a fully open edge (catalogue value); 0 = the geometric section pi d_n^2/4 of eq. 4 (default). The sections are scaled to S = C rho_0 sqrt(T_0)/K (ISO 8778 air, K = 0.04042): S [mm2] = 5.02 C [dm3/(s.bar)]; the paper's 4 mm port is C = 2.5e-8 m3/(s.Pa). Pair with the cylinder's flow_law = 1 and the catalogue b
+    #[variable(vr = 43, name = "C_edge", causality = parameter, variability = fixed, start = 0.0, unit = "m3/(s.Pa)", min = 0.0, max = 1e-5)]
+    pub c_edge: f64,
+
     physics: Physics,
 }
 
@@ -193,6 +198,7 @@ impl Valve {
                 spool_diameter: self.d_s,
                 land_length: self.l_s,
                 port_length: self.l_a,
+                conductance: self.c_edge,
             },
         }
     }
@@ -353,6 +359,7 @@ impl Model for Valve {
             ("k_arc", self.k_arc),
             ("F_fe", self.f_fe),
             ("c_fe", self.c_fe),
+            ("C_edge", self.c_edge),
         ] {
             non_negative(name, value)?;
         }

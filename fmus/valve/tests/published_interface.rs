@@ -48,6 +48,7 @@ const PUBLISHED: &[(u32, &str, Kind)] = &[
     (36, "phi2", Kind::Real),
     (37, "v_spool", Kind::Real),
     (38, "F_magnetic", Kind::Real),
+    (43, "C_edge", Kind::Real),
 ];
 
 #[test]

@@ -25,6 +25,13 @@
 //! 3/2 normally closed (DPf), z in [0, z_max]: port -> exhaust closes as
 //! eq. 5 (opening z_n - z), supply -> port opens after the overlap as
 //! eq. 6 (opening z - ov).
+//!
+//! Catalogue valves are rated by the sonic conductance C of ISO 6358
+//! [m³/(s·Pa)], not by a port diameter. Given one (a positive
+//! [`Metering::conductance`]), the fully open section is the section with the same choked flow,
+//! S = C·ρ_0·√T_0/K (ISO 8778 air, K of eq. 11 for air): the spool law
+//! above is kept, scaled to it. The cylinder applies the flow law (its
+//! `flow_law`, `b`, `m_iso`) to whichever section it gets.
 
 use serde::{Deserialize, Serialize};
 
@@ -39,7 +46,16 @@ pub struct Metering {
     pub land_length: f64,
     /// Port (annulus) length l_a of eq. 6 [m].
     pub port_length: f64,
+    /// Catalogue sonic conductance C of a fully open edge [m³/(s·Pa)];
+    /// 0: the geometric section π·d_n²/4.
+    pub conductance: f64,
 }
+
+/// ρ_0·√T_0/K [m²·s·Pa/m³]: the section of a unit
+/// sonic conductance, with ISO 8778 reference air (ρ_0 = 1.185 kg/m³,
+/// T_0 = 293.15 K) and eq. 11's K = 0.04042 √K·s/m for air (the
+/// cylinder's default).
+pub const SECTION_PER_CONDUCTANCE: f64 = 1.185 * 17.121_623_754_772_79 / 0.04042;
 
 /// The four sections the cylinder needs [m2].
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -61,9 +77,14 @@ impl Metering {
         0.5 * (self.land_length + self.port_length)
     }
 
-    /// Nominal section π d_n²/4 (eq. 4) [m2].
+    /// Nominal section π d_n²/4 (eq. 4) [m2], or the section of the
+    /// catalogue conductance when one is given.
     pub fn nominal_section(&self) -> f64 {
-        std::f64::consts::PI * self.nominal_diameter * self.nominal_diameter / 4.0
+        if self.conductance > 0.0 {
+            self.conductance * SECTION_PER_CONDUCTANCE
+        } else {
+            std::f64::consts::PI * self.nominal_diameter * self.nominal_diameter / 4.0
+        }
     }
 
     /// Section of one edge opened by `opening` [m] (negative: closed, with
@@ -139,6 +160,35 @@ mod tests {
 
     fn metering() -> Metering {
         ValveParams::default().metering
+    }
+
+    #[test]
+    fn a_catalogue_conductance_sets_the_open_section_and_keeps_the_spool_law() {
+        // √T_0 written as a constant: check it, and the rule S [mm²] =
+        // 5.02·C [dm³/(s·bar)].
+        assert!((17.121_623_754_772_79f64 - 293.15f64.sqrt()).abs() < 1e-13);
+        let geometric = metering();
+        // the paper's 4 mm port: C = 2.503e-8 m³/(s·Pa) = 2.5 dm³/(s·bar)
+        let c = geometric.nominal_section() / SECTION_PER_CONDUCTANCE;
+        assert!((c - 2.503e-8).abs() < 1e-11, "{c}");
+        let rated = Metering {
+            conductance: 1e-8,
+            ..geometric
+        };
+        assert!((rated.nominal_section() - 5.02e-6).abs() < 0.005e-6);
+        // the same spool travel opens it; the sections scale
+        let (zn, ov) = (geometric.nominal_opening(), geometric.overlap());
+        assert_eq!(rated.nominal_opening(), zn);
+        let ratio = rated.nominal_section() / geometric.nominal_section();
+        for z in [-0.9 * zn, -0.3 * zn, 0.0, 0.5 * zn, ov + 0.4 * zn, 2.0 * zn] {
+            let (a, b) = (all(&geometric.five_three(z)), all(&rated.five_three(z)));
+            for k in 0..4 {
+                assert!(
+                    (b[k] - ratio * a[k]).abs() <= 1e-15 * a[k].max(1e-12),
+                    "z = {z}"
+                );
+            }
+        }
     }
 
     fn all(s: &Sections) -> [f64; 4] {

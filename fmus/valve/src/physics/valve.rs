@@ -68,6 +68,7 @@ impl ValveParams {
             spool_diameter: 6.0e-3,
             land_length: 1.0e-3,
             port_length: 0.6e-3,
+            conductance: 0.0,
         },
     };
 }
