@@ -189,43 +189,45 @@ impl Params {
                 s.p[i],
                 self.p_0,
             );
+            net[i] = supply[i] - exhaust[i].mass_flow;
         }
-        let mut enthalpy = [0.0; 2];
-        match self.thermal.model {
-            ThermalModel::InflowTemperature => {
-                for i in 0..2 {
-                    net[i] = supply[i] - exhaust[i].mass_flow;
-                }
-            }
-            ThermalModel::EnergyEquation => {
-                // The laws are set up for air at T_a upstream: a flow out
-                // of a chamber at T_i passes √(T_a/T_i) of it. Between the
-                // exhaust edge and the throttle the air keeps T_i
-                // (isenthalpic throttling of an ideal gas), so both
-                // sections scale alike and p_mid is unchanged.
-                let t_a = self.air.t_a;
-                let temps = self.temperatures(s);
-                for i in 0..2 {
-                    let t_i = temps[i];
-                    let out_factor = (t_a / t_i).sqrt();
-                    if supply[i] < 0.0 {
-                        supply[i] *= out_factor;
-                    }
-                    if exhaust[i].mass_flow > 0.0 {
-                        exhaust[i].mass_flow *= out_factor;
-                    }
-                    let t_supply = if supply[i] > 0.0 { t_a } else { t_i };
-                    let t_exhaust = if exhaust[i].mass_flow > 0.0 { t_i } else { t_a };
-                    net[i] = supply[i] - exhaust[i].mass_flow;
-                    enthalpy[i] = supply[i] * t_supply - exhaust[i].mass_flow * t_exhaust;
-                }
-            }
-        }
-        Flows {
+        let mut flows = Flows {
             supply,
             exhaust,
             net,
-            enthalpy,
+            enthalpy: [0.0; 2],
+        };
+        if self.thermal.model == ThermalModel::EnergyEquation {
+            self.at_chamber_temperatures(&mut flows, s);
+        }
+        flows
+    }
+
+    /// The flows of the energy equation from those of the laws (set up
+    /// for air at T_a upstream): a flow out of a chamber at T_i passes
+    /// √(T_a/T_i) of it and carries T_i, a flow in carries T_a. Between
+    /// the exhaust edge and the throttle the air keeps T_i (isenthalpic
+    /// throttling of an ideal gas), so both sections scale alike and p_mid
+    /// is unchanged. Out of line: the default path stays as small as it
+    /// was.
+    #[inline(never)]
+    fn at_chamber_temperatures(&self, flows: &mut Flows, s: &State) {
+        let t_a = self.air.t_a;
+        let temps = self.temperatures(s);
+        for (i, t_i) in temps.into_iter().enumerate() {
+            let out_factor = (t_a / t_i).sqrt();
+            let supply = &mut flows.supply[i];
+            let exhaust = &mut flows.exhaust[i].mass_flow;
+            if *supply < 0.0 {
+                *supply *= out_factor;
+            }
+            if *exhaust > 0.0 {
+                *exhaust *= out_factor;
+            }
+            let t_supply = if *supply > 0.0 { t_a } else { t_i };
+            let t_exhaust = if *exhaust > 0.0 { t_i } else { t_a };
+            flows.net[i] = *supply - *exhaust;
+            flows.enthalpy[i] = *supply * t_supply - *exhaust * t_exhaust;
         }
     }
 
