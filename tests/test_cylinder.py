@@ -134,3 +134,32 @@ def test_the_brake_holds_a_load_below_its_force(cylinder: ExtractedFMU, make_sla
     for _ in range(100):
         slave.step(1e-3)
     assert slave.get("y") > 0.25
+
+
+def test_energy_equation_relaxes_to_the_wall_temperature(cylinder: ExtractedFMU, make_slave):
+    """thermal_model = 1 through the C ABI: a braked, sealed chamber at T_a = 293 K in a
+    313 K wall: T1 = T_wall - 20 K exp(-t/tau), tau = m1 c_v / hA_wall."""
+    slave = make_slave(cylinder)
+    h_a, t_wall = 0.5, 313.0
+    slave.set_all({"thermal_model": 1, "hA_wall": h_a, "T_wall": t_wall,
+                   "y_start": 0.25, "P1_start": 7e5, "P2_start": 3e5})
+    slave.initialize(0.0)
+    tau = slave.get("m1") * 287.0 / 0.4 / h_a
+    t_end = 2.0
+    while slave.time < t_end - 1e-9:
+        slave.step(1e-2)
+    expected = t_wall - 20.0 * math.exp(-t_end / tau)
+    print(f"\nT1 after {t_end} s: {slave.get('T1'):.6f} K, closed form {expected:.6f} K (tau {tau:.4f} s)")
+    assert slave.get("T1") == pytest.approx(expected, abs=1e-4)
+    assert slave.get("y") == 0.25
+
+
+def test_the_default_thermal_form_is_the_papers(cylinder: ExtractedFMU, make_slave):
+    """The default (thermal_model = 0): no wall heat, the braked sealed chamber keeps T_a."""
+    slave = make_slave(cylinder)
+    slave.set_all({"T_wall": 313.0, "y_start": 0.25, "P1_start": 7e5, "P2_start": 3e5})
+    slave.initialize(0.0)
+    assert slave.get("thermal_model") == 0
+    for _ in range(100):
+        slave.step(1e-2)
+    assert slave.get("T1") == pytest.approx(293.0, abs=1e-9)
