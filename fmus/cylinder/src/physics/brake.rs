@@ -100,6 +100,7 @@ impl Brake {
     /// The share of the full force [1] the pads press with at brake
     /// pressure `p`: 1 with no rise time, else linear in p from 0 at pad
     /// contact to 1 where the rise time ends.
+    #[inline(always)]
     pub fn force_fraction(&self, p: f64) -> f64 {
         if self.rise_time <= 0.0 {
             return 1.0;

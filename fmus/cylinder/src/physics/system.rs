@@ -172,6 +172,11 @@ pub struct Outputs {
 }
 
 impl Params {
+    // Inlined into the right-hand side as before the energy equation
+    // existed: out of line (LLVM's choice once it grew the thermal branch,
+    // #[inline] did not change it) the cylinder's doStep cost 1.5 % more
+    // instructions (callgrind over fmu-bench), inlined 1.0 %.
+    #[inline(always)]
     pub fn flows(&self, u: &Inputs, s: &State) -> Flows {
         let mut supply = [0.0; 2];
         let mut exhaust = [SeriesFlow {
@@ -208,8 +213,8 @@ impl Params {
     /// √(T_a/T_i) of it and carries T_i, a flow in carries T_a. Between
     /// the exhaust edge and the throttle the air keeps T_i (isenthalpic
     /// throttling of an ideal gas), so both sections scale alike and p_mid
-    /// is unchanged. Out of line: the default path stays as small as it
-    /// was.
+    /// is unchanged. Out of line: the default path carries only the
+    /// branch.
     #[inline(never)]
     fn at_chamber_temperatures(&self, flows: &mut Flows, s: &State) {
         let t_a = self.air.t_a;
