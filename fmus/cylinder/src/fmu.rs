@@ -434,7 +434,9 @@ impl Cylinder {
     /// same instant.
     fn update_outputs(&mut self, u: Inputs) {
         self.seen = u;
-        let (p, s) = (self.params, self.state());
+        // Borrowed, not copied: the laws are a few hundred bytes, and this
+        // runs at every communication point, at rest too.
+        let (p, s) = (&self.params, self.state());
         let out = p.outputs(&u, &self.modes, &s);
         [self.qm1, self.qm2] = out.flows.net;
         self.p_exhaust_1 = out.flows.exhaust[0].p_mid;
@@ -727,9 +729,9 @@ impl Model for Cylinder {
     fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
         // Inputs (and tunable parameters) may have jumped at this
         // communication point: bring the modes up to date first.
-        let (p, u) = (self.params, self.inputs());
+        let u = self.inputs();
         let (mut s, mut modes) = (self.state(), self.modes);
-        p.settle(&u, &mut modes, &mut s);
+        self.params.settle(&u, &mut modes, &mut s);
         if modes != self.modes {
             cx.log_event(|| {
                 format!(
