@@ -7,6 +7,7 @@ mod common;
 use common::*;
 use cylinder::physics::motion::Motion;
 use cylinder::physics::system::{Inputs, Modes, Params, State};
+use cylinder::physics::thermal::ThermalModel;
 use cylinder::Cylinder;
 
 const CHI: f64 = 1.4;
@@ -35,7 +36,8 @@ fn script(t: f64) -> (f64, f64) {
 /// returns the largest |E(t) - E(0)| / E(0) of E = U1 + U2 + W - H, W the
 /// work the air did on the piston, H the enthalpy the flows brought in
 /// (each flow at the temperature of its upstream side: T_a in, the
-/// chamber's T out), both integrated alongside.
+/// chamber's T out) plus the wall heat hA·(T_wall - T) of the energy
+/// equation, both integrated alongside.
 fn scripted_energy_drift(p: &Params, u: &Inputs, p_start: [f64; 2]) -> f64 {
     let modes = Modes {
         motion: Motion::Free,
@@ -70,6 +72,9 @@ fn scripted_energy_drift(p: &Params, u: &Inputs, p_start: [f64; 2]) -> f64 {
             let q_e = f.exhaust[i].mass_flow;
             h += CP * q_s * if q_s > 0.0 { T_A } else { t_i };
             h -= CP * q_e * if q_e > 0.0 { t_i } else { T_A };
+            if p.thermal.model == ThermalModel::EnergyEquation {
+                h += p.thermal.h_a * (p.thermal.t_wall - t_i);
+            }
         }
         let work = (x[0] - x[1]) * p.geometry.area * v;
         [d.p[0], d.p[1], d.m[0], d.m[1], work, h]
@@ -131,6 +136,22 @@ fn open_adiabatic_chambers_balance_energy_with_the_enthalpy_of_their_flows() {
     let paper_drift = scripted_energy_drift(&paper.params(), &paper.inputs(), [2e5, 6e5]);
     println!("open, scripted motion, paper form: drift {paper_drift:e}");
     assert!(paper_drift > 1e-3, "paper form drift {paper_drift:e}");
+}
+
+#[test]
+fn with_wall_heat_the_balance_closes_with_the_heat_the_wall_gave() {
+    // The same open chambers in a 313 K wall with hA = 0.5 W/K: the
+    // internal energy also changes by the heat, ∫ hA·(T_wall - T) dt.
+    let c = cylinder(|c| {
+        c.thermal_model = 1;
+        c.h_a_wall = 0.5;
+        c.t_wall = 313.0;
+        c.section_supply_1 = 5e-6;
+        c.section_2_exhaust = 5e-6;
+    });
+    let drift = scripted_energy_drift(&c.params(), &c.inputs(), [2e5, 6e5]);
+    println!("open, scripted motion, wall heat: drift {drift:e}");
+    assert!(drift < 1e-9, "energy drift {drift:e}");
 }
 
 #[test]
