@@ -12,7 +12,7 @@ use crate::physics::amplifier::Amplifier;
 use crate::physics::hysteresis::{BoucWen, Kind, PrandtlIshlinskii};
 use crate::physics::sep::{Hysteresis, Sep};
 use crate::physics::stack::Stack;
-use crate::physics::stage::Stage;
+use crate::physics::stage::{Stage, Stops};
 
 /// Piezoelectric compensator SEP (pneutronic): E-472 amplifier, P-287 lever-amplified stack with Bouc-Wen or Prandtl-Ishlinskii hysteresis, leaf-spring stage on the pneumatic slide (eqs. 16-18).
 #[derive(FmuModel, Debug, Clone, Serialize, Deserialize)]
@@ -105,6 +105,21 @@ pub struct Piezo {
     /// Stiffness of the leaf springs L1-L4 and return spring (keep below beta/10)
     #[variable(vr = 23, causality = parameter, start = 1300.0, unit = "N/m", min = 0.0, max = 1000000000.0)]
     pub k: f64,
+    /// Payload carried on the stage, moving with it (A: the paper's load sits on the stage; 1-10 kg)
+    #[variable(vr = 35, causality = parameter, start = 0.0, unit = "kg", min = 0.0, max = 10.0)]
+    pub m_payload: f64,
+    /// Lower end of the stage's travel relative to the slide: a stop (A: 0.1 mm below the rest position at 0 V)
+    #[variable(vr = 36, causality = parameter, start = -0.1e-3, unit = "m", min = -0.01, max = 0.0)]
+    pub x_stop_min: f64,
+    /// Upper end of the stage's travel: a stop (A: 0.1 mm beyond the 0.7 mm stroke)
+    #[variable(vr = 37, causality = parameter, start = 0.8e-3, unit = "m", min = 0.0, max = 0.01)]
+    pub x_stop_max: f64,
+    /// Contact stiffness of the stops (A: a steel stop behind a thin elastomer pad, 77 times beta)
+    #[variable(vr = 38, causality = parameter, start = 1.0e7, unit = "N/m", min = 1.0, max = 1.0e10)]
+    pub k_stop: f64,
+    /// Contact damping of the stops (A: restitution about 0.6 at 3.5 kg moving)
+    #[variable(vr = 39, causality = parameter, start = 2000.0, unit = "N.s/m", min = 0.0, max = 1.0e7)]
+    pub c_stop: f64,
 
     // ---- calculated parameters ----
     /// Bouc-Wen piezoelectric gain d calibrated to the stroke (0 unless hysteresis = 0)
@@ -116,9 +131,12 @@ pub struct Piezo {
     /// Static stage displacement at V_nominal: stroke*beta/(beta+k)
     #[variable(vr = 26, causality = calculatedParameter, unit = "m")]
     pub x_static: f64,
-    /// Small-signal resonance sqrt((k+beta)/m)/(2 pi)
+    /// Small-signal resonance with the payload, sqrt((k+beta)/(m+m_payload))/(2 pi)
     #[variable(vr = 27, causality = calculatedParameter, unit = "Hz")]
     pub f_stage: f64,
+    /// Damping ratio of that resonance, c/(2 sqrt((k+beta)(m+m_payload)))
+    #[variable(vr = 40, causality = calculatedParameter, unit = "1")]
+    pub zeta_stage: f64,
 
     // ---- outputs ----
     /// Stage displacement relative to the slide
@@ -236,9 +254,15 @@ impl Piezo {
             ),
             stack: Stack::new(self.beta, self.stroke, self.v_nominal, self.c_s),
             stage: Stage {
-                m: self.m,
+                m: self.m + self.m_payload,
                 c: self.c,
                 k: self.k,
+                stops: Stops {
+                    x_min: self.x_stop_min,
+                    x_max: self.x_stop_max,
+                    k_stop: self.k_stop,
+                    c_stop: self.c_stop,
+                },
             },
             hysteresis,
             creep: self.creep.then_some(self.creep_per_decade),
@@ -356,6 +380,23 @@ impl Model for Piezo {
         positive("m", self.m)?;
         non_negative("c", self.c)?;
         non_negative("k", self.k)?;
+        non_negative("m_payload", self.m_payload)?;
+        if !(self.x_stop_min < 0.0) {
+            return Err(ModelError::parameter(
+                "x_stop_min",
+                self.x_stop_min,
+                "must be below 0, the stage's rest position at 0 V",
+            ));
+        }
+        if !(self.x_stop_max > 0.0) {
+            return Err(ModelError::parameter(
+                "x_stop_max",
+                self.x_stop_max,
+                "must be above 0, the stage's rest position at 0 V",
+            ));
+        }
+        positive("k_stop", self.k_stop)?;
+        non_negative("c_stop", self.c_stop)?;
         self.build().map(|_| ())
     }
 
@@ -389,6 +430,7 @@ impl Model for Piezo {
         };
         self.x_static = sep.stage.static_displacement(self.beta, self.stroke, 0.0);
         self.f_stage = sep.stage.natural_frequency(self.beta);
+        self.zeta_stage = sep.stage.damping_ratio(self.beta);
         self.states = states;
         self.memory = memory;
         self.sep = sep;
@@ -409,7 +451,7 @@ impl Model for Piezo {
     /// outputs from the initial equilibrium at the inputs (`initial(u,
     /// a_base)`, y_load = y_base + x).
     fn initial_dependencies(vr: u32) -> Option<InitialDependencies> {
-        Some(if (24..=27).contains(&vr) {
+        Some(if (24..=27).contains(&vr) || vr == 40 {
             InitialDependencies::ParametersAnd(&[])
         } else {
             InitialDependencies::ParametersAnd(&[0, 1, 2])
@@ -490,6 +532,15 @@ impl OdeModel for Piezo {
     fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         let (_, a_base) = self.base_at(t);
         self.sep.derivatives(x, self.u, a_base, &self.memory, dx);
+    }
+
+    /// The clearances to the stops: the contact force switches on there.
+    fn n_events(&self) -> usize {
+        self.sep.n_events()
+    }
+
+    fn event_indicators(&self, _t: f64, x: &[f64], g: &mut [f64]) {
+        self.sep.event_indicators(x, g);
     }
 
     fn nominals(&self, nominal: &mut [f64]) {

@@ -201,6 +201,91 @@ fn small_signal_resonance_is_sqrt_k_total_over_m() {
     assert!((p.f_stage - f_expected).abs() < 1e-12);
 }
 
+/// Free response after a small step from 5 V: (damped frequency [Hz],
+/// damping ratio) measured from the upward zero crossings of x_dot and the
+/// logarithmic decrement of its peaks.
+fn free_response(payload: f64) -> (f64, f64, Piezo) {
+    let mut p = model(|p| {
+        p.u = 5.0;
+        p.m_payload = payload;
+    });
+    let h = 1e-4;
+    let rows = run(&mut p, 5000, h, |_| 5.05);
+    let v: Vec<f64> = rows.iter().map(|(_, s)| s.x_dot).collect();
+    let crossings: Vec<f64> = (1..v.len())
+        .filter(|&i| v[i - 1] < 0.0 && v[i] >= 0.0)
+        .map(|i| h * (i as f64 + v[i - 1] / (v[i - 1] - v[i])))
+        .collect();
+    assert!(crossings.len() >= 6, "{} crossings", crossings.len());
+    let f_d = (crossings.len() - 1) as f64 / (crossings.last().unwrap() - crossings[0]);
+    // One positive peak per period between crossings; skip the first
+    // period (the amplifier's 80 us lag shapes the start).
+    let peaks: Vec<f64> = crossings
+        .windows(2)
+        .map(|w| {
+            let (a, b) = ((w[0] / h) as usize, (w[1] / h) as usize);
+            v[a..b].iter().cloned().fold(f64::MIN, f64::max)
+        })
+        .collect();
+    let n = peaks.len() - 2;
+    let delta = (peaks[1] / peaks[1 + n]).ln() / n as f64;
+    let zeta = delta / (4.0 * std::f64::consts::PI.powi(2) + delta * delta).sqrt();
+    (f_d, zeta, p)
+}
+
+#[test]
+fn loaded_resonance_follows_the_closed_form() {
+    // sqrt(k_total/(m + m_payload)) and c/(2 sqrt(k_total (m + m_payload))),
+    // damped: f_d = f_n sqrt(1 - zeta^2).
+    for payload in [0.0, 1.0, 3.0, 10.0] {
+        let (f_d, zeta, p) = free_response(payload);
+        let mass = p.m + payload;
+        let f_n = ((p.k + p.beta) / mass).sqrt() / (2.0 * std::f64::consts::PI);
+        let zeta_closed = p.c / (2.0 * ((p.k + p.beta) * mass).sqrt());
+        let f_closed = f_n * (1.0 - zeta_closed * zeta_closed).sqrt();
+        println!(
+            "payload {payload} kg: {f_d:.3} Hz (closed form {f_closed:.3}), zeta {zeta:.4} ({zeta_closed:.4})"
+        );
+        assert!((f_d / f_closed - 1.0).abs() < 2e-3, "{f_d} vs {f_closed}");
+        assert!(
+            (zeta / zeta_closed - 1.0).abs() < 0.03,
+            "{zeta} vs {zeta_closed}"
+        );
+        assert!((p.f_stage - f_n).abs() < 1e-9 * f_n);
+        assert!((p.zeta_stage - zeta_closed).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn a_braking_slide_throws_a_loaded_stage_into_its_stops_and_no_further() {
+    // 3 kg on the stage, the slide stopped from 0.3 m/s within 1 ms (the
+    // brake's slam in the default run): free, the stage would swing
+    // 0.3 m/s / omega_n = 1.5 mm beyond its rest position.
+    let mut p = model(|p| {
+        p.u = 5.0;
+        p.m_payload = 3.0;
+    });
+    let omega_n = 2.0 * std::f64::consts::PI * p.f_stage;
+    let x0 = p.x;
+    assert!(0.3 / omega_n > 3.0 * (p.x_stop_max - x0));
+    let h = 1e-4;
+    let mut deepest: f64 = 0.0;
+    let mut touched = [false, false];
+    for i in 0..3000 {
+        p.a_base = if i < 10 { -300.0 } else { 0.0 };
+        step(&mut p, i as f64 * h, h);
+        deepest = deepest.max(p.x - p.x_stop_max).max(p.x_stop_min - p.x);
+        touched[0] |= p.x < p.x_stop_min;
+        touched[1] |= p.x > p.x_stop_max;
+    }
+    // The contact (k_stop = 1e7 N/m) stops 3.5 kg at 0.3 m/s within
+    // v sqrt(m/k_stop) = 0.18 mm, less with the damping.
+    println!("deepest penetration {:.1} um", deepest * 1e6);
+    assert!(touched[1], "the stage reached its upper stop");
+    assert!(deepest < 0.3 * (3.5f64 / p.k_stop).sqrt(), "{deepest}");
+    assert!(deepest > 0.0);
+}
+
 #[test]
 fn full_range_step_is_slew_limited_by_the_current_limit() {
     let mut p = model(|_| {});
@@ -242,10 +327,12 @@ fn full_range_step_is_slew_limited_by_the_current_limit() {
 
 #[test]
 fn base_acceleration_deflects_the_stage_by_m_a_over_k_total() {
+    // 20 m/s2: -76 um, inside the travel (the lower stop is at -100 um).
     let mut p = model(|p| p.hysteresis = 2);
-    p.a_base = 50.0;
+    p.a_base = 20.0;
     run(&mut p, 400, 1e-3, |_| 0.0);
-    let closed = -p.m * 50.0 / (p.k + p.beta);
+    let closed = -p.m * 20.0 / (p.k + p.beta);
+    assert!(closed > p.x_stop_min);
     assert!(
         (p.x - closed).abs() < 1e-3 * closed.abs(),
         "{} vs {closed}",

@@ -44,6 +44,12 @@ const PUBLISHED: &[(u32, &str, Kind)] = &[
     (32, "F_a", Kind::Real),
     (33, "x_dot", Kind::Real),
     (34, "y_free", Kind::Real),
+    (35, "m_payload", Kind::Real),
+    (36, "x_stop_min", Kind::Real),
+    (37, "x_stop_max", Kind::Real),
+    (38, "k_stop", Kind::Real),
+    (39, "c_stop", Kind::Real),
+    (40, "zeta_stage", Kind::Real),
 ];
 
 #[test]

@@ -6,10 +6,18 @@
 //! dh/dt   = Bouc-Wen rate(h, dV/dt)         (0 for the other models)
 //! dz_i/dt = (y_h - z_i)/τ_i                 (creep, 0 when off)
 //! dx/dt   = v
-//! dv/dt   = (F_a - c·v - k·x)/m - a_base,   F_a = β·(y_h + creep - x)
+//! dv/dt   = (F_a + F_stop - c·v - k·x)/m - a_base,   F_a = β·(y_h + creep - x)
 //! ```
 //!
-//! plus the Prandtl-Ishlinskii memory committed between steps.
+//! plus the Prandtl-Ishlinskii memory committed between steps (in model
+//! exchange: at events, see `fmu::model_exchange`).
+//!
+//! The state vector has the same eight entries whatever the parameters:
+//! the creep states stay at rest (zero rate) when creep is off, so that
+//! model exchange can declare one fixed list of states. (The persistent
+//! Rosenbrock method of the co-simulation step factors its 8x8 matrix
+//! only when it refreshes the Jacobian; the right-hand side costs the
+//! same.)
 
 use serde::{Deserialize, Serialize};
 
@@ -67,15 +75,19 @@ pub struct Outputs {
 }
 
 impl Sep {
-    /// Length of the state vector: the creep states exist only when creep
-    /// is on (dead states would still cost the stiff solver a larger
-    /// Jacobian and LU at every step).
+    /// Length of the state vector (fixed, see the module's docs).
     pub fn n_states(&self) -> usize {
-        if self.creep.is_some() {
-            N_STATES
-        } else {
-            Z0
-        }
+        N_STATES
+    }
+
+    /// Number of event indicators: the clearances to the two stops.
+    pub fn n_events(&self) -> usize {
+        2
+    }
+
+    /// Event indicators: the stage's clearance to each stop.
+    pub fn event_indicators(&self, s: &[f64], g: &mut [f64]) {
+        g.copy_from_slice(&self.stage.stops.clearances(s[X]));
     }
 
     /// Hysteresis output y_h [m] (free displacement without creep).
@@ -108,6 +120,8 @@ impl Sep {
             for (i, tau) in creep::TIME_CONSTANTS.iter().enumerate() {
                 ds[Z0 + i] = creep::rate(s[Z0 + i], y_h, *tau);
             }
+        } else {
+            ds[Z0..N_STATES].fill(0.0);
         }
         let f_a = self.stack.force(self.free_displacement(s, memory), s[X]);
         ds[X] = s[XDOT];
