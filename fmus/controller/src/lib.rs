@@ -200,6 +200,14 @@ pub struct Controller {
     #[variable(vr = 46, causality = output, variability = discrete, unit = "m", depends_on = [])]
     pub y_q: f64,
 
+    // ---- parameters: piezo PI, the notch at the loaded stage's resonance --
+    /// Resonance of the loaded piezo stage the PI's notch takes out: the piezo FMU's f_stage (0: no notch)
+    #[variable(vr = 47, causality = parameter, start = S.pi.f_stage, unit = "Hz", min = 0.0, max = 100000.0)]
+    pub f_piezo_stage: f64,
+    /// Damping ratio of that resonance: the piezo FMU's zeta_stage
+    #[variable(vr = 48, causality = parameter, start = S.pi.zeta_stage, unit = "1", min = 0.0, max = 0.999)]
+    pub zeta_piezo_stage: f64,
+
     bec: Bec,
     clock: SampleClock,
     /// Unused: the controller has no continuous states (see its
@@ -241,6 +249,8 @@ impl Controller {
                 u0: self.u_a_nominal,
                 u_min: self.u_a_min,
                 u_max: self.u_a_max,
+                f_stage: self.f_piezo_stage,
+                zeta_stage: self.zeta_piezo_stage,
             },
             u_coil: self.u_coil,
             max_trials: self.max_trials.max(0) as u32,
@@ -274,8 +284,10 @@ impl Model for Controller {
         // The declared min/max first: the description and the model
         // accept the same values.
         fmu_export::checks::declared_bounds(self)?;
-        self.settings()
+        let settings = self.settings();
+        settings
             .validate()
+            .and_then(|_| settings.pi.validate())
             .map_err(|(name, value, why)| ModelError::parameter(name, value, &why))
     }
 

@@ -56,6 +56,8 @@ const PUBLISHED: &[(u32, &str, Kind)] = &[
     (44, "done", Kind::Boolean),
     (45, "lambda", Kind::Real),
     (46, "y_q", Kind::Real),
+    (47, "f_piezo_stage", Kind::Real),
+    (48, "zeta_piezo_stage", Kind::Real),
 ];
 
 #[test]
