@@ -268,3 +268,68 @@ def test_cylinder_advance_in_model_exchange_matches_co_simulation(fmu: Extracted
     s_nominal = math.pi * 4e-3 ** 2 / 4
     start = {"section_supply_1": s_nominal, "section_2_exhaust": s_nominal, "brake_opening": 1.0}
     me_against_cs(fmu, start, 0.15, 1e-3, {"y": BOUND, "v": BOUND, "P1": BOUND, "P2": BOUND})
+
+
+def cvode_roots_with_continuous_inputs_only(monkeypatch) -> None:
+    """FMPy 0.3.32's CVode root function applies every input, discrete ones
+    too, in continuous-time mode, which FMI 2.0 forbids (section 3.2.3:
+    discrete inputs change only in event mode) and which at an event
+    instant would set the value from before the event again. simulate_fmu
+    itself applies the discrete inputs in event mode (after_event=True); the
+    root function here applies only the continuous ones."""
+    from fmpy.sundials import NV_DATA_S, CVodeSolver
+
+    def g(self, t, y, gout, user_data):
+        self.set_time(t)
+        self.input.apply(t, discrete=False)
+        if not self.discrete:
+            self.set_x(NV_DATA_S(y), self.nx)
+        self.get_z(gout, self.nz)
+        return 0
+
+    monkeypatch.setattr(CVodeSolver, "g", g)
+
+
+# The piezo triangle is 2200 input events (u steps every 1 ms, in ME a time
+# event each), and after each both solvers restart. The hysteresis keeps
+# what they leave: Bouc-Wen's h and the play operators are functions of
+# V's whole path, so each interval's local error (rtol of the range) adds
+# up, 2200 rtol = 2.2e-5 of the range at most for x and y_load (measured:
+# 3e-6). V_amp forgets: it relaxes towards gain*u with tau = 80 us, so only
+# the last interval's error stays (1000 rtol, measured 1.3e-7). F_a =
+# beta (y_free - x) is the difference of two displacements, each within
+# x's bound, times beta = 100 k: relative to F_a's range (about k x) that is
+# 100 times x's bound.
+PIEZO_EVENTS = 2200
+PIEZO_BOUNDS = {"x": PIEZO_EVENTS * RTOL, "y_load": PIEZO_EVENTS * RTOL,
+                "V_amp": BOUND, "F_a": 100 * PIEZO_EVENTS * RTOL}
+
+
+@pytest.mark.parametrize("hysteresis", [0, 1], ids=["bouc-wen", "prandtl-ishlinskii"])
+def test_piezo_triangle_in_model_exchange_matches_co_simulation(fmu: ExtractedFMU, monkeypatch,
+                                                               hysteresis: int):
+    """test_piezo's 0 -> 10 -> 0 V triangle, u a staircase held over each
+    1 ms: in ME each step of u is an input event, where the play operators
+    are committed; in CS each communication point."""
+    if fmu.model_identifier != "piezo":
+        pytest.skip("the piezo's scenario")
+    from test_piezo import HALF, STEP, TAIL, triangle_input
+
+    cvode_roots_with_continuous_inputs_only(monkeypatch)
+    common = dict(start_values={"hysteresis": hysteresis}, stop_time=2 * HALF + TAIL,
+                  output_interval=STEP, input=triangle_input(), output=list(PIEZO_BOUNDS))
+    me = fmpy.simulate_fmu(str(fmu.path), fmi_type="ModelExchange", solver="CVode",
+                           relative_tolerance=RTOL, **common)
+    cs = fmpy.simulate_fmu(str(fmu.path), fmi_type="CoSimulation", relative_tolerance=RTOL,
+                           step_size=STEP, **common)
+    # ME records each input event twice (before and after); CS's output at
+    # a communication point is the one before the input there changes.
+    before = np.searchsorted(me["time"], cs["time"] - 1e-12)
+    assert np.allclose(me["time"][before], cs["time"], rtol=0, atol=1e-9)
+    for name, bound in PIEZO_BOUNDS.items():
+        scale = max(float(np.ptp(cs[name])), float(np.max(np.abs(cs[name]))))
+        diff = float(np.max(np.abs(me[name][before] - cs[name]))) / scale
+        print(f"piezo hysteresis {hysteresis} {name}: ME - CS = {diff:.2e} of its range")
+        assert diff < bound, f"{name}: ME - CS = {diff:.2e} of its range (bound {bound:.0e})"
+    # the loop itself: the ME run's top and remanence are the CS run's
+    assert me["x"].max() == pytest.approx(cs["x"].max(), rel=1e-5)

@@ -106,7 +106,9 @@ def test_load_position_follows_the_slide(piezo: ExtractedFMU, make_slave):
     assert slave.get("y_load") == 0.30 + x
     dep = piezo.md.outputs
     y_load = next(o for o in dep if o.variable.name == "y_load")
-    assert [d.name for d in y_load.dependencies] == ["y_base"]
+    # the one input it feeds through; in model exchange also the states
+    assert [d.name for d in y_load.dependencies if d.causality == "input"] == ["y_base"]
+    assert "x" in [d.name for d in y_load.dependencies]
 
 
 def test_full_range_step_is_slew_limited(piezo: ExtractedFMU, make_slave):

@@ -4,7 +4,8 @@
 use fmu_export::checks::{declared_bounds, non_negative, positive};
 use fmu_export::ode::{self, Integrator, Method, OdeModel};
 use fmu_export::{
-    FmuModel, InitialDependencies, InputRamps, Model, ModelError, StepContext, StepOutcome,
+    ContinuousState, FmuModel, InitialDependencies, InputRamps, Model, ModelError, ModelExchange,
+    StepContext, StepOutcome,
 };
 use serde::{Deserialize, Serialize};
 
@@ -178,8 +179,12 @@ pub struct Piezo {
     a_base_seen: f64,
 }
 
-/// Value references the ramps and the output derivatives use.
+mod model_exchange;
+
+/// Value references the ramps, the output derivatives and the model
+/// exchange states use.
 mod vr {
+    pub const U: u32 = 0;
     pub const Y_BASE: u32 = 1;
     pub const A_BASE: u32 = 2;
     pub const X: u32 = 28;
@@ -187,6 +192,7 @@ mod vr {
     pub const V_AMP: u32 = 30;
     pub const I_STACK: u32 = 31;
     pub const F_A: u32 = 32;
+    pub const X_DOT: u32 = 33;
 }
 
 /// Half-width of the directional difference for the output derivatives
@@ -450,12 +456,22 @@ impl Model for Piezo {
     /// The calculated parameters come from the parameters alone; the
     /// outputs from the initial equilibrium at the inputs (`initial(u,
     /// a_base)`, y_load = y_base + x).
+    /// y_load also adds the slide's position; the states and their
+    /// derivatives follow from u and a_base alone.
     fn initial_dependencies(vr: u32) -> Option<InitialDependencies> {
         Some(if (24..=27).contains(&vr) || vr == 40 {
             InitialDependencies::ParametersAnd(&[])
+        } else if vr == vr::Y_LOAD {
+            InitialDependencies::ParametersAnd(&[vr::U, vr::Y_BASE, vr::A_BASE])
         } else {
-            InitialDependencies::ParametersAnd(&[0, 1, 2])
+            InitialDependencies::ParametersAnd(&[vr::U, vr::A_BASE])
         })
+    }
+
+    const CONTINUOUS_STATES: &'static [ContinuousState] = model_exchange::CONTINUOUS_STATES;
+
+    fn model_exchange(&mut self) -> Option<&mut dyn ModelExchange> {
+        Some(self)
     }
 
     fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError> {

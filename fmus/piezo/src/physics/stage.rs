@@ -85,9 +85,19 @@ impl Stage {
     }
 
     /// Static displacement for a free stroke `y_free` under a constant base
-    /// acceleration: k·x + m·a = β·(y_free - x) (inside the travel).
+    /// acceleration: k·x + m·a = β·(y_free - x), and where that is beyond a
+    /// stop, with the stop's spring in parallel.
     pub fn static_displacement(&self, beta: f64, y_free: f64, a_base: f64) -> f64 {
-        (beta * y_free - self.m * a_base) / (beta + self.k)
+        let load = beta * y_free - self.m * a_base;
+        let free = load / (beta + self.k);
+        let s = &self.stops;
+        if free > s.x_max {
+            (load + s.k_stop * s.x_max) / (beta + self.k + s.k_stop)
+        } else if free < s.x_min {
+            (load + s.k_stop * s.x_min) / (beta + self.k + s.k_stop)
+        } else {
+            free
+        }
     }
 }
 
@@ -116,6 +126,18 @@ mod tests {
         let x = s.static_displacement(beta, 700e-6, 9.81);
         let f_a = beta * (700e-6 - x);
         assert!(s.acceleration(x, 0.0, f_a, 9.81).abs() < 1e-9);
+    }
+
+    #[test]
+    fn equilibrium_against_a_stop_balances_its_spring() {
+        // 3.5 kg at 500 m/s2 would sit 13 mm below the rest position; the
+        // lower stop holds it a little past x_min.
+        let s = stage(3.5);
+        let beta = 1.3e5;
+        let x = s.static_displacement(beta, 0.0, 500.0);
+        assert!(x < s.stops.x_min && x > s.stops.x_min - 0.2e-3, "{x}");
+        let f_a = beta * (0.0 - x);
+        assert!(s.acceleration(x, 0.0, f_a, 500.0).abs() < 1e-9);
     }
 
     #[test]
