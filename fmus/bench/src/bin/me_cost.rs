@@ -79,4 +79,6 @@ fn main() {
     measure::<lag::Lag>("lag", &[(0, 1.0)]);
     measure::<valve::Valve>("valve", &[(0, 24.0)]);
     measure::<cylinder::Cylinder>("cylinder", &[(0, s_nominal), (3, s_nominal), (4, 1.0)]);
+    // u = 5 V (mid-travel), the slide decelerating at 3 m/s2: Bouc-Wen.
+    measure::<piezo::Piezo>("piezo", &[(0, 5.0), (2, 3.0)]);
 }
