@@ -80,6 +80,15 @@ impl Sep {
         N_STATES
     }
 
+    /// The states that move: the creep states only when creep is on.
+    pub fn n_active_states(&self) -> usize {
+        if self.creep.is_some() {
+            N_STATES
+        } else {
+            Z0
+        }
+    }
+
     /// Number of event indicators: the clearances to the two stops.
     pub fn n_events(&self) -> usize {
         2
@@ -121,7 +130,9 @@ impl Sep {
                 ds[Z0 + i] = creep::rate(s[Z0 + i], y_h, *tau);
             }
         } else {
-            ds[Z0..N_STATES].fill(0.0);
+            // At rest; absent from the co-simulation step's shorter vector.
+            let from = Z0.min(ds.len());
+            ds[from..].fill(0.0);
         }
         let f_a = self.stack.force(self.free_displacement(s, memory), s[X]);
         ds[X] = s[XDOT];
