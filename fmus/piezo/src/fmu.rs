@@ -564,6 +564,13 @@ impl OdeModel for Piezo {
         self.sep.nominals(self.stroke, self.v_nominal, nominal);
     }
 
+    /// Analytic (`Sep::jacobian`): the Rosenbrock step's matrix and the
+    /// state part of `fmi2GetDirectionalDerivative`.
+    fn jacobian(&self, _t: f64, x: &[f64], jac: &mut [f64]) -> bool {
+        self.sep.jacobian(x, self.u, &self.memory, jac);
+        true
+    }
+
     /// Time enters the derivatives and indicators only through the inputs:
     /// autonomous while they are held over the step. Input interpolation
     /// calls `integrator.set_inputs_vary` from its input ramps in do_step.

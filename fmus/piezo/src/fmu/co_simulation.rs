@@ -45,6 +45,10 @@ impl OdeModel for ActiveStates<'_> {
         self.0.nominals(nominal);
     }
 
+    fn jacobian(&self, t: f64, x: &[f64], jac: &mut [f64]) -> bool {
+        self.0.jacobian(t, x, jac)
+    }
+
     fn autonomous(&self) -> bool {
         self.0.autonomous()
     }

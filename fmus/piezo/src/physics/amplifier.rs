@@ -54,6 +54,15 @@ impl Amplifier {
     pub fn rate(&self, v: f64, u: f64) -> f64 {
         ((self.set_point(u) - v) / self.tau).clamp(-self.slew, self.slew)
     }
+
+    /// ∂(dV/dt)/∂V: -1/τ on the small-signal lag, 0 at the slew limit.
+    pub fn rate_slope(&self, v: f64, u: f64) -> f64 {
+        if ((self.set_point(u) - v) / self.tau).abs() < self.slew {
+            -1.0 / self.tau
+        } else {
+            0.0
+        }
+    }
 }
 
 #[cfg(test)]

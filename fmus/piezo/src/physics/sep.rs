@@ -139,6 +139,49 @@ impl Sep {
         ds[XDOT] = self.stage.acceleration(s[X], s[XDOT], f_a, a_base);
     }
 
+    /// (∂y_h/∂V, ∂y_h/∂h) of the hysteresis output.
+    fn hysteresis_partials(&self, s: &[f64], memory: &[f64]) -> (f64, f64) {
+        match &self.hysteresis {
+            Hysteresis::BoucWen(bw) => (bw.d, -1.0),
+            Hysteresis::PrandtlIshlinskii(pi) => (pi.slope(s[V], memory), 0.0),
+            Hysteresis::Linear { d } => (*d, 0.0),
+        }
+    }
+
+    /// ∂(ds/dt)/∂s of [`Self::derivatives`], row-major, for a state
+    /// vector of either length (see the module's docs). Exact except on
+    /// the kinks of the laws (slew limit, |dV/dt| and |h| of Bouc-Wen, the
+    /// play operators' band edges, contact), where it is one side's.
+    pub fn jacobian(&self, s: &[f64], u: f64, memory: &[f64], jac: &mut [f64]) {
+        let n = s.len();
+        jac.fill(0.0);
+        let mut at = |i: usize, j: usize, v: f64| jac[i * n + j] = v;
+        let v_dot = self.amplifier.rate(s[V], u);
+        let dv_dot_dv = self.amplifier.rate_slope(s[V], u);
+        at(V, V, dv_dot_dv);
+        if let Hysteresis::BoucWen(bw) = &self.hysteresis {
+            let (d_h, d_vdot) = bw.rate_partials(s[H], v_dot);
+            at(H, V, d_vdot * dv_dot_dv);
+            at(H, H, d_h);
+        }
+        at(X, XDOT, 1.0);
+        let (dy_dv, dy_dh) = self.hysteresis_partials(s, memory);
+        let (m, beta) = (self.stage.m, self.stack.beta);
+        let (df_dx, df_dxdot) = self.stage.stops.force_partials(s[X], s[XDOT]);
+        at(XDOT, V, beta * dy_dv / m);
+        at(XDOT, H, beta * dy_dh / m);
+        at(XDOT, X, (df_dx - beta - self.stage.k) / m);
+        at(XDOT, XDOT, (df_dxdot - self.stage.c) / m);
+        if let Some(per_decade) = self.creep {
+            for (i, tau) in creep::TIME_CONSTANTS.iter().enumerate() {
+                at(XDOT, Z0 + i, beta * per_decade / m);
+                at(Z0 + i, V, dy_dv / tau);
+                at(Z0 + i, H, dy_dh / tau);
+                at(Z0 + i, Z0 + i, -1.0 / tau);
+            }
+        }
+    }
+
     /// Initial states and memory: the stack brought slowly from rest at
     /// 0 V to the amplifier's set point for `u`, creep not yet started,
     /// the stage in static equilibrium under `a_base`.
@@ -190,6 +233,136 @@ impl Sep {
             stroke * 2.0 * std::f64::consts::PI * self.stage.natural_frequency(self.stack.beta);
         for z in &mut nominal[Z0..] {
             *z = stroke;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::amplifier::Amplifier;
+    use crate::physics::stage::{Stage, Stops};
+
+    fn sep(hysteresis: Hysteresis, creep: bool) -> Sep {
+        Sep {
+            amplifier: Amplifier::new(100.0, 0.0, 1000.0, 2000.0, 0.02, 0.3e-6),
+            stack: Stack::new(1.3e5, 700e-6, 1000.0, 0.3e-6),
+            stage: Stage {
+                m: 3.5,
+                c: 25.0,
+                k: 1300.0,
+                stops: Stops {
+                    x_min: -0.1e-3,
+                    x_max: 0.8e-3,
+                    k_stop: 1e7,
+                    c_stop: 2000.0,
+                },
+            },
+            hysteresis,
+            creep: creep.then_some(0.015),
+        }
+    }
+
+    /// A seeded uniform in [0, 1) (64-bit LCG, Knuth's constants).
+    fn uniform(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn jacobian_is_the_central_difference_of_the_derivatives() {
+        let models = [
+            Hysteresis::BoucWen(BoucWen::calibrated(0.35, 0.002, 0.002, 700e-6, 1000.0)),
+            Hysteresis::PrandtlIshlinskii(PrandtlIshlinskii::calibrated(
+                10, 50.0, 0.1, 700e-6, 1000.0,
+            )),
+            Hysteresis::Linear { d: 0.7e-6 },
+        ];
+        let scale = [1000.0, 1e-4, 1e-3, 0.1, 7e-4, 7e-4, 7e-4, 7e-4];
+        let mut seed = 5;
+        for hysteresis in models {
+            for creep in [false, true] {
+                let m = sep(hysteresis.clone(), creep);
+                let n = m.n_active_states();
+                let mut tested = 0;
+                while tested < 200 {
+                    let u = 10.0 * uniform(&mut seed);
+                    // Memory from a sweep up to a random voltage.
+                    let memory = match &m.hysteresis {
+                        Hysteresis::PrandtlIshlinskii(pi) => {
+                            pi.rest_memory(1000.0 * uniform(&mut seed))
+                        }
+                        _ => Vec::new(),
+                    };
+                    // x across the whole travel and into both stops.
+                    let s: Vec<f64> = vec![
+                        1000.0 * uniform(&mut seed),
+                        1e-4 * (2.0 * uniform(&mut seed) - 1.0),
+                        -0.3e-3 + 1.3e-3 * uniform(&mut seed),
+                        0.2 * (2.0 * uniform(&mut seed) - 1.0),
+                        7e-4 * uniform(&mut seed),
+                        7e-4 * uniform(&mut seed),
+                        7e-4 * uniform(&mut seed),
+                        7e-4 * uniform(&mut seed),
+                    ][..n]
+                        .to_vec();
+                    let mut jac = vec![0.0; n * n];
+                    m.jacobian(&s, u, &memory, &mut jac);
+                    let rate = |s: &[f64]| {
+                        let mut ds = vec![0.0; n];
+                        m.derivatives(s, u, 0.0, &memory, &mut ds);
+                        ds
+                    };
+                    // Differences of 1e-5 of each scale: a point whose
+                    // difference straddles a kink (the two one-sided
+                    // quotients disagree) is skipped.
+                    let mut columns = Vec::new();
+                    let mut smooth = true;
+                    for j in 0..n {
+                        let e = 1e-5 * scale[j];
+                        let (mut sp, mut sm) = (s.clone(), s.clone());
+                        sp[j] += e;
+                        sm[j] -= e;
+                        let (fp, f0, fm) = (rate(&sp), rate(&s), rate(&sm));
+                        for i in 0..n {
+                            let (right, left) = ((fp[i] - f0[i]) / e, (f0[i] - fm[i]) / e);
+                            if (right - left).abs() > 1e-6 * right.abs().max(left.abs()) + 1e-300 {
+                                smooth = false;
+                            }
+                        }
+                        columns.push(
+                            (0..n)
+                                .map(|i| (fp[i] - fm[i]) / (2.0 * e))
+                                .collect::<Vec<_>>(),
+                        );
+                    }
+                    if !smooth {
+                        continue;
+                    }
+                    tested += 1;
+                    // Each entry times its state's scale, within 1e-6 of
+                    // the row's largest such effect, or of the roundoff
+                    // of a difference of 1e-5 (1e-10 of |ds_i/dt|) where
+                    // the row is all but 0.
+                    let f0 = rate(&s);
+                    for i in 0..n {
+                        let row =
+                            (0..n).fold(0.0f64, |a, j| a.max((columns[j][i] * scale[j]).abs()));
+                        for (j, col) in columns.iter().enumerate() {
+                            let analytic = jac[i * n + j];
+                            assert!(
+                                (analytic - col[i]).abs() * scale[j]
+                                    <= 1e-6 * row + 1e-10 * f0[i].abs(),
+                                "{:?} creep {creep}: d{i}/d{j} = {analytic} vs {}",
+                                std::mem::discriminant(&m.hysteresis),
+                                col[i]
+                            );
+                        }
+                    }
+                }
+            }
         }
     }
 }

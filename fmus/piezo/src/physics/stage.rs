@@ -49,6 +49,18 @@ impl Stops {
         }
     }
 
+    /// (∂force/∂x, ∂force/∂ẋ) of [`Self::force`].
+    pub fn force_partials(&self, x: f64, x_dot: f64) -> (f64, f64) {
+        let pushing = (x > self.x_max
+            && self.k_stop * (x - self.x_max) + self.c_stop * x_dot > 0.0)
+            || (x < self.x_min && self.k_stop * (self.x_min - x) - self.c_stop * x_dot > 0.0);
+        if pushing {
+            (-self.k_stop, -self.c_stop)
+        } else {
+            (0.0, 0.0)
+        }
+    }
+
     /// Event indicators: the distance to each stop, positive inside the
     /// travel, changing sign at contact and at release.
     pub fn clearances(&self, x: f64) -> [f64; 2] {

@@ -75,6 +75,14 @@ impl BoucWen {
         self.alpha * self.d * v_dot - self.beta * v_dot.abs() * h - self.gamma * v_dot * h.abs()
     }
 
+    /// (∂rate/∂h, ∂rate/∂(dV/dt)) of [`Self::rate`].
+    pub fn rate_partials(&self, h: f64, v_dot: f64) -> (f64, f64) {
+        (
+            -self.beta * v_dot.abs() - self.gamma * v_dot * h.signum(),
+            self.alpha * self.d - self.beta * v_dot.signum() * h - self.gamma * h.abs(),
+        )
+    }
+
     /// h after a monotone sweep of `dv` volts (either sign) from state `h`:
     /// the exact solution of the rate law.
     pub fn sweep(&self, h: f64, dv: f64) -> f64 {

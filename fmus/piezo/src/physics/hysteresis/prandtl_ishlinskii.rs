@@ -84,6 +84,18 @@ impl PrandtlIshlinskii {
             .sum()
     }
 
+    /// ∂output/∂v: the weights of the operators an edge of their band
+    /// pushes (those inside the band stay put).
+    pub fn slope(&self, v: f64, memory: &[f64]) -> f64 {
+        self.thresholds
+            .iter()
+            .zip(&self.weights)
+            .zip(memory)
+            .filter(|((r, _), w)| **w >= v || **w <= v - **r)
+            .map(|((_, p), _)| p)
+            .sum()
+    }
+
     /// Commit the memory at voltage `v` (end of a monotone sweep).
     pub fn commit(&self, v: f64, memory: &mut [f64]) {
         for (w, r) in memory.iter_mut().zip(&self.thresholds) {
