@@ -179,7 +179,6 @@ pub struct Piezo {
     a_base_seen: f64,
 }
 
-mod co_simulation;
 mod model_exchange;
 
 /// Value references the ramps, the output derivatives and the model
@@ -481,7 +480,7 @@ impl Model for Piezo {
         self.integrator.reset_on_jump([self.u]);
         // Interpolated inputs make the right-hand side depend on t.
         self.integrator.set_inputs_vary(!self.ramps.is_constant());
-        let outcome = ode::integrate(&mut co_simulation::ActiveStates(self), cx, t, h)?;
+        let outcome = ode::integrate(self, cx, t, h)?;
         self.sep.commit(&self.states, &mut self.memory);
         let t_end = match outcome {
             StepOutcome::Completed => t + h,

@@ -80,15 +80,6 @@ impl Sep {
         N_STATES
     }
 
-    /// The states that move: the creep states only when creep is on.
-    pub fn n_active_states(&self) -> usize {
-        if self.creep.is_some() {
-            N_STATES
-        } else {
-            Z0
-        }
-    }
-
     /// Number of event indicators: the clearances to the two stops.
     pub fn n_events(&self) -> usize {
         2
@@ -130,9 +121,7 @@ impl Sep {
                 ds[Z0 + i] = creep::rate(s[Z0 + i], y_h, *tau);
             }
         } else {
-            // At rest; absent from the co-simulation step's shorter vector.
-            let from = Z0.min(ds.len());
-            ds[from..].fill(0.0);
+            ds[Z0..N_STATES].fill(0.0);
         }
         let f_a = self.stack.force(self.free_displacement(s, memory), s[X]);
         ds[X] = s[XDOT];
@@ -148,8 +137,7 @@ impl Sep {
         }
     }
 
-    /// ∂(ds/dt)/∂s of [`Self::derivatives`], row-major, for a state
-    /// vector of either length (see the module's docs). Exact except on
+    /// ∂(ds/dt)/∂s of [`Self::derivatives`], row-major. Exact except on
     /// the kinks of the laws (slew limit, |dV/dt| and |h| of Bouc-Wen, the
     /// play operators' band edges, contact), where it is one side's.
     pub fn jacobian(&self, s: &[f64], u: f64, memory: &[f64], jac: &mut [f64]) {
@@ -285,7 +273,7 @@ mod tests {
         for hysteresis in models {
             for creep in [false, true] {
                 let m = sep(hysteresis.clone(), creep);
-                let n = m.n_active_states();
+                let n = N_STATES;
                 let mut tested = 0;
                 while tested < 200 {
                     let u = 10.0 * uniform(&mut seed);
@@ -306,8 +294,7 @@ mod tests {
                         7e-4 * uniform(&mut seed),
                         7e-4 * uniform(&mut seed),
                         7e-4 * uniform(&mut seed),
-                    ][..n]
-                        .to_vec();
+                    ];
                     let mut jac = vec![0.0; n * n];
                     m.jacobian(&s, u, &memory, &mut jac);
                     let rate = |s: &[f64]| {
