@@ -295,11 +295,11 @@ def cvode_roots_with_continuous_inputs_only(monkeypatch) -> None:
 # what they leave: Bouc-Wen's h and the play operators are functions of
 # V's whole path, so each interval's local error (rtol of the range) adds
 # up, 2200 rtol = 2.2e-5 of the range at most for x and y_load (measured:
-# 3.4e-6). V_amp forgets: it relaxes towards gain*u with tau = 80 us, so
+# 3.0e-6). V_amp forgets: it relaxes towards gain*u with tau = 80 us, so
 # only the last interval's error stays (1000 rtol, measured 1.3e-7). F_a =
 # beta (y_free - x) is the difference of two displacements, each within
 # x's bound, times beta = 100 k: relative to F_a's range (about k x) that is
-# 100 times x's bound (measured 2.6e-5).
+# 100 times x's bound (measured 2.3e-5).
 PIEZO_EVENTS = 2200
 PIEZO_BOUNDS = {"x": PIEZO_EVENTS * RTOL, "y_load": PIEZO_EVENTS * RTOL,
                 "V_amp": BOUND, "F_a": 100 * PIEZO_EVENTS * RTOL}
