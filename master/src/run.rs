@@ -16,6 +16,7 @@ use crate::graph::Graph;
 use crate::import::{kind_of, Instance, InstanceOptions, LogLine};
 use crate::input::{InputTable, Inputs};
 use crate::observer::csv::CsvObserver;
+use crate::observer::records::{Records, RecordsObserver};
 use crate::observer::sampler::Sampler;
 use crate::observer::summary::SummaryObserver;
 use crate::observer::trace::TraceObserver;
@@ -86,6 +87,9 @@ pub struct Outcome {
     /// The variables asked for with [`Simulation::trace`], at every
     /// communication point reached.
     pub trace: Trace,
+    /// results.csv's rows in memory, if asked for with
+    /// [`Simulation::keep_records`].
+    pub records: Option<Records>,
 }
 
 /// A checked system, ready to run (nothing instantiated yet).
@@ -113,6 +117,7 @@ pub struct Simulation {
     options: RunOptions,
     execution: Execution<FmuSimulator>,
     observers: Vec<Box<dyn Observer>>,
+    keep_records: bool,
 }
 
 impl Simulation {
@@ -202,6 +207,7 @@ impl Simulation {
             options,
             execution,
             observers: Vec::new(),
+            keep_records: false,
         })
     }
 
@@ -224,6 +230,13 @@ impl Simulation {
             self.trace_columns.push(n.clone());
         }
         Ok(())
+    }
+
+    /// Keep the recorded variables in memory too: the rows results.csv
+    /// gets (with or without an output folder) come back in
+    /// [`Outcome::records`].
+    pub fn keep_records(&mut self) {
+        self.keep_records = true;
     }
 
     /// The recorded columns, `time` left out.
@@ -267,6 +280,13 @@ impl Simulation {
             std::mem::take(&mut self.trace_columns),
             std::mem::take(&mut self.traced),
         );
+        let mut records = self.keep_records.then(|| {
+            RecordsObserver::new(
+                self.columns.clone(),
+                self.recorded.clone(),
+                self.output_every,
+            )
+        });
         let csv = match (&self.options.output_dir, &results_csv) {
             (Some(dir), Some(path)) => std::fs::create_dir_all(dir)
                 .map_err(|e| Error::io(dir, e))
@@ -286,6 +306,9 @@ impl Simulation {
                 let mut observers: Vec<&mut dyn Observer> = vec![&mut trace];
                 if let Some(c) = csv.as_mut() {
                     observers.push(c);
+                }
+                if let Some(r) = records.as_mut() {
+                    observers.push(r);
                 }
                 observers.push(&mut summary);
                 observers.extend(
@@ -331,6 +354,7 @@ impl Simulation {
                 .map(|i| (i.name, i.log))
                 .collect(),
             trace: trace.trace,
+            records: records.map(|r| r.records),
         }
     }
 

@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use super::rows::RowSchedule;
 use super::sampler::{Sample, Sampler};
 use super::{Observer, Point, RunStart, Values};
 use crate::execution::End;
@@ -13,9 +14,7 @@ use crate::Error;
 pub struct CsvObserver {
     writer: CsvWriter,
     sampler: Sampler,
-    output_every: u64,
-    steps: u64,
-    multiples: Vec<u64>,
+    schedule: RowSchedule,
 }
 
 impl CsvObserver {
@@ -30,9 +29,7 @@ impl CsvObserver {
         Ok(Self {
             writer: CsvWriter::create(path, columns)?,
             sampler,
-            output_every: output_every.max(1),
-            steps: 0,
-            multiples: Vec::new(),
+            schedule: RowSchedule::new(output_every),
         })
     }
 
@@ -44,20 +41,13 @@ impl CsvObserver {
 
 impl Observer for CsvObserver {
     fn started(&mut self, run: &RunStart<'_>) -> Result<(), Error> {
-        self.steps = run.steps;
-        self.multiples = run.multiples.to_vec();
+        self.schedule.started(run);
         // The header is on disk before the first FMU call.
         self.writer.flush()
     }
 
     fn communication_point(&mut self, p: Point, values: &mut dyn Values) -> Result<(), Error> {
-        let row = p.completed.is_multiple_of(self.output_every) || p.completed == self.steps;
-        let multi_rate = self.multiples.iter().any(|&m| m > 1);
-        if row || multi_rate {
-            self.sampler
-                .refresh(values, p.completed, &self.multiples, row)?;
-        }
-        if !row {
+        if !self.schedule.sample(&mut self.sampler, p, values)? {
             return Ok(());
         }
         let w = &mut self.writer;

@@ -4,10 +4,13 @@
 //!
 //! Built in: [`csv::CsvObserver`] (results.csv), [`trace::TraceObserver`]
 //! (variables kept in memory), [`summary::SummaryObserver`] (what
-//! summary.json holds). A progress display is an observer of the binary:
+//! summary.json holds), [`records::RecordsObserver`] (results.csv's rows
+//! in memory). A progress display is an observer of the binary:
 //! the library prints nothing.
 
 pub mod csv;
+pub mod records;
+pub mod rows;
 pub mod sampler;
 pub mod summary;
 pub mod trace;
