@@ -16,8 +16,9 @@ use pneutronic::execution::End;
 use pneutronic::import::{set_unrouted_sink, InstanceOptions, LogSink, SYMBOLS};
 use pneutronic::observer::{Observer, Point, RunStart, Values};
 use pneutronic::simulator::isolated::IsolationOptions;
-use pneutronic::{Algorithm, Error, Fmu, RunOptions, Simulation, SystemDescription};
-use pneutronic_paper::{self as paper, PaperSystem, RunInfo, Scenario};
+use pneutronic::{Algorithm, Error, Fmu, RunOptions};
+use pneutronic_paper::run::{FinishedRun, RunRequest};
+use pneutronic_paper::Scenario;
 
 mod export;
 
@@ -250,16 +251,6 @@ fn split_pair<'a>(text: &'a str, what: &str) -> Result<(&'a str, &'a str), Error
 }
 
 fn run(args: RunArgs) -> Result<bool, Error> {
-    let mut system = match &args.system {
-        Some(path) => SystemDescription::open(path)?,
-        None => SystemDescription::positioning(&args.fmu_dir)?,
-    };
-    let scenario = args
-        .scenario
-        .or(args.system.is_none().then_some(Scenario::PaperExperiment));
-    if let Some(s) = scenario {
-        s.apply(&mut system)?;
-    }
     let sets: Vec<(String, String)> = args
         .sets
         .iter()
@@ -287,7 +278,7 @@ fn run(args: RunArgs) -> Result<bool, Error> {
         algorithm: args.algorithm,
         coupling_tolerance: args.coupling_tolerance,
         min_substep: args.min_substep,
-        sets: sets.clone(),
+        sets,
         step_multiples,
         record: (!args.record.is_empty()).then_some(args.record),
         input: args.input,
@@ -306,36 +297,24 @@ fn run(args: RunArgs) -> Result<bool, Error> {
     };
     set_unrouted_sink(Some(stderr_sink()));
     let progress = options.progress;
-    let mut sim = Simulation::new(&system, options)?;
+    let request = RunRequest {
+        system: args.system,
+        scenario: args.scenario,
+        options,
+    };
+    let mut prepared = request.prepare()?;
     if progress {
-        sim.observe(Box::<Progress>::default());
+        prepared.sim.observe(Box::<Progress>::default());
     }
     interrupt::install();
-    sim.observe(Box::new(interrupt::StopOnSignal));
-    for w in &sim.warnings {
+    prepared.sim.observe(Box::new(interrupt::StopOnSignal));
+    for w in &prepared.sim.warnings {
         eprintln!("warning: {w}");
     }
-    // The paper layer: only for a system that opts in (its annotation).
-    let paper = PaperSystem::from_system(&sim, &system, &sets)?;
-    if let Some(p) = &paper {
-        sim.trace(&p.trace_columns())?;
-    }
-    let mut outcome = sim.run();
+    let FinishedRun { outcome, paper } = prepared.run();
     let mut extras_failed = false;
-    // A run that stopped before its first communication point has nothing
-    // to show; the master's error below says why.
-    let reached_start = !outcome.trace.time.is_empty();
-    if let Some(p) = paper.as_ref().filter(|_| reached_start) {
-        let info = RunInfo {
-            scenario,
-            system: args
-                .system
-                .as_ref()
-                .map_or("systems/positioning.ssd (embedded)".into(), |s| {
-                    s.display().to_string()
-                }),
-        };
-        match paper::finish(p, &mut outcome, Some(&args.output_dir), &info) {
+    if let Some(finished) = paper {
+        match finished {
             Ok((pos, written)) => {
                 eprintln!(
                     "positioning: {} after {} trial(s), gross error {} mm, final error {} mm (transducer {} mm), time to done {} s",

@@ -14,12 +14,14 @@
 //! - [`standalone`]: one FMU alone through the import layer (the piezo
 //!   triangle of Fig. 18, the valve step of Fig. 11);
 //! - [`figures`]: the PNG figures (plotters);
-//! - [`report`]: `report.md`, the paper's numbers beside ours.
+//! - [`report`]: `report.md`, the paper's numbers beside ours;
+//! - [`run`]: a run as `pneutronic run` does it, for every front end.
 
 pub mod figures;
 pub mod positioning;
 pub mod report;
 pub mod roles;
+pub mod run;
 pub mod scenario;
 pub mod standalone;
 
