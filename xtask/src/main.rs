@@ -5,6 +5,7 @@
 //! cargo xtask dist [--debug] [-p NAME]...            build and package every FMU (or those named)
 //! cargo xtask test [--python-only] [--debug] [-- PYTEST_ARGS...]
 //! cargo xtask venv                                  create/update tests/.venv
+//! cargo xtask wheel                                 dist, then the Python package into tests/.venv
 //! cargo xtask run [-- ARGS...]                      dist, reference, `pneutronic run ARGS` (the main job)
 //! cargo xtask bench [--repeats N]                   the speed figures, side by side with the baseline
 //! ```
@@ -36,6 +37,7 @@ mod model_description;
 mod run;
 mod test;
 mod venv;
+mod wheel;
 mod workspace;
 
 use anyhow::{bail, Result};
@@ -58,6 +60,10 @@ commands:
                       with PNEUTRONIC_FMU_DIRS=dist:<target>/test-fmus
                       (--python-only skips cargo test)
   venv                create or update the Python venv tests/.venv
+  wheel               dist, then build the Python package `pneutronic` (python/,
+                      maturin, release) with the paper system's FMUs inside
+                      into <target>/wheels/pneutronic/ and install it into
+                      tests/.venv
   fuzz [--sequences N] [--seed S]
                       dist, then the FMI call-sequence fuzzer (fmu-fuzz) on
                       every FMU but `crash`: N sequences each (100000), and
@@ -78,6 +84,7 @@ enum Command {
     Dist(Profile, Vec<String>),
     Test(test::Options),
     Venv,
+    Wheel,
     Fuzz(fuzz::Options),
     Run(Vec<OsString>),
     Bench(usize),
@@ -122,6 +129,13 @@ fn run(command: Command) -> Result<()> {
         Command::Venv => {
             let ws = workspace::Workspace::load()?;
             venv::ensure(&ws.root)?;
+        }
+        Command::Wheel => {
+            let ws = workspace::Workspace::load()?;
+            dist::run(&ws, Profile::Release)?;
+            let python = venv::ensure(&ws.root)?;
+            let wheel = wheel::build_and_install(&ws, &python)?;
+            eprintln!("xtask: installed {} into tests/.venv", wheel.display());
         }
         Command::Fuzz(options) => fuzz::run(&options)?,
         Command::Run(args) => run::run(&args)?,
@@ -188,6 +202,10 @@ fn parse(args: Vec<OsString>) -> Result<Command> {
         "venv" => match args.next() {
             None => Ok(Command::Venv),
             Some(arg) => bail!("`venv` takes no arguments, got {arg:?}\n\n{USAGE}"),
+        },
+        "wheel" => match args.next() {
+            None => Ok(Command::Wheel),
+            Some(arg) => bail!("`wheel` takes no arguments, got {arg:?}\n\n{USAGE}"),
         },
         "run" => match args.next() {
             None => Ok(Command::Run(Vec::new())),

@@ -8,7 +8,8 @@
 //! 3. `cargo test --workspace` (skipped with `--python-only`), with
 //!    `PNEUTRONIC_REQUIRE_FMUS=1`: a test that needs packaged FMUs fails
 //!    here instead of skipping, as it does under a bare `cargo test`
-//! 4. the venv `tests/.venv`, up to date with `tests/requirements.txt`
+//! 4. the venv `tests/.venv`, up to date with `tests/requirements.txt`,
+//!    and the Python package `pneutronic` built (maturin) and installed in it
 //! 5. pytest on `tests/`, told where the FMUs are by `PNEUTRONIC_FMU_DIRS`
 
 use anyhow::{bail, Context, Result};
@@ -18,7 +19,7 @@ use std::process::Command;
 
 use crate::dist::{self, Profile};
 use crate::workspace::{FmuKind, Workspace};
-use crate::{cmd, venv};
+use crate::{cmd, venv, wheel};
 
 /// The environment variable that tells the Python tests where to look for
 /// `.fmu` files: folders separated by `:`, like `PATH`.
@@ -28,6 +29,10 @@ pub const FMU_DIRS_VAR: &str = "PNEUTRONIC_FMU_DIRS";
 /// missing, instead of printing the hint and skipping (a bare `cargo test`
 /// on a fresh clone, where nothing is packaged yet).
 pub const REQUIRE_FMUS_VAR: &str = "PNEUTRONIC_REQUIRE_FMUS";
+
+/// Set for pytest: the tests of the Python package fail when it is not
+/// installed, instead of skipping (as they do in a venv without it).
+pub const REQUIRE_PACKAGE_VAR: &str = "PNEUTRONIC_REQUIRE_PACKAGE";
 
 /// pytest's exit code when it collected no tests.
 const PYTEST_NO_TESTS: i32 = 5;
@@ -91,12 +96,17 @@ pub fn run(options: &Options) -> Result<()> {
     step("venv");
     let python = venv::ensure(&ws.root)?;
 
+    step("the Python package (maturin)");
+    let built = wheel::build_and_install(&ws, &python)?;
+    eprintln!("xtask: installed {}", built.display());
+
     step("pytest");
     let mut pytest = Command::new(&python);
     pytest
         .args(["-m", "pytest", "tests", "-v"])
         .args(&options.pytest_args)
         .env(FMU_DIRS_VAR, &fmu_dirs)
+        .env(REQUIRE_PACKAGE_VAR, "1")
         .current_dir(&ws.root);
     let status = cmd::status(&mut pytest)?;
     match status.code() {

@@ -1,0 +1,198 @@
+"""The Python package `pneutronic` (PyO3): simulate() against `pneutronic run`,
+the master's errors as exceptions, the GIL released during a run, inspect()
+against FMPy's reading of the same FMU.
+
+`cargo xtask test` builds the wheel and installs it into the test venv
+(and sets PNEUTRONIC_REQUIRE_PACKAGE=1, so that a missing package fails
+instead of skipping, as it does in a venv without it).
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+from conftest import REPO, fmu_dirs
+
+try:
+    import pneutronic
+except ImportError as e:  # pragma: no cover - depends on the venv
+    if os.environ.get("PNEUTRONIC_REQUIRE_PACKAGE") == "1":
+        raise
+    pytest.skip(f"the pneutronic package is not installed ({e}): run `cargo xtask test`", allow_module_level=True)
+
+PAPER_FMUS = ("controller", "valve", "cylinder", "piezo")
+
+
+@pytest.fixture(scope="session")
+def paper_dir() -> Path:
+    """The folder with the paper system's four FMUs."""
+    for d in fmu_dirs():
+        if all((d / f"{s}.fmu").is_file() for s in PAPER_FMUS):
+            return d
+    pytest.fail(f"no folder of {', '.join(map(str, fmu_dirs()))} holds {PAPER_FMUS}: run `cargo xtask dist`", pytrace=False)
+
+
+@pytest.fixture(scope="session")
+def cli() -> Path:
+    """The CLI binary: $PNEUTRONIC_BIN, else built (debug) with cargo."""
+    if os.environ.get("PNEUTRONIC_BIN"):
+        return Path(os.environ["PNEUTRONIC_BIN"])
+    subprocess.run(["cargo", "build", "-q", "-p", "pneutronic-cli"], cwd=REPO, check=True)
+    return REPO / "target" / "debug" / "pneutronic"
+
+
+def run_cli(cli: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([str(cli), *args], capture_output=True, text=True)
+
+
+def assert_rows_equal_to_csv(results: np.ndarray, path: Path) -> None:
+    """Every value of results.csv, parsed exactly (the CSV holds the shortest
+    text that reads back to the same float), equals the array's, bit for bit."""
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    assert list(results.dtype.names) == header
+    assert len(results) == len(body)
+    for k, name in enumerate(header):
+        column = results[name]
+        texts = [r[k] for r in body]
+        if column.dtype == np.float64:
+            expected = np.array([float(t) for t in texts], dtype=np.float64)
+            assert np.array_equal(column.view(np.uint64), expected.view(np.uint64)), name
+        elif column.dtype == np.int32:
+            assert column.tolist() == [int(t) for t in texts], name
+        elif column.dtype == np.bool_:
+            assert column.tolist() == [t == "1" for t in texts], name
+        else:
+            pytest.fail(f"{name}: unexpected dtype {column.dtype}")
+
+
+def test_simulate_reproduces_the_cli_results_to_the_bit(cli, paper_dir, tmp_path):
+    out = tmp_path / "cli"
+    done = run_cli(cli, "run", "--quiet", "--fmu-dir", str(paper_dir), "--stop-time", "0.4",
+                   "--set", "mpl.m_r=3.5", "--output-dir", str(out))
+    assert done.returncode == 0, done.stderr
+    results, summary = pneutronic.simulate(stop_time=0.4, parameters={"mpl.m_r": 3.5}, fmu_dir=paper_dir)
+    assert_rows_equal_to_csv(results, out / "results.csv")
+    # FMPy's dtypes: the controller's phase is an Integer, the brake a Boolean.
+    assert results.dtype["bec.phase"] == np.int32 and results.dtype["mpl.brake_engaged"] == np.bool_
+    assert results["time"][-1] == 0.4 and summary["status"] == "ok"
+    assert summary["rows"] == 0 and summary["results_csv"] is None, "no file written without output_dir"
+    # The paper layer's positioning summary, as in summary.json.
+    import json
+
+    cli_summary = json.loads((out / "summary.json").read_text())
+    assert summary["positioning"] == cli_summary["positioning"]
+    assert summary["steps"] == cli_summary["steps"] and summary["algorithm"] == cli_summary["algorithm"]
+
+
+def test_simulate_with_options_and_selected_records_matches_the_cli(cli, paper_dir, tmp_path):
+    out = tmp_path / "cli"
+    record = ["mpl.y", "bec.phase", "bec.done"]
+    done = run_cli(cli, "run", "--quiet", "--fmu-dir", str(paper_dir), "--stop-time", "0.2", "--step", "0.0005",
+                   "--algorithm", "jacobi", "--scenario", "paper-simulation", "--record", ",".join(record),
+                   "--output-dir", str(out))
+    assert done.returncode == 0, done.stderr
+    results, summary = pneutronic.simulate(stop_time=0.2, step=0.0005, algorithm="jacobi",
+                                           scenario="paper-simulation", record=record, fmu_dir=paper_dir,
+                                           output_dir=tmp_path / "py")
+    assert results.dtype.names == ("time", *record)
+    assert_rows_equal_to_csv(results, out / "results.csv")
+    # With output_dir the package writes the same results.csv as the CLI.
+    assert (tmp_path / "py" / "results.csv").read_bytes() == (out / "results.csv").read_bytes()
+    assert summary["algorithm"] == "jacobi" and summary["rows"] == len(results)
+
+
+def test_an_unknown_parameter_raises_the_masters_message(cli, paper_dir, tmp_path):
+    done = run_cli(cli, "run", "--quiet", "--fmu-dir", str(paper_dir), "--set", "mpl.no_such=1",
+                   "--output-dir", str(tmp_path))
+    assert done.returncode == 1
+    message = done.stderr.strip().splitlines()[-1].removeprefix("pneutronic: error: ")
+    assert "no_such" in message
+    with pytest.raises(pneutronic.Error) as raised:
+        pneutronic.simulate(parameters={"mpl.no_such": 1}, fmu_dir=paper_dir)
+    assert str(raised.value) == message
+    assert isinstance(raised.value, RuntimeError)
+
+
+def test_a_value_an_fmu_refuses_raises_with_the_fmus_reason(paper_dir):
+    with pytest.raises(pneutronic.Error, match=r"(?s)instance bec: .*'T_s' = 2 is above its max = 1"):
+        pneutronic.simulate(parameters={"bec.T_s": 2.0}, fmu_dir=paper_dir)
+
+
+def test_bad_options_are_named():
+    with pytest.raises(pneutronic.Error, match="algorithm 'simplex': expected one of .*gauss-seidel"):
+        pneutronic.simulate(algorithm="simplex")
+    with pytest.raises(pneutronic.Error, match="scenario 'nope'"):
+        pneutronic.simulate(scenario="nope")
+    with pytest.raises(TypeError, match=r"parameter mpl.m_r: \[1\] is not a number"):
+        pneutronic.simulate(parameters={"mpl.m_r": [1]})
+
+
+def test_the_run_releases_the_gil(paper_dir, tmp_path):
+    """While one thread is inside simulate(), this thread runs Python code and
+    sees results.csv partly written: the run is provably still in progress
+    (the file is complete when simulate() returns), which it could not be
+    seen to be if the native run held the GIL."""
+    out = tmp_path / "run"
+    stop = 1.5
+    failure: list[BaseException] = []
+
+    def run() -> None:
+        try:
+            pneutronic.simulate(stop_time=stop, fmu_dir=paper_dir, output_dir=out, record=["mpl.y"])
+        except BaseException as e:  # noqa: BLE001 - reported below
+            failure.append(e)
+
+    worker = threading.Thread(target=run)
+    worker.start()
+    seen_in_progress = threading.Event()
+    csv_path = out / "results.csv"
+    while worker.is_alive() and not seen_in_progress.is_set():
+        if csv_path.is_file():
+            lines = csv_path.read_text().splitlines()
+            # A whole row after the header whose time is short of the stop.
+            complete = [line for line in lines[1:-1] if line]
+            if complete and float(complete[-1].split(",")[0]) < stop:
+                seen_in_progress.set()
+        time.sleep(0.005)
+    worker.join()
+    assert not failure, failure
+    last = csv_path.read_text().splitlines()[-1]
+    assert float(last.split(",")[0]) == stop, "the run reached its stop time"
+    assert seen_in_progress.is_set(), "this thread never ran while the run was in progress"
+
+
+@pytest.mark.parametrize("stem", PAPER_FMUS)
+def test_inspect_describes_the_fmu_as_fmpy_reads_it(paper_dir, stem):
+    path = paper_dir / f"{stem}.fmu"
+    info = pneutronic.inspect(path)
+    md = read_model_description(str(path))
+    assert info["model_name"] == md.modelName and info["guid"] == md.guid
+    assert info["model_identifier"] == md.coSimulation.modelIdentifier
+    assert info["capabilities"]["canGetAndSetFMUstate"] == md.coSimulation.canGetAndSetFMUstate
+    assert info["default_experiment"]["step_size"] == float(md.defaultExperiment.stepSize)
+    assert [v["name"] for v in info["variables"]] == [v.name for v in md.modelVariables]
+    for ours, theirs in zip(info["variables"], md.modelVariables):
+        assert ours["value_reference"] == theirs.valueReference
+        assert ours["causality"] == theirs.causality
+        assert ours["variability"] == theirs.variability
+        assert ours["type"] == theirs.type
+        if theirs.start is not None and theirs.type == "Real":
+            assert ours["start"] == float(theirs.start), ours["name"]
+        if theirs.type == "Real" and theirs.min is not None:
+            assert ours["min"] == float(theirs.min), ours["name"]
+
+
+def test_inspect_of_a_missing_file_raises():
+    with pytest.raises(pneutronic.Error, match="no-such.fmu"):
+        pneutronic.inspect("no-such.fmu")
