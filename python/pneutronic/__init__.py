@@ -15,8 +15,9 @@ from __future__ import annotations
 
 from ._native import Error
 from ._run import inspect, simulate
+from ._sweep import sweep
 
 # Shown as pneutronic.Error in tracebacks, where users catch it.
 Error.__module__ = "pneutronic"
 
-__all__ = ["Error", "inspect", "simulate"]
+__all__ = ["Error", "inspect", "simulate", "sweep"]

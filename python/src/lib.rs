@@ -5,6 +5,7 @@
 
 mod inspect;
 mod simulate;
+mod sweep;
 
 use pyo3::prelude::*;
 
@@ -25,5 +26,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Error", m.py().get_type::<Error>())?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(inspect::inspect, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_local, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_pack, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_chunk, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_write, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_columns, m)?)?;
     Ok(())
 }
