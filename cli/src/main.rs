@@ -21,6 +21,7 @@ use pneutronic_paper::run::{FinishedRun, RunRequest};
 use pneutronic_paper::Scenario;
 
 mod export;
+mod sweep;
 
 #[derive(Parser)]
 #[command(
@@ -38,6 +39,9 @@ enum Command {
     /// Run a system (an SSP .ssd or .ssp, or one .fmu; default: the paper's positioning system)
     // Boxed: the run's options are most of the enum's size.
     Run(Box<RunArgs>),
+    /// Run a parameter sweep or Monte Carlo study (a TOML spec) on this machine's cores
+    #[command(after_help = sweep::AFTER_HELP)]
+    Sweep(sweep::SweepArgs),
     /// List an FMU's variables and capabilities
     Inspect {
         /// The .fmu file
@@ -485,6 +489,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run(*args),
+        Command::Sweep(args) => sweep::sweep(args),
         Command::Inspect { fmu } => inspect(&fmu).map(|_| true),
         Command::ExportSsp {
             fmu_dir,
