@@ -196,3 +196,108 @@ def test_inspect_describes_the_fmu_as_fmpy_reads_it(paper_dir, stem):
 def test_inspect_of_a_missing_file_raises():
     with pytest.raises(pneutronic.Error, match="no-such.fmu"):
         pneutronic.inspect("no-such.fmu")
+
+
+# ---------------------------------------------------------------------------
+# Sweeps: the same table bit for bit from the CLI, the local pool and Dask
+# ---------------------------------------------------------------------------
+
+SWEEP_SPEC = """\
+samples = 20
+seed = 11
+fmu_dir = "{fmu_dir}"
+
+[run]
+stop_time = 0.3
+
+[[parameter]]
+name = "mpl.m_r"
+uniform = [1.0, 10.0]
+
+[[parameter]]
+name = "mpl.F_coulomb"
+normal = {{ mean = 20.0, sd = 2.0 }}
+
+[[parameter]]
+name = "bec.y_p"
+uniform = [0.25, 0.4]
+
+[[parameter]]
+name = "bec.y_f0"
+follows = {{ parameter = "bec.y_p", offset = -0.03 }}
+
+[figures]
+final = ["mpl.y"]
+max = ["mpl.P1"]
+"""
+
+
+@pytest.fixture(scope="module")
+def cli_sweep(cli, paper_dir, tmp_path_factory) -> tuple[Path, Path]:
+    """A 20-run spec of the paper system (0.3 s each) and the CLI's output folder."""
+    root = tmp_path_factory.mktemp("sweep")
+    spec = root / "spec.toml"
+    spec.write_text(SWEEP_SPEC.format(fmu_dir=paper_dir))
+    out = root / "cli"
+    done = run_cli(cli, "sweep", str(spec), "--jobs", "2", "--quiet", "--output-dir", str(out))
+    assert done.returncode == 0, done.stderr
+    return spec, out
+
+
+def read_sweep_csv(path: Path) -> tuple[list[str], list[list[str]]]:
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    return rows[0], rows[1:]
+
+
+def assert_table_is_the_csv(table: dict, path: Path) -> None:
+    """Each column of the returned table equals sweep.csv's, floats bit for bit
+    (an empty field is a missing value: NaN in the table)."""
+    header, body = read_sweep_csv(path)
+    assert list(table) == header
+    assert len(body) == 20
+    for k, name in enumerate(header):
+        texts = [r[k] for r in body]
+        column = table[name]
+        if name == "index":
+            assert column.tolist() == [int(t) for t in texts]
+        elif name in ("status", "reason"):
+            assert [x or "" for x in column.tolist()] == texts, name
+        else:
+            expected = np.array([float(t) if t else np.nan for t in texts])
+            assert np.array_equal(column.view(np.uint64), expected.view(np.uint64)), name
+
+
+def test_a_sweep_on_dask_gives_the_clis_table_bit_for_bit(cli_sweep, tmp_path):
+    from dask.distributed import Client, LocalCluster
+
+    spec, cli_out = cli_sweep
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        table = pneutronic.sweep(spec, client=client, output_dir=tmp_path)
+        # Both worker processes took part (the chunks went to both).
+        assert len(client.scheduler_info()["workers"]) == 2
+    assert (tmp_path / "sweep.csv").read_bytes() == (cli_out / "sweep.csv").read_bytes()
+    assert (tmp_path / "sweep.parquet").read_bytes() == (cli_out / "sweep.parquet").read_bytes()
+    assert_table_is_the_csv(table, cli_out / "sweep.csv")
+    # The runs did run: every one reached the stop time with its own values.
+    assert set(table["status"]) == {"done"}
+    assert np.all(table["time_reached"] == 0.3)
+    assert len(set(table["mpl.m_r"].tolist())) == 20
+    assert np.array_equal(table["bec.y_f0"], table["bec.y_p"] - 0.03)
+
+
+def test_a_sweep_on_one_thread_here_gives_the_clis_table_bit_for_bit(cli_sweep, tmp_path):
+    spec, cli_out = cli_sweep
+    # The spec as text (relative paths from the current folder; it has none).
+    table = pneutronic.sweep(spec.read_text(), jobs=1, output_dir=tmp_path)
+    assert (tmp_path / "sweep.csv").read_bytes() == (cli_out / "sweep.csv").read_bytes()
+    assert_table_is_the_csv(table, cli_out / "sweep.csv")
+
+
+def test_a_bad_spec_raises_before_anything_runs(paper_dir):
+    out_of_range = f'fmu_dir = "{paper_dir}"\n[[parameter]]\nname = "mpl.m_r"\nvalues = [2.0, -1.0]\n'
+    with pytest.raises(pneutronic.Error, match=r"mpl\.m_r: .*-1\.0, outside its declared range"):
+        pneutronic.sweep(out_of_range)
+    with pytest.raises(pneutronic.Error, match="unknown field `sample`"):
+        pneutronic.sweep("sample = 3\n")
