@@ -5,7 +5,7 @@
 
 mod inspect;
 mod simulate;
-mod sweep;
+pub mod sweep;
 
 use pyo3::prelude::*;
 
