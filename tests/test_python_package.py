@@ -301,3 +301,18 @@ def test_a_bad_spec_raises_before_anything_runs(paper_dir):
         pneutronic.sweep(out_of_range)
     with pytest.raises(pneutronic.Error, match="unknown field `sample`"):
         pneutronic.sweep("sample = 3\n")
+
+
+def test_a_spec_of_the_embedded_system_without_fmu_dir_runs_the_packaged_fmus(paper_dir, tmp_path, monkeypatch):
+    """From a folder without dist/, the package's own FMUs (copied from dist/
+    when the wheel was built): the rows of the same spec pointed at dist/."""
+    spec = "samples = 2\nseed = 4\n[run]\nstop_time = 0.1\n[[parameter]]\nname = \"mpl.m_r\"\nuniform = [1.0, 10.0]\n"
+    monkeypatch.chdir(tmp_path)
+    packaged = pneutronic.sweep(spec, jobs=1)
+    pointed = pneutronic.sweep(f'fmu_dir = "{paper_dir}"\n' + spec, jobs=1)
+    assert list(packaged["status"]) == ["done", "done"]
+    for name, column in pointed.items():
+        if column.dtype == np.float64:
+            assert np.array_equal(column.view(np.uint64), packaged[name].view(np.uint64)), name
+        else:
+            assert list(column) == list(packaged[name]), name

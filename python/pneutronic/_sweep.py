@@ -3,25 +3,43 @@ or on a ``dask.distributed`` cluster, one task per chunk of run indices."""
 
 from __future__ import annotations
 
+import json
 import math
 import os
+import tomllib
 from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
 
 from . import _native
+from ._run import default_fmu_dir
 
 #: Tasks per worker thread: a few, so that runs of unequal length even out.
 CHUNKS_PER_THREAD = 4
 
 
 def _read_spec(spec: str | os.PathLike) -> tuple[str, Path]:
-    """The spec's TOML text and the folder its relative paths start from."""
+    """The spec's TOML text and the folder its relative paths start from.
+
+    A spec of the embedded system that says nowhere where its FMUs are
+    (no ``system``, no ``fmu_dir``) gets the ones in the package, so that
+    it runs from any folder (the CLI looks in ``dist/``)."""
     if isinstance(spec, os.PathLike) or ("\n" not in spec and spec.endswith(".toml")):
         path = Path(spec)
-        return path.read_text(), path.resolve().parent
-    return spec, Path.cwd()
+        text, base = path.read_text(), path.resolve().parent
+    else:
+        text, base = spec, Path.cwd()
+    try:
+        keys = tomllib.loads(text)
+    except tomllib.TOMLDecodeError:
+        return text, base  # the native reader names what is wrong
+    packaged = default_fmu_dir()
+    if packaged is not None and "system" not in keys and "fmu_dir" not in keys:
+        # A top-level key before the file's first table (JSON's string
+        # escapes are TOML's).
+        text = f"fmu_dir = {json.dumps(str(packaged))}\n{text}"
+    return text, base
 
 
 def _run_chunk(worker_spec: str, ssp: bytes, indices: Sequence[int]) -> list[tuple]:
@@ -56,7 +74,8 @@ def sweep(
     output_dir: str | os.PathLike | None = None,
     chunk_size: int | None = None,
 ) -> dict[str, np.ndarray]:
-    """Run a sweep spec (a path to its TOML file, or the TOML text).
+    """Run a sweep spec (a path to its TOML file, or the TOML text). A spec of
+    the embedded paper system without ``fmu_dir`` runs the package's FMUs.
 
     Without ``client``: on ``jobs`` threads of this machine (default: every
     core), the code of ``pneutronic sweep``. With a ``dask.distributed``
