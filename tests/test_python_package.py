@@ -129,6 +129,23 @@ def test_a_value_an_fmu_refuses_raises_with_the_fmus_reason(paper_dir):
         pneutronic.simulate(parameters={"bec.T_s": 2.0}, fmu_dir=paper_dir)
 
 
+def test_a_run_that_fails_midway_raises_with_the_rows_before_it(cli, tmp_path):
+    lag = next((d / "lag.fmu" for d in fmu_dirs() if (d / "lag.fmu").is_file()), None)
+    assert lag is not None, "lag.fmu (a test FMU) not found: run `cargo xtask dist`"
+    args = ("--stop-time", "0.5", "--step", "0.01", "--set", "lag.panic_at=0.1")
+    done = run_cli(cli, "run", str(lag), "--quiet", *args, "--output-dir", str(tmp_path))
+    assert done.returncode == 1
+    with pytest.raises(pneutronic.Error) as raised:
+        pneutronic.simulate(lag, stop_time=0.5, step=0.01, parameters={"lag.panic_at": 0.1})
+    message = str(raised.value)
+    assert message.startswith("instance lag: fmi2DoStep returned fmi2Fatal at t = 0.1")
+    assert f"pneutronic: error: {message}" in done.stderr
+    # The rows up to the failing step, as the CLI keeps them in results.csv.
+    assert len(raised.value.results) == 11 and raised.value.results["time"][-1] == 0.1
+    assert_rows_equal_to_csv(raised.value.results, tmp_path / "results.csv")
+    assert raised.value.summary["status"] == "error" and raised.value.summary["time_reached"] == 0.1
+
+
 def test_bad_options_are_named():
     with pytest.raises(pneutronic.Error, match="algorithm 'simplex': expected one of .*gauss-seidel"):
         pneutronic.simulate(algorithm="simplex")

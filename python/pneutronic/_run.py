@@ -62,13 +62,17 @@ def simulate(
     ``instance.variable`` (float64 for Reals, int32 for Integers and
     Enumerations, bool for Booleans), the rows of results.csv. ``summary``
     is what summary.json holds.
+
+    Raises :class:`pneutronic.Error` with the master's message; for a run
+    that stopped on an error, the exception's ``results`` and ``summary``
+    hold the rows before it and the summary.
     """
     if isinstance(record, str):
         record = [record]
     sets = [(str(k), _value_text(k, v)) for k, v in (parameters or {}).items()]
     if fmu_dir is None and system is None:
         fmu_dir = default_fmu_dir()
-    time, columns, summary = _native.simulate(
+    time, columns, summary, error = _native.simulate(
         _path(system),
         None if stop_time is None else float(stop_time),
         None if step is None else float(step),
@@ -79,7 +83,14 @@ def simulate(
         _path(fmu_dir),
         _path(output_dir),
     )
-    return _structured(time, columns), json.loads(summary)
+    results, summary = _structured(time, columns), json.loads(summary)
+    if error is not None:
+        e = _native.Error(error)
+        # The rows before the error and the summary, as `pneutronic run`
+        # keeps them in results.csv and summary.json.
+        e.results, e.summary = results, summary
+        raise e
+    return results, summary
 
 
 def _structured(time: bytes, columns: list[tuple[str, str, Any]]) -> np.ndarray:

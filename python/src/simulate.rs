@@ -11,10 +11,12 @@ use pneutronic::{Algorithm, Error, RunOptions};
 use pneutronic_paper::run::RunRequest;
 use pneutronic_paper::Scenario;
 
-/// What a run gives Python: the records and summary.json as text.
+/// What a run gives Python: the records and summary.json as text, and
+/// the master's error if the run stopped on one (the rows before it kept).
 pub struct Simulated {
     pub records: Records,
     pub summary_json: String,
+    pub error: Option<String>,
 }
 
 /// The options of `simulate` as `pneutronic run` has them.
@@ -32,9 +34,8 @@ pub struct Request {
     pub output_dir: Option<PathBuf>,
 }
 
-/// Run `request`; a run that ends in an error is an error (its message
-/// the master's), a run that reaches its stop time or is ended by an
-/// instance is a result.
+/// Run `request`. An error before the run is `Err`; a run that stops on
+/// an error keeps its rows and summary, with the error beside them.
 pub fn run(request: Request) -> Result<Simulated, Error> {
     let algorithm = request
         .algorithm
@@ -79,17 +80,17 @@ pub fn run(request: Request) -> Result<Simulated, Error> {
     prepared.sim.keep_records();
     let finished = prepared.run();
     let outcome = finished.outcome;
-    if let Some(e) = outcome.error {
-        return Err(e);
-    }
-    if let Some(Err(e)) = finished.paper {
-        return Err(Error::system(format!("the paper layer: {e}")));
-    }
+    let error = match (&outcome.error, finished.paper) {
+        (Some(e), _) => Some(e.to_string()),
+        (None, Some(Err(e))) => Some(format!("the paper layer: {e}")),
+        (None, _) => None,
+    };
     let summary_json = serde_json::to_string(&outcome.summary)
         .map_err(|e| Error::system(format!("summary: {e}")))?;
     Ok(Simulated {
         records: outcome.records.unwrap_or_default(),
         summary_json,
+        error,
     })
 }
 
@@ -100,8 +101,14 @@ fn bytes_of<T: Copy>(values: &[T], to_ne: impl Fn(T) -> Vec<u8>) -> Vec<u8> {
 
 /// `(time, [(name, kind, data)], summary_json)`: `time` and each Real
 /// column as float64 bytes, Integers as int32, Booleans as one byte each
-/// (0 / 1, NumPy's bool), Strings as a list of str.
-type Native = (Py<PyAny>, Vec<(String, &'static str, Py<PyAny>)>, String);
+/// (0 / 1, NumPy's bool), Strings as a list of str; the error the run
+/// stopped on, if any.
+type Native = (
+    Py<PyAny>,
+    Vec<(String, &'static str, Py<PyAny>)>,
+    String,
+    Option<String>,
+);
 
 #[pyfunction]
 #[pyo3(signature = (system, stop_time, step, sets, algorithm, record, scenario, fmu_dir, output_dir))]
@@ -160,5 +167,10 @@ pub fn simulate(
         };
         columns.push((name, kind, data));
     }
-    Ok((time.into_any().unbind(), columns, simulated.summary_json))
+    Ok((
+        time.into_any().unbind(),
+        columns,
+        simulated.summary_json,
+        simulated.error,
+    ))
 }
