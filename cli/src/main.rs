@@ -1,6 +1,7 @@
 //! The `pneutronic` command line: run a system, inspect an FMU, export the
 //! paper's system as an `.ssp`.
 
+mod exit;
 mod interrupt;
 
 use std::collections::BTreeMap;
@@ -18,6 +19,8 @@ use pneutronic::observer::{Observer, Point, RunStart, Values};
 use pneutronic::simulator::isolated::IsolationOptions;
 use pneutronic::{Algorithm, Error, Fmu, RunOptions, Simulation, SystemDescription};
 use pneutronic_paper::{self as paper, PaperSystem, RunInfo, Scenario};
+
+use exit::Exit;
 
 mod export;
 
@@ -63,6 +66,7 @@ enum Command {
 }
 
 #[derive(clap::Args)]
+#[command(after_help = exit::HELP)]
 struct RunArgs {
     /// System description (.ssd or .ssp) or a single FMU (.fmu: its inputs
     /// at their start values, its DefaultExperiment); default: the
@@ -134,6 +138,10 @@ struct RunArgs {
     /// With --isolate: seconds an FMU call may take before it counts as a hang
     #[arg(long, default_value_t = 60.0, value_name = "SECONDS")]
     fmu_timeout: f64,
+    /// Exit 0 even when the positioning failed or was not done by the stop
+    /// time (for sweeps: summary.json's status still says how it ended)
+    #[arg(long)]
+    allow_unfinished: bool,
 }
 
 /// `--scenario`: the names of [`Scenario::ALL`].
@@ -249,7 +257,7 @@ fn split_pair<'a>(text: &'a str, what: &str) -> Result<(&'a str, &'a str), Error
         .ok_or_else(|| Error::system(format!("{what} {text}: expected NAME=VALUE")))
 }
 
-fn run(args: RunArgs) -> Result<bool, Error> {
+fn run(args: RunArgs) -> Result<Exit, Error> {
     let mut system = match &args.system {
         Some(path) => SystemDescription::open(path)?,
         None => SystemDescription::positioning(&args.fmu_dir)?,
@@ -322,6 +330,7 @@ fn run(args: RunArgs) -> Result<bool, Error> {
     }
     let mut outcome = sim.run();
     let mut extras_failed = false;
+    let mut end = None;
     // A run that stopped before its first communication point has nothing
     // to show; the master's error below says why.
     let reached_start = !outcome.trace.time.is_empty();
@@ -337,9 +346,10 @@ fn run(args: RunArgs) -> Result<bool, Error> {
         };
         match paper::finish(p, &mut outcome, Some(&args.output_dir), &info) {
             Ok((pos, written)) => {
+                end = Some(pos.end);
                 eprintln!(
                     "positioning: {} after {} trial(s), gross error {} mm, final error {} mm (transducer {} mm), time to done {} s",
-                    if pos.done { "done" } else if pos.failed { "FAILED" } else { "not done" },
+                    pos.end.text(),
                     pos.trials,
                     pos.gross_error_m.map_or("-".into(), |e| format!("{:.4}", e * 1e3)),
                     format_args!("{:.4}", pos.final_error_m * 1e3),
@@ -376,7 +386,10 @@ fn run(args: RunArgs) -> Result<bool, Error> {
                 s.real_time_factor,
                 args.output_dir.display()
             );
-            Ok(!extras_failed)
+            if extras_failed {
+                return Ok(Exit::Error);
+            }
+            Ok(Exit::of_positioning(end, args.allow_unfinished))
         }
         Some(e) => {
             eprintln!("pneutronic: error: {e}");
@@ -388,7 +401,7 @@ fn run(args: RunArgs) -> Result<bool, Error> {
                 s.rows,
                 args.output_dir.display()
             );
-            Ok(false)
+            Ok(Exit::Error)
         }
     }
 }
@@ -506,12 +519,12 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run(*args),
-        Command::Inspect { fmu } => inspect(&fmu).map(|_| true),
+        Command::Inspect { fmu } => inspect(&fmu).map(|_| Exit::Success),
         Command::ExportSsp {
             fmu_dir,
             output,
             scenario,
-        } => export::export_ssp(&fmu_dir, &output, scenario).map(|_| true),
+        } => export::export_ssp(&fmu_dir, &output, scenario).map(|_| Exit::Success),
         Command::FmuWorker => {
             let input = std::io::BufReader::new(std::io::stdin().lock());
             let output = std::io::BufWriter::new(std::io::stdout().lock());
@@ -525,11 +538,10 @@ fn main() -> ExitCode {
         }
     };
     match result {
-        Ok(true) => ExitCode::SUCCESS,
-        Ok(false) => ExitCode::FAILURE,
+        Ok(exit) => exit.into(),
         Err(e) => {
             eprintln!("pneutronic: error: {e}");
-            ExitCode::FAILURE
+            Exit::Error.into()
         }
     }
 }

@@ -197,9 +197,11 @@ fn the_default_run_is_the_papers_experiment_with_its_report() {
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&done.stderr);
-    assert!(done.status.success(), "{stderr}");
+    // 50 ms is not enough for a trial: the run completes, the positioning
+    // does not, and the exit code says so.
+    assert_eq!(done.status.code(), Some(4), "{stderr}");
     assert!(
-        stderr.contains("positioning: not done after 1 trial(s)"),
+        stderr.contains("positioning: not done by stop time after 1 trial(s)"),
         "{stderr}"
     );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
@@ -207,6 +209,85 @@ fn the_default_run_is_the_papers_experiment_with_its_report() {
         report.contains("scenario `systems/paper-experiment.ssv`"),
         "{report}"
     );
+    assert!(report.contains("status not done by stop time"), "{report}");
+    assert!(
+        report.contains("| outcome | positioned | not done by stop time | - |"),
+        "{report}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "not done by stop time");
+    assert_eq!(summary["positioning"]["end"], "not done by stop time");
+}
+
+/// The exit codes of a positioning that did not end in Done: 4 not done
+/// by the stop time, 3 Failed (here: y_r so close to y_p that the coast
+/// after AL cannot fit), and 0 for both with --allow-unfinished.
+#[test]
+fn an_unfinished_positioning_exits_non_zero_unless_allowed() {
+    if !packaged(&["lag", "gain", "valve", "cylinder", "piezo", "controller"]) {
+        return;
+    }
+    let cases: [(&[&str], i32, &str); 4] = [
+        (&["--stop-time", "0.05"], 4, "not done by stop time"),
+        (
+            &["--stop-time", "0.05", "--allow-unfinished"],
+            0,
+            "not done by stop time",
+        ),
+        (
+            &["--set", "bec.y_r=0.245", "--set", "mpl.y_start=0.245"],
+            3,
+            "positioning failed",
+        ),
+        (
+            &[
+                "--set",
+                "bec.y_r=0.245",
+                "--set",
+                "mpl.y_start=0.245",
+                "--allow-unfinished",
+            ],
+            0,
+            "positioning failed",
+        ),
+    ];
+    for (args, code, status) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let done = pneutronic()
+            .args(["run", "--quiet", "--set", "bec.y_f0=0.247"])
+            .args(args)
+            .arg("--fmu-dir")
+            .arg(paper_fmu_dir())
+            .arg("--output-dir")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&done.stderr);
+        assert_eq!(done.status.code(), Some(code), "{args:?}: {stderr}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(summary["status"], status, "{args:?}");
+        if code == 3 || status == "positioning failed" {
+            assert!(
+                stderr.contains("infeasible") && stderr.contains("y_p - y_r = 5.000 mm"),
+                "{args:?}: {stderr}"
+            );
+            let trials = summary["positioning"]["trials"].as_i64().unwrap();
+            assert!(trials <= 3, "{args:?}: {trials} trials");
+        }
+    }
+    let help = pneutronic().args(["run", "--help"]).output().unwrap();
+    let help = String::from_utf8_lossy(&help.stdout);
+    for line in [
+        "3  the positioning failed",
+        "4  the positioning was not done by the stop time",
+        "--allow-unfinished",
+    ] {
+        assert!(help.contains(line), "{help}");
+    }
 }
 
 /// A paper run that fails before its first communication point (a value

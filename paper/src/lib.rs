@@ -32,7 +32,7 @@ use pneutronic::import::{kind_of, Fmu};
 use pneutronic::wiring::{Typed, VarRef, Wiring};
 use pneutronic::{Error, Outcome, Simulation, SystemDescription, Trace};
 
-pub use positioning::Positioning;
+pub use positioning::{End, Positioning};
 pub use roles::Roles;
 pub use scenario::Scenario;
 
@@ -408,6 +408,11 @@ pub fn finish(
     let p = paper.positioning(&outcome.trace)?;
     let json = serde_json::to_value(&p).map_err(|e| Error::system(format!("positioning: {e}")))?;
     outcome.summary.extra.insert("positioning".into(), json);
+    // A run the master finished cleanly but whose positioning did not end
+    // in Done is not "ok": the status says how it ended instead.
+    if outcome.summary.status == "ok" && p.end != End::Done {
+        outcome.summary.status = p.end.text().into();
+    }
     let mut written = Written::default();
     let Some(dir) = output_dir else {
         return Ok((p, written));

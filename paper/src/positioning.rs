@@ -101,8 +101,36 @@ pub struct Trial {
     pub accepted: bool,
 }
 
+/// How the positioning ended, as the run's status names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum End {
+    /// The controller reached Done.
+    #[serde(rename = "done")]
+    Done,
+    /// The controller gave up (phase Failed).
+    #[serde(rename = "positioning failed")]
+    Failed,
+    /// Neither at the stop time: the run was too short, or the controller
+    /// was still trying.
+    #[serde(rename = "not done by stop time")]
+    NotDone,
+}
+
+impl End {
+    /// The status text of summary.json, the report and stderr.
+    pub fn text(self) -> &'static str {
+        match self {
+            End::Done => "done",
+            End::Failed => "positioning failed",
+            End::NotDone => "not done by stop time",
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Positioning {
+    /// Done, Failed, or neither at the stop time.
+    pub end: End,
     /// Pneumatic trials started.
     pub trials: i64,
     /// |ε| of the trial accepted for the piezo phase [m] (None: none was).
@@ -161,7 +189,13 @@ pub fn extract(s: &Signals, y_p: f64) -> Positioning {
         .map_or(phase::REFERENCE, |p| p.round() as i64);
     let done_at = s.phase.iter().position(|p| p.round() as i64 == phase::DONE);
     let t0 = s.time.first().copied().unwrap_or(0.0);
+    let end = match last_phase {
+        phase::DONE => End::Done,
+        phase::FAILED => End::Failed,
+        _ => End::NotDone,
+    };
     Positioning {
+        end,
         trials: s.trial.iter().fold(0.0f64, |a, &b| a.max(b)).round() as i64,
         gross_error_m: detail.iter().find(|t| t.accepted).map(|t| t.error_m.abs()),
         final_error_m: s.y_load.last().map_or(f64::NAN, |y| (y - y_p).abs()),
@@ -255,6 +289,7 @@ mod tests {
         );
         assert_eq!(p.final_error_measured_m, 0.0);
         assert!(p.done && !p.failed);
+        assert_eq!(p.end, End::Done);
         // first Done row is row 12: t = 0.5 + 1.2, from the start 0.5
         assert!((p.time_to_done_s.unwrap() - 1.2).abs() < 1e-12);
     }
@@ -264,9 +299,24 @@ mod tests {
         let rows = table();
         let p = run(&rows[..8]); // stops in AR of trial 2
         assert!(!p.done && p.time_to_done_s.is_none() && p.gross_error_m.is_none());
+        assert_eq!(p.end, End::NotDone);
+        assert_eq!(p.end.text(), "not done by stop time");
         assert_eq!(p.trials, 2);
         assert_eq!(p.trials_detail.len(), 1);
         assert!((p.final_error_m - (0.25 - 0.1582)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_run_that_ends_in_failed_says_so() {
+        let mut rows = table();
+        rows.truncate(8);
+        rows.push((7, 2, 0.20375, 0.25 - 0.26625, 0.2, 0.2));
+        let p = run(&rows);
+        assert!(p.failed && !p.done);
+        assert_eq!(p.end, End::Failed);
+        assert_eq!(p.end.text(), "positioning failed");
+        let json = serde_json::to_value(&p).unwrap();
+        assert_eq!(json["end"], "positioning failed");
     }
 
     #[test]

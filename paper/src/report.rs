@@ -7,7 +7,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::{PaperSystem, Param, Positioning, RunInfo, Scenario};
+use crate::{End, PaperSystem, Param, Positioning, RunInfo, Scenario};
 use pneutronic::wiring::Typed;
 use pneutronic::Error;
 use pneutronic::Outcome;
@@ -217,12 +217,10 @@ pub fn render(
     let _ = writeln!(out, "## The paper's numbers and ours\n");
     let _ = writeln!(out, "| figure | paper | this run | within the paper's |");
     let _ = writeln!(out, "|---|---|---|---|");
-    let state = if p.done {
-        "Done"
-    } else if p.failed {
-        "Failed"
-    } else {
-        "not done"
+    let state = match p.end {
+        End::Done => "Done",
+        End::Failed => "Failed",
+        End::NotDone => "not done by stop time",
     };
     let _ = writeln!(out, "| outcome | positioned | {state} | - |");
     let _ = writeln!(
