@@ -49,6 +49,19 @@ pub enum Error {
     /// ([`crate::execution::End::terminated`]).
     #[error("terminated by instance {instance} at t = {}", fmi2::model_description::format_real(*.time))]
     Terminated { instance: String, time: f64 },
+
+    /// An instance ended its step early, at `time` inside it (fmi2Discard
+    /// with fmi2Terminated = false and fmi2LastSuccessfulTime = `time`):
+    /// an event it wants the master to step to (FMI 2.0, section 4.2.3).
+    /// Algorithm adaptive sets every instance back and steps to `time`;
+    /// the fixed-step algorithms, which keep no state to go back to, end
+    /// the run with this error.
+    #[error(
+        "instance {instance} ended its step early at t = {} (fmi2Discard, fmi2Terminated = false: an event inside the step); \
+         only algorithm adaptive sets the instances back and steps to such an instant",
+        fmi2::model_description::format_real(*.time)
+    )]
+    EndedEarly { instance: String, time: f64 },
 }
 
 impl Error {

@@ -69,6 +69,18 @@ pub fn run(config: &Config, step: f64) -> Result<Cosim, Error> {
     run_with(config, step, Algorithm::GaussSeidel)
 }
 
+/// The algorithm the system names (positioning.ssd: adaptive), else
+/// Gauss-Seidel.
+pub fn system_algorithm(config: &Config) -> Result<Algorithm, Error> {
+    Ok(config
+        .system()?
+        .experiment
+        .algorithm
+        .as_deref()
+        .and_then(Algorithm::parse)
+        .unwrap_or(Algorithm::GaussSeidel))
+}
+
 /// As [`run`], with `algorithm`.
 pub fn run_with(config: &Config, step: f64, algorithm: Algorithm) -> Result<Cosim, Error> {
     let wall = Instant::now();

@@ -7,7 +7,8 @@
 //! controller first in the order (its outputs from y(t_k) drive the plant
 //! over [t_k, t_k + h]), without the communication step: the couplings
 //! inside the plant are exact, only the controller is sampled, as in the
-//! real system.
+//! real system. Its braking timer (`timer_switch`) fires at its instant
+//! between two samples, where the plant's integration is split.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -94,6 +95,17 @@ pub fn start(config: &Config) -> Result<Start, Error> {
     Ok(Start { fmus, plant, bec })
 }
 
+/// The plant over [t, t + h] with the controller's commands held.
+fn advance(plant: &mut Plant, cx: &StepContext, t: f64, h: f64, bec: &Bec) -> Result<(), Error> {
+    match plant.advance(cx, t, h, bec.signals().into()) {
+        Ok(StepOutcome::Completed) => Ok(()),
+        Ok(StepOutcome::Terminated { at, reason }) => Err(Error::new(format!(
+            "reference: the plant terminated at t = {at}: {reason}"
+        ))),
+        Err(e) => Err(Error::new(format!("reference: t = {t}: {e}"))),
+    }
+}
+
 /// Run the monolithic reference to the stop time.
 pub fn run(config: &Config) -> Result<Run, Error> {
     let wall = Instant::now();
@@ -120,15 +132,18 @@ pub fn run(config: &Config) -> Result<Run, Error> {
         let t = k as f64 * ts;
         bec.sample(plant.y_load());
         let t_next = (k + 1) as f64 * ts;
-        match plant.advance(&cx, t, t_next - t, bec.signals().into()) {
-            Ok(StepOutcome::Completed) => {}
-            Ok(StepOutcome::Terminated { at, reason }) => {
-                return Err(Error::new(format!(
-                    "reference: the plant terminated at t = {at}: {reason}"
-                )))
+        // The braking timer fires between two samples, at its instant:
+        // the plant runs to it with the commands before, then on.
+        let mut from = t;
+        if let Some(after) = bec.timer() {
+            let at = t + after;
+            if at > t {
+                advance(&mut plant, &cx, t, at - t, &bec)?;
+                from = at;
             }
-            Err(e) => return Err(Error::new(format!("reference: t = {t}: {e}"))),
+            bec.fire_timer();
         }
+        advance(&mut plant, &cx, from, t_next - from, &bec)?;
         rows.push(t_next, &bec, plant.y_load());
     }
     let p = extract(&rows.signals(), bec.settings().y_p);

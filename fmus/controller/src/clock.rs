@@ -42,6 +42,26 @@ impl SampleClock {
         self.time(self.next)
     }
 
+    /// The time of the last sample taken (t0 before the first).
+    pub fn last_time(&self) -> f64 {
+        self.time(self.next.saturating_sub(1))
+    }
+
+    /// How close [s] two instants may be and still count as the same: the
+    /// edge tolerance of the sample grid.
+    pub fn tolerance(&self) -> f64 {
+        EDGE_TOLERANCE * self.ts
+    }
+
+    /// The next sample not yet taken, if it lies before `t_end` (within
+    /// the edge tolerance); it counts as taken afterwards.
+    pub fn take_one_until(&mut self, t_end: f64) -> Option<u64> {
+        let r = self.take_until(t_end);
+        let k = (!r.is_empty()).then_some(r.start)?;
+        self.next = k + 1;
+        Some(k)
+    }
+
     /// The indices of the samples not yet taken that lie at or before `t`
     /// (within the edge tolerance): those due at a time event at `t`.
     pub fn take_at(&mut self, t: f64) -> Range<u64> {
@@ -109,6 +129,20 @@ mod tests {
         }
         assert_eq!(all, (0..all.len() as u64).collect::<Vec<_>>());
         assert!(all.len() as f64 >= t / 1e-3 - 1.0);
+    }
+
+    #[test]
+    fn samples_one_at_a_time_are_those_of_the_whole_step() {
+        let (mut a, mut b) = (SampleClock::new(0.1, 1e-3), SampleClock::new(0.1, 1e-3));
+        let whole: Vec<u64> = a.take_until(0.1 + 3.5e-3).collect();
+        let mut one = Vec::new();
+        while let Some(k) = b.take_one_until(0.1 + 3.5e-3) {
+            one.push(k);
+        }
+        assert_eq!(whole, one);
+        assert_eq!(whole, [0, 1, 2, 3]);
+        assert_eq!(b.last_time(), 0.1 + 3e-3);
+        assert_eq!(b.take_one_until(0.1 + 3.5e-3), None);
     }
 
     #[test]

@@ -200,6 +200,20 @@ pub struct Controller {
     #[variable(vr = 46, causality = output, variability = discrete, unit = "m", depends_on = [])]
     pub y_q: f64,
 
+    // ---- parameters added after the outputs (value references kept) ------
+    /// eq. 31: release time of the 5/3 valve, travelled at v_f before the coast (A: valve FMU, 24 V off, spool past its overlap: ~28 ms; 0..0.2 s)
+    #[variable(vr = 47, causality = parameter, start = 0.028, unit = "s", min = 0.0, max = 0.2)]
+    pub t_release: f64,
+    /// Switch AR -> AL by a timer at the crossing of y_f predicted from the last samples (exact with a host that rolls back, e.g. algorithm adaptive; else at the nearest communication point)
+    #[variable(vr = 49, causality = parameter, start = S.timer_switch)]
+    pub timer_switch: bool,
+    /// First guess of the offset d_r of the retract's stopping distance D = d_r + t_rr_speed*v past the RR braking point, learned from each retract (A: measured in the paper system, 25.2 mm at 0.535 m/s; -0.2..0.2 m)
+    #[variable(vr = 48, causality = parameter, start = S.d_rr_coast0, unit = "m", min = -0.2, max = 0.2)]
+    pub d_rr_coast0: f64,
+    /// Growth t_rr_speed of the retract's stopping distance with the braking speed (A: measured in the paper system, 17.7 mm per m/s over 0.45-0.58 m/s; 0..1 s)
+    #[variable(vr = 50, causality = parameter, start = S.t_rr_speed, unit = "s", min = 0.0, max = 1.0)]
+    pub t_rr_speed: f64,
+
     bec: Bec,
     clock: SampleClock,
     /// Unused: the controller has no continuous states (see its
@@ -221,6 +235,7 @@ impl Controller {
                 c_eta: self.c_eta,
                 f_resist: self.f_resist,
                 v_f: self.v_f,
+                t_release: self.t_release,
             }),
             y_limit: self.y_limit,
             eps_p: self.eps_p,
@@ -252,6 +267,9 @@ impl Controller {
             t_stall: self.t_stall,
             t_timeout: self.t_timeout,
             predictive_switch: self.predictive_switch,
+            timer_switch: self.timer_switch,
+            d_rr_coast0: self.d_rr_coast0,
+            t_rr_speed: self.t_rr_speed,
         }
     }
 
@@ -287,8 +305,24 @@ impl Model for Controller {
     }
 
     fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
-        let due = self.clock.take_until(t + h);
-        self.sample(cx, due);
+        let end = t + h;
+        loop {
+            if self.step_timer(cx, t, h) {
+                break;
+            }
+            if self.bec.phase().is_terminal() {
+                // Done and Failed change nothing but the reading of y,
+                // the same for the rest of this step: skip the samples
+                // (a long step then costs nothing).
+                let rest = self.clock.take_until(end);
+                self.sample(cx, rest);
+                break;
+            }
+            match self.clock.take_one_until(end) {
+                Some(k) => self.sample(cx, k..k + 1),
+                None => break,
+            }
+        }
         self.publish();
         Ok(StepOutcome::Completed)
     }
@@ -308,6 +342,45 @@ impl Model for Controller {
 }
 
 impl Controller {
+    /// The braking timer's instant [s], if armed.
+    fn timer_at(&self) -> Option<f64> {
+        self.bec.timer().map(|after| self.clock.last_time() + after)
+    }
+
+    /// The braking timer in the step [t, t + h): fire it if it is due at
+    /// the step's start, or, for a host that cannot step to it, if the
+    /// step's start is the communication point nearest to it; for a host
+    /// that can (it may set this step's start state back), end the step
+    /// early at the instant (fmi2Discard, FMI 2.0 section 4.2.3): the host
+    /// steps to it and the next step fires it at its start. True: the
+    /// step ends here.
+    fn step_timer(&mut self, cx: &StepContext, t: f64, h: f64) -> bool {
+        let Some(at) = self.timer_at() else {
+            return false;
+        };
+        let tol = self.clock.tolerance();
+        let roll_back = cx.host_may_roll_back();
+        if at < t + tol || (!roll_back && at < t + 0.5 * h) {
+            for note in self.bec.fire_timer() {
+                if let Note::Event(m) = note {
+                    cx.log_event(|| format!("t = {at} s: {m}"));
+                }
+            }
+            return false;
+        }
+        if roll_back && at < t + h - tol {
+            cx.end_step_early(
+                at,
+                format!(
+                    "the braking timer fires at t = {at} s (AR -> AL, y_f = {} m)",
+                    self.bec.y_f()
+                ),
+            );
+            return true;
+        }
+        false
+    }
+
     /// Run the program at the sample instants `due`, with `y` as held now.
     fn sample(&mut self, cx: &StepContext, due: std::ops::Range<u64>) {
         for k in due {
@@ -337,14 +410,23 @@ impl ModelExchange for Controller {
     }
 
     fn event_update(&mut self, cx: &StepContext, t: f64) -> Result<EventAction, ModelError> {
+        if self
+            .timer_at()
+            .is_some_and(|at| at <= t + self.clock.tolerance())
+        {
+            self.bec.fire_timer();
+        }
         let due = self.clock.take_at(t);
         self.sample(cx, due);
         self.publish();
         Ok(EventAction::Continue)
     }
 
+    /// The next sample, or the braking timer if it comes first (it
+    /// always does when armed: it is set to fire before the next sample).
     fn next_time_event(&self, _t: f64) -> Option<f64> {
-        Some(self.clock.next_time())
+        let sample = self.clock.next_time();
+        Some(self.timer_at().map_or(sample, |at| at.min(sample)))
     }
 }
 

@@ -56,6 +56,10 @@ const PUBLISHED: &[(u32, &str, Kind)] = &[
     (44, "done", Kind::Boolean),
     (45, "lambda", Kind::Real),
     (46, "y_q", Kind::Real),
+    (47, "t_release", Kind::Real),
+    (48, "d_rr_coast0", Kind::Real),
+    (49, "timer_switch", Kind::Boolean),
+    (50, "t_rr_speed", Kind::Real),
 ];
 
 #[test]

@@ -62,9 +62,12 @@ fn table_1_signals_in_every_phase() {
         }
     }
     assert_eq!(seen, [true, true, true, true, true, true, true, false]);
-    // 5 ± Δu_a: the PI lowered u_a by ~0.2 mm / 70 µm/V ≈ 2.9 V.
+    // 5 ± Δu_a: the PI corrected the accepted trial's error ε (about
+    // -0.2 mm, and the start's offset from y_r) at 70 µm/V: ε/70e-6 V.
+    let eps = r.last().epsilon;
+    assert!((-0.45e-3..=0.0).contains(&eps), "ε = {eps}");
     let du = u_a_done.unwrap() - 5.0;
-    assert!((du + 0.2e-3 / 70e-6).abs() < 0.5, "Δu_a = {du}");
+    assert!((du - eps / 70e-6).abs() < 0.5, "Δu_a = {du}, ε = {eps}");
 }
 
 #[test]
@@ -144,8 +147,11 @@ fn learned_braking_start_converges_within_5_trials_for_d_from_5_to_40_mm() {
             );
         }
     }
-    // A stop that does not depend on y_f is learned exactly by λ_0 = 1: one update.
-    assert_eq!(worst_trials, 2);
+    // A stop that does not depend on y_f is learned exactly by λ_0 = 1 in
+    // one update; trial 2 may still miss by the first retract's error (up
+    // to 1.6 mm here, where trial 1 stops within a stopping distance of
+    // y_r and the retract brakes as it starts), which trial 3 then lands.
+    assert!(worst_trials <= 3, "{worst_trials}");
 }
 
 /// λ after each learning update, from the log.
@@ -310,6 +316,7 @@ fn eq_31_gives_the_first_braking_start_when_asked() {
         c_eta: 60.0,
         f_resist: 20.0,
         v_f: 0.8,
+        t_release: 0.028,
     });
     let y_f = s.y_f_start();
     assert!((0.2..0.25).contains(&y_f), "{y_f}");
@@ -360,37 +367,48 @@ fn invalid_settings_are_refused_by_name() {
     }
 }
 
-/// Slide position minus y_f at each AR -> AL switch, and the trials of each run.
-fn switch_scatter(predictive: bool, v: f64) -> (Vec<f64>, Vec<(u32, Phase)>) {
-    let mut s = settings();
-    s.predictive_switch = predictive;
+/// Slide position minus y_f at each AR -> AL switch, and the trials of
+/// each run, on a slide at top speed `v` that coasts a fixed distance.
+fn switch_scatter(s: &Settings, v: f64) -> (Vec<f64>, Vec<(u32, Phase)>) {
     let (mut deltas, mut outcomes) = (Vec::new(), Vec::new());
     for d_mm in 5..=40 {
         let mut p = Plant::physical(0.0, d_mm as f64 * 1e-3).with_noise(0.45, d_mm);
         p.v_ar = v;
         let r = run(s.clone(), p, 20.0);
-        for w in r.rows.windows(2) {
-            if w[0].phase == Ar && w[1].phase == Al {
-                deltas.push(w[1].load - w[1].y_f);
-            }
+        // y_f of each trial, as it was when AL began
+        let y_fs = r
+            .rows
+            .windows(2)
+            .filter(|w| w[0].phase != Al && w[1].phase == Al);
+        for (at, w) in r.switches.iter().zip(y_fs) {
+            deltas.push(at - w[1].y_f);
         }
         outcomes.push((r.last().trial, r.last().phase));
     }
     (deltas, outcomes)
 }
 
+/// The sampled switch rules (no timer): the first sample past y_f, or
+/// the nearest one.
+fn sampled(predictive: bool) -> Settings {
+    let mut s = settings();
+    (s.predictive_switch, s.timer_switch) = (predictive, false);
+    s
+}
+
+fn range(x: &[f64]) -> (f64, f64) {
+    (
+        x.iter().cloned().fold(f64::INFINITY, f64::min),
+        x.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+    )
+}
+
 #[test]
 fn predictive_switch_centres_and_halves_the_switch_scatter() {
     let v = 0.8;
     let half = 0.5 * v * 1e-3;
-    let (plain, _) = switch_scatter(false, v);
-    let (pred, outcomes) = switch_scatter(true, v);
-    let range = |x: &[f64]| {
-        (
-            x.iter().cloned().fold(f64::INFINITY, f64::min),
-            x.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
-        )
-    };
+    let (plain, _) = switch_scatter(&sampled(false), v);
+    let (pred, outcomes) = switch_scatter(&sampled(true), v);
     let (lo, hi) = range(&plain);
     println!("first sample past y_f: switch at y_f + [{lo}, {hi}] m");
     assert!(lo >= -RES && hi <= 2.0 * half + RES, "[{lo}, {hi}]");
@@ -408,4 +426,111 @@ fn predictive_switch_centres_and_halves_the_switch_scatter() {
     let trials: Vec<u32> = outcomes.iter().map(|o| o.0).collect();
     println!("trials to Done with the switch scatter: {trials:?}");
     assert!(outcomes.iter().all(|o| o.1 == Done), "{outcomes:?}");
+}
+
+#[test]
+fn the_braking_timer_switches_within_three_counts_of_y_f() {
+    // At 0.8 m/s a sample is 0.8 mm of travel; the timer at the predicted
+    // crossing leaves the count's quantisation of position and speed:
+    // the position read is off by up to 0.5 + 0.45 (noise) counts, the
+    // last count difference by up to 1 + 2·0.45 counts, which over the at
+    // most one sample to the crossing moves it by as many counts: 2.85.
+    let v = 0.8;
+    let (timed, outcomes) = switch_scatter(&settings(), v);
+    let (lo, hi) = range(&timed);
+    println!("timer: switch at y_f + [{lo}, {hi}] m");
+    assert!(timed.len() >= 36, "{}", timed.len());
+    assert!(lo >= -2.85 * RES && hi <= 2.85 * RES, "[{lo}, {hi}]");
+    let (lo_s, hi_s) = range(&switch_scatter(&sampled(true), v).0);
+    assert!(
+        hi - lo < 0.2 * (hi_s - lo_s),
+        "timer [{lo}, {hi}] against the nearest sample [{lo_s}, {hi_s}]"
+    );
+    assert!(outcomes.iter().all(|o| o.1 == Done), "{outcomes:?}");
+}
+
+/// Where each trial's AR began: (trial, the load position there).
+fn trial_starts(r: &common::Run) -> Vec<(u32, f64)> {
+    r.rows
+        .windows(2)
+        .filter(|w| w[0].phase != Ar && w[1].phase == Ar)
+        .map(|w| (w[1].trial, w[0].load))
+        .collect()
+}
+
+#[test]
+fn every_trial_after_the_first_starts_within_1_mm_of_y_r() {
+    // The slide coasts past the retract's braking point for 30-60 ms at
+    // 0.4-0.7 m/s (12-42 mm): the first retract brakes d_r,0 + τ_v·v
+    // ahead of y_r, the later ones with the d_r they learned.
+    for (delay, v_rr) in [(0.041, 0.5), (0.03, 0.7), (0.06, 0.4)] {
+        let mut p = Plant::new(0.2, 0.0);
+        p.stop = Box::new(|y_f, k, _| y_f + 0.028 + if k % 2 == 0 { 1.5e-3 } else { -1.5e-3 });
+        (p.brake_delay, p.v_rr) = (delay, v_rr);
+        let mut s = settings();
+        s.max_trials = 6;
+        let r = run(s, p, 20.0);
+        let starts = trial_starts(&r);
+        assert!(starts.len() >= 4, "{starts:?}");
+        for &(k, y) in &starts[2..] {
+            assert!(
+                (y - 0.2).abs() <= 1e-3,
+                "delay {delay} s, v_rr {v_rr} m/s: trial {k} starts at {y} m: {starts:?}"
+            );
+        }
+        // The first retract's miss is what d_r,0 predicts wrongly: the
+        // coast v·delay against d_r,0 (sampled within half a sample).
+        let (k, y) = starts[1];
+        let miss = settings().d_rr_coast0 + settings().t_rr_speed * v_rr - v_rr * delay;
+        assert!(
+            (y - 0.2 - miss).abs() <= 0.5 * v_rr * 1e-3 + 1e-3 * 0.1,
+            "trial {k} at {y}: expected {} m past y_r",
+            miss
+        );
+    }
+}
+
+#[test]
+fn without_retract_anticipation_trials_start_a_coast_before_y_r() {
+    // d_r,0 = 0 and a retract that teaches itself only after the first:
+    // the old behaviour for the first retract, 20.5 mm (0.5 m/s · 41 ms) past.
+    let mut s = settings();
+    (s.d_rr_coast0, s.t_rr_speed) = (0.0, 0.0);
+    let mut p = Plant::new(0.2, 0.0);
+    p.brake_delay = 0.041;
+    p.stop = Box::new(|y_f, k, _| y_f + 0.028 + if k == 1 { 3e-3 } else { 0.0 });
+    let r = run(s, p, 10.0);
+    let starts = trial_starts(&r);
+    assert!((starts[1].1 - (0.2 - 0.0205)).abs() < 0.6e-3, "{starts:?}");
+}
+
+#[test]
+fn a_coast_longer_than_y_p_minus_y_r_fails_within_3_trials_and_says_why() {
+    // The coast is 60 mm, y_p - y_r = 50 mm: braking right after y_r
+    // still overshoots.
+    // (A slide that is at speed at once: the scripted AL decelerates
+    // uniformly from the speed at the switch.)
+    let mut p = Plant::physical(0.2, 0.06);
+    p.a_ar = 1000.0;
+    let r = run(settings(), p, 20.0);
+    assert_eq!(r.last().phase, Failed, "{:?}", r.phases());
+    assert!(r.last().trial <= 3, "trial {}", r.last().trial);
+    let w = r.warnings().join("\n");
+    assert!(w.contains("infeasible"), "{w}");
+    assert!(
+        w.contains("the coast after AL is longer than y_p - y_r = 50.000 mm"),
+        "{w}"
+    );
+    assert!(w.contains("move y_r back"), "{w}");
+}
+
+#[test]
+fn one_clamp_that_the_next_trial_leaves_is_no_failure() {
+    // Trial 1 overshoots by far (y_f,0 = 220 mm, stop 275 mm: the update
+    // clamps at y_r), the clamped trial lands short, and the learning
+    // goes on to Done.
+    let mut p = Plant::new(0.2, 0.0);
+    p.stop = Box::new(|y_f, k, _| if k == 1 { 0.275 } else { y_f + 0.03 });
+    let r = run(settings(), p, 20.0);
+    assert_eq!(r.last().phase, Done, "{:?}", r.warnings());
 }

@@ -727,12 +727,17 @@ pub unsafe fn do_step<M: Model>(
     c: fmi2Component,
     t: f64,
     h: f64,
-    _no_set_prior: fmi2Boolean,
+    no_set_prior: fmi2Boolean,
 ) -> fmi2Status {
+    let may_roll_back = no_set_prior == FMI2_FALSE;
     // SAFETY: the module contract: `c` (if not NULL) came from
     // fmi2Instantiate of this model, array arguments have the given
     // lengths, pointers to results are writable.
-    unsafe { with_instance::<M>(c, "fmi2DoStep", |i| i.do_step(t, h)) }
+    unsafe {
+        with_instance::<M>(c, "fmi2DoStep", |i| {
+            i.do_step_with_rollback(t, h, may_roll_back)
+        })
+    }
 }
 
 pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {

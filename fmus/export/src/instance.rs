@@ -270,7 +270,14 @@ impl<M: Model> Instance<M> {
 
     // ---- stepping ------------------------------------------------------
 
+    /// fmi2DoStep from a host that will not set an earlier state.
     pub fn do_step(&mut self, t: f64, h: f64) -> fmi2Status {
+        self.do_step_with_rollback(t, h, false)
+    }
+
+    /// fmi2DoStep; `may_roll_back`: the host passed
+    /// noSetFMUStatePriorToCurrentPoint = fmi2False.
+    pub fn do_step_with_rollback(&mut self, t: f64, h: f64, may_roll_back: bool) -> fmi2Status {
         const F: &str = "fmi2DoStep";
         if let Err(s) = self.check(F, allowed::DO_STEP) {
             return s;
@@ -296,9 +303,10 @@ impl<M: Model> Instance<M> {
             }
         }
         self.begin_ramps(t);
-        let cx = StepContext::new(self.tolerance(), &self.logger);
+        let cx = StepContext::new(self.tolerance(), &self.logger).with_rollback(may_roll_back);
         self.run.outputs_dirty = false;
         let outcome = self.model.do_step(&cx, t, h);
+        let ended_early = cx.take_ended_early();
         self.end_ramps();
         let outcome = outcome.and_then(|o| {
             self.computed_values_finite()
@@ -306,6 +314,25 @@ impl<M: Model> Instance<M> {
                 .map_err(crate::ModelError)
         });
         match outcome {
+            Ok(StepOutcome::Completed) if ended_early.is_some() => {
+                let (at, reason) = ended_early.unwrap_or_default();
+                if !(at > t && at < t + h) {
+                    self.run.state = State::Error;
+                    return self.fail(
+                        F,
+                        format!("the model ended the step from t = {t} with h = {h} early at t = {at}, outside the step"),
+                    );
+                }
+                self.run.time = at;
+                self.run.last_successful_time = at;
+                self.run.state = State::StepFailed;
+                // An event, not a failure: logged as one (logEvents), not
+                // as a Discard that every host shows.
+                self.logger.event(|| {
+                    format!("{F}: fmi2Discard: the step ends early at t = {at}, to be stepped again up to it: {reason}")
+                });
+                fmi2Status::Discard
+            }
             Ok(StepOutcome::Completed) => {
                 self.run.time = t + h;
                 self.run.last_successful_time = t + h;

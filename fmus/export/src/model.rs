@@ -1,6 +1,7 @@
 //! What a model implements: its behaviour over a communication step.
 
 use serde::{de::DeserializeOwned, Serialize};
+use std::cell::Cell;
 
 use crate::input_ramps::InputRamps;
 use crate::logger::Logger;
@@ -47,11 +48,51 @@ pub struct StepContext<'a> {
     /// 1e-6.
     pub tolerance: f64,
     pub(crate) logger: &'a Logger,
+    /// The host passed `noSetFMUStatePriorToCurrentPoint = fmi2False`.
+    host_may_roll_back: bool,
+    /// Set by [`Self::end_step_early`].
+    ended_early: Cell<Option<(f64, String)>>,
 }
 
 impl<'a> StepContext<'a> {
     pub fn new(tolerance: f64, logger: &'a Logger) -> Self {
-        Self { tolerance, logger }
+        Self {
+            tolerance,
+            logger,
+            host_may_roll_back: false,
+            ended_early: Cell::new(None),
+        }
+    }
+
+    /// The context of a step whose host may set an earlier FMU state
+    /// (`noSetFMUStatePriorToCurrentPoint = fmi2False`).
+    pub fn with_rollback(mut self, host_may_roll_back: bool) -> Self {
+        self.host_may_roll_back = host_may_roll_back;
+        self
+    }
+
+    /// May the host set the state this step started from and step again
+    /// (it said `noSetFMUStatePriorToCurrentPoint = fmi2False`)? Only then
+    /// is [`Self::end_step_early`] of use to it.
+    pub fn host_may_roll_back(&self) -> bool {
+        self.host_may_roll_back
+    }
+
+    /// The model stopped at `at` (`t < at < t + h`, its state is that of
+    /// `at`) for an event inside the step that the host should resolve
+    /// (FMI 2.0, section 4.2.3): the step, which the model then ends with
+    /// [`StepOutcome::Completed`], returns `fmi2Discard` with
+    /// `fmi2Terminated` false and `fmi2LastSuccessfulTime` = `at`; the
+    /// host sets the state it recorded at `t` back and steps to `at`.
+    /// A context, not a [`StepOutcome`], so that the models that never do
+    /// this need not know of it.
+    pub fn end_step_early(&self, at: f64, reason: String) {
+        self.ended_early.set(Some((at, reason)));
+    }
+
+    /// What [`Self::end_step_early`] recorded.
+    pub(crate) fn take_ended_early(&self) -> Option<(f64, String)> {
+        self.ended_early.take()
     }
 
     /// Log a line in category `logEvents`; the closure runs only when the

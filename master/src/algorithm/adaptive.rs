@@ -32,6 +32,13 @@
 //! one, so the results, the observers and a controller's sample grid
 //! (choose `h` as its sample time or a divisor of it) are those of a
 //! fixed-step run.
+//!
+//! Events inside a substep: an instance that ends its step early at t_e
+//! (fmi2Discard, not terminated, fmi2LastSuccessfulTime = t_e; FMI 2.0,
+//! section 4.2.3), e.g. a controller whose timer fires between two
+//! samples, has every instance set back to the substep's start and the
+//! substep repeated to end at t_e exactly; the next substep begins there.
+//! Not counted as a rejection: the error control did not ask for it.
 
 use super::interpolation::InputSlopes;
 use super::{Algorithm, Coupling};
@@ -95,6 +102,8 @@ pub struct Adaptive {
     next: Option<f64>,
     /// Substeps rejected and repeated.
     pub rejected: u64,
+    /// Substeps repeated to end at an instance's event.
+    pub events: u64,
     pub accepted: u64,
 }
 
@@ -238,10 +247,28 @@ impl<S: Simulator> Algorithm<S> for Adaptive {
             let pools = c.pools().clone();
             let states = save_all(c)?;
             slopes.begin(c, hs)?;
+            let mut event = None;
             for &i in c.order() {
                 slopes.write_inputs(c, i, hs, true)?;
-                c.do_step(i, s, hs)?;
+                match c.do_step(i, s, hs) {
+                    Err(Error::EndedEarly { time, .. }) if time > s + tiny => {
+                        event = Some(time);
+                        break;
+                    }
+                    r => r?,
+                }
                 c.read_outputs(i)?;
+            }
+            if let Some(time) = event {
+                for (i, state) in states.iter().enumerate() {
+                    c.simulator(i).set_state(state)?;
+                }
+                free_all(c, states)?;
+                *c.pools_mut() = pools;
+                self.slopes = Some(kept);
+                self.events += 1;
+                hs = time - s;
+                continue;
             }
             c.solve_loop(n, s + hs)?;
             slopes.read_end_slopes(c)?;

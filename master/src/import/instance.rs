@@ -318,6 +318,16 @@ impl Instance {
                     time,
                 };
             }
+            // Inside the step, and the master kept a state to go back to
+            // (it said so with noSetFMUStatePriorToCurrentPoint): an
+            // event the master may step to.
+            if let Some(time) = last.filter(|&l| l > t && l < t + h && self.live_states > 0) {
+                self.time = Some(time);
+                return Error::EndedEarly {
+                    instance: self.name.clone(),
+                    time,
+                };
+            }
             if let Some(last) = last {
                 detail += &format!(", fmi2LastSuccessfulTime = {}", real(last));
             }

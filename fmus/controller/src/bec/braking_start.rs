@@ -21,6 +21,20 @@
 //! tending to the Coulomb stop m v²/(2F). The derived form above is used;
 //! its limits are m v/c_η (F -> 0) and m v²/(2F) (c_η -> 0). The test below
 //! checks it against a step-by-step integration of the equation of motion.
+//!
+//! The valve's release. The AL command does not make AL at once: the 5/3
+//! valve's spool needs t_release (~28 ms in the valve FMU: the magnet's
+//! flux decays, the spring returns the spool past its overlap) before the
+//! supply edge of chamber 1 closes. Until then the slide drives on at
+//! about v_f, `v_f·t_release` (22 mm at 0.8 m/s), which eq. 31 leaves out
+//! and which made its first guess land ~20 mm long. The braking start is
+//!
+//! ```text
+//!     y_f = y_p - v_f·t_release - s(v_f)
+//! ```
+//!
+//! (the speed taken as constant over the release: the last of the
+//! acceleration and the first of the deceleration roughly cancel).
 
 /// Distance [m] the slide coasts from speed `v_f` [m/s] to rest under
 /// viscous friction `c_eta` [N·s/m] and a constant resistance `f` [N],
@@ -40,9 +54,10 @@ pub fn coast_distance(m: f64, c_eta: f64, f: f64, v_f: f64) -> f64 {
     m * v_f / c_eta - f * m / (c_eta * c_eta) * a.ln_1p()
 }
 
-/// The braking start that makes the coast end at `y_p`.
-pub fn braking_start(y_p: f64, m: f64, c_eta: f64, f: f64, v_f: f64) -> f64 {
-    y_p - coast_distance(m, c_eta, f, v_f)
+/// The braking start that makes the coast end at `y_p` [m], with the
+/// valve's release time `t_release` [s] travelled at `v_f` before the coast.
+pub fn braking_start(y_p: f64, m: f64, c_eta: f64, f: f64, v_f: f64, t_release: f64) -> f64 {
+    y_p - v_f * t_release - coast_distance(m, c_eta, f, v_f)
 }
 
 #[cfg(test)]
@@ -98,7 +113,22 @@ mod tests {
         let (y_p, m, c, f, v): (f64, f64, f64, f64, f64) = (0.25, 3.0, 60.0, 20.0, 0.8);
         let printed = y_p + m * v * v / f - m * v / c - f * m / (c * c) * (f / (c * v)).ln();
         assert!(printed > y_p + 0.07, "printed eq. 31 gives {printed}");
-        let derived = braking_start(y_p, m, c, f, v);
+        let derived = braking_start(y_p, m, c, f, v, 0.0);
         assert!(derived < y_p && derived > 0.2, "derived gives {derived}");
+    }
+
+    #[test]
+    fn the_release_time_moves_the_braking_start_back_by_its_travel() {
+        let (y_p, m, c, f, v) = (0.25, 3.0, 60.0, 20.0, 0.8);
+        let without = braking_start(y_p, m, c, f, v, 0.0);
+        let with = braking_start(y_p, m, c, f, v, 0.028);
+        // 0.8 m/s for 28 ms: 22.4 mm earlier.
+        assert!(
+            (without - with - 0.0224).abs() < 1e-12,
+            "{}",
+            without - with
+        );
+        // The coast from y_f: release travel then eq. 15's coast, ending at y_p.
+        assert!((with + v * 0.028 + integrate(m, c, f, v) - y_p).abs() < 1e-6);
     }
 }

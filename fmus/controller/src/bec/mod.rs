@@ -7,6 +7,7 @@
 //! - [`learning`]: the braking-start update (eq. 32) and the λ adaptation;
 //! - [`braking_start`]: the first guess of y_f from the AL coast (eq. 31);
 //! - [`piezo_pi`]: the PI loop on the amplifier input;
+//! - [`retract`]: the retract's braking point, learned so trials start at y_r;
 //! - [`standstill`]: rest and stall detection from the quantised position;
 //! - [`quantiser`]: the transducer Tp.
 
@@ -14,6 +15,7 @@ pub mod braking_start;
 pub mod learning;
 pub mod piezo_pi;
 pub mod quantiser;
+pub mod retract;
 pub mod signals;
 pub mod standstill;
 pub mod state_machine;

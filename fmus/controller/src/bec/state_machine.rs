@@ -21,6 +21,7 @@ use super::braking_start;
 use super::learning::{Learning, LearningGains, Rule};
 use super::piezo_pi::{PiGains, PiezoPi};
 use super::quantiser;
+use super::retract::{Retract, SPEED_SPAN};
 use super::signals::{table1, Phase, Signals};
 use super::standstill::{Direction, Progress, Standstill};
 
@@ -31,6 +32,10 @@ pub struct CoastData {
     pub c_eta: f64,
     pub f_resist: f64,
     pub v_f: f64,
+    /// Release time of the directional valve [s]: from the AL command until
+    /// its spool has closed the supply edge, the slide still drives on at
+    /// about v_f (see [`braking_start::braking_start`]).
+    pub t_release: f64,
 }
 
 /// Everything the program is configured with (SI units).
@@ -80,6 +85,15 @@ pub struct Settings {
     /// Switch AR -> AL at the sample nearest the crossing of y_f (see
     /// [`Bec::crosses_y_f`]) instead of the first sample past it.
     pub predictive_switch: bool,
+    /// Time the AR -> AL switch with a timer at the predicted crossing of
+    /// y_f (see [`Bec::timer`]) instead of at a sample.
+    pub timer_switch: bool,
+    /// First guess of the retract's stopping distance d_r [m]: how far the
+    /// slide travels past the RR braking point (learned from every retract
+    /// after, see [`super::retract`]).
+    pub d_rr_coast0: f64,
+    /// Growth of that distance with the braking speed τ_v [s].
+    pub t_rr_speed: f64,
 }
 
 impl Settings {
@@ -108,6 +122,9 @@ impl Settings {
         t_stall: 0.5,
         t_timeout: 5.0,
         predictive_switch: true,
+        timer_switch: true,
+        d_rr_coast0: Retract::D0,
+        t_rr_speed: Retract::TAU_V,
     };
 }
 
@@ -126,7 +143,14 @@ impl Settings {
     pub fn y_f_start(&self) -> f64 {
         match self.eq31 {
             None => self.y_f0,
-            Some(c) => braking_start::braking_start(self.y_p, c.m_r, c.c_eta, c.f_resist, c.v_f),
+            Some(c) => braking_start::braking_start(
+                self.y_p,
+                c.m_r,
+                c.c_eta,
+                c.f_resist,
+                c.v_f,
+                c.t_release,
+            ),
         }
     }
 
@@ -173,6 +197,20 @@ impl Settings {
                 ));
             }
         }
+        if !(self.d_rr_coast0.is_finite() && self.d_rr_coast0.abs() <= 0.2) {
+            return Err((
+                "d_rr_coast0",
+                self.d_rr_coast0,
+                "must lie in [-0.2, 0.2] m".into(),
+            ));
+        }
+        if !(self.t_rr_speed.is_finite() && (0.0..=1.0).contains(&self.t_rr_speed)) {
+            return Err((
+                "t_rr_speed",
+                self.t_rr_speed,
+                "must lie in [0, 1] s (0 and d_rr_coast0 = 0: brake the retract at y_r)".into(),
+            ));
+        }
         if self.samples(self.t_standstill) < 2 {
             return Err((
                 "t_standstill",
@@ -215,6 +253,9 @@ impl Settings {
             positive("m_r", c.m_r)?;
             if !(c.v_f.is_finite() && c.v_f > 0.0) {
                 return Err(("v_f", c.v_f, "must be > 0".into()));
+            }
+            if !(c.t_release.is_finite() && c.t_release >= 0.0) {
+                return Err(("t_release", c.t_release, "must be >= 0".into()));
             }
             if !(c.c_eta >= 0.0 && c.f_resist >= 0.0 && c.c_eta + c.f_resist > 0.0) {
                 return Err((
@@ -341,6 +382,26 @@ pub struct Bec {
     count: i64,
     /// The count of the sample before (speed estimate for the switch).
     prev_count: i64,
+    /// The counts of the last samples, newest last (speed estimates).
+    history: Vec<i64>,
+    /// The retract's braking point, learned (see [`super::retract`]).
+    retract: Retract,
+    /// The last update clamped y_f to its lower bound, y_r + one count.
+    clamped_low: bool,
+    /// The braking timer: fires this long after the last sample [s].
+    timer: Option<f64>,
+    /// How far the current trial started past y_r [m] (0 for a trial not
+    /// begun by a retract): its braking point is y_f + shift.
+    ///
+    /// Why: the stop depends on the run from rest to the braking point,
+    /// far more than on where that run lies (the kinetic energy at y_f is
+    /// made by the run; paper, section 2). A start δ off y_r with the same
+    /// y_f changes the run by -δ and the stop by -δ·dc/dL (c the coast, L
+    /// the run; measured 1.5-2.5 with friction off); the same run moved
+    /// by δ stops δ off. The learning law then sees the plant, not the
+    /// retract's scatter: it learns from ε_k + shift, the error the same
+    /// run from y_r would have had (the stop moved with the run).
+    shift: f64,
     learning: Learning,
     pi: PiezoPi,
     /// Samples taken in the current phase.
@@ -362,6 +423,7 @@ impl Bec {
             learning: Learning::new(&settings.learning),
             count: quantiser::count(y, settings.resolution),
             prev_count: quantiser::count(y, settings.resolution),
+            retract: Retract::new(settings.d_rr_coast0, settings.t_rr_speed),
             settings,
             ..Self::default()
         };
@@ -378,8 +440,10 @@ impl Bec {
     pub fn trial(&self) -> u32 {
         self.trial
     }
+    /// The braking point of the current (or next) trial [m]: the learned
+    /// y_f moved by the trial's start offset from y_r (see [`Self::shift`]).
     pub fn y_f(&self) -> f64 {
-        self.y_f
+        self.y_f + self.shift
     }
     pub fn epsilon(&self) -> f64 {
         self.epsilon
@@ -409,8 +473,17 @@ impl Bec {
         let mut notes = Vec::new();
         self.prev_count = self.count;
         self.count = quantiser::count(y, self.settings.resolution);
+        self.history.push(self.count);
+        if self.history.len() > SPEED_SPAN + 1 {
+            self.history.remove(0);
+        }
         if self.phase.is_terminal() {
             return notes;
+        }
+        // A timer the host did not fire before this sample is late: it
+        // fires now, before the sample is looked at.
+        if self.timer.is_some() {
+            notes.extend(self.fire_timer());
         }
         self.in_phase += 1;
         let s = &self.settings;
@@ -448,8 +521,11 @@ impl Bec {
                 }
             }
             Phase::Ar => {
+                let timed = s.timer_switch.then(|| self.crossing_in());
                 if self.crosses_y_f() {
                     self.enter(Phase::Al, &mut notes);
+                } else if let Some(Some(after)) = timed {
+                    self.timer = Some(after);
                 } else if self.progress.push(self.count, Direction::Forward) >= n_stall {
                     let why = format!(
                         "stall in AR: no advance for t_stall = {} s at y = {y_q} m, y_f = {} m never reached (trial {})",
@@ -469,12 +545,22 @@ impl Bec {
                 if at_rest && self.in_phase >= s.samples(s.t_brake) {
                     match self.after_stop {
                         AfterStop::Measure => self.measure(&mut notes),
-                        AfterStop::NextTrial => self.start_trial(&mut notes),
+                        AfterStop::NextTrial => {
+                            if let Some(d) = self.retract.stopped_at(y_q) {
+                                notes.push(Note::Event(format!(
+                                    "retract stopped at y = {y_q} m ({} m from y_r): d_r -> {d} m",
+                                    y_q - s.y_r
+                                )));
+                            }
+                            self.shift = y_q - s.y_r;
+                            self.start_trial(&mut notes)
+                        }
                     }
                 }
             }
             Phase::Rr => {
-                if y_q <= s.y_r {
+                let speed = self.speed_back();
+                if self.retract.brake_now(y_q, speed, s.y_r, s.ts) {
                     self.after_stop = AfterStop::NextTrial;
                     self.enter(Phase::S, &mut notes);
                 } else if self.progress.push(self.count, Direction::Backward) >= n_stall {
@@ -500,12 +586,68 @@ impl Bec {
     /// and is centred on y_f. A slide at rest predicts nothing, so this
     /// never switches earlier than half a sample of travel.
     fn crosses_y_f(&self) -> bool {
-        let y_q = self.y_q();
-        if !self.settings.predictive_switch {
-            return y_q >= self.y_f;
+        let (y_q, y_f) = (self.y_q(), self.y_f());
+        if self.settings.timer_switch || !self.settings.predictive_switch {
+            return y_q >= y_f;
         }
         let step = (self.count - self.prev_count).max(0) as f64 * self.settings.resolution;
-        y_q + 0.5 * step >= self.y_f
+        y_q + 0.5 * step >= y_f
+    }
+
+    /// The braking timer: the AR -> AL switch is due this long [s] after
+    /// the last sample (less than a sample period), None if not armed.
+    ///
+    /// With `timer_switch` the PIC24's timer does what the sampled test
+    /// cannot: at each AR sample the crossing of y_f is predicted from the
+    /// last count difference (the speed over the last period; the
+    /// acceleration over one period moves the prediction by less than a
+    /// count), and if it falls before the next sample the timer is set to
+    /// it. The stop no longer scatters by v·T_s: what is left is the
+    /// count's quantisation of the position (±res/2) and of the speed
+    /// (±1 count in v·T_s), about ±0.03 mm at 0.55 m/s and 1 ms.
+    ///
+    /// Who fires it: the FMU at that instant if its host can step to it
+    /// (fmi2Discard at the instant, for a host that rolls back), else at
+    /// the communication point nearest to it; the reference at the instant.
+    pub fn timer(&self) -> Option<f64> {
+        self.timer
+    }
+
+    /// The braking timer fires: AR -> AL now (nothing if none is armed).
+    pub fn fire_timer(&mut self) -> Vec<Note> {
+        let mut notes = Vec::new();
+        if let Some(after) = self.timer.take() {
+            if self.phase == Phase::Ar {
+                notes.push(Note::Event(format!(
+                    "braking timer: {after} s after the sample at y = {} m",
+                    self.y_q()
+                )));
+                self.enter(Phase::Al, &mut notes);
+            }
+        }
+        notes
+    }
+
+    /// When y_f will be crossed, if before the next sample: the time after
+    /// this sample [s], from the last count difference.
+    fn crossing_in(&self) -> Option<f64> {
+        let step = (self.count - self.prev_count) as f64 * self.settings.resolution;
+        if step <= 0.0 {
+            return None;
+        }
+        let after = self.settings.ts * (self.y_f() - self.y_q()) / step;
+        (after < self.settings.ts).then_some(after.max(0.0))
+    }
+
+    /// The backward speed [m/s] (> 0 retracting) from the counts of the
+    /// last samples: their mean over up to [`SPEED_SPAN`] sample periods.
+    fn speed_back(&self) -> f64 {
+        let n = self.history.len();
+        if n < 2 {
+            return 0.0;
+        }
+        let span = (n - 1) as f64 * self.settings.ts;
+        (self.history[0] - self.history[n - 1]) as f64 * self.settings.resolution / span
     }
 
     /// Comparisons of errors with bands tolerate float fuzz (errors are
@@ -515,10 +657,13 @@ impl Bec {
     }
 
     fn enter(&mut self, phase: Phase, notes: &mut Vec<Note>) {
+        self.timer = None;
         let y_q = self.y_q();
         notes.push(Note::Event(format!(
             "{:?} -> {phase:?} at y = {y_q} m (trial {}, y_f = {} m)",
-            self.phase, self.trial, self.y_f
+            self.phase,
+            self.trial,
+            self.y_f()
         )));
         self.phase = phase;
         self.in_phase = 0;
@@ -526,6 +671,9 @@ impl Bec {
         self.progress.reset();
         self.settle = 0;
         self.saturated = 0;
+        if phase == Phase::Rr {
+            self.retract.begin();
+        }
         if phase == Phase::Piezo {
             self.pi = PiezoPi::default();
             self.u_a = self.settings.pi.u0;
@@ -580,13 +728,28 @@ impl Bec {
             self.fail(notes, why);
             return;
         }
-        let (raw, rule) = self
-            .learning
-            .update(&s.learning, self.y_f, self.epsilon, s.resolution);
+        let (raw, rule) = self.learning.update(
+            &s.learning,
+            self.y_f,
+            self.epsilon + self.shift,
+            s.resolution,
+        );
         // The braking start stays between y_r (an AR must happen) and y_p
         // (the AL coast always goes forward, braking past y_p cannot help).
         let (lo, hi) = (s.y_r + s.resolution, s.y_p);
         let next = raw.clamp(lo, hi);
+        // Braking one count after y_r already, the slide still overshot
+        // and the law asks for an earlier start: no braking start between
+        // y_r and y_p can work. (The upper bound needs no such test: braking
+        // at y_p, the slide cannot stop short of it; a slide that does not
+        // get there stalls in AR.)
+        let low = raw < lo;
+        if low && self.clamped_low {
+            let why = self.infeasible();
+            self.fail(notes, why);
+            return;
+        }
+        self.clamped_low = low;
         let how = match rule {
             Rule::Lambda => format!("λ = {}", self.learning.lambda),
             Rule::Secant { slope } => format!("secant, slope {slope}"),
@@ -601,7 +764,23 @@ impl Bec {
             self.y_f
         )));
         self.y_f = next;
+        self.shift = 0.0;
         self.enter(Phase::Rr, notes);
+    }
+
+    /// Why no braking start can work, after a trial at the lower clamp
+    /// that still overshot.
+    fn infeasible(&self) -> String {
+        let s = &self.settings;
+        let mm = |m: f64| format!("{:.3} mm", m * 1e3);
+        format!(
+            "infeasible: braking at y_f = {} (one count after y_r) the slide still stopped {} past y_p: \
+             the coast after AL is longer than y_p - y_r = {}; move y_r back (away from y_p), \
+             lower the supply pressure or the load mass",
+            mm(self.y_f),
+            mm(-self.epsilon),
+            mm(s.y_p - s.y_r)
+        )
     }
 
     fn piezo_sample(&mut self, notes: &mut Vec<Note>) {

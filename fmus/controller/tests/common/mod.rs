@@ -4,18 +4,26 @@
 //!
 //! - brake clamped (u3 = 0): the slide stops at once;
 //! - AR (u1, u3): accelerates at `a_ar` up to `v_ar`;
-//! - AL (u3 only): decelerates uniformly to rest at `stop(y_f, trial, y)`,
+//! - AL (u3 only): decelerates uniformly to rest at `stop(y_f, trial, y)`
+//!   (for a run begun within 10 mm of y_r: that of the same run from y_r,
+//!   moved by the offset),
 //!   fixed when AL begins (`y_f` = the controller's braking start: "the stop
 //!   position is y_f + d", d unknown to the controller);
-//! - RR (u2, u3): retracts at `v_rr`;
+//! - RR (u2, u3): retracts at `v_rr`; when the brake clamps after RR the
+//!   slide goes on at that speed for `brake_delay` before it stops (the
+//!   brake valve's release and the brake's response);
 //! - the piezo stage adds `gain · (u_a - 5 V)` behind a first-order lag;
 //! - the reading carries uniform noise of ± `noise` counts.
 
 #![allow(dead_code)]
 
+use controller::bec::retract::Retract;
 use controller::bec::{Bec, Note, Phase, Settings, Signals};
 
 pub const RES: f64 = 0.025e-3;
+
+/// The controller's y_r in these tests (the default).
+const RETRACT_TO: f64 = 0.2;
 
 #[derive(Clone, Copy, PartialEq, Debug)]
 enum Mode {
@@ -32,6 +40,13 @@ pub struct Plant {
     pub v_ar: f64,
     pub a_ar: f64,
     pub v_rr: f64,
+    /// Time the slide still travels at its speed after the brake clamps
+    /// out of RR [s].
+    pub brake_delay: f64,
+    /// What is left of that travel [s].
+    coasting: f64,
+    /// Where the last AR began [m].
+    ar_start: f64,
     /// Where the AL coast ends, from the controller's y_f, the trial and
     /// the slide position where AL began.
     pub stop: Box<dyn Fn(f64, u32, f64) -> f64>,
@@ -57,6 +72,11 @@ impl Plant {
             v_ar: 0.8,
             a_ar: 10.0,
             v_rr: 0.5,
+            // The controller's first guess of the retract's stopping
+            // distance at 0.5 m/s fits this slide: its trials start at y_r.
+            brake_delay: (Retract::D0 + Retract::TAU_V * 0.5) / 0.5,
+            coasting: 0.0,
+            ar_start: y0,
             stop: Box::new(move |y_f, _, _| y_f + d),
             stuck_ar: false,
             stuck_rr: false,
@@ -112,7 +132,13 @@ impl Plant {
             (false, false, true) => match self.mode {
                 m @ Mode::Al { .. } => m,
                 _ => {
-                    let stop = (self.stop)(y_f, trial, self.slide);
+                    // A run begun next to y_r (after a retract) stops where
+                    // the same run from y_r would, moved by the offset: the
+                    // stop depends on the run from rest, not on where it
+                    // lies. (The first run, from the origin, is as scripted.)
+                    let offset = self.ar_start - RETRACT_TO;
+                    let offset = if offset.abs() < 0.01 { offset } else { 0.0 };
+                    let stop = (self.stop)(y_f - offset, trial, self.slide - offset) + offset;
                     let gap = stop - self.slide;
                     let decel = if gap > 0.0 {
                         self.v * self.v / (2.0 * gap)
@@ -124,8 +150,22 @@ impl Plant {
             },
             (true, true, true) => Mode::Held,
         };
+        if mode == Mode::Ar && self.mode != Mode::Ar {
+            self.ar_start = self.slide;
+        }
+        if mode == Mode::Held && self.mode == Mode::Rr {
+            self.coasting = self.brake_delay;
+        }
         self.mode = mode;
         match mode {
+            Mode::Held if self.coasting > 0.0 => {
+                let t = self.coasting.min(dt);
+                self.slide += self.v * t;
+                self.coasting -= t;
+                if self.coasting <= 0.0 {
+                    self.v = 0.0;
+                }
+            }
             Mode::Held => self.v = 0.0,
             Mode::Ar if self.stuck_ar => self.v = 0.0,
             Mode::Ar => {
@@ -169,6 +209,9 @@ pub struct Row {
 pub struct Run {
     pub rows: Vec<Row>,
     pub notes: Vec<Note>,
+    /// The slide position at each AR -> AL switch (a sample's, or the
+    /// braking timer's instant).
+    pub switches: Vec<f64>,
     pub bec: Bec,
     pub plant: Plant,
 }
@@ -205,11 +248,15 @@ impl Run {
 pub fn run(settings: Settings, mut plant: Plant, t_max: f64) -> Run {
     let ts = settings.ts;
     let mut bec = Bec::new(settings, plant.reading());
-    let (mut rows, mut notes) = (Vec::new(), Vec::new());
+    let (mut rows, mut notes, mut switches) = (Vec::new(), Vec::new(), Vec::new());
     let n = (t_max / ts).round() as u64;
     for k in 0..n {
         let y = plant.reading();
+        let before = bec.phase();
         notes.extend(bec.sample(y));
+        if before == Phase::Ar && bec.phase() == Phase::Al {
+            switches.push(plant.slide);
+        }
         rows.push(Row {
             t: k as f64 * ts,
             phase: bec.phase(),
@@ -223,11 +270,20 @@ pub fn run(settings: Settings, mut plant: Plant, t_max: f64) -> Run {
         if bec.phase().is_terminal() {
             break;
         }
-        plant.step(bec.signals(), bec.y_f(), bec.trial(), ts);
+        // The braking timer fires at its instant, between two samples.
+        let mut left = ts;
+        if let Some(after) = bec.timer() {
+            plant.step(bec.signals(), bec.y_f(), bec.trial(), after);
+            notes.extend(bec.fire_timer());
+            switches.push(plant.slide);
+            left -= after;
+        }
+        plant.step(bec.signals(), bec.y_f(), bec.trial(), left);
     }
     Run {
         rows,
         notes,
+        switches,
         bec,
         plant,
     }

@@ -442,6 +442,13 @@ impl Simulator for Isolated {
                     time,
                 })
             }
+            Payload::EndedEarly(time) => {
+                self.time = Some(time);
+                Err(Error::EndedEarly {
+                    instance: self.name.clone(),
+                    time,
+                })
+            }
             _ => Ok(()),
         }
     }

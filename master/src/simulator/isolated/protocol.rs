@@ -114,6 +114,9 @@ pub enum Payload {
     /// fmi2DoStep: the FMU asked to end the run after reaching this time
     /// (fmi2Terminated, at fmi2LastSuccessfulTime).
     Terminated(f64),
+    /// fmi2DoStep: the FMU ended the step early at this time, an event
+    /// (fmi2Discard, not terminated, at fmi2LastSuccessfulTime).
+    EndedEarly(f64),
 }
 
 #[derive(Debug, Serialize, Deserialize)]

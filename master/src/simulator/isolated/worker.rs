@@ -115,6 +115,7 @@ fn answer(
         Request::DoStep { t, h } => match i.do_step(t, h) {
             // Not an error: the master ends the run normally.
             Err(crate::Error::Terminated { time, .. }) => Ok(Payload::Terminated(time)),
+            Err(crate::Error::EndedEarly { time, .. }) => Ok(Payload::EndedEarly(time)),
             r => done(r),
         },
         Request::SetRealInputDerivatives {
