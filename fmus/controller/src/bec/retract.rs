@@ -22,12 +22,22 @@
 //! ```
 //!
 //! with τ_v fixed (`t_rr_speed`, [`Retract::TAU_V`]) and the offset d_r
-//! learned from each retract, the eq. 32 form with λ = 1:
+//! learned from each retract, the eq. 32 form on the error of the
+//! predicted stopping distance:
 //!
 //! ```text
-//!     d_r,k+1 = (y_b,k - y_s,k) - τ_v·v_b,k     (braking at y_b,k = y_r + D_k(v_b,k):
-//!                                               d_r,k+1 = d_r,k + (y_r - y_s,k))
+//!     d_r,k+1 = d_r,k + μ_k·((y_b,k - y_s,k) - D_k(v_b,k))
 //! ```
+//!
+//! (braking exactly at y_b,k = y_r + D_k the error is y_r - y_s,k; measured
+//! from y_b,k, the braking sample's rounding is not learned as an error).
+//! With μ = 1 that is the stop of the last retract taken as the next one's
+//! (exact if D does not depend on where the retract brakes). A heavy slide
+//! is still accelerating at y_r: braking earlier it is slower and stops
+//! shorter, |dD/dy_b| approaches or passes 1 and μ = 1 overshoots from
+//! retract to retract (measured at 8-10 kg: misses of -4, +8, -9 mm).
+//! So μ adapts like eq. 32's λ: halved when the sign of the miss
+//! alternates, × 1.5 while it stays, within [1/8, 1].
 //!
 //! Sampled, the braking comes at the sample nearest the instant where
 //! y = y_r + D(v) (half a sample of travel ahead, as the AR -> AL switch),
@@ -58,7 +68,14 @@ pub struct Retract {
     tau_v: f64,
     /// Where and how fast the current retract braked: (y_b [m], v_b [m/s]).
     braked: Option<(f64, f64)>,
+    /// The gain μ of the next update, and the sign of the last miss.
+    mu: f64,
+    last_miss_positive: Option<bool>,
 }
+
+/// The range of μ (A): at most the plain stop-to-stop update, at least an
+/// eighth of it (three alternations).
+const MU_RANGE: (f64, f64) = (0.125, 1.0);
 
 impl Retract {
     /// τ_v (A): measured in the paper's system, see the module text.
@@ -74,6 +91,8 @@ impl Retract {
             d: d0,
             tau_v,
             braked: None,
+            mu: MU_RANGE.1,
+            last_miss_positive: None,
         }
     }
 
@@ -107,7 +126,16 @@ impl Retract {
         if v_b < MIN_LEARNING_SPEED {
             return None;
         }
-        self.d = (y_b - y_s - self.tau_v * v_b).clamp(-D_MAX, D_MAX);
+        // The stopping distance's error, measured from where it braked (so
+        // that the braking sample's rounding is not learned as an error).
+        let miss = (y_b - y_s) - self.distance(v_b);
+        let positive = miss > 0.0;
+        if let Some(last) = self.last_miss_positive {
+            let factor = if last == positive { 1.5 } else { 0.5 };
+            self.mu = (self.mu * factor).clamp(MU_RANGE.0, MU_RANGE.1);
+        }
+        self.last_miss_positive = Some(positive);
+        self.d = (self.d + self.mu * miss).clamp(-D_MAX, D_MAX);
         Some(self.d)
     }
 }
@@ -152,17 +180,38 @@ mod tests {
     fn the_learned_distance_is_the_stops_and_slow_retracts_teach_nothing() {
         let mut r = Retract::new(0.0, 0.02);
         retract(&mut r, 0.5, 0.031, 0.2, 1e-4, 0.0);
-        // D(0.5 m/s) = 31 mm: d_r = 31 mm - 0.02 s · 0.5 m/s
-        assert!(
-            (r.distance(0.5) - 0.031).abs() < 1e-12,
-            "{}",
-            r.distance(0.5)
-        );
-        assert!((r.distance(0.0) - 0.021).abs() < 1e-12);
+        // D(0.5 m/s) = 31 mm, predicted 10 mm: the miss (21 mm, to within
+        // half a sample of travel) goes to d_r whole (μ = 1).
+        let d = r.distance(0.5);
+        assert!((d - 0.031).abs() <= 0.5 * 0.5 * 1e-4 + 1e-12, "{d}");
         r.begin();
         assert!(r.brake_now(0.1999, 0.05, 0.2, 1e-3));
         assert_eq!(r.stopped_at(0.1998), None);
-        assert!((r.distance(0.5) - 0.031).abs() < 1e-12);
+        assert_eq!(r.distance(0.5), d);
+    }
+
+    #[test]
+    fn a_stop_that_shortens_as_the_braking_point_moves_back_is_learned_without_ringing() {
+        // D(y_b) = 25 mm - 1.6·(y_b - 225 mm): braking 1 mm earlier, the
+        // slide (still accelerating) stops 1.6 mm shorter. With μ = 1 the
+        // miss is multiplied by -1.6 each retract (it rings and grows);
+        // the adaptation damps it.
+        let mut r = Retract::new(0.020, 0.0);
+        let mut misses = Vec::new();
+        for _ in 0..12 {
+            r.begin();
+            let y_b = 0.2 + r.distance(0.5);
+            let y_s = y_b - (0.025 - 1.6 * (y_b - 0.225));
+            r.braked = Some((y_b, 0.5));
+            r.stopped_at(y_s);
+            misses.push(y_s - 0.2);
+        }
+        let last = misses[misses.len() - 3..]
+            .iter()
+            .fold(0.0f64, |a, m| a.max(m.abs()));
+        assert!(last < 0.5e-3, "{misses:?}");
+        let first = misses[0].abs();
+        assert!(first > 1e-3, "{misses:?}");
     }
 
     #[test]
