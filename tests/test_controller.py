@@ -219,13 +219,16 @@ def test_overshoot_past_the_stroke_ends_in_failed(controller: ExtractedFMU, make
 
 
 def test_initial_braking_start_from_eq_31(controller: ExtractedFMU, make_slave):
-    slave = make_slave(controller)
-    slave.set_all({"y_f0_from_eq31": True, "m_r": 3.0, "c_eta": 60.0, "F_resist": 20.0, "v_f": 0.8})
-    slave.initialize()
-    # coast of m dv/dt = -c v - F from 0.8 m/s: m v/c - F m/c^2 ln(1 + c v/F)
+    # coast of m dv/dt = -c v - F from 0.8 m/s: m v/c - F m/c^2 ln(1 + c v/F),
+    # after the valve's release time travelled at v
     m, c, f, v = 3.0, 60.0, 20.0, 0.8
     coast = m * v / c - f * m / c**2 * math.log1p(c * v / f)
-    assert slave.get("y_f") == pytest.approx(Y_P - coast, rel=1e-12)
+    for t_release in (0.0, 0.028):
+        slave = make_slave(controller)
+        slave.set_all({"y_f0_from_eq31": True, "m_r": m, "c_eta": c, "F_resist": f, "v_f": v,
+                       "t_release": t_release})
+        slave.initialize()
+        assert slave.get("y_f") == pytest.approx(Y_P - coast - v * t_release, rel=1e-12)
 
 
 def test_invalid_parameter_is_refused_by_name(controller: ExtractedFMU, make_slave):

@@ -132,7 +132,7 @@ def run_both(pneutronic: Path, system: Path, tmp: Path, algorithm: str, *extra: 
              sets: tuple[str, ...] = (), multiples: tuple[str, ...] = (), stop: float | None = None) -> tuple[Path, Path]:
     out = tmp / f"rust-{algorithm}"
     args = [str(pneutronic), "run", str(system), "--algorithm", algorithm, "--output-dir", str(out),
-            "--tolerance", "1e-9", *extra]
+            "--tolerance", "1e-9", "--allow-unfinished", *extra]
     if stop is not None:
         args += ["--stop-time", repr(stop)]
     for s in sets:

@@ -212,7 +212,10 @@ def test_valve_step_in_model_exchange_matches_co_simulation(fmu: ExtractedFMU):
 def test_controller_samples_on_time_events_at_t0_plus_k_ts(fmu: ExtractedFMU, make_slave):
     """The controller with test_controller's scripted plant, once in CS (h = T_s)
     and once in ME driven from its time events: the same outputs at every
-    sample, bit for bit, and every nextEventTime exactly t0 + k T_s."""
+    sample, bit for bit, and every nextEventTime exactly t0 + k T_s. The
+    braking timer is off: with it, ME has one more time event at the
+    switch (exact) where a CS host that cannot redo a step gets the
+    nearest sample, so the two differ by design."""
     if fmu.model_identifier != "controller":
         pytest.skip("the controller's scenario")
     from test_controller import OUTS, T_S, ScriptedPlant, closed_loop, start
@@ -220,7 +223,7 @@ def test_controller_samples_on_time_events_at_t0_plus_k_ts(fmu: ExtractedFMU, ma
     t_end = 3.0
     plant = ScriptedPlant()
     slave = make_slave(fmu)
-    start(slave, plant)
+    start(slave, plant, timer_switch=False)
     cs_rows = closed_loop(slave, plant, t_end)
 
     plant = ScriptedPlant()
@@ -234,6 +237,7 @@ def test_controller_samples_on_time_events_at_t0_plus_k_ts(fmu: ExtractedFMU, ma
 
     try:
         inst.fmu.setupExperiment(startTime=0.0)
+        inst.fmu.setBoolean([vr["timer_switch"]], [False])
         inst.fmu.enterInitializationMode()
         inst.fmu.setReal([vr["y"]], [plant.reading()])
         inst.fmu.exitInitializationMode()

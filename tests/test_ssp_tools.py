@@ -95,7 +95,7 @@ def exported(pneutronic, tmp_path_factory) -> Path:
 def ours(pneutronic, exported, tmp_path_factory) -> list[dict[str, float]]:
     """``pneutronic run --algorithm jacobi`` on the exported archive: a row a point."""
     out = tmp_path_factory.mktemp("ours")
-    done = subprocess.run([str(pneutronic), "run", str(exported), "--algorithm", "jacobi", "--quiet",
+    done = subprocess.run([str(pneutronic), "run", str(exported), "--algorithm", "jacobi", "--quiet", "--allow-unfinished",
                            "--output-dir", str(out)], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     with open(out / "results.csv", newline="") as f:
@@ -263,7 +263,7 @@ def test_the_scenario_chosen_on_export_is_the_one_libcosim_applies(pneutronic, t
                                "--scenario", scenario], capture_output=True, text=True)
         assert done.returncode == 0, done.stderr
         out = tmp_path / scenario
-        done = subprocess.run([str(pneutronic), "run", str(ssp), "--algorithm", "jacobi", "--stop-time", "0.3",
+        done = subprocess.run([str(pneutronic), "run", str(ssp), "--algorithm", "jacobi", "--stop-time", "0.3", "--allow-unfinished",
                                "--quiet", "--output-dir", str(out)], capture_output=True, text=True)
         assert done.returncode == 0, done.stderr
         with open(out / "results.csv", newline="") as f:
@@ -330,7 +330,7 @@ def test_a_linear_transformation_is_applied_as_libcosim_applies_it(pneutronic, t
 """)
     validate(ssd.read_bytes(), ssd.name)
     out = tmp_path / "ours"
-    done = subprocess.run([str(pneutronic), "run", str(ssd), "--algorithm", "jacobi", "--quiet",
+    done = subprocess.run([str(pneutronic), "run", str(ssd), "--algorithm", "jacobi", "--quiet", "--allow-unfinished",
                            "--output-dir", str(out)], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     with open(out / "results.csv", newline="") as f:

@@ -81,6 +81,7 @@ impl<M: Model> Instance<M> {
         existing: Option<&mut StateBox<M>>,
     ) -> Result<Option<Box<StateBox<M>>>, fmi2Status> {
         self.check("fmi2GetFMUstate", allowed::FMU_STATE)?;
+        self.state_taken_at.set(Some(self.run.time));
         match existing {
             Some(b) => {
                 b.snapshot = self.snapshot();

@@ -70,6 +70,10 @@ pub struct Instance<M: Model> {
     pub(crate) resource_location: Option<String>,
     pub(crate) run: RunState,
     pub(crate) model: M,
+    /// The time at which the host last took an FMU state (fmi2GetFMUstate):
+    /// only a host that recorded the state at a step's start can redo the
+    /// step (FMI 2.0, section 4.2.3), so only then may a model end it early.
+    pub(crate) state_taken_at: std::cell::Cell<Option<f64>>,
 }
 
 /// Relative slack when comparing communication points: the host computes
@@ -89,6 +93,7 @@ impl<M: Model> Instance<M> {
             resource_location,
             run: RunState::new(),
             model: M::start(),
+            state_taken_at: std::cell::Cell::new(None),
         }
     }
 
@@ -276,8 +281,11 @@ impl<M: Model> Instance<M> {
     }
 
     /// fmi2DoStep; `may_roll_back`: the host passed
-    /// noSetFMUStatePriorToCurrentPoint = fmi2False.
+    /// noSetFMUStatePriorToCurrentPoint = fmi2False. The model is told the
+    /// host can redo the step only if it also took the FMU state at `t`.
     pub fn do_step_with_rollback(&mut self, t: f64, h: f64, may_roll_back: bool) -> fmi2Status {
+        let recorded = self.state_taken_at.get().is_some_and(|at| same_time(at, t));
+        let may_roll_back = may_roll_back && recorded;
         const F: &str = "fmi2DoStep";
         if let Err(s) = self.check(F, allowed::DO_STEP) {
             return s;

@@ -48,7 +48,8 @@ pub struct StepContext<'a> {
     /// 1e-6.
     pub tolerance: f64,
     pub(crate) logger: &'a Logger,
-    /// The host passed `noSetFMUStatePriorToCurrentPoint = fmi2False`.
+    /// The host passed `noSetFMUStatePriorToCurrentPoint = fmi2False` and
+    /// took the FMU state at the step's start.
     host_may_roll_back: bool,
     /// Set by [`Self::end_step_early`].
     ended_early: Cell<Option<(f64, String)>>,
@@ -71,9 +72,10 @@ impl<'a> StepContext<'a> {
         self
     }
 
-    /// May the host set the state this step started from and step again
-    /// (it said `noSetFMUStatePriorToCurrentPoint = fmi2False`)? Only then
-    /// is [`Self::end_step_early`] of use to it.
+    /// Can the host set the state this step started from and step again?
+    /// (It said `noSetFMUStatePriorToCurrentPoint = fmi2False` and took the
+    /// FMU state at the step's start: what redoing a step needs, FMI 2.0
+    /// section 4.2.3.) Only then is [`Self::end_step_early`] of use to it.
     pub fn host_may_roll_back(&self) -> bool {
         self.host_may_roll_back
     }
