@@ -119,6 +119,23 @@ impl Retract {
         now
     }
 
+    /// With a timer: how long after this sample [s] the predicted stop
+    /// reaches `y_r`, if before the next sample; `step` is the travel over
+    /// the last sample period [m] (> 0 backward). The speed, and so D, is
+    /// taken as it is now: over one period it changes D by under 0.1 mm.
+    pub fn crossing_in(&self, y: f64, v: f64, step: f64, y_r: f64, ts: f64) -> Option<f64> {
+        if step <= 0.0 {
+            return None;
+        }
+        let after = ts * (y - self.distance(v.max(0.0)) - y_r) / step;
+        (after < ts).then_some(after.max(0.0))
+    }
+
+    /// The retract braked (by the timer) at `y_b` [m] with speed `v_b`.
+    pub fn brake_at(&mut self, y_b: f64, v_b: f64) {
+        self.braked = Some((y_b, v_b));
+    }
+
     /// The retract came to rest at `y_s` [m]: learn d_r from it. Returns
     /// the new d_r, None when this retract teaches nothing (too slow).
     pub fn stopped_at(&mut self, y_s: f64) -> Option<f64> {

@@ -390,6 +390,9 @@ pub struct Bec {
     clamped_low: bool,
     /// The braking timer: fires this long after the last sample [s].
     timer: Option<f64>,
+    /// For a timer set in RR: where the slide will be when it fires, and
+    /// its speed [m, m/s].
+    retract_timer: Option<(f64, f64)>,
     /// How far the current trial started past y_r [m] (0 for a trial not
     /// begun by a retract): its braking point is y_f + shift.
     ///
@@ -560,9 +563,20 @@ impl Bec {
             }
             Phase::Rr => {
                 let speed = self.speed_back();
-                if self.retract.brake_now(y_q, speed, s.y_r, s.ts) {
+                let step = (self.prev_count - self.count) as f64 * s.resolution;
+                let timed = s
+                    .timer_switch
+                    .then(|| self.retract.crossing_in(y_q, speed, step, s.y_r, s.ts));
+                let due = match timed {
+                    Some(_) => self.retract.brake_now(y_q, speed, s.y_r, 0.0),
+                    None => self.retract.brake_now(y_q, speed, s.y_r, s.ts),
+                };
+                if due {
                     self.after_stop = AfterStop::NextTrial;
                     self.enter(Phase::S, &mut notes);
+                } else if let Some(Some(after)) = timed {
+                    self.timer = Some(after);
+                    self.retract_timer = Some((y_q - step * after / s.ts, speed));
                 } else if self.progress.push(self.count, Direction::Backward) >= n_stall {
                     let why = format!("stall in RR: no retraction for t_stall = {} s at y = {y_q} m, y_r = {} m never reached", s.t_stall, s.y_r);
                     self.fail(&mut notes, why);
@@ -617,12 +631,24 @@ impl Bec {
     pub fn fire_timer(&mut self) -> Vec<Note> {
         let mut notes = Vec::new();
         if let Some(after) = self.timer.take() {
-            if self.phase == Phase::Ar {
-                notes.push(Note::Event(format!(
-                    "braking timer: {after} s after the sample at y = {} m",
-                    self.y_q()
-                )));
-                self.enter(Phase::Al, &mut notes);
+            let braked = self.retract_timer.take();
+            match (self.phase, braked) {
+                (Phase::Ar, _) => {
+                    notes.push(Note::Event(format!(
+                        "braking timer: {after} s after the sample at y = {} m",
+                        self.y_q()
+                    )));
+                    self.enter(Phase::Al, &mut notes);
+                }
+                (Phase::Rr, Some((y_b, v_b))) => {
+                    notes.push(Note::Event(format!(
+                        "retract braking timer: {after} s after the sample, at y = {y_b} m"
+                    )));
+                    self.retract.brake_at(y_b, v_b);
+                    self.after_stop = AfterStop::NextTrial;
+                    self.enter(Phase::S, &mut notes);
+                }
+                _ => {}
             }
         }
         notes
@@ -658,6 +684,7 @@ impl Bec {
 
     fn enter(&mut self, phase: Phase, notes: &mut Vec<Note>) {
         self.timer = None;
+        self.retract_timer = None;
         let y_q = self.y_q();
         notes.push(Note::Event(format!(
             "{:?} -> {phase:?} at y = {y_q} m (trial {}, y_f = {} m)",

@@ -274,8 +274,11 @@ pub fn run(settings: Settings, mut plant: Plant, t_max: f64) -> Run {
         let mut left = ts;
         if let Some(after) = bec.timer() {
             plant.step(bec.signals(), bec.y_f(), bec.trial(), after);
+            let before = bec.phase();
             notes.extend(bec.fire_timer());
-            switches.push(plant.slide);
+            if before == Phase::Ar && bec.phase() == Phase::Al {
+                switches.push(plant.slide);
+            }
             left -= after;
         }
         plant.step(bec.signals(), bec.y_f(), bec.trial(), left);
