@@ -204,7 +204,7 @@ pub struct Controller {
     /// eq. 31: release time of the 5/3 valve, travelled at v_f before the coast (A: valve FMU, 24 V off, spool past its overlap: ~28 ms; 0..0.2 s)
     #[variable(vr = 47, causality = parameter, start = 0.028, unit = "s", min = 0.0, max = 0.2)]
     pub t_release: f64,
-    /// Switch AR -> AL by a timer at the crossing of y_f predicted from the last samples (exact with a host that rolls back, e.g. algorithm adaptive; else at the nearest communication point)
+    /// Brake (AR -> AL, and RR -> S) by a timer at the crossing predicted from the last samples: exact with a host that takes the FMU state and redoes a step (algorithm adaptive) or in model exchange, else at the nearest communication point
     #[variable(vr = 49, causality = parameter, start = S.timer_switch)]
     pub timer_switch: bool,
     /// First guess of the offset d_r of the retract's stopping distance D = d_r + t_rr_speed*v past the RR braking point, learned from each retract (A: measured in the paper system, 25.2 mm at 0.535 m/s; -0.2..0.2 m)

@@ -6,9 +6,10 @@
 //!     |                 ^                               |  |ε_k| <= ε_p and within the piezo range
 //!     | (start beyond   |                               |      -> Piezo --|ε| <= ε_piezo for t_settle--> Done
 //!     |  y_f: home)     |                               |  else: learn y_f,k+1 (eq. 32)
-//!     +--> RR --y <= y_r--> S --rest--> (next trial) ---+      -> RR
+//!     +--> RR --stop predicted at y_r--> S --rest--> (next trial) -> RR
 //!  Piezo --saturated with |ε| > ε_piezo for a while--> learn, RR (another pneumatic trial)
 //!  any phase: overshoot past y_limit, stall, timeout, trials > max -> Failed
+//!  learning: y_f clamped at y_r + one count twice in a row -> Failed (infeasible)
 //! ```
 //!
 //! The first trial starts from the movement origin (where the slide rests
