@@ -58,6 +58,10 @@ const PUBLISHED: &[(u32, &str, Kind)] = &[
     (46, "y_q", Kind::Real),
     (47, "f_piezo_stage", Kind::Real),
     (48, "zeta_piezo_stage", Kind::Real),
+    (49, "t_release", Kind::Real),
+    (50, "d_rr_coast0", Kind::Real),
+    (51, "timer_switch", Kind::Boolean),
+    (52, "t_rr_speed", Kind::Real),
 ];
 
 #[test]

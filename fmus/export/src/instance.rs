@@ -70,6 +70,10 @@ pub struct Instance<M: Model> {
     pub(crate) resource_location: Option<String>,
     pub(crate) run: RunState,
     pub(crate) model: M,
+    /// The time at which the host last took an FMU state (fmi2GetFMUstate):
+    /// only a host that recorded the state at a step's start can redo the
+    /// step (FMI 2.0, section 4.2.3), so only then may a model end it early.
+    pub(crate) state_taken_at: std::cell::Cell<Option<f64>>,
 }
 
 /// Relative slack when comparing communication points: the host computes
@@ -89,6 +93,7 @@ impl<M: Model> Instance<M> {
             resource_location,
             run: RunState::new(),
             model: M::start(),
+            state_taken_at: std::cell::Cell::new(None),
         }
     }
 
@@ -270,7 +275,17 @@ impl<M: Model> Instance<M> {
 
     // ---- stepping ------------------------------------------------------
 
+    /// fmi2DoStep from a host that will not set an earlier state.
     pub fn do_step(&mut self, t: f64, h: f64) -> fmi2Status {
+        self.do_step_with_rollback(t, h, false)
+    }
+
+    /// fmi2DoStep; `may_roll_back`: the host passed
+    /// noSetFMUStatePriorToCurrentPoint = fmi2False. The model is told the
+    /// host can redo the step only if it also took the FMU state at `t`.
+    pub fn do_step_with_rollback(&mut self, t: f64, h: f64, may_roll_back: bool) -> fmi2Status {
+        let recorded = self.state_taken_at.get().is_some_and(|at| same_time(at, t));
+        let may_roll_back = may_roll_back && recorded;
         const F: &str = "fmi2DoStep";
         if let Err(s) = self.check(F, allowed::DO_STEP) {
             return s;
@@ -296,9 +311,10 @@ impl<M: Model> Instance<M> {
             }
         }
         self.begin_ramps(t);
-        let cx = StepContext::new(self.tolerance(), &self.logger);
+        let cx = StepContext::new(self.tolerance(), &self.logger).with_rollback(may_roll_back);
         self.run.outputs_dirty = false;
         let outcome = self.model.do_step(&cx, t, h);
+        let ended_early = cx.take_ended_early();
         self.end_ramps();
         let outcome = outcome.and_then(|o| {
             self.computed_values_finite()
@@ -306,6 +322,25 @@ impl<M: Model> Instance<M> {
                 .map_err(crate::ModelError)
         });
         match outcome {
+            Ok(StepOutcome::Completed) if ended_early.is_some() => {
+                let (at, reason) = ended_early.unwrap_or_default();
+                if !(at > t && at < t + h) {
+                    self.run.state = State::Error;
+                    return self.fail(
+                        F,
+                        format!("the model ended the step from t = {t} with h = {h} early at t = {at}, outside the step"),
+                    );
+                }
+                self.run.time = at;
+                self.run.last_successful_time = at;
+                self.run.state = State::StepFailed;
+                // An event, not a failure: logged as one (logEvents), not
+                // as a Discard that every host shows.
+                self.logger.event(|| {
+                    format!("{F}: fmi2Discard: the step ends early at t = {at}, to be stepped again up to it: {reason}")
+                });
+                fmi2Status::Discard
+            }
             Ok(StepOutcome::Completed) => {
                 self.run.time = t + h;
                 self.run.last_successful_time = t + h;
