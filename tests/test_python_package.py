@@ -78,14 +78,16 @@ def assert_rows_equal_to_csv(results: np.ndarray, path: Path) -> None:
 
 def test_simulate_reproduces_the_cli_results_to_the_bit(cli, paper_dir, tmp_path):
     out = tmp_path / "cli"
-    done = run_cli(cli, "run", "--quiet", "--fmu-dir", str(paper_dir), "--stop-time", "0.4",
+    done = run_cli(cli, "run", "--quiet", "--allow-unfinished", "--fmu-dir", str(paper_dir),
+                   "--stop-time", "0.4",
                    "--set", "mpl.m_r=3.5", "--output-dir", str(out))
     assert done.returncode == 0, done.stderr
     results, summary = pneutronic.simulate(stop_time=0.4, parameters={"mpl.m_r": 3.5}, fmu_dir=paper_dir)
     assert_rows_equal_to_csv(results, out / "results.csv")
     # FMPy's dtypes: the controller's phase is an Integer, the brake a Boolean.
     assert results.dtype["bec.phase"] == np.int32 and results.dtype["mpl.brake_engaged"] == np.bool_
-    assert results["time"][-1] == 0.4 and summary["status"] == "ok"
+    # 0.4 s is inside the first trial: the run completes, the positioning does not.
+    assert results["time"][-1] == 0.4 and summary["status"] == "not done by stop time"
     assert summary["rows"] == 0 and summary["results_csv"] is None, "no file written without output_dir"
     # The paper layer's positioning summary, as in summary.json.
     import json
@@ -98,7 +100,8 @@ def test_simulate_reproduces_the_cli_results_to_the_bit(cli, paper_dir, tmp_path
 def test_simulate_with_options_and_selected_records_matches_the_cli(cli, paper_dir, tmp_path):
     out = tmp_path / "cli"
     record = ["mpl.y", "bec.phase", "bec.done"]
-    done = run_cli(cli, "run", "--quiet", "--fmu-dir", str(paper_dir), "--stop-time", "0.2", "--step", "0.0005",
+    done = run_cli(cli, "run", "--quiet", "--allow-unfinished", "--fmu-dir", str(paper_dir),
+                   "--stop-time", "0.2", "--step", "0.0005",
                    "--algorithm", "jacobi", "--scenario", "paper-simulation", "--record", ",".join(record),
                    "--output-dir", str(out))
     assert done.returncode == 0, done.stderr
