@@ -89,7 +89,7 @@ pub struct Controller {
     /// Pneumatic error band eps_p (paper, experiment: 1 mm; simulation: 0.25 mm)
     #[variable(vr = 12, causality = parameter, start = S.eps_p, unit = "m", min = 1.0e-09, max = 0.1)]
     pub eps_p: f64,
-    /// Final error band eps_piezo: one transducer count, the finest band Tp can verify (paper: final error 0.05 mm)
+    /// Final error band eps_piezo of the true position: Done when the measured error is within eps_piezo - resolution/2 (0 counts at the default, one transducer count, the finest band Tp can verify; paper: final error 0.05 mm)
     #[variable(vr = 13, causality = parameter, start = S.eps_piezo, unit = "m", min = 1.0e-09, max = 0.1)]
     pub eps_piezo: f64,
     /// Largest error the piezo corrects from its nominal input: half its 700 um stroke (paper)
@@ -214,11 +214,11 @@ pub struct Controller {
     /// Brake (AR -> AL, and RR -> S) by a timer at the crossing predicted from the last samples: exact with a host that takes the FMU state and redoes a step (algorithm adaptive) or in model exchange, else at the nearest communication point
     #[variable(vr = 51, causality = parameter, start = S.timer_switch)]
     pub timer_switch: bool,
-    /// First guess of the offset d_r of the retract's stopping distance D = d_r + t_rr_speed*v past the RR braking point, learned from each retract (A: measured in the paper system, 25.2 mm at 0.535 m/s; -0.2..0.2 m)
+    /// Fixed offset d_r of the retract's stopping distance D = d_r + v*t_d + a*t_d^2/2 past the RR braking point (v, a: backward speed and acceleration at the command; A: 0, the dead time explains the stops measured over 1-10 kg; -0.2..0.2 m)
     #[variable(vr = 50, causality = parameter, start = S.d_rr_coast0, unit = "m", min = -0.2, max = 0.2)]
     pub d_rr_coast0: f64,
-    /// Growth t_rr_speed of the retract's stopping distance with the braking speed (A: measured in the paper system, 17.7 mm per m/s over 0.45-0.58 m/s; 0..1 s)
-    #[variable(vr = 52, causality = parameter, start = S.t_rr_speed, unit = "s", min = 0.0, max = 1.0)]
+    /// First guess of the retract's dead time t_d (valve and brake: the slide goes on with its speed and acceleration this long past the RR braking command), learned from each retract (A: measured in the paper system at 3 kg, 7 bar: 41.1 ms; 38-46 ms over 1-10 kg; 0..0.5 s)
+    #[variable(vr = 52, causality = parameter, start = S.t_rr_speed, unit = "s", min = 0.0, max = 0.5)]
     pub t_rr_speed: f64,
 
     bec: Bec,

@@ -282,6 +282,39 @@ fn a_gross_error_within_eps_p_but_beyond_the_piezo_range_takes_another_trial() {
 }
 
 #[test]
+fn done_means_the_true_error_is_within_eps_piezo() {
+    // A reading of n counts leaves the true position anywhere in that
+    // count: Done must wait for the measured error the true one cannot
+    // exceed ε_piezo from. Gross errors that leave the stage at every
+    // fraction of a count, and stages of several gains, so that the PI
+    // settles at every part of a count; a slow stage (50 ms lag), so
+    // that the error creeps through its last count for longer than
+    // t_settle (with |ε| <= one count measured, 1.16 counts true).
+    let mut fractions = Vec::new();
+    for (i, gross) in [0.1e-3, 0.213e-3, -0.137e-3, 0.3e-3, -0.29e-3, 0.0071e-3]
+        .into_iter()
+        .enumerate()
+    {
+        for gain in [40e-6, 70e-6, 110e-6] {
+            let mut p = Plant::new(0.0, 0.0);
+            p.stop = Box::new(move |y_f, k, _| y_f + 0.02 + if k == 2 { gross } else { 0.0 });
+            p.gain = gain;
+            p.tau_piezo = 0.05;
+            let r = run(settings(), p, 10.0);
+            assert_eq!(r.last().phase, Done, "gross {gross}, gain {gain}");
+            let error = r.last().load - Y_P;
+            assert!(
+                error.abs() <= RES + 1e-12,
+                "case {i}, gain {gain}: true final error {error} m past one count"
+            );
+            fractions.push(error / RES);
+        }
+    }
+    // The cases do reach the count's edges, not only its centre.
+    assert!(fractions.iter().any(|f| f.abs() > 0.3), "{fractions:?}");
+}
+
+#[test]
 fn a_piezo_that_cannot_reach_goes_back_to_a_pneumatic_trial() {
     // The stage gives 10 µm/V instead of 70: ±50 µm from 5 V cannot correct
     // a 0.2 mm gross error, the PI saturates and the BEC retracts.
@@ -461,8 +494,8 @@ fn trial_starts(r: &common::Run) -> Vec<(u32, f64)> {
 #[test]
 fn every_trial_after_the_first_starts_within_1_mm_of_y_r() {
     // The slide coasts past the retract's braking point for 30-60 ms at
-    // 0.4-0.7 m/s (12-42 mm): the first retract brakes d_r,0 + τ_v·v
-    // ahead of y_r, the later ones with the d_r they learned.
+    // 0.4-0.7 m/s (12-42 mm): the first retract brakes d_r + v·t_d,0
+    // ahead of y_r, the later ones with the t_d they learned.
     for (delay, v_rr) in [(0.041, 0.5), (0.03, 0.7), (0.06, 0.4)] {
         let mut p = Plant::new(0.2, 0.0);
         p.stop = Box::new(|y_f, k, _| y_f + 0.028 + if k % 2 == 0 { 1.5e-3 } else { -1.5e-3 });
@@ -478,8 +511,9 @@ fn every_trial_after_the_first_starts_within_1_mm_of_y_r() {
                 "delay {delay} s, v_rr {v_rr} m/s: trial {k} starts at {y} m: {starts:?}"
             );
         }
-        // The first retract's miss is what d_r,0 predicts wrongly: the
-        // coast v·delay against d_r,0 (sampled within half a sample).
+        // The first retract's miss is what t_d,0 predicts wrongly: the
+        // coast v·delay against d_r + v·t_d,0 (sampled within half a
+        // sample).
         let (k, y) = starts[1];
         let miss = settings().d_rr_coast0 + settings().t_rr_speed * v_rr - v_rr * delay;
         assert!(
@@ -492,7 +526,7 @@ fn every_trial_after_the_first_starts_within_1_mm_of_y_r() {
 
 #[test]
 fn without_retract_anticipation_trials_start_a_coast_before_y_r() {
-    // d_r,0 = 0 and a retract that teaches itself only after the first:
+    // d_r = 0, t_d,0 = 0: a retract that teaches itself only after the first:
     // the old behaviour for the first retract, 20.5 mm (0.5 m/s · 41 ms) past.
     let mut s = settings();
     (s.d_rr_coast0, s.t_rr_speed) = (0.0, 0.0);

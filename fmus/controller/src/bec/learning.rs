@@ -23,6 +23,28 @@
 //! distance does not depend on y_f; a real slide, whose stopping distance
 //! grows with y_f, needs λ < 1, which the alternation finds.
 //!
+//! The first step from the physics of the load. λ_0 = 1 is right for a
+//! light slide that reaches its terminal speed before y_f (the coast does
+//! not change with y_f: a slope of 1), not for a heavy one still
+//! accelerating there: braking later, it brakes faster and coasts
+//! farther. The stop is y_s = y_f + c(v_f); take the coast (release
+//! travel v_f·t_release and eq. 31's viscous part m·v_f/c_η, both ∝ v_f)
+//! as ∝ v_f, c'(v_f) = c/v_f; along the AR run v dv = a dy, so
+//! dv_f/dy_f = a_f/v_f and the plant's slope is
+//!
+//! ```text
+//!     g = dy_s/dy_f = 1 + c·a_f/v_f²
+//! ```
+//!
+//! with c the first trial's coast (stop - switch), v_f and a_f the speed
+//! and acceleration the counts gave at the switch. The first update then
+//! steps ε/g (λ = 1/g, within [λ_min, λ_max]) and λ adapts from there.
+//! Measured over the 1-10 kg x 5-8 bar grid against the secant of the
+//! first two trials: 2.07-2.49 for 1.69-2.98 at 10 kg, 2.07-2.32 for
+//! 1.69-2.29 at 8 kg, 1.30-1.33 for 1.01-1.07 at 1 kg (the viscous-like
+//! coast overstates a light slide's slope: its first step is 20-30 %
+//! short, and λ grows from there).
+//!
 //! Option (DESIGN.md: "a secant update is a welcome option"): from the
 //! second update on, estimate the plant slope g = Δy/Δy_f from the last two
 //! trials and step y_f,k+1 = y_f,k + ε_k / g; fall back to the λ rule when
@@ -79,7 +101,14 @@ pub struct Learning {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Rule {
     Lambda,
-    Secant { slope: f64 },
+    /// The first update, λ = 1/g from the plant's slope g estimated from
+    /// the first trial.
+    Physics {
+        slope: f64,
+    },
+    Secant {
+        slope: f64,
+    },
 }
 
 impl Learning {
@@ -99,8 +128,25 @@ impl Learning {
         eps: f64,
         resolution: f64,
     ) -> (f64, Rule) {
+        self.update_with_slope(gains, y_f, eps, resolution, None)
+    }
+
+    /// [`Self::update`], the first update with λ = 1/`slope` when the
+    /// plant's slope dy_s/dy_f is estimated (see the module text).
+    pub fn update_with_slope(
+        &mut self,
+        gains: &LearningGains,
+        y_f: f64,
+        eps: f64,
+        resolution: f64,
+        slope: Option<f64>,
+    ) -> (f64, Rule) {
         let mut rule = Rule::Lambda;
         let mut next = None;
+        if let (None, Some(g)) = (self.last, slope) {
+            self.lambda = (1.0 / g).clamp(gains.lambda_min, gains.lambda_max);
+            rule = Rule::Physics { slope: g };
+        }
         if let Some((eps_prev, y_f_prev)) = self.last {
             let same_sign = (eps > 0.0) == (eps_prev > 0.0);
             let factor = if same_sign { gains.grow } else { gains.shrink };
@@ -228,5 +274,25 @@ mod tests {
             matches!(rule, Rule::Secant { slope } if (slope - 2.0).abs() < 1e-9),
             "{rule:?}"
         );
+    }
+
+    #[test]
+    fn the_first_step_with_the_plants_slope_lands_on_a_linear_plant() {
+        // y_s = y_f + 30 mm + 1.2·(y_f - 0.22): slope 2.2. From y_f = 210
+        // mm (22 mm short), λ_0 = 1 steps the whole error and overshoots by
+        // 1.2 times it; ε/g lands.
+        let g = LearningGains::DEFAULT;
+        let stop = |y_f: f64| y_f + 0.03 + 1.2 * (y_f - 0.22);
+        let eps0 = 0.25 - stop(0.21);
+        let mut plain = Learning::new(&g);
+        let (next, _) = plain.update(&g, 0.21, eps0, RES);
+        assert!(((0.25 - stop(next)) + 1.2 * eps0).abs() < 1e-12);
+        let mut physics = Learning::new(&g);
+        let (next, rule) = physics.update_with_slope(&g, 0.21, eps0, RES, Some(2.2));
+        assert_eq!(rule, Rule::Physics { slope: 2.2 });
+        assert!((0.25 - stop(next)).abs() < 1e-12);
+        // Later updates are the λ rule, from λ = 1/g.
+        let (_, rule) = physics.update_with_slope(&g, next, 1e-4, RES, Some(2.2));
+        assert_eq!(rule, Rule::Lambda);
     }
 }

@@ -8,42 +8,51 @@
 //! before y_r, farther than the first, and eq. 32 spends its trials on
 //! that moved start instead of on the plant.
 //!
-//! The law. Braking at y_b with backward speed v_b, the slide stops
-//! D(v_b) = v_b·t_d + v_b²/(2·a) + (what the drive adds during t_d) past
-//! it (t_d the dead time of valve and brake, a the brake's deceleration).
-//! Measured in the paper system (friction off, five retracts from 238 to
-//! 264 mm) D grows about linearly with the speed: 23.2 mm at 0.45 m/s to
-//! 25.6 mm at 0.58 m/s, slope 17.7 mm per m/s (the slide still accelerates
-//! through the dead time, so D grows much slower than v_b·t_d); a constant
-//! distance leaves ±1.2 mm, a constant stop time D/v_b ±2 mm. So
+//! The stop. From the brake command until the brake holds, the valve and
+//! the brake take a dead time t_d, through which the drive is still on:
+//! the slide goes on with the speed v_b and the acceleration a_b it had
+//! at the command, then the brake takes what is left (its deceleration
+//! part, m v²/(2 F_brake), is 0.5 mm of the 25 mm at 3 kg). So
 //!
 //! ```text
-//!     D(v) = d_r + τ_v·v
+//!     D(v_b, a_b) = d_r + v_b·t_d + a_b·t_d²/2        (a_b > 0 speeding up)
 //! ```
 //!
-//! with τ_v fixed (`t_rr_speed`, [`Retract::TAU_V`]) and the offset d_r
-//! learned from each retract, the eq. 32 form on the error of the
-//! predicted stopping distance:
+//! with d_r a fixed offset (`d_rr_coast0`, 0 by default: a slide braked
+//! at rest does not move). Measured in the paper's system over the
+//! operating range (the first retracts of the 1-10 kg x 5-8 bar grid, and
+//! the slower ones of trials that began short of y_r), this fits each load
+//! with one t_d: at 8 kg, 7-8 bar t_d = 45.9 ms gives 5.5 / 19.0 / 28.8 mm
+//! at 0.043 / 0.32 / 0.56 m/s (3.6 / 4.4 / 3.1 m/s²) against the measured
+//! 5.7 / 19.0 / 28.8 mm; t_d grows with the load, 38 ms at 1 kg, 41 ms at
+//! 3 kg, 46 ms at 8-10 kg (a light slide is slowed by its back pressure
+//! during the dead time too). The earlier form d_r + τ·v, fitted at full
+//! speed, keeps ~16 mm at v = 0: a retract that began within it of y_r
+//! braked at once and stopped 14 mm short, and at 8-10 kg, where the slide
+//! still accelerates at y_r, braking earlier (slower, and with more of the
+//! acceleration ahead) changed the stop by 2-4 times the change of the
+//! braking point, so the learning rang from retract to retract.
+//!
+//! The law. t_d is learned, the model itself follows where and how fast
+//! the retract brakes. From each retract's measured stop D_k = y_b - y_s,
+//! the dead time that explains it is the root of the quadratic,
 //!
 //! ```text
-//!     d_r,k+1 = d_r,k + μ_k·((y_b,k - y_s,k) - D_k(v_b,k))
+//!     t_k = 2·(D_k - d_r) / (v_b + √(v_b² + 2·a_b·(D_k - d_r)))
 //! ```
 //!
-//! (braking exactly at y_b,k = y_r + D_k the error is y_r - y_s,k; measured
-//! from y_b,k, the braking sample's rounding is not learned as an error).
-//! With μ = 1 that is the stop of the last retract taken as the next one's
-//! (exact if D does not depend on where the retract brakes). A heavy slide
-//! is still accelerating at y_r: braking earlier it is slower and stops
-//! shorter, |dD/dy_b| approaches or passes 1 and μ = 1 overshoots from
-//! retract to retract (measured at 8-10 kg: misses of -4, +8, -9 mm).
-//! So μ adapts like eq. 32's λ: halved when the sign of the miss
-//! alternates, × 1.5 while it stays, within [1/8, 1].
+//! and t_d,k+1 = t_d,k + μ_k·(t_k - t_d,k), the eq. 32 form on the dead
+//! time, with μ adapting like eq. 32's λ: halved when the sign of the
+//! miss alternates, × 1.5 while it stays, within [1/8, 1]. (t_k is a
+//! property of valve, brake and load, not of where the retract braked, so
+//! μ = 1 takes it whole; the adaptation only damps what the counts'
+//! estimates of v_b and a_b scatter.)
 //!
 //! Sampled, the braking comes at the sample nearest the instant where
-//! y = y_r + D(v) (half a sample of travel ahead, as the AR -> AL switch),
-//! so a stop lands within ±v_b·T_s/2 (±0.3 mm at 0.59 m/s and 1 ms) plus what
-//! the linear D(v) misses (±0.4 mm over the retracts above). The first
-//! retract uses d_r,0 (`d_rr_coast0`, [`Retract::D0`]).
+//! y = y_r + D (half a sample of travel ahead, as the AR -> AL switch), or
+//! by the timer at the predicted instant; v_b over [`SPEED_SPAN`] periods,
+//! a_b over [`ACCEL_SPAN`]. The first retract uses t_d,0 (`t_rr_speed`,
+//! [`Retract::T0`], 3 kg's).
 
 use serde::{Deserialize, Serialize};
 
@@ -51,54 +60,88 @@ use serde::{Deserialize, Serialize};
 /// 0.025 mm is 1 % of the travel at 0.6 m/s.
 pub const SPEED_SPAN: usize = 4;
 
-/// Slowest braking speed from which d_r is learned [m/s]: below, the
-/// retract never got going (it began next to y_r) and its stop says
-/// nothing of a full-speed one.
+/// Sample periods the acceleration estimate spans (24 ms at 1 ms): the
+/// second difference of counts 12 ms apart, whose quantisation (±2 counts
+/// at most) is ±0.35 m/s², ±0.35 mm of D at t_d = 45 ms.
+pub const ACCEL_SPAN: usize = 24;
+
+/// Slowest braking speed from which t_d is learned [m/s]: below, the
+/// retract never got going (it began next to y_r) and the quantised
+/// distance says little of the dead time.
 const MIN_LEARNING_SPEED: f64 = 0.1;
 
-/// Longest d_r believed [m]: a slide that stops 0.2 m past its braking
-/// point has no brake worth the name (or stalled against something).
-const D_MAX: f64 = 0.2;
-
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Retract {
-    /// The offset d_r of the stopping distance [m].
-    d: f64,
-    /// The stopping distance's growth with the braking speed τ_v [s].
-    tau_v: f64,
-    /// Where and how fast the current retract braked: (y_b [m], v_b [m/s]).
-    braked: Option<(f64, f64)>,
-    /// The gain μ of the next update, and the sign of the last miss.
-    mu: f64,
-    last_miss_positive: Option<bool>,
-}
+/// The range of t_d believed [s]: a brake that takes longer than 0.5 s
+/// to hold is no brake worth the name (or the slide stalled).
+const T_RANGE: (f64, f64) = (0.0, 0.5);
 
 /// The range of μ (A): at most the plain stop-to-stop update, at least an
 /// eighth of it (three alternations).
 const MU_RANGE: (f64, f64) = (0.125, 1.0);
 
+/// A retract's braking: where and with what speed and acceleration.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Braking {
+    /// Position y_b [m].
+    pub y: f64,
+    /// Backward speed v_b [m/s] (> 0 retracting).
+    pub v: f64,
+    /// Backward acceleration a_b [m/s²] (> 0 speeding up).
+    pub a: f64,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Retract {
+    /// The fixed offset d_r of the stopping distance [m].
+    d: f64,
+    /// The dead time t_d, learned [s].
+    t: f64,
+    /// How the current retract braked.
+    braked: Option<Braking>,
+    /// The gain μ of the next update, and the sign of the last miss.
+    mu: f64,
+    last_miss_positive: Option<bool>,
+}
+
 impl Retract {
-    /// τ_v (A): measured in the paper's system, see the module text.
-    pub const TAU_V: f64 = 0.0177;
+    /// t_d,0 (A): measured in the paper's system (3 kg, 7 bar, friction
+    /// on): braked at 224.08 mm at 0.522 m/s and 3.49 m/s², it stopped
+    /// 24.44 mm past (the root of the quadratic: 41.1 ms).
+    pub const T0: f64 = 0.0411;
 
-    /// d_r,0 (A): measured in the paper's system (3 kg, 7 bar, friction
-    /// on): braked at 221.4 mm at 0.535 m/s, it stopped at 196.2 mm,
-    /// 25.2 mm = d_r,0 + τ_v·0.535 m/s.
-    pub const D0: f64 = 0.0252 - Self::TAU_V * 0.535;
+    /// d_r (A): none, the dead time explains the stops.
+    pub const D0: f64 = 0.0;
 
-    pub fn new(d0: f64, tau_v: f64) -> Self {
+    pub fn new(d0: f64, t0: f64) -> Self {
         Self {
             d: d0,
-            tau_v,
+            t: t0,
             braked: None,
             mu: MU_RANGE.1,
             last_miss_positive: None,
         }
     }
 
-    /// The stopping distance [m] from the braking speed `v` [m/s].
-    pub fn distance(&self, v: f64) -> f64 {
-        self.d + self.tau_v * v
+    /// The dead time t_d [s] learned so far.
+    pub fn dead_time(&self) -> f64 {
+        self.t
+    }
+
+    /// The stopping distance [m] braking at backward speed `v` [m/s] and
+    /// acceleration `a` [m/s²] (a deceleration counts as none: the brake
+    /// holds what the drive no longer pushes).
+    pub fn distance(&self, v: f64, a: f64) -> f64 {
+        self.d + v.max(0.0) * self.t + 0.5 * a.max(0.0) * self.t * self.t
+    }
+
+    /// The dead time [s] that explains a stop `d` [m] past a braking `b`.
+    pub fn dead_time_of(&self, b: &Braking, d: f64) -> f64 {
+        let (v, a, s) = (b.v.max(0.0), b.a.max(0.0), (d - self.d).max(0.0));
+        let root = v + (v * v + 2.0 * a * s).sqrt();
+        if root > 0.0 {
+            2.0 * s / root
+        } else {
+            self.t
+        }
     }
 
     /// A retract begins.
@@ -106,54 +149,54 @@ impl Retract {
         self.braked = None;
     }
 
-    /// Brake now? At position `y` [m], backward speed `v` [m/s], sample
-    /// period `ts` [s]: yes when the stop, braking half a sample from now,
-    /// is at or before `y_r`, or the slide is past y_r already.
-    pub fn brake_now(&mut self, y: f64, v: f64, y_r: f64, ts: f64) -> bool {
-        let v = v.max(0.0);
-        let predicted_stop = y - 0.5 * v * ts - self.distance(v);
-        let now = predicted_stop <= y_r || y <= y_r;
+    /// Brake now? At `b` (position, backward speed and acceleration),
+    /// sample period `ts` [s]: yes when the stop, braking half a sample
+    /// from now, is at or before `y_r`, or the slide is past y_r already.
+    pub fn brake_now(&mut self, b: Braking, y_r: f64, ts: f64) -> bool {
+        let predicted_stop = b.y - 0.5 * b.v.max(0.0) * ts - self.distance(b.v, b.a);
+        let now = predicted_stop <= y_r || b.y <= y_r;
         if now {
-            self.braked = Some((y, v));
+            self.braked = Some(b);
         }
         now
     }
 
     /// With a timer: how long after this sample [s] the predicted stop
     /// reaches `y_r`, if before the next sample; `step` is the travel over
-    /// the last sample period [m] (> 0 backward). The speed, and so D, is
-    /// taken as it is now: over one period it changes D by under 0.1 mm.
-    pub fn crossing_in(&self, y: f64, v: f64, step: f64, y_r: f64, ts: f64) -> Option<f64> {
+    /// the last sample period [m] (> 0 backward). Speed and acceleration,
+    /// and so D, are taken as they are now: over one period they change D
+    /// by under 0.1 mm.
+    pub fn crossing_in(&self, b: &Braking, step: f64, y_r: f64, ts: f64) -> Option<f64> {
         if step <= 0.0 {
             return None;
         }
-        let after = ts * (y - self.distance(v.max(0.0)) - y_r) / step;
+        let after = ts * (b.y - self.distance(b.v, b.a) - y_r) / step;
         (after < ts).then_some(after.max(0.0))
     }
 
-    /// The retract braked (by the timer) at `y_b` [m] with speed `v_b`.
-    pub fn brake_at(&mut self, y_b: f64, v_b: f64) {
-        self.braked = Some((y_b, v_b));
+    /// The retract braked (by the timer).
+    pub fn brake_at(&mut self, braking: Braking) {
+        self.braked = Some(braking);
     }
 
-    /// The retract came to rest at `y_s` [m]: learn d_r from it. Returns
-    /// the new d_r, None when this retract teaches nothing (too slow).
+    /// The retract came to rest at `y_s` [m]: learn t_d from it. Returns
+    /// the new t_d, None when this retract teaches nothing (too slow).
     pub fn stopped_at(&mut self, y_s: f64) -> Option<f64> {
-        let (y_b, v_b) = self.braked.take()?;
-        if v_b < MIN_LEARNING_SPEED {
+        let b = self.braked.take()?;
+        if b.v < MIN_LEARNING_SPEED {
             return None;
         }
-        // The stopping distance's error, measured from where it braked (so
-        // that the braking sample's rounding is not learned as an error).
-        let miss = (y_b - y_s) - self.distance(v_b);
+        // Measured from where it braked, so that the braking sample's
+        // rounding is not learned as an error.
+        let miss = self.dead_time_of(&b, b.y - y_s) - self.t;
         let positive = miss > 0.0;
         if let Some(last) = self.last_miss_positive {
             let factor = if last == positive { 1.5 } else { 0.5 };
             self.mu = (self.mu * factor).clamp(MU_RANGE.0, MU_RANGE.1);
         }
         self.last_miss_positive = Some(positive);
-        self.d = (self.d + self.mu * miss).clamp(-D_MAX, D_MAX);
-        Some(self.d)
+        self.t = (self.t + self.mu * miss).clamp(T_RANGE.0, T_RANGE.1);
+        Some(self.t)
     }
 }
 
@@ -161,90 +204,140 @@ impl Retract {
 mod tests {
     use super::*;
 
-    /// A retract at constant speed `v` from 0.25 m, sampled every `ts`
-    /// (the first sample `phase` of a sample's travel in), stopping `d`
-    /// past the braking point; the stop.
-    fn retract(r: &mut Retract, v: f64, d: f64, y_r: f64, ts: f64, phase: f64) -> f64 {
+    /// The test's slide: from rest at `y0`, backward with acceleration
+    /// `accel(s)` after s of travel (no speed limit but the one `accel`
+    /// sets), read every `ts` exactly; braked, it goes on with the speed
+    /// and acceleration of the command for `t_d`, then holds. The stop,
+    /// relative to y_r, and the braking.
+    fn retract(
+        r: &mut Retract,
+        y0: f64,
+        accel: &dyn Fn(f64) -> f64,
+        t_d: f64,
+        y_r: f64,
+        ts: f64,
+    ) -> (f64, Braking) {
+        // Fine integration between the samples (explicit midpoint).
+        let n = 100;
+        let dt = ts / n as f64;
+        let (mut s, mut v) = (0.0f64, 0.0f64);
         r.begin();
-        let mut y = 0.25 - phase * v * ts;
-        while !r.brake_now(y, v, y_r, ts) {
-            y -= v * ts;
-        }
-        let y_s = y - d;
-        r.stopped_at(y_s);
-        y_s
-    }
-
-    #[test]
-    fn the_second_retract_stops_at_y_r_within_half_a_sample_of_travel() {
-        let (y_r, ts) = (0.2, 1e-3);
-        for (v, d) in [(0.59, 0.025), (0.3, 0.012), (0.9, 0.04)] {
-            let mut r = Retract::new(Retract::D0, Retract::TAU_V);
-            let first = retract(&mut r, v, d, y_r, ts, 0.0);
-            // The sampling phase changes from retract to retract.
-            for phase in [0.13, 0.5, 0.77, 0.99] {
-                let y_s = retract(&mut r, v, d, y_r, ts, phase);
-                assert!(
-                    (y_s - y_r).abs() <= 0.5 * v * ts + 1e-12,
-                    "v = {v}: stop {y_s} (first {first}), D {} vs {d}",
-                    r.distance(v)
-                );
+        loop {
+            let b = Braking {
+                y: y0 - s,
+                v,
+                a: accel(s),
+            };
+            if r.brake_now(b, y_r, ts) {
+                let y_s = b.y - (b.v * t_d + 0.5 * b.a.max(0.0) * t_d * t_d);
+                r.stopped_at(y_s);
+                return (y_s - y_r, b);
+            }
+            for _ in 0..n {
+                let v_mid = v + 0.5 * dt * accel(s);
+                let s_mid = s + 0.5 * dt * v;
+                s += dt * v_mid;
+                v += dt * accel(s_mid);
             }
         }
     }
 
+    /// An acceleration that fades with the travel [m/s² from m]: 15 m/s²
+    /// at rest, e-fold every 20 mm (the meter-out throttle limits the
+    /// speed), 0.77 m/s at most.
+    fn drive(s: f64) -> f64 {
+        15.0 * (-s / 0.02).exp()
+    }
+
     #[test]
-    fn the_learned_distance_is_the_stops_and_slow_retracts_teach_nothing() {
-        let mut r = Retract::new(0.0, 0.02);
-        retract(&mut r, 0.5, 0.031, 0.2, 1e-4, 0.0);
-        // D(0.5 m/s) = 31 mm, predicted 10 mm: the miss (21 mm, to within
-        // half a sample of travel) goes to d_r whole (μ = 1).
-        let d = r.distance(0.5);
-        assert!((d - 0.031).abs() <= 0.5 * 0.5 * 1e-4 + 1e-12, "{d}");
+    fn after_one_retract_every_stop_is_at_y_r_wherever_the_retract_begins() {
+        // The slide's dead time is 47 ms, the first guess 41 ms: the first
+        // retract stops short or long, the next ones (begun 50, 30 and 24
+        // mm before y_r) on it, also the one that begins
+        // within one full-speed stopping distance of y_r. Sampled at 0.1
+        // ms (as a timer would brake): the predicted stop moves by about
+        // (v + a·t_d)·T_s per sample (~0.1 mm), the most that is left.
+        let (y_r, ts, t_d) = (0.2, 1e-4, 0.047);
+        let mut r = Retract::new(Retract::D0, Retract::T0);
+        let (first, _) = retract(&mut r, 0.25, &drive, t_d, y_r, ts);
+        assert!(first.abs() > 0.5e-3, "first miss {first}");
+        for start in [0.25, 0.23, 0.224, 0.25] {
+            let (miss, b) = retract(&mut r, start, &drive, t_d, y_r, ts);
+            assert!(
+                miss.abs() <= (b.v + b.a * t_d) * ts,
+                "from {start}: stop {miss} off y_r (braked {b:?}), t_d {}",
+                r.dead_time()
+            );
+        }
+        assert!((r.dead_time() - t_d).abs() < 1e-4, "{}", r.dead_time());
+    }
+
+    #[test]
+    fn an_accelerating_slide_stops_where_the_quadratic_says() {
+        // Constant 15 m/s² (a heavy slide far from its terminal speed):
+        // the dead time explains the stop whatever the speed at the brake.
+        let r = Retract::new(0.0, 0.045);
+        for v in [0.05, 0.3, 0.6] {
+            let b = Braking {
+                y: 0.23,
+                v,
+                a: 15.0,
+            };
+            let d = r.distance(v, 15.0);
+            assert!((d - (v * 0.045 + 7.5 * 0.045 * 0.045)).abs() < 1e-15);
+            assert!((r.dead_time_of(&b, d) - 0.045).abs() < 1e-12);
+        }
+        // Braked at rest: the dead time says nothing, the guess stays.
+        let rest = Braking::default();
+        assert_eq!(r.dead_time_of(&rest, 0.0), 0.045);
+    }
+
+    #[test]
+    fn the_first_guess_explains_the_measured_3_kg_stop() {
+        let r = Retract::new(Retract::D0, Retract::T0);
+        let b = Braking {
+            y: 0.22408,
+            v: 0.522,
+            a: 3.49,
+        };
+        let t = r.dead_time_of(&b, 0.02444);
+        assert!((t - Retract::T0).abs() < 0.1e-3, "{t}");
+    }
+
+    #[test]
+    fn slow_retracts_teach_nothing() {
+        let mut r = Retract::new(0.0, 0.04);
         r.begin();
-        assert!(r.brake_now(0.1999, 0.05, 0.2, 1e-3));
+        let b = Braking {
+            y: 0.1999,
+            v: 0.05,
+            a: 0.0,
+        };
+        assert!(r.brake_now(b, 0.2, 1e-3));
         assert_eq!(r.stopped_at(0.1998), None);
-        assert_eq!(r.distance(0.5), d);
+        assert_eq!(r.dead_time(), 0.04);
     }
 
     #[test]
-    fn a_stop_that_shortens_as_the_braking_point_moves_back_is_learned_without_ringing() {
-        // D(y_b) = 25 mm - 1.6·(y_b - 225 mm): braking 1 mm earlier, the
-        // slide (still accelerating) stops 1.6 mm shorter. With μ = 1 the
-        // miss is multiplied by -1.6 each retract (it rings and grows);
-        // the adaptation damps it.
-        let mut r = Retract::new(0.020, 0.0);
-        let mut misses = Vec::new();
-        for _ in 0..12 {
-            r.begin();
-            let y_b = 0.2 + r.distance(0.5);
-            let y_s = y_b - (0.025 - 1.6 * (y_b - 0.225));
-            r.braked = Some((y_b, 0.5));
-            r.stopped_at(y_s);
-            misses.push(y_s - 0.2);
+    fn a_scattered_dead_time_is_damped_not_followed() {
+        // Stops whose dead time alternates 40 / 44 ms about 42: after the
+        // alternations μ is down to an eighth and t_d stays within 1 ms of
+        // the mean, where μ = 1 would follow every swing of 4 ms.
+        let mut r = Retract::new(0.0, 0.042);
+        let mut last = Vec::new();
+        for k in 0..12 {
+            let t_true = if k % 2 == 0 { 0.040 } else { 0.044 };
+            let b = Braking {
+                y: 0.225,
+                v: 0.5,
+                a: 3.0,
+            };
+            r.brake_at(b);
+            r.stopped_at(b.y - (0.5 * t_true + 1.5 * t_true * t_true));
+            last.push(r.dead_time());
         }
-        let last = misses[misses.len() - 3..]
-            .iter()
-            .fold(0.0f64, |a, m| a.max(m.abs()));
-        assert!(last < 0.5e-3, "{misses:?}");
-        let first = misses[0].abs();
-        assert!(first > 1e-3, "{misses:?}");
-    }
-
-    #[test]
-    fn a_stop_that_grows_with_the_speed_as_measured_is_met_at_every_speed() {
-        // D(v) = 15.7 mm + 17.7 ms·v, retracts at 0.45-0.58 m/s in turn:
-        // after the first, every stop within half a sample of travel.
-        let mut r = Retract::new(0.0, Retract::TAU_V);
-        for (i, v) in [0.58, 0.45, 0.52, 0.55, 0.54].into_iter().enumerate() {
-            let d = Retract::D0 + Retract::TAU_V * v;
-            let y_s = retract(&mut r, v, d, 0.2, 1e-3, 0.3 * i as f64 % 1.0);
-            if i > 0 {
-                assert!(
-                    (y_s - 0.2).abs() <= 0.5 * v * 1e-3 + 1e-12,
-                    "v = {v}: {y_s}"
-                );
-            }
+        for t in &last[6..] {
+            assert!((t - 0.042).abs() < 1e-3, "{last:?}");
         }
     }
 }

@@ -22,9 +22,17 @@ use super::braking_start;
 use super::learning::{Learning, LearningGains, Rule};
 use super::piezo_pi::{PiGains, PiezoPi};
 use super::quantiser;
-use super::retract::{Retract, SPEED_SPAN};
+use super::retract::{Braking, Retract, ACCEL_SPAN, SPEED_SPAN};
 use super::signals::{table1, Phase, Signals};
 use super::standstill::{Direction, Progress, Standstill};
+
+/// Slowest switch from which the plant's slope is estimated [m/s] (A): a
+/// slide barely under way at y_f coasts a few counts.
+const MIN_SWITCH_SPEED: f64 = 0.1;
+
+/// Steepest plant slope believed for the first step (A): the secant's
+/// upper bound (a slope of 5 is noise, not a slide).
+const MAX_PHYSICS_SLOPE: f64 = 5.0;
 
 /// The data of eq. 31 for a first guess of y_f.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -89,11 +97,12 @@ pub struct Settings {
     /// Time the AR -> AL switch with a timer at the predicted crossing of
     /// y_f (see [`Bec::timer`]) instead of at a sample.
     pub timer_switch: bool,
-    /// First guess of the retract's stopping distance d_r [m]: how far the
-    /// slide travels past the RR braking point (learned from every retract
-    /// after, see [`super::retract`]).
+    /// Fixed offset d_r of the retract's stopping distance [m] (see
+    /// [`super::retract`]).
     pub d_rr_coast0: f64,
-    /// Growth of that distance with the braking speed τ_v [s].
+    /// First guess of the retract's dead time t_d [s]: the slide goes on
+    /// with its speed and acceleration this long past the RR braking
+    /// command (learned from every retract after).
     pub t_rr_speed: f64,
 }
 
@@ -125,7 +134,7 @@ impl Settings {
         predictive_switch: true,
         timer_switch: true,
         d_rr_coast0: Retract::D0,
-        t_rr_speed: Retract::TAU_V,
+        t_rr_speed: Retract::T0,
     };
 }
 
@@ -205,11 +214,11 @@ impl Settings {
                 "must lie in [-0.2, 0.2] m".into(),
             ));
         }
-        if !(self.t_rr_speed.is_finite() && (0.0..=1.0).contains(&self.t_rr_speed)) {
+        if !(self.t_rr_speed.is_finite() && (0.0..=0.5).contains(&self.t_rr_speed)) {
             return Err((
                 "t_rr_speed",
                 self.t_rr_speed,
-                "must lie in [0, 1] s (0 and d_rr_coast0 = 0: brake the retract at y_r)".into(),
+                "must lie in [0, 0.5] s (0 and d_rr_coast0 = 0: brake the retract at y_r)".into(),
             ));
         }
         if self.samples(self.t_standstill) < 2 {
@@ -392,8 +401,8 @@ pub struct Bec {
     /// The braking timer: fires this long after the last sample [s].
     timer: Option<f64>,
     /// For a timer set in RR: where the slide will be when it fires, and
-    /// its speed [m, m/s].
-    retract_timer: Option<(f64, f64)>,
+    /// its speed and acceleration.
+    retract_timer: Option<Braking>,
     /// How far the current trial started past y_r [m] (0 for a trial not
     /// begun by a retract): its braking point is y_f + shift.
     ///
@@ -406,6 +415,9 @@ pub struct Bec {
     /// retract's scatter: it learns from ε_k + shift, the error the same
     /// run from y_r would have had (the stop moved with the run).
     shift: f64,
+    /// The forward speed and acceleration the counts gave at the last
+    /// AR -> AL switch [m/s, m/s²]: the plant's slope for the first update.
+    at_switch: Option<(f64, f64)>,
     learning: Learning,
     pi: PiezoPi,
     /// Samples taken in the current phase.
@@ -478,7 +490,7 @@ impl Bec {
         self.prev_count = self.count;
         self.count = quantiser::count(y, self.settings.resolution);
         self.history.push(self.count);
-        if self.history.len() > SPEED_SPAN + 1 {
+        if self.history.len() > ACCEL_SPAN + 1 {
             self.history.remove(0);
         }
         if self.phase.is_terminal() {
@@ -550,9 +562,9 @@ impl Bec {
                     match self.after_stop {
                         AfterStop::Measure => self.measure(&mut notes),
                         AfterStop::NextTrial => {
-                            if let Some(d) = self.retract.stopped_at(y_q) {
+                            if let Some(t) = self.retract.stopped_at(y_q) {
                                 notes.push(Note::Event(format!(
-                                    "retract stopped at y = {y_q} m ({} m from y_r): d_r -> {d} m",
+                                    "retract stopped at y = {y_q} m ({} m from y_r): t_d -> {t} s",
                                     y_q - s.y_r
                                 )));
                             }
@@ -563,21 +575,28 @@ impl Bec {
                 }
             }
             Phase::Rr => {
-                let speed = self.speed_back();
+                let here = Braking {
+                    y: y_q,
+                    v: self.speed_back(),
+                    a: self.accel_back(),
+                };
                 let step = (self.prev_count - self.count) as f64 * s.resolution;
                 let timed = s
                     .timer_switch
-                    .then(|| self.retract.crossing_in(y_q, speed, step, s.y_r, s.ts));
+                    .then(|| self.retract.crossing_in(&here, step, s.y_r, s.ts));
                 let due = match timed {
-                    Some(_) => self.retract.brake_now(y_q, speed, s.y_r, 0.0),
-                    None => self.retract.brake_now(y_q, speed, s.y_r, s.ts),
+                    Some(_) => self.retract.brake_now(here, s.y_r, 0.0),
+                    None => self.retract.brake_now(here, s.y_r, s.ts),
                 };
                 if due {
                     self.after_stop = AfterStop::NextTrial;
                     self.enter(Phase::S, &mut notes);
                 } else if let Some(Some(after)) = timed {
                     self.timer = Some(after);
-                    self.retract_timer = Some((y_q - step * after / s.ts, speed));
+                    self.retract_timer = Some(Braking {
+                        y: y_q - step * after / s.ts,
+                        ..here
+                    });
                 } else if self.progress.push(self.count, Direction::Backward) >= n_stall {
                     let why = format!("stall in RR: no retraction for t_stall = {} s at y = {y_q} m, y_r = {} m never reached", s.t_stall, s.y_r);
                     self.fail(&mut notes, why);
@@ -641,11 +660,12 @@ impl Bec {
                     )));
                     self.enter(Phase::Al, &mut notes);
                 }
-                (Phase::Rr, Some((y_b, v_b))) => {
+                (Phase::Rr, Some(b)) => {
                     notes.push(Note::Event(format!(
-                        "retract braking timer: {after} s after the sample, at y = {y_b} m"
+                        "retract braking timer: {after} s after the sample, at y = {} m",
+                        b.y
                     )));
-                    self.retract.brake_at(y_b, v_b);
+                    self.retract.brake_at(b);
                     self.after_stop = AfterStop::NextTrial;
                     self.enter(Phase::S, &mut notes);
                 }
@@ -673,8 +693,49 @@ impl Bec {
         if n < 2 {
             return 0.0;
         }
-        let span = (n - 1) as f64 * self.settings.ts;
-        (self.history[0] - self.history[n - 1]) as f64 * self.settings.resolution / span
+        let first = n.saturating_sub(SPEED_SPAN + 1);
+        let span = (n - 1 - first) as f64 * self.settings.ts;
+        (self.history[first] - self.history[n - 1]) as f64 * self.settings.resolution / span
+    }
+
+    /// The backward acceleration [m/s²] (> 0 speeding up while retracting)
+    /// from the second difference of the counts [`ACCEL_SPAN`] periods
+    /// apart; 0 until that many samples of backward motion are in (a
+    /// window that holds the start from rest would read the start's speed
+    /// step as an acceleration still going on).
+    fn accel_back(&self) -> f64 {
+        self.accel(-1)
+    }
+
+    /// The acceleration along `direction` (+1 forward, -1 backward) [m/s²],
+    /// as [`Self::accel_back`] says.
+    fn accel(&self, direction: i64) -> f64 {
+        let n = self.history.len();
+        if n < ACCEL_SPAN + 1 {
+            return 0.0;
+        }
+        let window = &self.history[n - 1 - ACCEL_SPAN..];
+        if window.windows(2).any(|w| (w[1] - w[0]) * direction <= 0) {
+            return 0.0;
+        }
+        let half = ACCEL_SPAN / 2;
+        let (old, mid, new) = (
+            self.history[n - 1 - ACCEL_SPAN],
+            self.history[n - 1 - half],
+            self.history[n - 1],
+        );
+        let h = half as f64 * self.settings.ts;
+        (direction * (new - 2 * mid + old)) as f64 * self.settings.resolution / (h * h)
+    }
+
+    /// The plant's slope dy_s/dy_f for the first update, from the coast
+    /// `coast` [m] of the trial and the speed and acceleration at its
+    /// switch (see [`super::learning`]); None when the slide was not
+    /// under way.
+    fn physics_slope(&self, coast: f64) -> Option<f64> {
+        let (v, a) = self.at_switch?;
+        (v > MIN_SWITCH_SPEED && coast > 0.0)
+            .then(|| (1.0 + coast * a.max(0.0) / (v * v)).clamp(1.0, MAX_PHYSICS_SLOPE))
     }
 
     /// Comparisons of errors with bands tolerate float fuzz (errors are
@@ -684,6 +745,9 @@ impl Bec {
     }
 
     fn enter(&mut self, phase: Phase, notes: &mut Vec<Note>) {
+        if self.phase == Phase::Ar && phase == Phase::Al {
+            self.at_switch = Some((-self.speed_back(), self.accel(1)));
+        }
         self.timer = None;
         self.retract_timer = None;
         let y_q = self.y_q();
@@ -756,11 +820,15 @@ impl Bec {
             self.fail(notes, why);
             return;
         }
-        let (raw, rule) = self.learning.update(
+        let coast = s.y_p - self.epsilon - self.y_f();
+        let slope = self.physics_slope(coast);
+        let s = &self.settings;
+        let (raw, rule) = self.learning.update_with_slope(
             &s.learning,
             self.y_f,
             self.epsilon + self.shift,
             s.resolution,
+            slope,
         );
         // The braking start stays between y_r (an AR must happen) and y_p
         // (the AL coast always goes forward, braking past y_p cannot help).
@@ -781,6 +849,9 @@ impl Bec {
         let how = match rule {
             Rule::Lambda => format!("λ = {}", self.learning.lambda),
             Rule::Secant { slope } => format!("secant, slope {slope}"),
+            Rule::Physics { slope } => {
+                format!("λ = 1/{slope}: the plant's slope from the first coast")
+            }
         };
         let clamp_note = if next != raw {
             format!(", clamped from {raw} m to [{lo}, {hi}]")
@@ -811,20 +882,30 @@ impl Bec {
         )
     }
 
+    /// The band the *measured* error must be in for Done, so that the
+    /// true error is within ε_piezo: a reading of n counts says the true
+    /// error is within (n ± 1/2) counts, so the measured error may be at
+    /// most ε_piezo - res/2 (0 counts for ε_piezo = one count). Accepting
+    /// |ε| <= ε_piezo measured would let the true error reach 1.5 counts.
+    fn verified_band(&self) -> f64 {
+        let s = &self.settings;
+        (s.eps_piezo - 0.5 * s.resolution).max(0.0)
+    }
+
     fn piezo_sample(&mut self, notes: &mut Vec<Note>) {
         let s = &self.settings;
         let e = s.y_p - self.y_q();
         let u = self.pi.step(&s.pi, e);
         self.u_a = u;
-        let inside = self.within(e, s.eps_piezo);
+        let inside = self.within(e, self.verified_band());
         self.settle = if inside { self.settle + 1 } else { 0 };
         let stuck = !inside && self.pi.saturated();
         self.saturated = if stuck { self.saturated + 1 } else { 0 };
         if self.settle >= s.samples(s.t_settle) {
             notes.push(Note::Event(format!(
-                "positioned: |ε| = {} m <= eps_piezo = {} m held {} s, u_a = {u} V",
+                "positioned: |ε| = {} m (measured) <= eps_piezo - resolution/2 = {} m held {} s, u_a = {u} V",
                 e.abs(),
-                s.eps_piezo,
+                self.verified_band(),
                 s.t_settle
             )));
             self.enter(Phase::Done, notes);

@@ -74,7 +74,7 @@ impl Plant {
             v_rr: 0.5,
             // The controller's first guess of the retract's stopping
             // distance at 0.5 m/s fits this slide: its trials start at y_r.
-            brake_delay: (Retract::D0 + Retract::TAU_V * 0.5) / 0.5,
+            brake_delay: Retract::T0,
             coasting: 0.0,
             ar_start: y0,
             stop: Box::new(move |y_f, _, _| y_f + d),
