@@ -6,7 +6,7 @@
 //! cargo xtask test [--python-only] [--debug] [-- PYTEST_ARGS...]
 //! cargo xtask venv                                  create/update tests/.venv
 //! cargo xtask wheel                                 dist, then the Python package into tests/.venv
-//! cargo xtask run [-- ARGS...]                      dist, reference, `pneutronic run ARGS` (the main job)
+//! cargo xtask run [-- ARGS...]                      dist, reference, `pneutronic run ARGS`, the range sweep (the main job)
 //! cargo xtask bench [--repeats N]                   the speed figures, side by side with the baseline
 //! ```
 //!
@@ -23,6 +23,8 @@
 //!   leaving out the other codecs, encryption and the clock keeps the build
 //!   small and the archive timestamps fixed (1980-01-01), so packaging the
 //!   same inputs gives the same bytes.
+//! - `csv`: read the range sweep's table (quoted fields with commas) for
+//!   the report; already in the workspace through the sweep crate.
 //!
 //! Argument parsing is done by hand: three subcommands and three flags do
 //! not justify clap's compile time.
@@ -34,6 +36,7 @@ mod dist;
 mod fmu_lib;
 mod fuzz;
 mod model_description;
+mod range;
 mod run;
 mod sweep_bench;
 mod test;
@@ -71,7 +74,9 @@ commands:
                       the table of what was tried
   run [-- ARGS...]    the main job: dist, the monolithic reference, then
                       `pneutronic run ARGS` (no ARGS: the paper's experiment,
-                      results, figures and report.md in out/)
+                      results, figures and report.md in out/), then the
+                      operating-range sweep (systems/range.toml, 2 jobs)
+                      into out/range and its table appended to report.md
   bench [--repeats N] the speed figures: fmu-bench (old and new integrator),
                       then the paper system at h = 1 ms and 0.1 ms against
                       the baseline master and FMUs in $PNEUTRONIC_BASELINE

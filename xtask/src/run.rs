@@ -5,7 +5,10 @@
 //! with the master (`pneutronic run ARGS`; no ARGS: the default scenario,
 //! results in `out/`), whose report.md then includes that comparison. A
 //! `--scenario` among ARGS goes to the reference too, so that the report
-//! compares runs of the same parameter set.
+//! compares runs of the same parameter set. Then, when that run wrote a
+//! report, the operating range (`systems/range.toml`, 20 runs of the paper
+//! experiment over load mass x supply; see [`crate::range`]) is swept into
+//! `OUT/range` and its table appended to the report.
 
 use anyhow::Result;
 use std::ffi::OsString;
@@ -68,7 +71,16 @@ pub fn run(master_args: &[OsString]) -> Result<()> {
             ])
             .args(master_args)
             .current_dir(&ws.root),
-    )
+    )?;
+    if out.join("report.md").is_file() {
+        crate::range::run(&ws.root, &out)
+    } else {
+        eprintln!(
+            "xtask: no report.md in {}: the operating range is not run",
+            out.display()
+        );
+        Ok(())
+    }
 }
 
 #[cfg(test)]
