@@ -220,6 +220,12 @@ pub struct Controller {
     /// First guess of the retract's dead time t_d (valve and brake: the slide goes on with its speed and acceleration this long past the RR braking command), learned from each retract (A: measured in the paper system at 3 kg, 7 bar: 41.1 ms; 38-46 ms over 1-10 kg; 0..0.5 s)
     #[variable(vr = 52, causality = parameter, start = S.t_rr_speed, unit = "s", min = 0.0, max = 0.5)]
     pub t_rr_speed: f64,
+    /// Gross error a pneumatic trial must land within to go to the piezo while trials up to trials_gross remain (paper: 0.2 mm gross error; later trials need only the piezo's range; (0, eps_p])
+    #[variable(vr = 53, causality = parameter, start = S.eps_gross, unit = "m", min = 1.0e-09, max = 0.1)]
+    pub eps_gross: f64,
+    /// The last trial that must land within eps_gross (A: 4, so that the paper's 5 trials hold when a trial misses it)
+    #[variable(vr = 54, causality = parameter, start = S.trials_gross, min = 0, max = 1000)]
+    pub trials_gross: i32,
 
     bec: Bec,
     clock: SampleClock,
@@ -279,6 +285,8 @@ impl Controller {
             timer_switch: self.timer_switch,
             d_rr_coast0: self.d_rr_coast0,
             t_rr_speed: self.t_rr_speed,
+            eps_gross: self.eps_gross,
+            trials_gross: self.trials_gross.max(0) as u32,
         }
     }
 

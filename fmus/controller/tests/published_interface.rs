@@ -62,6 +62,8 @@ const PUBLISHED: &[(u32, &str, Kind)] = &[
     (50, "d_rr_coast0", Kind::Real),
     (51, "timer_switch", Kind::Boolean),
     (52, "t_rr_speed", Kind::Real),
+    (53, "eps_gross", Kind::Real),
+    (54, "trials_gross", Kind::Integer),
 ];
 
 #[test]

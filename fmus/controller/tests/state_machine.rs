@@ -265,10 +265,13 @@ fn more_trials_than_the_maximum_end_in_failed() {
 fn a_gross_error_within_eps_p_but_beyond_the_piezo_range_takes_another_trial() {
     // Trial 2 ends 0.6 mm short (within ε_p = 1 mm, outside ±0.35 mm): a
     // third trial, which overshoots by the 0.6 mm learned from that one-off
-    // disturbance; the fourth lands.
+    // disturbance; the fourth lands. (The piezo's range alone decides:
+    // ε_gross as wide as it.)
     let mut p = Plant::new(0.0, 0.0);
     p.stop = Box::new(|y_f, k, _| y_f + 0.02 - if k == 2 { 0.6e-3 } else { 0.0 });
-    let r = run(settings(), p, 10.0);
+    let mut s = settings();
+    s.eps_gross = s.piezo_range;
+    let r = run(s, p, 10.0);
     let trial = [Rr, S, Ar, Al, S];
     let expected: Vec<_> = [Reference, Ar, Al, S]
         .into_iter()
@@ -312,6 +315,41 @@ fn done_means_the_true_error_is_within_eps_piezo() {
     }
     // The cases do reach the count's edges, not only its centre.
     assert!(fractions.iter().any(|f| f.abs() > 0.3), "{fractions:?}");
+}
+
+/// The trial (1-based) that went to the piezo, and how far off it was.
+fn accepted(r: &common::Run) -> (u32, f64) {
+    let w = r
+        .rows
+        .windows(2)
+        .find(|w| w[0].phase == S && w[1].phase == Piezo)
+        .expect("a trial went to the piezo");
+    (w[1].trial, w[1].epsilon)
+}
+
+#[test]
+fn a_trial_beyond_eps_gross_takes_another_while_trials_remain() {
+    // Trial 1 lands 2 mm short, then every trial 0.3 mm short of y_p
+    // (within the piezo's 0.35 mm, beyond the paper's 0.2 mm) until trial
+    // `good`, which lands on it: up to trials_gross = 4 a trial 0.3 mm
+    // off costs another, after it the piezo takes the 0.3 mm.
+    for (good, expected_trial) in [(3, 3), (10, 5)] {
+        let mut p = Plant::new(0.0, 0.0);
+        p.stop = Box::new(move |y_f, k, _| match k {
+            1 => y_f + 0.028,
+            k if k < good => Y_P - 0.3e-3,
+            _ => Y_P,
+        });
+        let r = run(settings(), p, 10.0);
+        assert_eq!(r.last().phase, Done, "{:?}", r.warnings());
+        let (k, eps) = accepted(&r);
+        assert_eq!(k, expected_trial, "good from trial {good}: ε {eps}");
+        if good > 5 {
+            assert!(eps.abs() > settings().eps_gross, "{eps}");
+        } else {
+            assert!(eps.abs() <= settings().eps_gross, "{eps}");
+        }
+    }
 }
 
 #[test]

@@ -104,6 +104,12 @@ pub struct Settings {
     /// with its speed and acceleration this long past the RR braking
     /// command (learned from every retract after).
     pub t_rr_speed: f64,
+    /// Gross error a pneumatic trial must land within to go to the piezo
+    /// while trials up to `trials_gross` remain [m] (the paper's 0.2 mm);
+    /// after them the piezo's range suffices.
+    pub eps_gross: f64,
+    /// The last trial that must land within `eps_gross`.
+    pub trials_gross: u32,
 }
 
 impl Settings {
@@ -135,6 +141,8 @@ impl Settings {
         timer_switch: true,
         d_rr_coast0: Retract::D0,
         t_rr_speed: Retract::T0,
+        eps_gross: 0.2e-3,
+        trials_gross: 4,
     };
 }
 
@@ -233,6 +241,13 @@ impl Settings {
                 "rest_band",
                 self.rest_band,
                 "must be >= 0 (0: the count must not change at all)".into(),
+            ));
+        }
+        if !(self.eps_gross.is_finite() && self.eps_gross > 0.0 && self.eps_gross <= self.eps_p) {
+            return Err((
+                "eps_gross",
+                self.eps_gross,
+                format!("must lie in (0, eps_p = {}] m", self.eps_p),
             ));
         }
         if self.eps_piezo >= self.eps_p {
@@ -794,8 +809,24 @@ impl Bec {
             self.trial
         )));
         if self.within(eps, s.eps_p) {
-            if self.within(eps, s.piezo_range) {
+            // While trials remain, a trial must land within ε_gross (the
+            // paper's 0.2 mm) too: with the stops repeating to ±0.1 mm the
+            // next one usually does, for one trial more.
+            let band = if self.trial <= s.trials_gross {
+                s.piezo_range.min(s.eps_gross)
+            } else {
+                s.piezo_range
+            };
+            if self.within(eps, band) {
                 self.enter(Phase::Piezo, notes);
+                return;
+            }
+            if self.within(eps, s.piezo_range) {
+                notes.push(Note::Event(format!(
+                    "|ε| within the piezo's range but beyond eps_gross = {} m in trial {} <= trials_gross = {}: another trial",
+                    s.eps_gross, self.trial, s.trials_gross
+                )));
+                self.learn_and_retract(notes);
                 return;
             }
             notes.push(Note::Event(format!(
