@@ -606,3 +606,27 @@ fn one_clamp_that_the_next_trial_leaves_is_no_failure() {
     let r = run(settings(), p, 20.0);
     assert_eq!(r.last().phase, Done, "{:?}", r.warnings());
 }
+
+#[test]
+fn a_stop_too_steep_between_the_clamp_and_the_last_trial_fails_and_says_why() {
+    // y_p - y_r = 5 mm. Braking 2 mm after y_r the slide goes 12 mm past
+    // y_p; braking one count after y_r it stops 6 mm short (the valve
+    // barely opens): 18 mm of stop per 2 mm of braking start, a slope of 9.
+    let mut s = settings();
+    (s.y_r, s.y_f0) = (0.245, 0.247);
+    let mut p = Plant::new(0.245, 0.0);
+    p.stop = Box::new(|y_f, _, _| {
+        if y_f < 0.245 + 2.0 * RES {
+            Y_P - 6e-3
+        } else {
+            Y_P + 12e-3
+        }
+    });
+    let r = run(s, p, 20.0);
+    assert_eq!(r.last().phase, Failed, "{:?}", r.phases());
+    assert!(r.last().trial <= 3, "trial {}", r.last().trial);
+    let w = r.warnings().join("\n");
+    assert!(w.contains("infeasible"), "{w}");
+    assert!(w.contains("mm per mm of braking start"), "{w}");
+    assert!(w.contains("y_p - y_r = 5.000 mm"), "{w}");
+}

@@ -433,6 +433,9 @@ pub struct Bec {
     /// The forward speed and acceleration the counts gave at the last
     /// AR -> AL switch [m/s, m/s²]: the plant's slope for the first update.
     at_switch: Option<(f64, f64)>,
+    /// The learned y_f and the error it was learned from (ε + shift) of
+    /// the last update [m, m].
+    last_update: Option<(f64, f64)>,
     learning: Learning,
     pi: PiezoPi,
     /// Samples taken in the current phase.
@@ -876,6 +879,20 @@ impl Bec {
             self.fail(notes, why);
             return;
         }
+        // Braking one count after y_r the slide stopped short, braking at
+        // the last y_f it overshot: the stop moves between them by more
+        // than a slide's slope (the valve barely opens in so short a run),
+        // and no braking start lands repeatably within ε_p.
+        let learned = self.epsilon + self.shift;
+        if let (true, Some((y_f_prev, eps_prev))) = (self.clamped_low, self.last_update) {
+            let slope = (learned - eps_prev) / (y_f_prev - self.y_f);
+            if learned > 0.0 && eps_prev < 0.0 && slope > MAX_PHYSICS_SLOPE {
+                let why = self.too_steep(y_f_prev, eps_prev, slope);
+                self.fail(notes, why);
+                return;
+            }
+        }
+        self.last_update = Some((self.y_f, learned));
         self.clamped_low = low;
         let how = match rule {
             Rule::Lambda => format!("λ = {}", self.learning.lambda),
@@ -909,6 +926,25 @@ impl Bec {
              lower the supply pressure or the load mass",
             mm(self.y_f),
             mm(-self.epsilon),
+            mm(s.y_p - s.y_r)
+        )
+    }
+
+    /// Why no braking start can work, after a trial at the lower clamp
+    /// that stopped short of y_p and one at `y_f_prev` that went `-eps_prev`
+    /// past it: the stop moves `slope` m per m of braking start.
+    fn too_steep(&self, y_f_prev: f64, eps_prev: f64, slope: f64) -> String {
+        let s = &self.settings;
+        let mm = |m: f64| format!("{:.3} mm", m * 1e3);
+        format!(
+            "infeasible: braking at y_f = {} (one count after y_r) the slide stopped {} short of y_p, \
+             braking at {} it went {} past: the stop moves {slope:.1} mm per mm of braking start (more than \
+             {MAX_PHYSICS_SLOPE}), no braking start lands repeatably within eps_p; \
+             y_p - y_r = {} is too short a run: move y_r back (away from y_p)",
+            mm(self.y_f),
+            mm(self.epsilon),
+            mm(y_f_prev),
+            mm(-eps_prev),
             mm(s.y_p - s.y_r)
         )
     }
