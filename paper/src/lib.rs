@@ -94,6 +94,9 @@ pub struct PaperSystem {
     pub eps_piezo: f64,
     /// The largest correction the controller hands to the piezo [m].
     pub piezo_range: Option<f64>,
+    /// The gross error a trial must land within to go to the piezo while
+    /// trials remain [m], if the controller has one.
+    pub eps_gross: Option<f64>,
     pub resolution: Option<f64>,
     pub parameters: Vec<Param>,
 }
@@ -325,6 +328,7 @@ impl PaperSystem {
             eps_p: needed("eps_p")?,
             eps_piezo: needed("eps_piezo")?,
             piezo_range: ctrl_real("piezo_range"),
+            eps_gross: ctrl_real("eps_gross"),
             resolution: ctrl_real("resolution"),
             parameters,
         })

@@ -170,13 +170,15 @@ fn the_paper_experiment_meets_the_papers_numbers() {
     assert_eq!(last["accepted"], true);
     // Fig. 4: the piezo takes over only where |ε_k| is inside the band
     // ε_p and the piezo's range; every trial before was refused, so it
-    // ended outside one of them.
+    // ended outside one of them or (while trials remain) outside the
+    // paper's gross error ε_gross.
     let band = paper
         .eps_p
         .min(paper.piezo_range.expect("the controller has one"));
     assert!(num(last, "error_m").abs() <= band, "{last}");
+    let refused = band.min(paper.eps_gross.expect("the controller has one"));
     for t in &detail[..detail.len() - 1] {
-        assert!(num(t, "error_m").abs() > band, "{t}");
+        assert!(num(t, "error_m").abs() > refused, "{t}");
     }
     // the experiment's y_f,0 = 220 mm
     assert_eq!(num(&detail[0], "y_f_m"), 0.22);
@@ -331,6 +333,7 @@ fn figures_of_an_empty_trace_are_an_error_not_a_panic() {
         eps_p: 1e-3,
         eps_piezo: 0.02e-3,
         piezo_range: None,
+        eps_gross: None,
         resolution: Some(RESOLUTION),
         parameters: Vec::new(),
     };

@@ -536,7 +536,16 @@ fn every_trial_after_the_first_starts_within_1_mm_of_y_r() {
     // ahead of y_r, the later ones with the t_d they learned.
     for (delay, v_rr) in [(0.041, 0.5), (0.03, 0.7), (0.06, 0.4)] {
         let mut p = Plant::new(0.2, 0.0);
-        p.stop = Box::new(|y_f, k, _| y_f + 0.028 + if k % 2 == 0 { 1.5e-3 } else { -1.5e-3 });
+        // Trials 2-4 disturbed by ±3 mm (each misses ε_p): at least four
+        // trials, three of them begun by a retract.
+        p.stop = Box::new(|y_f, k, _| {
+            y_f + 0.028
+                + match k {
+                    2 | 4 => 3e-3,
+                    3 => -3e-3,
+                    _ => 0.0,
+                }
+        });
         (p.brake_delay, p.v_rr) = (delay, v_rr);
         let mut s = settings();
         s.max_trials = 6;

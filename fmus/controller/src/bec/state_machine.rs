@@ -433,6 +433,8 @@ pub struct Bec {
     /// The forward speed and acceleration the counts gave at the last
     /// AR -> AL switch [m/s, m/s²]: the plant's slope for the first update.
     at_switch: Option<(f64, f64)>,
+    /// The plant's slope g = dy_s/dy_f estimated from the first trial.
+    slope: Option<f64>,
     /// The learned y_f and the error it was learned from (ε + shift) of
     /// the last update [m, m].
     last_update: Option<(f64, f64)>,
@@ -477,7 +479,29 @@ impl Bec {
     /// The braking point of the current (or next) trial [m]: the learned
     /// y_f moved by the trial's start offset from y_r (see [`Self::shift`]).
     pub fn y_f(&self) -> f64 {
-        self.y_f + self.shift
+        self.y_f + self.shift * self.shift_factor()
+    }
+
+    /// How much of a trial's start offset δ its braking point moves by.
+    ///
+    /// The stop from a start y_r + δ braking at y_f + β is, to first
+    /// order, y_s(y_f) + β + c'·(β - δ) (c' = dc/dL, the coast's growth
+    /// with the run, = g - 1 for the plant's slope g). β = δ keeps the run
+    /// and moves the stop by δ; β = δ·(g - 1)/g keeps the stop. With g
+    /// estimated (the first update's), that is the factor, and the
+    /// learning sees ε as it is; without, the run is kept and the learning
+    /// sees ε + δ, the error the same run from y_r would have had.
+    fn shift_factor(&self) -> f64 {
+        self.slope.map_or(1.0, |g| (g - 1.0) / g)
+    }
+
+    /// The error the learning sees for the trial's error ε (see
+    /// [`Self::shift_factor`]).
+    fn learned_error(&self) -> f64 {
+        match self.slope {
+            Some(_) => self.epsilon,
+            None => self.epsilon + self.shift,
+        }
     }
     pub fn epsilon(&self) -> f64 {
         self.epsilon
@@ -856,14 +880,14 @@ impl Bec {
         }
         let coast = s.y_p - self.epsilon - self.y_f();
         let slope = self.physics_slope(coast);
+        let learned = self.learned_error();
         let s = &self.settings;
-        let (raw, rule) = self.learning.update_with_slope(
-            &s.learning,
-            self.y_f,
-            self.epsilon + self.shift,
-            s.resolution,
-            slope,
-        );
+        let (raw, rule) =
+            self.learning
+                .update_with_slope(&s.learning, self.y_f, learned, s.resolution, slope);
+        if self.slope.is_none() {
+            self.slope = slope;
+        }
         // The braking start stays between y_r (an AR must happen) and y_p
         // (the AL coast always goes forward, braking past y_p cannot help).
         let (lo, hi) = (s.y_r + s.resolution, s.y_p);
@@ -883,7 +907,6 @@ impl Bec {
         // the last y_f it overshot: the stop moves between them by more
         // than a slide's slope (the valve barely opens in so short a run),
         // and no braking start lands repeatably within ε_p.
-        let learned = self.epsilon + self.shift;
         if let (true, Some((y_f_prev, eps_prev))) = (self.clamped_low, self.last_update) {
             let slope = (learned - eps_prev) / (y_f_prev - self.y_f);
             if learned > 0.0 && eps_prev < 0.0 && slope > MAX_PHYSICS_SLOPE {
