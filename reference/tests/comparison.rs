@@ -341,8 +341,7 @@ fn cosim_converges_to_the_reference_over_the_first_trial() {
 /// The system's own algorithm at the default step (positioning.ssd:
 /// `adaptive` at 1 ms) ends after as many trials as the monolithic
 /// reference, and every trial stops within 10 µm of the reference's stop.
-/// Measured: 2 trials each, the stops within 1.1 µm (true position) of
-/// each other; plain Gauss-Seidel (measured with the earlier retract law)
+/// Measured: 3 trials each; plain Gauss-Seidel (measured with the earlier retract law)
 /// ended after 4, 60-500 µm off.
 #[test]
 fn the_default_algorithm_gives_the_references_trials_and_stops() {
@@ -382,9 +381,9 @@ fn the_default_algorithm_gives_the_references_trials_and_stops() {
 /// when the step halves."
 ///
 /// The co-simulation is the system's own (positioning.ssd: adaptive).
-/// Measured (positioning.ssd as committed): reference 249.9878 mm, Done
-/// after 2 trials; co-simulation 249.9879 mm at 1 ms (gap 0.07 µm) and at
-/// 0.5 ms (0.09 µm): both below the adaptive algorithm's floor
+/// Measured (positioning.ssd as committed): reference 250.0124 mm, Done
+/// after 3 trials; co-simulation 250.0123 mm at 1 ms (gap 0.02 µm) and at
+/// 0.5 ms (0.00 µm): both below the adaptive algorithm's floor
 /// ([`GAP_FLOOR`]), where a halved step need not shrink the gap. (Plain
 /// Gauss-Seidel at 1 ms, measured with the earlier retract law, was 0.3 mm
 /// off in trial 1, learned another path, 4 trials, and ended 23 µm off:
