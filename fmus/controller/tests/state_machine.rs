@@ -265,10 +265,13 @@ fn more_trials_than_the_maximum_end_in_failed() {
 fn a_gross_error_within_eps_p_but_beyond_the_piezo_range_takes_another_trial() {
     // Trial 2 ends 0.6 mm short (within ε_p = 1 mm, outside ±0.35 mm): a
     // third trial, which overshoots by the 0.6 mm learned from that one-off
-    // disturbance; the fourth lands.
+    // disturbance; the fourth lands. (The piezo's range alone decides:
+    // ε_gross as wide as it.)
     let mut p = Plant::new(0.0, 0.0);
     p.stop = Box::new(|y_f, k, _| y_f + 0.02 - if k == 2 { 0.6e-3 } else { 0.0 });
-    let r = run(settings(), p, 10.0);
+    let mut s = settings();
+    s.eps_gross = s.piezo_range;
+    let r = run(s, p, 10.0);
     let trial = [Rr, S, Ar, Al, S];
     let expected: Vec<_> = [Reference, Ar, Al, S]
         .into_iter()
@@ -279,6 +282,74 @@ fn a_gross_error_within_eps_p_but_beyond_the_piezo_range_takes_another_trial() {
     assert!(r.notes.iter().any(
         |n| matches!(n, controller::bec::Note::Event(m) if m.contains("beyond the piezo's range"))
     ));
+}
+
+#[test]
+fn done_means_the_true_error_is_within_eps_piezo() {
+    // A reading of n counts leaves the true position anywhere in that
+    // count: Done must wait for the measured error the true one cannot
+    // exceed ε_piezo from. Gross errors that leave the stage at every
+    // fraction of a count, and stages of several gains, so that the PI
+    // settles at every part of a count; a slow stage (50 ms lag), so
+    // that the error creeps through its last count for longer than
+    // t_settle (with |ε| <= one count measured, 1.16 counts true).
+    let mut fractions = Vec::new();
+    for (i, gross) in [0.1e-3, 0.213e-3, -0.137e-3, 0.3e-3, -0.29e-3, 0.0071e-3]
+        .into_iter()
+        .enumerate()
+    {
+        for gain in [40e-6, 70e-6, 110e-6] {
+            let mut p = Plant::new(0.0, 0.0);
+            p.stop = Box::new(move |y_f, k, _| y_f + 0.02 + if k == 2 { gross } else { 0.0 });
+            p.gain = gain;
+            p.tau_piezo = 0.05;
+            let r = run(settings(), p, 10.0);
+            assert_eq!(r.last().phase, Done, "gross {gross}, gain {gain}");
+            let error = r.last().load - Y_P;
+            assert!(
+                error.abs() <= RES + 1e-12,
+                "case {i}, gain {gain}: true final error {error} m past one count"
+            );
+            fractions.push(error / RES);
+        }
+    }
+    // The cases do reach the count's edges, not only its centre.
+    assert!(fractions.iter().any(|f| f.abs() > 0.3), "{fractions:?}");
+}
+
+/// The trial (1-based) that went to the piezo, and how far off it was.
+fn accepted(r: &common::Run) -> (u32, f64) {
+    let w = r
+        .rows
+        .windows(2)
+        .find(|w| w[0].phase == S && w[1].phase == Piezo)
+        .expect("a trial went to the piezo");
+    (w[1].trial, w[1].epsilon)
+}
+
+#[test]
+fn a_trial_beyond_eps_gross_takes_another_while_trials_remain() {
+    // Trial 1 lands 2 mm short, then every trial 0.3 mm short of y_p
+    // (within the piezo's 0.35 mm, beyond the paper's 0.2 mm) until trial
+    // `good`, which lands on it: up to trials_gross = 4 a trial 0.3 mm
+    // off costs another, after it the piezo takes the 0.3 mm.
+    for (good, expected_trial) in [(3, 3), (10, 5)] {
+        let mut p = Plant::new(0.0, 0.0);
+        p.stop = Box::new(move |y_f, k, _| match k {
+            1 => y_f + 0.028,
+            k if k < good => Y_P - 0.3e-3,
+            _ => Y_P,
+        });
+        let r = run(settings(), p, 10.0);
+        assert_eq!(r.last().phase, Done, "{:?}", r.warnings());
+        let (k, eps) = accepted(&r);
+        assert_eq!(k, expected_trial, "good from trial {good}: ε {eps}");
+        if good > 5 {
+            assert!(eps.abs() > settings().eps_gross, "{eps}");
+        } else {
+            assert!(eps.abs() <= settings().eps_gross, "{eps}");
+        }
+    }
 }
 
 #[test]
@@ -461,11 +532,20 @@ fn trial_starts(r: &common::Run) -> Vec<(u32, f64)> {
 #[test]
 fn every_trial_after_the_first_starts_within_1_mm_of_y_r() {
     // The slide coasts past the retract's braking point for 30-60 ms at
-    // 0.4-0.7 m/s (12-42 mm): the first retract brakes d_r,0 + τ_v·v
-    // ahead of y_r, the later ones with the d_r they learned.
+    // 0.4-0.7 m/s (12-42 mm): the first retract brakes d_r + v·t_d,0
+    // ahead of y_r, the later ones with the t_d they learned.
     for (delay, v_rr) in [(0.041, 0.5), (0.03, 0.7), (0.06, 0.4)] {
         let mut p = Plant::new(0.2, 0.0);
-        p.stop = Box::new(|y_f, k, _| y_f + 0.028 + if k % 2 == 0 { 1.5e-3 } else { -1.5e-3 });
+        // Trials 2-4 disturbed by ±3 mm (each misses ε_p): at least four
+        // trials, three of them begun by a retract.
+        p.stop = Box::new(|y_f, k, _| {
+            y_f + 0.028
+                + match k {
+                    2 | 4 => 3e-3,
+                    3 => -3e-3,
+                    _ => 0.0,
+                }
+        });
         (p.brake_delay, p.v_rr) = (delay, v_rr);
         let mut s = settings();
         s.max_trials = 6;
@@ -478,8 +558,9 @@ fn every_trial_after_the_first_starts_within_1_mm_of_y_r() {
                 "delay {delay} s, v_rr {v_rr} m/s: trial {k} starts at {y} m: {starts:?}"
             );
         }
-        // The first retract's miss is what d_r,0 predicts wrongly: the
-        // coast v·delay against d_r,0 (sampled within half a sample).
+        // The first retract's miss is what t_d,0 predicts wrongly: the
+        // coast v·delay against d_r + v·t_d,0 (sampled within half a
+        // sample).
         let (k, y) = starts[1];
         let miss = settings().d_rr_coast0 + settings().t_rr_speed * v_rr - v_rr * delay;
         assert!(
@@ -492,7 +573,7 @@ fn every_trial_after_the_first_starts_within_1_mm_of_y_r() {
 
 #[test]
 fn without_retract_anticipation_trials_start_a_coast_before_y_r() {
-    // d_r,0 = 0 and a retract that teaches itself only after the first:
+    // d_r = 0, t_d,0 = 0: a retract that teaches itself only after the first:
     // the old behaviour for the first retract, 20.5 mm (0.5 m/s · 41 ms) past.
     let mut s = settings();
     (s.d_rr_coast0, s.t_rr_speed) = (0.0, 0.0);
@@ -533,4 +614,28 @@ fn one_clamp_that_the_next_trial_leaves_is_no_failure() {
     p.stop = Box::new(|y_f, k, _| if k == 1 { 0.275 } else { y_f + 0.03 });
     let r = run(settings(), p, 20.0);
     assert_eq!(r.last().phase, Done, "{:?}", r.warnings());
+}
+
+#[test]
+fn a_stop_too_steep_between_the_clamp_and_the_last_trial_fails_and_says_why() {
+    // y_p - y_r = 5 mm. Braking 2 mm after y_r the slide goes 12 mm past
+    // y_p; braking one count after y_r it stops 6 mm short (the valve
+    // barely opens): 18 mm of stop per 2 mm of braking start, a slope of 9.
+    let mut s = settings();
+    (s.y_r, s.y_f0) = (0.245, 0.247);
+    let mut p = Plant::new(0.245, 0.0);
+    p.stop = Box::new(|y_f, _, _| {
+        if y_f < 0.245 + 2.0 * RES {
+            Y_P - 6e-3
+        } else {
+            Y_P + 12e-3
+        }
+    });
+    let r = run(s, p, 20.0);
+    assert_eq!(r.last().phase, Failed, "{:?}", r.phases());
+    assert!(r.last().trial <= 3, "trial {}", r.last().trial);
+    let w = r.warnings().join("\n");
+    assert!(w.contains("infeasible"), "{w}");
+    assert!(w.contains("mm per mm of braking start"), "{w}");
+    assert!(w.contains("y_p - y_r = 5.000 mm"), "{w}");
 }
