@@ -12,6 +12,22 @@ pub fn cargo() -> Command {
     Command::new(std::env::var_os("CARGO").unwrap_or_else(|| OsString::from("cargo")))
 }
 
+/// `cargo run --release --quiet -p pneutronic-cli -- SUBCOMMAND`: the
+/// release CLI, built if needed; its arguments follow.
+pub fn release_cli(subcommand: &str) -> Command {
+    let mut command = cargo();
+    command.args([
+        "run",
+        "--release",
+        "--quiet",
+        "-p",
+        "pneutronic-cli",
+        "--",
+        subcommand,
+    ]);
+    command
+}
+
 /// Runs `command` to completion, inheriting stdin/stdout/stderr, and
 /// returns its exit status; fails only if it could not be started.
 pub fn status(command: &mut Command) -> Result<ExitStatus> {

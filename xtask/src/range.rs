@@ -23,15 +23,8 @@ const JOBS: &str = "2";
 pub fn run(root: &Path, out: &Path) -> Result<()> {
     let dir = out.join("range");
     cmd::run(
-        cmd::cargo()
+        cmd::release_cli("sweep")
             .args([
-                "run",
-                "--release",
-                "--quiet",
-                "-p",
-                "pneutronic-cli",
-                "--",
-                "sweep",
                 "systems/range.toml",
                 "--quiet",
                 "--jobs",

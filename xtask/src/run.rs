@@ -59,16 +59,7 @@ pub fn run(master_args: &[OsString]) -> Result<()> {
     }
     cmd::run(reference.current_dir(&ws.root))?;
     cmd::run(
-        cmd::cargo()
-            .args([
-                "run",
-                "--release",
-                "--quiet",
-                "-p",
-                "pneutronic-cli",
-                "--",
-                "run",
-            ])
+        cmd::release_cli("run")
             .args(master_args)
             .current_dir(&ws.root),
     )?;
