@@ -14,9 +14,11 @@ use pneutronic_reference::cosim;
 use pneutronic_reference::reference::{run, Config};
 use pneutronic_reference::run::Run;
 
-/// Largest |a - b| at the times both traces share (to 1 ns).
-fn shared_gap(a: &Run, b: &Run) -> f64 {
+/// Largest |a - b| at the times both traces share (to 1 ns), and the
+/// first shared time where the gap passes 10 µm (None: it never does).
+fn shared_gap(a: &Run, b: &Run) -> (f64, Option<f64>) {
     let mut gap: f64 = 0.0;
+    let mut first_past_10_um = None;
     let mut j = 0;
     for &(t, y) in &a.trace {
         while j < b.trace.len() && b.trace[j].0 < t - 1e-9 {
@@ -24,11 +26,19 @@ fn shared_gap(a: &Run, b: &Run) -> f64 {
         }
         if let Some(&(tb, yb)) = b.trace.get(j) {
             if (tb - t).abs() < 1e-9 {
-                gap = gap.max((yb - y).abs());
+                let d = (yb - y).abs();
+                gap = gap.max(d);
+                if d > 10e-6 && first_past_10_um.is_none() {
+                    first_past_10_um = Some(t);
+                }
             }
         }
     }
-    gap
+    (gap, first_past_10_um)
+}
+
+fn when(t: Option<f64>) -> String {
+    t.map_or("never".into(), |t| format!("from t = {t:.3} s"))
 }
 
 fn stops(r: &Run) -> String {
@@ -57,17 +67,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             tolerance,
             ..Config::default()
         })?;
+        let (gap, past) = shared_gap(&tight, &r);
         println!(
-            "reference rtol {tolerance:e}: {} trials, stops [mm] {}, whole-run gap to rtol {:e}: {:.2} µm",
+            "reference rtol {tolerance:e}: {} trials, stops [mm] {}, whole-run gap to rtol {:e}: {:.2} µm (past 10 µm {})",
             tight.trials,
             stops(&tight),
             config.tolerance,
-            shared_gap(&tight, &r) * 1e6
+            gap * 1e6,
+            when(past)
         );
     }
     println!(
-        "\n{:>14} {:>7} {:>16} {:>18} {:>10} {:>8}",
-        "coupling tol", "trials", "max stop gap µm", "whole-run gap µm", "doSteps", "wall s"
+        "\n{:>14} {:>7} {:>16} {:>18} {:>20} {:>10} {:>8}",
+        "coupling tol",
+        "trials",
+        "max stop gap µm",
+        "whole-run gap µm",
+        "past 10 µm",
+        "doSteps",
+        "wall s"
     );
     let h = 1e-3;
     // Tighter than 1e-5 the substeps reach the smallest one (1/128 of h)
@@ -78,11 +96,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         })?;
         let stop = stop_gaps(&c.run, &r).into_iter().fold(0.0, f64::max);
         let gap = trajectory_gap(&c.run, &r, h).unwrap_or(f64::NAN);
+        let (_, past) = shared_gap(&c.run, &r);
         println!(
-            "{tolerance:>14e} {:>7} {:>16.3} {:>18.3} {:>10} {:>8.2}",
+            "{tolerance:>14e} {:>7} {:>16.3} {:>18.3} {:>20} {:>10} {:>8.2}",
             c.run.trials,
             stop * 1e6,
             gap * 1e6,
+            when(past),
             c.do_steps,
             c.run.wall_time_s
         );

@@ -317,6 +317,32 @@ fn done_means_the_true_error_is_within_eps_piezo() {
     assert!(fractions.iter().any(|f| f.abs() > 0.3), "{fractions:?}");
 }
 
+#[test]
+fn a_target_between_two_counts_is_held_at_the_nearer_count_and_done() {
+    // A target that is not a multiple of the resolution (any y_p a user
+    // or a sweep picks) can never be read as zero error. The loop holds
+    // the count nearest the target, which is within the band: Done, the
+    // true error within one count. Before, the PI drove the measured
+    // error itself to zero and hunted between the two counts beside the
+    // target until the piezo phase timed out (Failed).
+    for fraction in [0.2, 0.45, 0.499, 0.501, 0.55, 0.8] {
+        let mut s = settings();
+        s.y_p = Y_P + fraction * RES;
+        let y_p = s.y_p;
+        let r = run(s, Plant::new(0.0, 0.03), 10.0);
+        assert_eq!(
+            r.last().phase,
+            Done,
+            "target {fraction} of a count past a count"
+        );
+        let error = r.last().load - y_p;
+        assert!(
+            error.abs() <= RES + 1e-12,
+            "target {fraction} of a count past a count: true final error {error} m past one count"
+        );
+    }
+}
+
 /// The trial (1-based) that went to the piezo, and how far off it was.
 fn accepted(r: &common::Run) -> (u32, f64) {
     let w = r

@@ -982,10 +982,20 @@ impl Bec {
         (s.eps_piezo - 0.5 * s.resolution).max(0.0)
     }
 
+    /// The count the piezo loop holds: the one nearest the target. A
+    /// target between two counts (any y_p not a multiple of the
+    /// resolution) cannot be read as zero error; a loop driving the
+    /// measured error itself to zero hunts between the two counts beside
+    /// it and never settles, although the nearer one is within the band.
+    fn piezo_setpoint(&self) -> f64 {
+        let s = &self.settings;
+        quantiser::position(quantiser::count(s.y_p, s.resolution), s.resolution)
+    }
+
     fn piezo_sample(&mut self, notes: &mut Vec<Note>) {
         let s = &self.settings;
         let e = s.y_p - self.y_q();
-        let u = self.pi.step(&s.pi, e);
+        let u = self.pi.step(&s.pi, self.piezo_setpoint() - self.y_q());
         self.u_a = u;
         let inside = self.within(e, self.verified_band());
         self.settle = if inside { self.settle + 1 } else { 0 };
