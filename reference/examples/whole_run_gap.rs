@@ -58,6 +58,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         r.trials,
         stops(&r)
     );
+    let mut tightest = None;
     for tolerance in [
         config.tolerance * 10.0,
         config.tolerance / 10.0,
@@ -76,14 +77,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             gap * 1e6,
             when(past)
         );
+        tightest = Some((tolerance, tight));
     }
+    let (tightest_tol, tightest) = tightest.expect("three tolerances were run");
     println!(
-        "\n{:>14} {:>7} {:>16} {:>18} {:>20} {:>10} {:>8}",
+        "\n{:>14} {:>7} {:>16} {:>18} {:>20} {:>20} {:>10} {:>8}",
         "coupling tol",
         "trials",
         "max stop gap µm",
         "whole-run gap µm",
         "past 10 µm",
+        "gap to tightest µm",
         "doSteps",
         "wall s"
     );
@@ -97,15 +101,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let stop = stop_gaps(&c.run, &r).into_iter().fold(0.0, f64::max);
         let gap = trajectory_gap(&c.run, &r, h).unwrap_or(f64::NAN);
         let (_, past) = shared_gap(&c.run, &r);
+        let to_tightest = trajectory_gap(&c.run, &tightest, h).unwrap_or(f64::NAN);
         println!(
-            "{tolerance:>14e} {:>7} {:>16.3} {:>18.3} {:>20} {:>10} {:>8.2}",
+            "{tolerance:>14e} {:>7} {:>16.3} {:>18.3} {:>20} {:>20.3} {:>10} {:>8.2}",
             c.run.trials,
             stop * 1e6,
             gap * 1e6,
             when(past),
+            to_tightest * 1e6,
             c.do_steps,
             c.run.wall_time_s
         );
     }
+    println!("(gap to tightest: against the reference at rtol {tightest_tol:e})");
     Ok(())
 }
