@@ -1,5 +1,5 @@
-//! The `pneutronic` command line: run a system, inspect an FMU, export the
-//! paper's system as an `.ssp`.
+//! The `pneutronic` command line: run a system, sweep its parameters, inspect
+//! an FMU, export the paper's system as an `.ssp`.
 
 mod exit;
 mod interrupt;
