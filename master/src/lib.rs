@@ -37,6 +37,7 @@ pub mod observer;
 pub mod order;
 pub mod results;
 pub mod run;
+pub mod scratch;
 pub mod simulator;
 pub mod system;
 pub mod wiring;

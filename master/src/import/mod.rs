@@ -44,7 +44,7 @@ pub struct Fmu {
     pub resource_uri: String,
     functions: Functions,
     _library: libloading::Library,
-    dir: tempfile::TempDir,
+    dir: crate::scratch::ScratchDir,
     by_name: HashMap<String, usize>,
     /// For each variable (by index): `None` if it is no output, else the
     /// indices of the inputs it depends on directly (`dependencies`).
@@ -78,15 +78,12 @@ impl Fmu {
     pub fn open(path: &Path) -> Result<Self, Error> {
         let file = std::fs::File::open(path)
             .map_err(|e| Error::fmu(path, format!("cannot open the FMU: {e}")))?;
-        let dir = tempfile::Builder::new()
-            .prefix("pneutronic-fmu-")
-            .tempdir()
-            .map_err(|e| {
-                Error::fmu(
-                    path,
-                    format!("cannot create a temporary folder to unzip into: {e}"),
-                )
-            })?;
+        let dir = crate::scratch::ScratchDir::new("pneutronic-fmu-").map_err(|e| {
+            Error::fmu(
+                path,
+                format!("cannot create a temporary folder to unzip into: {e}"),
+            )
+        })?;
         crate::archive::unpack(file, dir.path(), &crate::archive::Limits::default())
             .map_err(|e| Error::fmu(path, format!("not a valid FMU: {e}")))?;
 

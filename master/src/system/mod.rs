@@ -36,7 +36,7 @@ pub struct SystemDescription {
     /// contained), false for a local `.ssd`, whose paths are the user's.
     pub confined: bool,
     /// Where an `.ssp` was unzipped; removed with the description.
-    pub(crate) _unpacked: Option<tempfile::TempDir>,
+    pub(crate) _unpacked: Option<crate::scratch::ScratchDir>,
 }
 
 #[derive(Debug, Clone, PartialEq)]

@@ -595,10 +595,7 @@ pub fn read_ssv(xml: &str, origin: &str) -> Result<Vec<ParameterValue>, Error> {
 /// Read an `.ssp`: unzip it to a temporary folder (kept as long as the
 /// description) and read its `SystemStructure.ssd`.
 pub fn read_ssp(path: &Path) -> Result<SystemDescription, Error> {
-    let dir = tempfile::Builder::new()
-        .prefix("pneutronic-ssp-")
-        .tempdir()
-        .map_err(|e| Error::io(path, e))?;
+    let dir = crate::scratch::ScratchDir::new("pneutronic-ssp-").map_err(|e| Error::io(path, e))?;
     crate::archive::unpack_file(path, dir.path(), &crate::archive::Limits::default())
         .map_err(|e| Error::system(format!("{}: not a valid SSP archive: {e}", path.display())))?;
     let ssd_path: PathBuf = dir.path().join("SystemStructure.ssd");
