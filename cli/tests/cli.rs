@@ -220,6 +220,56 @@ fn the_default_run_is_the_papers_experiment_with_its_report() {
     assert_eq!(summary["positioning"]["end"], "not done by stop time");
 }
 
+/// An exported `.ssp` binds its scenario at the components (ecos reads
+/// only those); a `--scenario` given when running it must still win, as it
+/// does on the embedded system.
+#[test]
+fn a_scenario_on_the_command_line_wins_over_an_exported_archives_bindings() {
+    if !packaged(&["valve", "cylinder", "piezo", "controller"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let ssp = dir.path().join("positioning.ssp");
+    let export = pneutronic()
+        .args(["export-ssp", "--scenario", "paper-experiment", "--fmu-dir"])
+        .arg(paper_fmu_dir())
+        .arg("--output")
+        .arg(&ssp)
+        .output()
+        .unwrap();
+    assert!(
+        export.status.success(),
+        "{}",
+        String::from_utf8_lossy(&export.stderr)
+    );
+    let out = dir.path().join("out");
+    let done = pneutronic()
+        .args(["run"])
+        .arg(&ssp)
+        .args([
+            "--scenario",
+            "paper-simulation",
+            "--quiet",
+            "--allow-unfinished",
+        ])
+        .args(["--stop-time", "0.01", "--output-dir"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert!(done.status.success(), "{stderr}");
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    // The experiment turns friction on; the simulation, bound last, off.
+    assert!(
+        report.contains("| `mpl.friction_on` | false | systems/paper-simulation.ssv |"),
+        "{report}"
+    );
+    assert!(
+        report.contains("| `bec.eps_p` | 0.00025 m (0.25 mm) | systems/paper-simulation.ssv |"),
+        "{report}"
+    );
+}
+
 /// The exit codes of a positioning that did not end in Done: 4 not done
 /// by the stop time, 3 Failed (here: y_r so close to y_p that the coast
 /// after AL cannot fit), and 0 for both with --allow-unfinished.

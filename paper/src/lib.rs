@@ -263,9 +263,7 @@ impl PaperSystem {
             if sets.iter().any(|(n, _)| n == full) {
                 return "--set".into();
             }
-            if let Some(p) = system.parameters.iter().rev().find(|p| p.name == full) {
-                return p.origin.clone();
-            }
+            // A component's own binding wins over the system's.
             let inst = &w.nodes[r.instance].name;
             if let Some(p) = system.component(inst).and_then(|c| {
                 c.parameters
@@ -273,6 +271,9 @@ impl PaperSystem {
                     .rev()
                     .find(|p| format!("{inst}.{}", p.name) == full)
             }) {
+                return p.origin.clone();
+            }
+            if let Some(p) = system.parameters.iter().rev().find(|p| p.name == full) {
                 return p.origin.clone();
             }
             "FMU start value".into()
@@ -288,9 +289,18 @@ impl PaperSystem {
                 role_instance(*role).map(|i| format!("{}.{var}", w.nodes[i].name))
             })
             .collect();
-        for p in &system.parameters {
-            if !names.contains(&p.name) {
-                names.push(p.name.clone());
+        // Every value the system binds, at system or component level (an
+        // exported .ssp and a scenario bind at the components).
+        let bound = system.parameters.iter().map(|p| p.name.clone()).chain(
+            system.components.iter().flat_map(|c| {
+                c.parameters
+                    .iter()
+                    .map(move |p| format!("{}.{}", c.name, p.name))
+            }),
+        );
+        for name in bound {
+            if !names.contains(&name) {
+                names.push(name);
             }
         }
         let parameters = names

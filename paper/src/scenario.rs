@@ -48,14 +48,13 @@ impl Scenario {
         format!("systems/{}.ssv", self.name())
     }
 
-    /// Bind the scenario to `system` at system level, after the bindings
-    /// the system already has (so the scenario wins over them; `--set`
-    /// still wins over the scenario).
+    /// Bind the scenario to `system` after every binding the system
+    /// already has, at system or component level, so that the scenario
+    /// wins over all of them (also over an exported `.ssp`, which binds
+    /// everything at its components); `--set` still wins over the
+    /// scenario. The system's values end up at its components.
     pub fn apply(self, system: &mut SystemDescription) -> Result<(), Error> {
-        system
-            .parameters
-            .extend(read_ssv(self.ssv(), &self.file())?);
-        Ok(())
+        system.bind_over_all(&read_ssv(self.ssv(), &self.file())?)
     }
 }
 
@@ -103,15 +102,24 @@ mod tests {
     }
 
     #[test]
-    fn a_scenario_is_bound_at_system_level_after_the_systems_own_values() {
+    fn a_scenario_wins_over_the_values_a_file_binds_at_its_components() {
+        // An exported system: every value bound at the components, among
+        // them the experiment's friction on.
         let mut system = SystemDescription::positioning(std::path::Path::new("dist")).unwrap();
-        let before = system.parameters.len();
+        Scenario::PaperExperiment.apply(&mut system).unwrap();
         Scenario::PaperSimulation.apply(&mut system).unwrap();
-        let added = &system.parameters[before..];
-        assert!(added
+        assert!(system.parameters.is_empty());
+        let mpl = system.component("mpl").unwrap();
+        let last = mpl
+            .parameters
             .iter()
-            .all(|p| p.origin == "systems/paper-simulation.ssv"));
-        assert!(added.iter().all(|p| p.name.split_once('.').is_some()));
-        assert!(added.iter().any(|p| p.name == "mpl.friction_on"));
+            .rev()
+            .find(|p| p.name == "friction_on")
+            .unwrap();
+        assert_eq!(last.value, Value::Boolean(false));
+        assert_eq!(last.origin, "systems/paper-simulation.ssv");
+        // The system's own component values are kept ahead of it.
+        let dpf = system.component("dpf").unwrap();
+        assert_eq!(dpf.parameters[0].name, "configuration");
     }
 }

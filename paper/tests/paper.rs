@@ -275,17 +275,23 @@ fn a_scenario_file_bound_in_an_ssd_is_the_cli_scenario() {
             &format!("<ssd:ParameterBindings><ssd:ParameterBinding source=\"{file}\"/></ssd:ParameterBindings>\n    <ssd:Elements>"),
             1,
         );
-        let bound = SystemDescription::open(&write(dir.path(), "bound.ssd", &text)).unwrap();
+        let mut bound = SystemDescription::open(&write(dir.path(), "bound.ssd", &text)).unwrap();
+        assert!(!bound.parameters.is_empty());
+        bound.bind_at_components().unwrap();
         let mut cli = SystemDescription::positioning(dir.path()).unwrap();
         s.apply(&mut cli).unwrap();
-        let values = |d: &SystemDescription| {
-            d.parameters
-                .iter()
-                .map(|p| (p.name.clone(), p.value.clone()))
-                .collect::<Vec<_>>()
+        // The value each component gets: the last binding of each name.
+        let effective = |d: &SystemDescription| {
+            let mut m = std::collections::BTreeMap::new();
+            for c in &d.components {
+                for p in &c.parameters {
+                    m.insert((c.name.clone(), p.name.clone()), p.value.clone());
+                }
+            }
+            m
         };
-        assert!(!bound.parameters.is_empty());
-        assert_eq!(values(&bound), values(&cli), "{file}");
+        assert!(effective(&cli).contains_key(&("mpl".into(), "friction_on".into())));
+        assert_eq!(effective(&bound), effective(&cli), "{file}");
     }
 }
 

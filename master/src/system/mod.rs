@@ -217,13 +217,51 @@ impl SystemDescription {
     /// components'), so an exported system binds everything there. An
     /// instance name that is no component is an error naming the value.
     pub fn bind_at_components(&mut self) -> Result<(), Error> {
-        let mut moved: Vec<Vec<ParameterValue>> = vec![Vec::new(); self.components.len()];
-        for p in &self.parameters {
-            let found = self.components.iter().position(|c| {
-                p.name
-                    .strip_prefix(c.name.as_str())
-                    .is_some_and(|rest| rest.len() > 1 && rest.starts_with('.'))
-            });
+        let moved = self.split_by_component(&self.parameters)?;
+        self.parameters.clear();
+        for (c, mut values) in self.components.iter_mut().zip(moved) {
+            values.append(&mut c.parameters);
+            c.parameters = values;
+        }
+        Ok(())
+    }
+
+    /// Bind `values` (`instance.variable`) after every binding the system
+    /// has, at system or component level, so that they win over all of
+    /// them: what a value the user names on the command line (a scenario)
+    /// must do, also on a system whose file binds everything at its
+    /// components (an exported `.ssp`). An instance name that is no
+    /// component is an error naming the value; nothing is bound then.
+    pub fn bind_over_all(&mut self, values: &[ParameterValue]) -> Result<(), Error> {
+        let per_component = self.split_by_component(values)?;
+        self.bind_at_components()?;
+        for (c, mut values) in self.components.iter_mut().zip(per_component) {
+            c.parameters.append(&mut values);
+        }
+        Ok(())
+    }
+
+    /// `values` (`instance.variable`) per component, named by variable,
+    /// in their order.
+    fn split_by_component(
+        &self,
+        values: &[ParameterValue],
+    ) -> Result<Vec<Vec<ParameterValue>>, Error> {
+        let mut split: Vec<Vec<ParameterValue>> = vec![Vec::new(); self.components.len()];
+        for p in values {
+            // The longest matching name: components `a` and `a.b` may
+            // both exist (SSP names may contain dots).
+            let found = self
+                .components
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| {
+                    p.name
+                        .strip_prefix(c.name.as_str())
+                        .is_some_and(|rest| rest.len() > 1 && rest.starts_with('.'))
+                })
+                .max_by_key(|(_, c)| c.name.len())
+                .map(|(i, _)| i);
             let Some(i) = found else {
                 return Err(Error::system(format!(
                     "parameter {} ({}): no component is called {}",
@@ -233,17 +271,12 @@ impl SystemDescription {
                 )));
             };
             let variable = p.name[self.components[i].name.len() + 1..].to_string();
-            moved[i].push(ParameterValue {
+            split[i].push(ParameterValue {
                 name: variable,
                 ..p.clone()
             });
         }
-        self.parameters.clear();
-        for (c, mut values) in self.components.iter_mut().zip(moved) {
-            values.append(&mut c.parameters);
-            c.parameters = values;
-        }
-        Ok(())
+        Ok(split)
     }
 
     pub fn component(&self, name: &str) -> Option<&Component> {
@@ -359,5 +392,38 @@ mod tests {
         // Nothing was moved.
         assert_eq!(s.parameters.len(), 3);
         assert_eq!(s.components[0].parameters.len(), 1);
+    }
+
+    #[test]
+    fn values_bound_over_all_win_over_both_levels() {
+        let mut s = ssd::read_ssd(SSD, Path::new("."), "s.ssd").unwrap();
+        let scenario = [ParameterValue {
+            name: "a.k".into(),
+            value: Value::Real(9.0),
+            origin: "scenario.ssv".into(),
+        }];
+        s.bind_over_all(&scenario).unwrap();
+        assert!(s.parameters.is_empty());
+        let a = named(&s.components[0].parameters);
+        // The scenario's k = 9 is last: it wins over the component's own
+        // k = 2 and the system's a.k = 1.
+        assert_eq!(a.last(), Some(&("k", Value::Real(9.0))));
+        assert_eq!(a.len(), 4);
+        let e = s
+            .bind_over_all(&[ParameterValue {
+                name: "zz.k".into(),
+                ..scenario[0].clone()
+            }])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("parameter zz.k (scenario.ssv): no component is called zz"),
+            "{e}"
+        );
+        assert_eq!(
+            s.components[0].parameters.len(),
+            4,
+            "bound something on an error"
+        );
     }
 }
