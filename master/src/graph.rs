@@ -53,6 +53,24 @@ pub struct Node {
     /// The relative tolerance given to `fmi2SetupExperiment` (`None`:
     /// "not defined", the simulator uses its own).
     pub tolerance: Option<f64>,
+    /// Its sample instants t0 + k·period, if it declares them: the
+    /// `adaptive` algorithm never steps over one.
+    pub sample_period: Option<SamplePeriod>,
+}
+
+/// Where a component's sample period comes from (the system's
+/// `samplePeriod` annotation).
+#[derive(Debug, Clone, PartialEq)]
+pub enum SamplePeriod {
+    /// Seconds, as written.
+    Seconds(f64),
+    /// The Real parameter holding it, read from the instance after its
+    /// initialization (so that a `--set` of it counts).
+    Parameter {
+        vr: u32,
+        /// `instance.variable`, for messages.
+        label: String,
+    },
 }
 
 /// A value set before initialization mode.
@@ -122,6 +140,7 @@ impl Graph {
                     name: n.name.clone(),
                     step_multiple: n.step_multiple,
                     tolerance,
+                    sample_period: n.sample_period.clone(),
                 })
                 .collect(),
             connections,
@@ -150,6 +169,7 @@ impl Graph {
                     name: n.to_string(),
                     step_multiple: 1,
                     tolerance: None,
+                    sample_period: None,
                 })
                 .collect(),
             order: (0..names.len()).collect(),

@@ -10,6 +10,7 @@ use std::sync::Arc;
 
 use fmi2::model_description::{Causality, Initial, ScalarVariable, Variability, VariableKind};
 
+use crate::graph::SamplePeriod;
 use crate::import::{kind_of, Fmu};
 use crate::system::{LinearTransformation, SystemDescription, Value};
 use crate::Error;
@@ -28,6 +29,7 @@ pub struct Node {
     pub name: String,
     pub fmu: Arc<Fmu>,
     pub step_multiple: u32,
+    pub sample_period: Option<SamplePeriod>,
 }
 
 /// A resolved connection; `kind` is the same at both ends.
@@ -170,6 +172,42 @@ fn same_c_type(a: VariableKind, b: VariableKind) -> bool {
     norm(a) == norm(b)
 }
 
+/// A component's `samplePeriod`: seconds (finite, > 0), or the name of a
+/// Real parameter of its FMU.
+fn sample_period(component: &str, fmu: &Fmu, text: &str) -> Result<SamplePeriod, Error> {
+    let context = format!("component {component}: samplePeriod \"{text}\"");
+    if let Ok(seconds) = text.parse::<f64>() {
+        return if seconds.is_finite() && seconds > 0.0 {
+            Ok(SamplePeriod::Seconds(seconds))
+        } else {
+            Err(Error::system(format!(
+                "{context}: a sample period must be a finite number of seconds > 0"
+            )))
+        };
+    }
+    let Some((_, v)) = fmu.variable(text) else {
+        return Err(Error::system(format!(
+            "{context}: not a number of seconds, and the FMU has no variable '{text}'"
+        )));
+    };
+    if kind_of(v) != VariableKind::Real
+        || !matches!(
+            v.causality,
+            Causality::Parameter | Causality::CalculatedParameter
+        )
+    {
+        return Err(Error::system(format!(
+            "{context}: variable {text} is a {} {}, the sample period must be a Real parameter",
+            kind_name(kind_of(v)),
+            causality_name(v.causality)
+        )));
+    }
+    Ok(SamplePeriod::Parameter {
+        vr: v.value_reference,
+        label: format!("{component}.{text}"),
+    })
+}
+
 /// Load the FMUs (each file once) and resolve everything.
 pub fn wire(
     system: &SystemDescription,
@@ -195,10 +233,15 @@ pub fn wire(
                 f
             }
         };
+        let sample_period = match &c.sample_period {
+            Some(text) => Some(sample_period(&c.name, &fmu, text)?),
+            None => None,
+        };
         nodes.push(Node {
             name: c.name.clone(),
             fmu,
             step_multiple: c.step_multiple,
+            sample_period,
         });
     }
     let mut w = Wiring {

@@ -344,6 +344,8 @@ fn the_writer_and_reader_round_trip() {
     let dir = tempfile::tempdir().unwrap();
     let mut original = chain(dir.path());
     original.components[1].step_multiple = 2;
+    original.components[1].sample_period = Some("tau".into());
+    original.components[2].sample_period = Some("0.02".into());
     original.experiment.algorithm = Some("jacobi".into());
     original.components[2]
         .connectors
@@ -390,6 +392,11 @@ fn the_embedded_paper_system_has_the_fixed_interface() {
         assert!(links.contains(&expected.to_string()), "missing {expected}");
     }
     assert_eq!(links.len(), 12);
+    // The controller's samples are communication points of `adaptive`.
+    assert_eq!(
+        s.component("bec").unwrap().sample_period.as_deref(),
+        Some("T_s")
+    );
     let dpf = s.component("dpf").unwrap();
     assert_eq!(dpf.parameters[0].name, "configuration");
     assert_eq!(

@@ -339,3 +339,44 @@ fn an_absurd_stop_time_is_refused_before_anything_runs() {
         "{msg}"
     );
 }
+
+/// `two_lags` with a `samplePeriod` annotation on component a.
+fn sampled_lags(period: &str) -> String {
+    two_lags(&[("a.y", "b.u")]).replacen(
+        "</ssd:Component>",
+        &format!(
+            r#"<ssd:Annotations><ssc:Annotation type="org.pneutronic.master"><Component samplePeriod="{period}"/></ssc:Annotation></ssd:Annotations></ssd:Component>"#
+        ),
+        1,
+    )
+}
+
+#[test]
+fn a_sample_period_must_be_seconds_or_a_real_parameter() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for (period, expected) in [
+        (
+            "z",
+            "component a: samplePeriod \"z\": not a number of seconds, and the FMU has no variable 'z'",
+        ),
+        (
+            "y",
+            "component a: samplePeriod \"y\": variable y is a Real output, the sample period must be a Real parameter",
+        ),
+        (
+            "-0.01",
+            "component a: samplePeriod \"-0.01\": a sample period must be a finite number of seconds > 0",
+        ),
+    ] {
+        let msg = refused(&system(dir.path(), &sampled_lags(period)), RunOptions::default());
+        assert!(msg.contains(expected), "{period}: {msg}");
+    }
+    for period in ["tau", "0.01"] {
+        let s = system(dir.path(), &sampled_lags(period));
+        assert_eq!(s.components[0].sample_period.as_deref(), Some(period));
+        Simulation::new(&s, RunOptions::default()).unwrap();
+    }
+}

@@ -29,9 +29,12 @@
 //! load, would force the smallest substeps whenever the load moves.
 //!
 //! The communication points stay `t0 + n·h`: a substep never jumps over
-//! one, so the results, the observers and a controller's sample grid
-//! (choose `h` as its sample time or a divisor of it) are those of a
-//! fixed-step run.
+//! one, so the results and the observers are those of a fixed-step run.
+//! Nor does a substep jump over a sample instant t0 + k·period of an
+//! instance that declares a sample period ([`SampleGrid`]): a sampled
+//! controller then takes each sample from its inputs at that instant,
+//! whatever `h` (at h = 2·T_s a fixed-step run would feed its second
+//! sample of each step the input of the step's start).
 //!
 //! Events inside a substep: an instance that ends its step early at t_e
 //! (fmi2Discard, not terminated, fmi2LastSuccessfulTime = t_e; FMI 2.0,
@@ -41,6 +44,7 @@
 //! Not counted as a rejection: the error control did not ask for it.
 
 use super::interpolation::InputSlopes;
+use super::sample_grid::SampleGrid;
 use super::{Algorithm, Coupling};
 use crate::graph::ValueKind;
 use crate::simulator::{SavedState, Simulator};
@@ -100,6 +104,11 @@ pub struct Adaptive {
     scale: Vec<f64>,
     /// The substep the error control proposes next [s].
     next: Option<f64>,
+    /// Sample instants a substep must end at.
+    grid: SampleGrid,
+    /// The start time the sample instants count from (known at the
+    /// first step).
+    t0: Option<f64>,
     /// Substeps rejected and repeated.
     pub rejected: u64,
     /// Substeps repeated to end at an instance's event.
@@ -225,6 +234,8 @@ impl<S: Simulator> Algorithm<S> for Adaptive {
         self.scale = c.pools().real.iter().map(|x| x.abs()).collect();
         self.slopes = Some(slopes);
         self.next = None;
+        self.grid = SampleGrid::of(c)?;
+        self.t0 = None;
         Ok(())
     }
 
@@ -235,9 +246,16 @@ impl<S: Simulator> Algorithm<S> for Adaptive {
         let mut hs = self.next.unwrap_or(h).clamp(min, h);
         // Close enough to the end to finish there (no sliver of a step).
         let tiny = h * 1e-9;
+        // The execution's time is t0 + n·h: exact at n = 0.
+        let t0 = *self.t0.get_or_insert(t - n as f64 * h);
         while end - s > tiny {
             if end - s < hs + tiny {
                 hs = end - s;
+            }
+            if let Some(at) = self.grid.next_after(t0, s, tiny) {
+                if at < s + hs - tiny {
+                    hs = at - s;
+                }
             }
             let mut slopes = self
                 .slopes

@@ -20,6 +20,7 @@ pub mod interpolation;
 pub mod jacobi;
 pub mod jacobi_extrapolating;
 pub mod jacobi_feedthrough;
+pub mod sample_grid;
 
 use std::time::{Duration, Instant};
 
@@ -34,6 +35,7 @@ pub use gauss_seidel_interpolating::GaussSeidelInterpolating;
 pub use jacobi::Jacobi;
 pub use jacobi_extrapolating::JacobiExtrapolating;
 pub use jacobi_feedthrough::JacobiFeedthrough;
+pub use sample_grid::SampleGrid;
 
 /// A coupling algorithm for simulators of type `S` (write it generic in
 /// `S` to run on FMU instances and in-process simulators alike).

@@ -51,6 +51,10 @@ pub struct Component {
     pub parameters: Vec<ParameterValue>,
     /// Steps once every `step_multiple` communication steps (multi-rate).
     pub step_multiple: u32,
+    /// Its sample period, as the annotation gives it: seconds, or the name
+    /// of the FMU's Real parameter that holds it (resolved by the wiring).
+    /// `adaptive` makes every instant t0 + k·period a communication point.
+    pub sample_period: Option<String>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -187,6 +191,7 @@ impl SystemDescription {
                 connectors: Vec::new(),
                 parameters: Vec::new(),
                 step_multiple: 1,
+                sample_period: None,
             }],
             base_dir: base,
             ..SystemDescription::default()

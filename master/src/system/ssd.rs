@@ -263,6 +263,9 @@ struct MasterSettings {
 struct ComponentSettings {
     #[serde(rename = "@stepMultiple", default)]
     step_multiple: Option<u32>,
+    /// Seconds, or the name of the FMU's Real parameter holding them.
+    #[serde(rename = "@samplePeriod", default)]
+    sample_period: Option<String>,
 }
 
 fn ours(annotations: &Option<Annotations>) -> impl Iterator<Item = &Annotation> {
@@ -362,12 +365,23 @@ fn read_ssd_in(
                 c.name
             )));
         }
+        let sample_period = ours(&c.annotations)
+            .filter_map(|a| a.component.as_ref())
+            .find_map(|s| s.sample_period.as_deref())
+            .map(|p| p.trim().to_string());
+        if sample_period.as_deref() == Some("") {
+            return Err(Error::system(format!(
+                "{origin}: component {}: samplePeriod is empty (seconds, or the name of a Real parameter)",
+                c.name
+            )));
+        }
         components.push(Component {
             name: c.name,
             source: c.source,
             connectors,
             parameters,
             step_multiple,
+            sample_period,
         });
     }
 

@@ -132,11 +132,17 @@ pub fn to_ssd_with_set_name(system: &SystemDescription, set_name: &str) -> Strin
             .map(|p| (p.name.clone(), &p.value))
             .collect();
         bindings_xml(&mut s, "        ", set_name, &values);
+        let mut settings = String::new();
         if c.step_multiple != 1 {
+            let _ = write!(settings, r#" stepMultiple="{}""#, c.step_multiple);
+        }
+        if let Some(period) = &c.sample_period {
+            let _ = write!(settings, r#" samplePeriod="{}""#, esc(period));
+        }
+        if !settings.is_empty() {
             let _ = writeln!(
                 s,
-                r#"        <ssd:Annotations><ssc:Annotation type="{ANNOTATION_TYPE}"><Component stepMultiple="{}"/></ssc:Annotation></ssd:Annotations>"#,
-                c.step_multiple
+                r#"        <ssd:Annotations><ssc:Annotation type="{ANNOTATION_TYPE}"><Component{settings}/></ssc:Annotation></ssd:Annotations>"#
             );
         }
         let _ = writeln!(s, "      </ssd:Component>");
