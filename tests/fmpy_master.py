@@ -76,6 +76,7 @@ class Component:
     source: Path
     parameters: list[tuple[str, str, str]] = field(default_factory=list)  # (name, type, value)
     step_multiple: int = 1
+    tolerance: float | None = None  # the system's choice, over the FMU's DefaultExperiment
 
 
 @dataclass
@@ -136,7 +137,8 @@ def read_ssd(path: Path, base: Path | None = None) -> System:
         settings = our_annotation(c, "Component")
         components.append(Component(
             name=c.get("name"), source=base / c.get("source"), parameters=bindings(c, base),
-            step_multiple=int(settings.get("stepMultiple", "1")) if settings is not None else 1))
+            step_multiple=int(settings.get("stepMultiple", "1")) if settings is not None else 1,
+            tolerance=float(settings.get("tolerance")) if settings is not None and settings.get("tolerance") else None))
     connections = []
     conns = child(system, "Connections")
     for k in children(conns, "Connection") if conns is not None else []:
@@ -174,6 +176,7 @@ class Node:
         self.name = component.name
         self.md = md
         self.multiple = component.step_multiple
+        self.tolerance = component.tolerance
         self.vars = {v.name: v for v in md.modelVariables}
         self.slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
                                modelIdentifier=md.coSimulation.modelIdentifier, instanceName=component.name)
@@ -315,7 +318,10 @@ def run(ssd: Path, output: Path, stop_time=None, step=None, algorithm=None, sets
 
         for node in nodes:
             node.slave.instantiate()
-            node.slave.setupExperiment(tolerance=tolerance, startTime=start, stopTime=stop)
+            # The user's tolerance, else the system's for this component,
+            # else none (the FMU's own DefaultExperiment).
+            own = tolerance if tolerance is not None else node.tolerance
+            node.slave.setupExperiment(tolerance=own, startTime=start, stopTime=stop)
         settings = [(full, kind, value) for (full, kind, value) in system.parameters]
         settings += [(f"{c.name}.{name}", kind, value) for c in system.components for (name, kind, value) in c.parameters]
         settings += [(full, None, value) for (full, value) in sets]

@@ -24,8 +24,9 @@ pub struct Experiment {
 }
 
 /// The relative tolerance of each instance: the user's for that instance,
-/// else the user's for all, else the instance's own default (`None`: the
-/// FMU declares none, and none is passed). The FMUs' defaults are never
+/// else the user's for all, else the instance's own default (the
+/// system's `tolerance` annotation for its component, else the FMU's
+/// DefaultExperiment; `None`: neither has one, and none is passed). The FMUs' defaults are never
 /// mixed: each FMU runs at the tolerance it would run at alone.
 pub fn tolerances<'a>(
     instances: impl IntoIterator<Item = (&'a str, Option<f64>)>,
@@ -91,13 +92,15 @@ impl Experiment {
             .or_else(|| fmu_default(|d| d.step_size))
             .unwrap_or(1e-3);
         let tolerances = tolerances(
-            wiring.nodes.iter().map(|n| {
-                let own = n
-                    .fmu
-                    .description
-                    .default_experiment
-                    .as_ref()
-                    .and_then(|d| d.tolerance);
+            wiring.nodes.iter().zip(&system.components).map(|(n, c)| {
+                // The system's choice for this component, else the FMU's.
+                let own = c.tolerance.or_else(|| {
+                    n.fmu
+                        .description
+                        .default_experiment
+                        .as_ref()
+                        .and_then(|d| d.tolerance)
+                });
                 (n.name.as_str(), own)
             }),
             options.tolerance,

@@ -346,6 +346,7 @@ fn the_writer_and_reader_round_trip() {
     original.components[1].step_multiple = 2;
     original.components[1].sample_period = Some("tau".into());
     original.components[2].sample_period = Some("0.02".into());
+    original.components[2].tolerance = Some(1e-9);
     original.experiment.algorithm = Some("jacobi".into());
     original.components[2]
         .connectors
@@ -490,6 +491,41 @@ fn a_per_instance_tolerance_must_name_an_instance() {
     let sim = Simulation::new(&chain(dir.path()), options).unwrap();
     // lag declares 1e-8 in its DefaultExperiment, gain no tolerance.
     assert_eq!(sim.tolerances, [None, Some(1e-8), Some(1e-6)]);
+}
+
+/// A component's `tolerance` annotation stands over its FMU's
+/// DefaultExperiment tolerance and under the user's.
+#[test]
+fn a_components_tolerance_in_the_system_is_its_default() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mut system = chain(dir.path());
+    system.components[1].tolerance = Some(1e-10);
+    system.components[0].tolerance = Some(1e-5);
+    let sim = Simulation::new(&system, RunOptions::default()).unwrap();
+    // lag2 keeps its FMU's 1e-8.
+    assert_eq!(sim.tolerances, [Some(1e-5), Some(1e-10), Some(1e-8)]);
+    let options = RunOptions {
+        tolerance: Some(1e-6),
+        instance_tolerances: [("lag1".to_string(), 1e-7)].into(),
+        ..Default::default()
+    };
+    let sim = Simulation::new(&system, options).unwrap();
+    assert_eq!(sim.tolerances, [Some(1e-6), Some(1e-7), Some(1e-6)]);
+
+    // Read from the annotation; a tolerance that is not > 0 is refused.
+    let text = to_ssd(&system);
+    assert!(text.contains(r#"<Component tolerance="1e-10"/>"#), "{text}");
+    let back = pneutronic::system::ssd::read_ssd(&text, dir.path(), "written").unwrap();
+    assert_eq!(back.components[1].tolerance, Some(1e-10));
+    let bad = text.replace(r#"tolerance="1e-10""#, r#"tolerance="-1""#);
+    let e = pneutronic::system::ssd::read_ssd(&bad, dir.path(), "bad.ssd").unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "bad.ssd: component lag1: tolerance -1: must be a finite number > 0"
+    );
 }
 
 #[test]

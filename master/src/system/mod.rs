@@ -55,6 +55,9 @@ pub struct Component {
     /// of the FMU's Real parameter that holds it (resolved by the wiring).
     /// `adaptive` makes every instant t0 + k·period a communication point.
     pub sample_period: Option<String>,
+    /// The relative tolerance its instance gets unless the user gives one
+    /// (over the FMU's own DefaultExperiment tolerance).
+    pub tolerance: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -192,6 +195,7 @@ impl SystemDescription {
                 parameters: Vec::new(),
                 step_multiple: 1,
                 sample_period: None,
+                tolerance: None,
             }],
             base_dir: base,
             ..SystemDescription::default()

@@ -266,6 +266,9 @@ struct ComponentSettings {
     /// Seconds, or the name of the FMU's Real parameter holding them.
     #[serde(rename = "@samplePeriod", default)]
     sample_period: Option<String>,
+    /// The relative tolerance for fmi2SetupExperiment.
+    #[serde(rename = "@tolerance", default)]
+    tolerance: Option<f64>,
 }
 
 fn ours(annotations: &Option<Annotations>) -> impl Iterator<Item = &Annotation> {
@@ -375,6 +378,15 @@ fn read_ssd_in(
                 c.name
             )));
         }
+        let tolerance = ours(&c.annotations)
+            .filter_map(|a| a.component.as_ref())
+            .find_map(|s| s.tolerance);
+        if let Some(tol) = tolerance.filter(|t| !(t.is_finite() && *t > 0.0)) {
+            return Err(Error::system(format!(
+                "{origin}: component {}: tolerance {tol}: must be a finite number > 0",
+                c.name
+            )));
+        }
         components.push(Component {
             name: c.name,
             source: c.source,
@@ -382,6 +394,7 @@ fn read_ssd_in(
             parameters,
             step_multiple,
             sample_period,
+            tolerance,
         });
     }
 

@@ -139,6 +139,9 @@ pub fn to_ssd_with_set_name(system: &SystemDescription, set_name: &str) -> Strin
         if let Some(period) = &c.sample_period {
             let _ = write!(settings, r#" samplePeriod="{}""#, esc(period));
         }
+        if let Some(tol) = c.tolerance {
+            let _ = write!(settings, r#" tolerance="{}""#, real(tol));
+        }
         if !settings.is_empty() {
             let _ = writeln!(
                 s,
