@@ -105,7 +105,7 @@ struct RunArgs {
     /// relative to each coupled value's largest magnitude so far [default: 1e-4]
     #[arg(long, value_name = "VALUE", allow_negative_numbers = true)]
     coupling_tolerance: Option<f64>,
-    /// With --algorithm adaptive: the smallest substep [s] [default: 1/128 of the step]
+    /// With --algorithm adaptive: the smallest substep [s] [default: 1/1024 of the step]
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     min_substep: Option<f64>,
     /// instance.variable=value, set before initialization (repeatable)

@@ -29,9 +29,14 @@ use crate::Error;
 pub struct Config {
     /// Stop time [s] (positioning.ssd: 5 s).
     pub stop_time: f64,
-    /// Relative tolerance of the solver. The co-simulation's is the
-    /// smallest DefaultExperiment tolerance of the FMUs, 1e-7 (valve and
-    /// cylinder), which the master passes to every FMU.
+    /// Relative tolerance of the solver. 1e-9: converged over the whole
+    /// run, where 1e-7 is not. The controller's decisions sit on knife
+    /// edges (25 µm counts sampled every T_s), and at 1e-7 one falls a
+    /// sample apart at t = 1.41 s: 554 µm from the run at 1e-8. 1e-8 and
+    /// 1e-9 differ by 0.24 µm over the run, 1e-9 and 1e-10 by 0.12 µm,
+    /// 1e-10 and 1e-11 by 0.0005 µm; the run takes 0.37 s at 1e-9 against
+    /// 0.43 s at 1e-7 and 0.62 s at 1e-10 (release build,
+    /// `examples/whole_run_gap.rs`).
     pub tolerance: f64,
     /// The scenario bound to positioning.ssd, as `pneutronic run
     /// --scenario` binds it (default: the paper's experiment, as there).
@@ -47,7 +52,7 @@ impl Default for Config {
     fn default() -> Self {
         Self {
             stop_time: 5.0,
-            tolerance: 1e-7,
+            tolerance: 1e-9,
             scenario: Some(Scenario::PaperExperiment),
             sets: Vec::new(),
             fmu_dir: None,

@@ -338,11 +338,18 @@ fn cosim_converges_to_the_reference_over_the_first_trial() {
     }
 }
 
-/// The system's own algorithm at the default step (positioning.ssd:
-/// `adaptive` at 1 ms) ends after as many trials as the monolithic
-/// reference, and every trial stops within 10 µm of the reference's stop.
-/// Measured: 3 trials each; plain Gauss-Seidel (measured with the earlier retract law)
-/// ended after 4, 60-500 µm off.
+/// The system's own algorithm (positioning.ssd: `adaptive`, the cylinder
+/// at tolerance 1e-9, the controller's T_s grid) at the default step and
+/// at twice it ends after as many trials as the monolithic reference
+/// (converged: rtol 1e-9), every trial stops within 10 µm of the
+/// reference's stop, and the load trajectory stays within 10 µm of the
+/// reference's over the whole run.
+///
+/// Measured: 3 trials at both steps; the largest stop gap 0.08 µm at 1 ms
+/// and 1.5 µm at 2 ms (whose rows are 2 ms apart: the row before a stop
+/// is not the reference's), the whole-run gap 0.41 µm and 0.22 µm. With
+/// the cylinder at its own 1e-7 the whole-run gap was 13.2 µm (a decision
+/// at t = 1.41 s a sample apart); at 2 ms without the T_s grid, 4 trials.
 #[test]
 fn the_default_algorithm_gives_the_references_trials_and_stops() {
     if !packaged() {
@@ -355,23 +362,28 @@ fn the_default_algorithm_gives_the_references_trials_and_stops() {
         .and_then(pneutronic::Algorithm::parse)
         .expect("positioning.ssd names a built-in algorithm");
     let r = reference::run(&config).unwrap();
-    let c = cosim::run_with(&config, DEFAULT_STEP, algorithm).unwrap();
-    assert_eq!(
-        c.run.trials,
-        r.trials,
-        "{} at {DEFAULT_STEP} s: {} trials, reference {}",
-        algorithm.name(),
-        c.run.trials,
-        r.trials
-    );
-    let gaps = pneutronic_reference::convergence::stop_gaps(&c.run, &r);
-    assert_eq!(gaps.len() as i64, r.trials);
-    for (k, gap) in gaps.iter().enumerate() {
+    for h in [DEFAULT_STEP, 2.0 * DEFAULT_STEP] {
+        let c = cosim::run_with(&config, h, algorithm).unwrap();
+        let what = format!("{} at h = {h} s", algorithm.name());
+        assert_eq!(
+            c.run.trials, r.trials,
+            "{what}: {} trials, reference {}",
+            c.run.trials, r.trials
+        );
+        let gaps = pneutronic_reference::convergence::stop_gaps(&c.run, &r);
+        assert_eq!(gaps.len() as i64, r.trials);
+        for (k, gap) in gaps.iter().enumerate() {
+            assert!(
+                *gap <= 10e-6,
+                "{what}: trial {}: stop {gap} m from the reference's",
+                k + 1
+            );
+        }
+        let whole_run = pneutronic_reference::convergence::trajectory_gap(&c.run, &r, h)
+            .expect("the runs share communication points");
         assert!(
-            *gap <= 10e-6,
-            "trial {}: stop {gap} m from the reference's ({})",
-            k + 1,
-            algorithm.name()
+            whole_run <= 10e-6,
+            "{what}: the load is {whole_run} m from the reference's at some point of the run"
         );
     }
 }

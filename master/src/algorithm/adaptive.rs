@@ -66,10 +66,14 @@ impl Default for AdaptiveSettings {
         // Measured on the paper system at h = 1 ms against the monolithic
         // reference: 1/32 leaves the piezo's response to the brake's slam
         // 13 um off (the slide's acceleration jumps inside a substep);
-        // 1/128 brings every trial's stop within 1 um.
+        // 1/128 brings every trial's stop within 1 um, but the substeps
+        // accepted at that floor across the jump still leave 2.3 um over
+        // the whole run (the cylinder at 1e-9); 1/1024 leaves 0.4 um, as
+        // 1/4096 does, for 0.2 % more doSteps (only the substeps at the
+        // jump get shorter).
         Self {
             tolerance: 1e-4,
-            min_fraction: 1.0 / 128.0,
+            min_fraction: 1.0 / 1024.0,
         }
     }
 }
