@@ -28,6 +28,7 @@ import pytest
 from lxml import etree
 
 from conftest import REPO, fmu_dirs
+import fmpy_master
 
 PAPER_FMUS = ("controller", "valve", "cylinder", "piezo")
 SCHEMAS = Path(fmpy.__file__).parent / "ssp" / "schema"
@@ -91,12 +92,26 @@ def exported(pneutronic, tmp_path_factory) -> Path:
     return out
 
 
+def own_tolerances(fmu_dir: Path) -> list[str]:
+    """ecos and libcosim read no org.pneutronic.master annotation, so an FMU
+    whose tolerance positioning.ssd sets (the cylinder's) runs there at its own
+    DefaultExperiment tolerance: the ``--tolerance`` arguments that make our run
+    do the same."""
+    system = fmpy_master.read_ssd(REPO / "systems" / "positioning.ssd")
+    args = []
+    for c in system.components:
+        if c.tolerance is not None:
+            own = fmpy.read_model_description(str(fmu_dir / Path(c.source).name)).defaultExperiment.tolerance
+            args += ["--tolerance", f"{c.name}={own}"]
+    return args
+
+
 @pytest.fixture(scope="session")
 def ours(pneutronic, exported, tmp_path_factory) -> list[dict[str, float]]:
     """``pneutronic run --algorithm jacobi`` on the exported archive: a row a point."""
     out = tmp_path_factory.mktemp("ours")
     done = subprocess.run([str(pneutronic), "run", str(exported), "--algorithm", "jacobi", "--quiet", "--allow-unfinished",
-                           "--output-dir", str(out)], capture_output=True, text=True)
+                           *own_tolerances(paper_fmu_dir()), "--output-dir", str(out)], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     with open(out / "results.csv", newline="") as f:
         return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
@@ -264,7 +279,7 @@ def test_the_scenario_chosen_on_export_is_the_one_libcosim_applies(pneutronic, t
         assert done.returncode == 0, done.stderr
         out = tmp_path / scenario
         done = subprocess.run([str(pneutronic), "run", str(ssp), "--algorithm", "jacobi", "--stop-time", "0.3", "--allow-unfinished",
-                               "--quiet", "--output-dir", str(out)], capture_output=True, text=True)
+                               *own_tolerances(fmu_dir), "--quiet", "--output-dir", str(out)], capture_output=True, text=True)
         assert done.returncode == 0, done.stderr
         with open(out / "results.csv", newline="") as f:
             ours = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]

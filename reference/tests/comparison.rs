@@ -393,9 +393,9 @@ fn the_default_algorithm_gives_the_references_trials_and_stops() {
 /// when the step halves."
 ///
 /// The co-simulation is the system's own (positioning.ssd: adaptive).
-/// Measured (positioning.ssd as committed): reference 250.0124 mm, Done
-/// after 3 trials; co-simulation 250.0123 mm at 1 ms (gap 0.02 µm) and at
-/// 0.5 ms (0.00 µm): both below the adaptive algorithm's floor
+/// Measured (positioning.ssd as committed, the reference at rtol 1e-9):
+/// reference 250.0123 mm, Done after 3 trials; co-simulation 250.0123 mm
+/// at 1 ms (gap 0.05 µm) and at 0.5 ms (0.07 µm): both below the adaptive algorithm's floor
 /// ([`GAP_FLOOR`]), where a halved step need not shrink the gap. (Plain
 /// Gauss-Seidel at 1 ms, measured with the earlier retract law, was 0.3 mm
 /// off in trial 1, learned another path, 4 trials, and ended 23 µm off:
