@@ -29,9 +29,12 @@
 //! load, would force the smallest substeps whenever the load moves.
 //!
 //! The communication points stay `t0 + n·h`: a substep never jumps over
-//! one, so the results, the observers and a controller's sample grid
-//! (choose `h` as its sample time or a divisor of it) are those of a
-//! fixed-step run.
+//! one, so the results and the observers are those of a fixed-step run.
+//! Nor does a substep jump over a sample instant t0 + k·period of an
+//! instance that declares a sample period ([`SampleGrid`]): a sampled
+//! controller then takes each sample from its inputs at that instant,
+//! whatever `h` (at h = 2·T_s a fixed-step run would feed its second
+//! sample of each step the input of the step's start).
 //!
 //! Events inside a substep: an instance that ends its step early at t_e
 //! (fmi2Discard, not terminated, fmi2LastSuccessfulTime = t_e; FMI 2.0,
@@ -41,6 +44,7 @@
 //! Not counted as a rejection: the error control did not ask for it.
 
 use super::interpolation::InputSlopes;
+use super::sample_grid::SampleGrid;
 use super::{Algorithm, Coupling};
 use crate::graph::ValueKind;
 use crate::simulator::{SavedState, Simulator};
@@ -62,10 +66,14 @@ impl Default for AdaptiveSettings {
         // Measured on the paper system at h = 1 ms against the monolithic
         // reference: 1/32 leaves the piezo's response to the brake's slam
         // 13 um off (the slide's acceleration jumps inside a substep);
-        // 1/128 brings every trial's stop within 1 um.
+        // 1/128 brings every trial's stop within 1 um, but the substeps
+        // accepted at that floor across the jump still leave 2.3 um over
+        // the whole run (the cylinder at 1e-9); 1/1024 leaves 0.4 um, as
+        // 1/4096 does, for 0.2 % more doSteps (only the substeps at the
+        // jump get shorter).
         Self {
             tolerance: 1e-4,
-            min_fraction: 1.0 / 128.0,
+            min_fraction: 1.0 / 1024.0,
         }
     }
 }
@@ -100,6 +108,11 @@ pub struct Adaptive {
     scale: Vec<f64>,
     /// The substep the error control proposes next [s].
     next: Option<f64>,
+    /// Sample instants a substep must end at.
+    grid: SampleGrid,
+    /// The start time the sample instants count from (known at the
+    /// first step).
+    t0: Option<f64>,
     /// Substeps rejected and repeated.
     pub rejected: u64,
     /// Substeps repeated to end at an instance's event.
@@ -225,6 +238,8 @@ impl<S: Simulator> Algorithm<S> for Adaptive {
         self.scale = c.pools().real.iter().map(|x| x.abs()).collect();
         self.slopes = Some(slopes);
         self.next = None;
+        self.grid = SampleGrid::of(c)?;
+        self.t0 = None;
         Ok(())
     }
 
@@ -235,9 +250,16 @@ impl<S: Simulator> Algorithm<S> for Adaptive {
         let mut hs = self.next.unwrap_or(h).clamp(min, h);
         // Close enough to the end to finish there (no sliver of a step).
         let tiny = h * 1e-9;
+        // The execution's time is t0 + n·h: exact at n = 0.
+        let t0 = *self.t0.get_or_insert(t - n as f64 * h);
         while end - s > tiny {
             if end - s < hs + tiny {
                 hs = end - s;
+            }
+            if let Some(at) = self.grid.next_after(t0, s, tiny) {
+                if at < s + hs - tiny {
+                    hs = at - s;
+                }
             }
             let mut slopes = self
                 .slopes

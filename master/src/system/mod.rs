@@ -51,6 +51,13 @@ pub struct Component {
     pub parameters: Vec<ParameterValue>,
     /// Steps once every `step_multiple` communication steps (multi-rate).
     pub step_multiple: u32,
+    /// Its sample period, as the annotation gives it: seconds, or the name
+    /// of the FMU's Real parameter that holds it (resolved by the wiring).
+    /// `adaptive` makes every instant t0 + k·period a communication point.
+    pub sample_period: Option<String>,
+    /// The relative tolerance its instance gets unless the user gives one
+    /// (over the FMU's own DefaultExperiment tolerance).
+    pub tolerance: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -187,6 +194,8 @@ impl SystemDescription {
                 connectors: Vec::new(),
                 parameters: Vec::new(),
                 step_multiple: 1,
+                sample_period: None,
+                tolerance: None,
             }],
             base_dir: base,
             ..SystemDescription::default()
