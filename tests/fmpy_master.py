@@ -22,6 +22,10 @@ What a run does (FMI 2.0, 4.2.4 state machine):
    that step ends.  Gauss-Seidel: instance by instance, set its inputs from the
    newest outputs, doStep, read its outputs.  Jacobi: all inputs from the
    outputs at ``t_n``, then all doSteps, then all outputs read.
+   Interpolating Gauss-Seidel: as Gauss-Seidel with input derivatives
+   (``Slopes``); the first instance of the order may end its step early at an
+   event when it can be set back (``early_end_step``), and the others then
+   step to that instant, the rest of the step a second sweep from there.
 5. The stepping order (Gauss-Seidel): an instance goes after the instances
    that feed it; where a cycle leaves no such instance, the first (in
    declaration order) whose inputs from the remaining instances have no
@@ -47,7 +51,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import fmpy
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Slave, fmi2Discard, fmi2False, fmi2LastSuccessfulTime,
+                       fmi2Terminated)
 
 ANNOTATION = "org.pneutronic.master"
 
@@ -274,6 +280,36 @@ class Slopes:
             self.nodes[b].slave.setRealInputDerivatives([dst.valueReference], [1], [du])
 
 
+def early_end_step(node: Node, slopes: Slopes, i: int, s: float, end: float) -> float:
+    """Step the instance stepped first from s towards end with its state
+    taken at s (noSetFMUStatePriorToCurrentPoint = fmi2False), so that it may
+    end the step early at an event inside it (FMI 2.0, 4.2.3: fmi2Discard, not
+    terminated, fmi2LastSuccessfulTime the instant). It is then in stepFailed:
+    set back to s and stepped to the instant exactly. Returns where its step
+    ended; the others step to there."""
+    slave = node.slave
+    slopes.write_inputs(i, end - s)
+    state = slave.getFMUstate()
+    reached = end
+    try:
+        slave.doStep(currentCommunicationPoint=s, communicationStepSize=end - s,
+                     noSetFMUStatePriorToCurrentPoint=fmi2False)
+    except FMICallException as e:
+        if e.status != fmi2Discard or slave.getBooleanStatus(fmi2Terminated):
+            raise
+        reached = slave.getRealStatus(fmi2LastSuccessfulTime)
+        if not s < reached < end:
+            raise
+        slave.setFMUstate(state)
+    finally:
+        slave.freeFMUstate(state)
+    if reached < end:
+        slopes.previous_step = reached - s
+        slopes.write_inputs(i, reached - s)
+        slave.doStep(currentCommunicationPoint=s, communicationStepSize=reached - s)
+    return reached
+
+
 def run(ssd: Path, output: Path, stop_time=None, step=None, algorithm=None, sets=(), step_multiples=(),
         tolerance=None, start_time=None) -> int:
     system = read_ssd(ssd)
@@ -345,6 +381,13 @@ def run(ssd: Path, output: Path, stop_time=None, step=None, algorithm=None, sets
         feeds = [any(b == i and bc in nodes[i].feedthrough_inputs() for (_, _, b, bc) in links)
                  for i in range(len(nodes))]
         slopes = Slopes(nodes, links, order, values, write_inputs)
+        # The instance stepped first may end a step early at an event when
+        # it can be set back and every instance can take a step of any size
+        # (see early_end_step).
+        cs = [node.md.coSimulation for node in nodes]
+        leader = order[0] if (cs[order[0]].canGetAndSetFMUstate
+                              and all(c.canHandleVariableCommunicationStepSize for c in cs)
+                              and all(node.multiple == 1 for node in nodes)) else None
 
         columns = [(i, v) for i, node in enumerate(nodes) for v in node.md.modelVariables if v.causality == "output"]
         with open(output, "w", newline="") as f:
@@ -381,6 +424,23 @@ def run(ssd: Path, output: Path, stop_time=None, step=None, algorithm=None, sets
                             nodes[i].slave.doStep(currentCommunicationPoint=t, communicationStepSize=nodes[i].multiple * h)
                         if i in ending:
                             read_outputs(i)
+                elif algorithm == "gauss-seidel-interpolating" and leader is not None:
+                    # Sweeps from s until the instance stepped first reaches
+                    # the step's end without an event (see early_end_step).
+                    s, end = t, t + h
+                    while True:
+                        slopes.begin(end - s)
+                        reached = end
+                        for i in order:
+                            if i == leader:
+                                reached = early_end_step(nodes[i], slopes, i, s, end)
+                            else:
+                                slopes.write_inputs(i, reached - s)
+                                nodes[i].slave.doStep(currentCommunicationPoint=s, communicationStepSize=reached - s)
+                            read_outputs(i)
+                        if reached >= end:
+                            break
+                        s = reached
                 elif algorithm == "gauss-seidel-interpolating":
                     slopes.begin(h)
                     for i in order:

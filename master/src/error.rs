@@ -54,11 +54,13 @@ pub enum Error {
     /// with fmi2Terminated = false and fmi2LastSuccessfulTime = `time`):
     /// an event it wants the master to step to (FMI 2.0, section 4.2.3).
     /// Algorithm adaptive sets every instance back and steps to `time`;
-    /// the fixed-step algorithms, which keep no state to go back to, end
-    /// the run with this error.
+    /// gauss-seidel-interpolating sets back the instance it steps first
+    /// and steps the others to `time` (see
+    /// [`crate::algorithm::early_end`]); the other fixed-step algorithms
+    /// keep no state to go back to and end the run with this error.
     #[error(
         "instance {instance} ended its step early at t = {} (fmi2Discard, fmi2Terminated = false: an event inside the step); \
-         only algorithm adaptive sets the instances back and steps to such an instant",
+         only algorithm adaptive, and gauss-seidel-interpolating for the instance it steps first, step to such an instant",
         fmi2::model_description::format_real(*.time)
     )]
     EndedEarly { instance: String, time: f64 },

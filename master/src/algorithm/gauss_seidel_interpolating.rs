@@ -3,7 +3,13 @@
 //! over the step instead of being held. From a source earlier in the
 //! order (already at `t + h`) the line joins `u(t)` and `u(t + h)`; from a
 //! later one it is extrapolated (see [`super::interpolation`]).
+//!
+//! The first instance of the order may end its step early at an event
+//! (see [`super::early_end`]): the others then step to the event, and the
+//! rest of the communication step is a second sweep from there, so the
+//! event is not moved to a communication point.
 
+use super::early_end::EarlyEnd;
 use super::interpolation::InputSlopes;
 use super::{Algorithm, Coupling};
 use crate::simulator::Simulator;
@@ -12,6 +18,7 @@ use crate::Error;
 #[derive(Debug, Clone, Default)]
 pub struct GaussSeidelInterpolating {
     slopes: Option<InputSlopes>,
+    early_end: EarlyEnd,
 }
 
 impl<S: Simulator> Algorithm<S> for GaussSeidelInterpolating {
@@ -21,6 +28,7 @@ impl<S: Simulator> Algorithm<S> for GaussSeidelInterpolating {
 
     fn setup(&mut self, c: &mut Coupling<'_, S>) -> Result<(), Error> {
         self.slopes = Some(InputSlopes::plan(c));
+        self.early_end = EarlyEnd::plan(c, c.order().first().copied());
         Ok(())
     }
 
@@ -29,16 +37,43 @@ impl<S: Simulator> Algorithm<S> for GaussSeidelInterpolating {
             .slopes
             .as_mut()
             .ok_or_else(|| Error::system("gauss-seidel-interpolating: step before setup"))?;
-        slopes.begin(c, h)?;
-        for &i in c.order() {
-            if c.starts(i, n) {
-                slopes.write_inputs(c, i, h, true)?;
-                c.do_step(i, t, c.multiple(i) as f64 * h)?;
+        let Some(leader) = self.early_end.leader() else {
+            slopes.begin(c, h)?;
+            for &i in c.order() {
+                if c.starts(i, n) {
+                    slopes.write_inputs(c, i, h, true)?;
+                    c.do_step(i, t, c.multiple(i) as f64 * h)?;
+                }
+                if c.ends(i, n) {
+                    c.read_outputs(i)?;
+                }
             }
-            if c.ends(i, n) {
+            return c.solve_loop(n, t + h);
+        };
+        // Every instance at multiple 1: sweeps from `s` until the leader
+        // steps to `end` without an event.
+        let end = t + h;
+        let mut s = t;
+        loop {
+            slopes.begin(c, end - s)?;
+            let mut reached = end;
+            for &i in c.order() {
+                if i == leader {
+                    reached = self.early_end.step_leader(c, i, s, end, |c, hs| {
+                        slopes.shorten(hs);
+                        slopes.write_inputs(c, i, hs, true)
+                    })?;
+                } else {
+                    slopes.write_inputs(c, i, reached - s, true)?;
+                    c.do_step(i, s, reached - s)?;
+                }
                 c.read_outputs(i)?;
             }
+            c.solve_loop(n, reached)?;
+            if reached >= end {
+                return Ok(());
+            }
+            s = reached;
         }
-        c.solve_loop(n, t + h)
     }
 }

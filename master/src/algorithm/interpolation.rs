@@ -224,6 +224,13 @@ impl InputSlopes {
         Ok(())
     }
 
+    /// The step begun at [`Self::begin`] ends at `h` instead (an
+    /// instance ended it early at an event): the next step's extrapolation
+    /// from this one's start then spans `h`.
+    pub fn shorten(&mut self, h: f64) {
+        self.previous_step = Some(h);
+    }
+
     /// Were the slopes of this step extrapolated from a point before it
     /// (else they are zero, where no output derivative gave them)?
     pub fn has_history(&self) -> bool {

@@ -14,6 +14,7 @@
 //! Built in: see [`Builtin`].
 
 pub mod adaptive;
+pub mod early_end;
 pub mod gauss_seidel;
 pub mod gauss_seidel_interpolating;
 pub mod interpolation;
@@ -293,7 +294,8 @@ pub enum Builtin {
     /// point in dependency order (as OMSimulator does).
     JacobiFeedthrough,
     /// Gauss-Seidel, continuous inputs interpolated over the step where
-    /// the receiver can interpolate.
+    /// the receiver can interpolate; the instance stepped first may end a
+    /// step early at an event, and the others then step to it.
     GaussSeidelInterpolating,
     /// Jacobi with feedthrough, continuous inputs extrapolated over the
     /// step (output derivatives, else past points).

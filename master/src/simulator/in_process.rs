@@ -70,6 +70,12 @@ pub struct InProcess {
     continuous_states: Option<usize>,
     phase: Phase,
     saved: Vec<Option<Vec<f64>>>,
+    /// Instants at which it ends a step early when the host holds a state
+    /// to set back (see [`Self::with_events`]).
+    events: Vec<f64>,
+    /// The last step ended early: only a state restore may follow (FMI
+    /// 2.0's stepFailed).
+    step_failed: bool,
     probe: Probe,
 }
 
@@ -98,6 +104,8 @@ impl InProcess {
             outputs: None,
             phase: Phase::Instantiated,
             saved: Vec::new(),
+            events: Vec::new(),
+            step_failed: false,
             probe: Probe::default(),
         }
     }
@@ -125,6 +133,37 @@ impl InProcess {
     pub fn without_state(mut self) -> Self {
         self.has_state = false;
         self
+    }
+
+    /// End a step early at each of `events` that falls inside it, as an
+    /// FMU does for an event it wants the host to step to (fmi2Discard,
+    /// not terminated, fmi2LastSuccessfulTime = the instant; FMI 2.0,
+    /// section 4.2.3): only while the host holds a saved state, as an FMU
+    /// may only when the host took its state at the step's start. The
+    /// step is then taken to the instant, and the next call must be a
+    /// state restore. A host that holds no state gets the whole step.
+    pub fn with_events(mut self, events: Vec<f64>) -> Self {
+        self.events = events;
+        self
+    }
+
+    /// A source that switches its output (variable 0) from 0 to 1 at
+    /// `at` (variable 1), decided at the start of each step: a step that
+    /// starts before `at` gives 0 over the whole step, one that starts
+    /// at or after it gives 1. It ends a step early at `at` for a host
+    /// that can set it back ([`Self::with_events`]), so that host gets
+    /// the switch at the instant; any other gets it at the first
+    /// communication point after it.
+    pub fn switch(name: &str, at: f64) -> Self {
+        Self::new(
+            name,
+            vec![0.0, at],
+            Box::new(|t, _h, v| {
+                v[0] = if t >= v[1] * (1.0 - 1e-12) { 1.0 } else { 0.0 };
+                Ok(())
+            }),
+        )
+        .with_events(vec![at])
     }
 
     /// Declare how many continuous states it integrates.
@@ -333,6 +372,24 @@ impl Simulator for InProcess {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), Error> {
+        if self.step_failed {
+            return Err(self.fail(
+                "fmi2DoStep",
+                format!(
+                    "illegal call sequence: step from t = {t} after a step that ended early \
+                     (set a saved state first)"
+                ),
+            ));
+        }
+        let holds_state = self.saved.iter().any(Option::is_some);
+        let margin = 1e-9 * h;
+        let early = self
+            .events
+            .iter()
+            .copied()
+            .filter(|&e| holds_state && e > t + margin && e < t + h - margin)
+            .reduce(f64::min);
+        let h = early.map_or(h, |e| e - t);
         self.probe.record(|c| c.steps.push((t, h)));
         let none = [0.0; 0];
         let slopes = self.slopes.as_deref().unwrap_or(&none);
@@ -353,6 +410,13 @@ impl Simulator for InProcess {
         }
         if let Some(outputs) = &self.outputs {
             outputs(&mut self.variables);
+        }
+        if let Some(time) = early {
+            self.step_failed = true;
+            return Err(Error::EndedEarly {
+                instance: self.name.clone(),
+                time,
+            });
         }
         Ok(())
     }
@@ -431,6 +495,7 @@ impl Simulator for InProcess {
         match self.saved.get(state.0) {
             Some(Some(v)) => {
                 self.variables.clone_from(v);
+                self.step_failed = false;
                 self.probe.record(|c| c.restores += 1);
                 Ok(())
             }
