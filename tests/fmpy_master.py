@@ -23,7 +23,8 @@ What a run does (FMI 2.0, 4.2.4 state machine):
    newest outputs, doStep, read its outputs.  Jacobi: all inputs from the
    outputs at ``t_n``, then all doSteps, then all outputs read.
    Interpolating Gauss-Seidel: as Gauss-Seidel with input derivatives
-   (``Slopes``); the first instance of the order may end its step early at an
+   (``Slopes``), a step split where a source's derivatives say its output
+   bends inside it (``Slopes.step_gauss_seidel``); the first instance of the order may end its step early at an
    event when it can be set back (``early_end_step``), and the others then
    step to that instant, the rest of the step a second sweep from there.
 5. The stepping order (Gauss-Seidel): an instance goes after the instances
@@ -245,6 +246,7 @@ class Slopes:
         self.previous: dict = {}
         self.previous_step = None
         self.slope: dict = {}
+        self.end: dict = {}
         self.interpolated = []
         for (a, ac, b, bc) in links:
             src, dst = nodes[a].vars[ac], nodes[b].vars[bc]
@@ -267,6 +269,64 @@ class Slopes:
                 self.slope[(a, ac)] = 0.0
         self.previous_step = h
 
+    def derived(self, a: int) -> bool:
+        return (self.nodes[a].md.coSimulation.maxOutputDerivativeOrder or 0) >= 1
+
+    def read_source_end(self, i: int) -> None:
+        """After instance i stepped: its output derivatives at the step's end,
+        for the bends of its outputs into the instances after it."""
+        for (a, ac, _, _) in self.interpolated:
+            if a == i and self.derived(a):
+                vr = self.nodes[a].vars[ac].valueReference
+                self.end[(a, ac)] = self.nodes[a].slave.getRealOutputDerivatives([vr], [1])[0]
+
+    def step_gauss_seidel(self, i: int, t: float, h: float) -> None:
+        """Step instance i from t by h in a Gauss-Seidel sweep. An input from a
+        source that has stepped and gives output derivatives follows the two
+        tangents at the step's ends where they say the signal bends inside the
+        step (bend), the step then taken in pieces at the instants where the
+        tangents meet; any other input as write_inputs sets it."""
+        slave = self.nodes[i].slave
+        mine = [x for x in self.interpolated if x[2] == i]
+        bends = []
+        for (a, ac, _, _) in mine:
+            k = None
+            if self.position[a] < self.position[i] and self.derived(a):
+                k = bend(self.start[(a, ac)], self.values[(a, ac)], self.slope[(a, ac)], self.end[(a, ac)], h)
+            bends.append(k)
+        found = sorted(k for k in bends if k is not None)
+        if not found:
+            self.write_inputs(i, h)
+            slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            return
+        cuts = [found[0]]
+        for k in found[1:]:
+            if k - cuts[-1] > 1e-9 * h:
+                cuts.append(k)
+        cuts.append(h)
+        a0 = 0.0
+        for n, b in enumerate(cuts):
+            self.plain(i)
+            for (a, ac, _, dst), k in zip(mine, bends):
+                u0, u1 = self.start[(a, ac)], self.values[(a, ac)]
+                lo, hi = min(u0, u1), max(u0, u1)
+                if k is not None:
+                    d0, d1 = self.slope[(a, ac)], self.end[(a, ac)]
+                    value, du = (u0 + d0 * a0, d0) if b <= k else (u1 - d1 * (h - a0), d1)
+                    value = min(max(value, lo), hi)
+                elif self.position[a] < self.position[i]:
+                    du = (u1 - u0) / h
+                    value = min(max(u0 + du * a0, lo), hi)
+                else:
+                    du = self.slope[(a, ac)]
+                    value = u0 + du * a0
+                slave.setReal([dst.valueReference], [value])
+                slave.setRealInputDerivatives([dst.valueReference], [1], [du])
+            frm = t + a0
+            to = t + h if n + 1 == len(cuts) else t + b
+            slave.doStep(currentCommunicationPoint=frm, communicationStepSize=to - frm)
+            a0 = b
+
     def write_inputs(self, i: int, h: float) -> None:
         self.plain(i)
         for (a, ac, b, dst) in self.interpolated:
@@ -278,6 +338,20 @@ class Slopes:
                 du = self.slope[(a, ac)]
             self.nodes[b].slave.setReal([dst.valueReference], [self.start[(a, ac)]])
             self.nodes[b].slave.setRealInputDerivatives([dst.valueReference], [1], [du])
+
+
+def bend(u0: float, u1: float, d0: float, d1: float, h: float):
+    """Where a signal known at both ends of a step of h (values u0, u1,
+    derivatives d0, d1) bends inside it: the instant from the step's start
+    where the tangents at the two ends meet, if it turns by more than it moves
+    on average, the chord's slope lies strictly between the derivatives and
+    they do not change sign; else None."""
+    m = (u1 - u0) / h
+    between = (d0 < m < d1) or (d1 < m < d0)
+    if not between or d0 * d1 < 0.0 or abs(d1 - d0) <= abs(m):
+        return None
+    s = (u1 - u0 - d1 * h) / (d0 - d1)
+    return s if 1e-9 * h < s < h * (1.0 - 1e-9) else None
 
 
 def early_end_step(node: Node, slopes: Slopes, i: int, s: float, end: float) -> float:
@@ -435,9 +509,9 @@ def run(ssd: Path, output: Path, stop_time=None, step=None, algorithm=None, sets
                             if i == leader:
                                 reached = early_end_step(nodes[i], slopes, i, s, end)
                             else:
-                                slopes.write_inputs(i, reached - s)
-                                nodes[i].slave.doStep(currentCommunicationPoint=s, communicationStepSize=reached - s)
+                                slopes.step_gauss_seidel(i, s, reached - s)
                             read_outputs(i)
+                            slopes.read_source_end(i)
                         if reached >= end:
                             break
                         s = reached
@@ -445,10 +519,10 @@ def run(ssd: Path, output: Path, stop_time=None, step=None, algorithm=None, sets
                     slopes.begin(h)
                     for i in order:
                         if i in starting:
-                            slopes.write_inputs(i, h)
-                            nodes[i].slave.doStep(currentCommunicationPoint=t, communicationStepSize=nodes[i].multiple * h)
+                            slopes.step_gauss_seidel(i, t, nodes[i].multiple * h)
                         if i in ending:
                             read_outputs(i)
+                            slopes.read_source_end(i)
                 elif algorithm in ("jacobi", "jacobi-feedthrough"):
                     for i in starting:
                         write_inputs(i)

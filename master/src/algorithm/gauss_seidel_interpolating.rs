@@ -4,6 +4,11 @@
 //! order (already at `t + h`) the line joins `u(t)` and `u(t + h)`; from a
 //! later one it is extrapolated (see [`super::interpolation`]).
 //!
+//! Where a source that gives output derivatives bends inside the step
+//! (a valve's section opening from zero), the receiver follows the two
+//! tangents instead of the chord, its step taken in two pieces (see
+//! [`InputSlopes::step_gauss_seidel`]).
+//!
 //! The first instance of the order may end its step early at an event
 //! (see [`super::early_end`]): the others then step to the event, and the
 //! rest of the communication step is a second sweep from there, so the
@@ -41,11 +46,11 @@ impl<S: Simulator> Algorithm<S> for GaussSeidelInterpolating {
             slopes.begin(c, h)?;
             for &i in c.order() {
                 if c.starts(i, n) {
-                    slopes.write_inputs(c, i, h, true)?;
-                    c.do_step(i, t, c.multiple(i) as f64 * h)?;
+                    slopes.step_gauss_seidel(c, i, t, c.multiple(i) as f64 * h)?;
                 }
                 if c.ends(i, n) {
                     c.read_outputs(i)?;
+                    slopes.read_source_end(c, i)?;
                 }
             }
             return c.solve_loop(n, t + h);
@@ -64,10 +69,10 @@ impl<S: Simulator> Algorithm<S> for GaussSeidelInterpolating {
                         slopes.write_inputs(c, i, hs, true)
                     })?;
                 } else {
-                    slopes.write_inputs(c, i, reached - s, true)?;
-                    c.do_step(i, s, reached - s)?;
+                    slopes.step_gauss_seidel(c, i, s, reached - s)?;
                 }
                 c.read_outputs(i)?;
+                slopes.read_source_end(c, i)?;
             }
             c.solve_loop(n, reached)?;
             if reached >= end {

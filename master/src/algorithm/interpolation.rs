@@ -77,6 +77,8 @@ pub struct InputSlopes {
     history: bool,
     /// Where each instance is in the Gauss-Seidel order.
     position: Vec<usize>,
+    /// Each slot's value at the start of a piece of a split step.
+    piece_value: Vec<f64>,
 }
 
 impl InputSlopes {
@@ -160,6 +162,7 @@ impl InputSlopes {
             previous_step: None,
             extrapolated: vec![0.0; reals],
             position,
+            piece_value: vec![0.0; reals],
         }
     }
 
@@ -259,6 +262,132 @@ impl InputSlopes {
         Ok(())
     }
 
+    /// After instance `i` stepped (Gauss-Seidel): if it gives output
+    /// derivatives, read them at the step's end, for the bends of its
+    /// outputs into the instances after it ([`Self::step_gauss_seidel`]).
+    pub fn read_source_end<S: Simulator>(
+        &mut self,
+        c: &mut Coupling<'_, S>,
+        i: usize,
+    ) -> Result<(), Error> {
+        if let Some(s) = self.sources.iter_mut().find(|s| s.instance == i) {
+            c.simulator(i)
+                .get_real_output_derivatives(&s.vrs, &s.orders, &mut s.values)?;
+            for (&slot, &d) in s.slots.iter().zip(&s.values) {
+                self.end_slope[slot] = d;
+            }
+        }
+        Ok(())
+    }
+
+    /// Step instance `i` from `t` by `h` in a Gauss-Seidel sweep (the
+    /// sources earlier in the order are at `t + h`, and
+    /// [`Self::read_source_end`] has read their output derivatives there).
+    /// An input from such a source follows the chord between its two
+    /// values, except where the source's derivatives at the two ends say
+    /// the signal bends inside the step (see [`bend`]): then it follows
+    /// the two tangents, and the step is taken in pieces at the instants
+    /// where they meet. A valve's flow section opening from zero or
+    /// reaching its stop is such a bend: the chord across it is off by up
+    /// to h·|Δu'|/8, by an amount that depends on where the bend falls in
+    /// the step, and that made the error's ratio from one step to its
+    /// half anything from 1.5 to 6.6. The tangents meet the two pieces of
+    /// a straight-sided bend exactly.
+    pub fn step_gauss_seidel<S: Simulator>(
+        &mut self,
+        c: &mut Coupling<'_, S>,
+        i: usize,
+        t: f64,
+        h: f64,
+    ) -> Result<(), Error> {
+        if self.receivers[i].slopes.is_empty() {
+            c.write_inputs(i)?;
+            return c.do_step(i, t, h);
+        }
+        let position = &self.position;
+        let stepped = |src: usize| position[src] < position[i];
+        let now = &c.exchange.pools.real;
+        let mut cuts: Vec<f64> = Vec::new();
+        let mut bends: Vec<Option<f64>> = Vec::with_capacity(self.receivers[i].slopes.len());
+        for s in &self.receivers[i].slopes {
+            let b = if stepped(s.source) && self.derived[s.slot] {
+                bend(
+                    self.start[s.slot],
+                    now[s.slot],
+                    self.extrapolated[s.slot],
+                    self.end_slope[s.slot],
+                    h,
+                )
+            } else {
+                None
+            };
+            if let Some(x) = b {
+                cuts.push(x);
+            }
+            bends.push(b);
+        }
+        if cuts.is_empty() {
+            self.write_inputs(c, i, h, true)?;
+            return c.do_step(i, t, h);
+        }
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup_by(|b, a| *b - *a <= 1e-9 * h);
+        cuts.push(h);
+        let mut a = 0.0;
+        for (n, &b) in cuts.iter().enumerate() {
+            let last = n + 1 == cuts.len();
+            let now = &c.exchange.pools.real;
+            let r = &mut self.receivers[i];
+            for ((v, s), bend) in r.values.iter_mut().zip(&r.slopes).zip(&bends) {
+                let (u0, u1) = (self.start[s.slot], now[s.slot]);
+                // Both lines are monotone between the two known values
+                // (a bend is only taken where the derivatives do not
+                // change sign): kept in their range against rounding, so
+                // that a section opening from zero never starts below it.
+                let within = |x: f64| x.clamp(u0.min(u1), u0.max(u1));
+                let (value, slope) = match *bend {
+                    Some(k) => {
+                        let (d0, d1) = (self.extrapolated[s.slot], self.end_slope[s.slot]);
+                        if b <= k {
+                            (within(u0 + d0 * a), d0)
+                        } else {
+                            (within(u1 - d1 * (h - a)), d1)
+                        }
+                    }
+                    None if stepped(s.source) => {
+                        let m = (u1 - u0) / h;
+                        (within(u0 + m * a), m)
+                    }
+                    None => {
+                        let e = self.extrapolated[s.slot];
+                        (u0 + e * a, e)
+                    }
+                };
+                self.piece_value[s.slot] = value;
+                *v = if s.factor == 1.0 {
+                    slope
+                } else {
+                    s.factor * slope
+                };
+            }
+            let (piece, interpolated) = (&self.piece_value, &r.interpolated);
+            let sim = &mut c.simulators[i];
+            c.exchange.write_inputs_with(i, sim, |pools, k, slot| {
+                if interpolated.get(k).copied().unwrap_or(false) {
+                    piece[slot]
+                } else {
+                    pools.real[slot]
+                }
+            })?;
+            sim.set_real_input_derivatives(&r.vrs, &r.orders, &r.values)?;
+            let from = t + a;
+            let to = if last { t + h } else { t + b };
+            c.do_step(i, from, to - from)?;
+            a = b;
+        }
+        Ok(())
+    }
+
     /// The source's output derivative of slot `slot` at the end of the
     /// step, as [`Self::read_end_slopes`] read it last.
     pub fn end_slope(&self, slot: usize) -> f64 {
@@ -312,5 +441,58 @@ impl InputSlopes {
             }
         })?;
         sim.set_real_input_derivatives(&r.vrs, &r.orders, &r.values)
+    }
+}
+
+/// Where a signal known at both ends of a step of `h` (values `u0`, `u1`,
+/// derivatives `d0`, `d1`) bends inside it: the instant, from the step's
+/// start, where the tangents at the two ends meet, if the signal turns
+/// there by more than it moves on average (|d1 - d0| > |Δu/h|, e.g. from
+/// rest to moving), the chord's slope lies strictly between the two
+/// derivatives (only then do the tangents meet inside the step) and the
+/// derivatives do not change sign (the two tangents stay between `u0` and
+/// `u1`, so a bounded input, a section >= 0, stays in its bounds). A
+/// smooth signal over a small step turns by about |u''|·h, far less than
+/// its mean slope, and keeps the chord.
+pub fn bend(u0: f64, u1: f64, d0: f64, d1: f64, h: f64) -> Option<f64> {
+    let m = (u1 - u0) / h;
+    let between = (d0 < m && m < d1) || (d1 < m && m < d0);
+    if !between || d0 * d1 < 0.0 || (d1 - d0).abs() <= m.abs() {
+        return None;
+    }
+    let s = (u1 - u0 - d1 * h) / (d0 - d1);
+    (s > 1e-9 * h && s < h * (1.0 - 1e-9)).then_some(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bend;
+
+    #[test]
+    fn the_tangents_of_a_ramp_from_rest_meet_where_it_starts() {
+        // 0 until 0.3 ms, then 2 per second: over [0, 1 ms].
+        let (h, k, rate) = (1e-3, 3e-4, 2.0);
+        let u1 = rate * (h - k);
+        let s = bend(0.0, u1, 0.0, rate, h).unwrap();
+        assert!((s - k).abs() < 1e-15, "{s}");
+        // ... and of one that stops: moving until 0.6 ms, then held.
+        let s = bend(0.0, rate * 6e-4, rate, 0.0, h).unwrap();
+        assert!((s - 6e-4).abs() < 1e-15, "{s}");
+    }
+
+    #[test]
+    fn a_smooth_signal_keeps_the_chord() {
+        // sin over a step of 1/100 of its period: it turns by far less
+        // than it moves.
+        let (w, h, t) = (2.0 * std::f64::consts::PI, 0.01, 0.1);
+        let (u0, u1) = ((w * t).sin(), (w * (t + h)).sin());
+        let (d0, d1) = (w * (w * t).cos(), w * (w * (t + h)).cos());
+        assert_eq!(bend(u0, u1, d0, d1, h), None);
+        // A straight line neither.
+        assert_eq!(bend(1.0, 3.0, 2.0, 2.0, 1.0), None);
+        // Both ends at rest though it moved (two bends): no single one.
+        assert_eq!(bend(0.0, 1.0, 0.0, 0.0, 1.0), None);
+        // Down and up again: the tangents would dip below both ends.
+        assert_eq!(bend(1.0, 1.0, -3.0, 3.0, 1.0), None);
     }
 }
