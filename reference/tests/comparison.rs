@@ -413,3 +413,43 @@ fn the_final_position_meets_the_criterion() {
         full.step_s
     );
 }
+
+/// The interpolating Gauss-Seidel against the reference at a tolerance
+/// where the reference agrees with itself (1e-9): the controller's braking
+/// timer is stepped to (an early step end), and a valve section's bend
+/// inside a step is followed by the two tangents, so the trial-1 gap
+/// (up to the braking command, both runs under the same commands) is
+/// second order: quartering the step divides it by at least 3.5² (measured
+/// 0.646 -> 0.014 µm from 1/4 to 1/16 ms), and at the default step it is
+/// within the 10 µm (measured 8.4 µm, and 3 trials as the
+/// reference over the whole run).
+#[test]
+fn the_interpolating_gauss_seidel_converges_to_second_order_over_the_first_trial() {
+    if !packaged() {
+        return;
+    }
+    let algorithm = pneutronic::Algorithm::GaussSeidelInterpolating;
+    let whole = Config {
+        tolerance: 1e-9,
+        ..Config::default()
+    };
+    let r = reference::run(&whole).unwrap();
+    let c = cosim::run_with(&whole, DEFAULT_STEP, algorithm).unwrap();
+    assert_eq!(c.run.trials, r.trials, "trials at h = {DEFAULT_STEP}");
+    let gap = |h: f64| {
+        let c = cosim::run_with(&whole, h, algorithm).unwrap();
+        let f = first_trial(&c.run, &r, h).expect("a first trial on the same grid");
+        assert!(f.same_switch_sample, "h = {h}: AL in another sample");
+        f.trajectory_gap_m
+    };
+    let at_default = gap(DEFAULT_STEP);
+    assert!(
+        at_default <= 10e-6,
+        "trial-1 gap {at_default} m at h = {DEFAULT_STEP}"
+    );
+    let (quarter, sixteenth) = (gap(DEFAULT_STEP / 4.0), gap(DEFAULT_STEP / 16.0));
+    assert!(
+        quarter >= 3.5 * 3.5 * sixteenth,
+        "trial-1 gap {quarter} m at h/4, {sixteenth} m at h/16: not second order"
+    );
+}
