@@ -11,6 +11,7 @@ use std::os::raw::c_int;
 use std::time::{Duration, Instant};
 
 use crate::algorithm::{Algorithm, Coupling, LoopSolver, StepStats, Topology};
+use crate::clock::Calibration;
 use crate::exchange::Exchange;
 use crate::graph::{Graph, Node};
 use crate::import::{LogLine, Phase};
@@ -85,6 +86,8 @@ pub struct Execution<S: Simulator> {
     algorithm: Box<dyn Algorithm<S>>,
     /// Values from a table (`--input`), set before each step.
     inputs: Option<Inputs>,
+    /// The rate of the ticks in `stats`, measured from `new` to the end.
+    clock: Calibration,
 }
 
 /// `x` as a whole number, if it is one to 1e-9 relative.
@@ -142,6 +145,7 @@ impl<S: Simulator> Execution<S> {
             steps,
             algorithm,
             inputs: None,
+            clock: Calibration::start(),
         })
     }
 
@@ -421,7 +425,7 @@ impl<S: Simulator> Execution<S> {
                 name: n.name.clone(),
                 step_multiple: n.step_multiple,
                 do_step_calls: s.calls,
-                do_step_time: s.time,
+                do_step_time: self.clock.duration(s.ticks),
                 cleanup: "never instantiated".into(),
                 log: Vec::new(),
             })

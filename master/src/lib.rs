@@ -26,6 +26,7 @@
 
 pub mod algorithm;
 pub mod archive;
+pub(crate) mod clock;
 pub mod error;
 pub mod exchange;
 pub mod execution;

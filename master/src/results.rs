@@ -1,49 +1,45 @@
 //! Results of a run: the CSV of recorded variables (FMPy's layout: `time`
 //! first, then `instance.variable` columns) and `summary.json`.
 
+mod cells;
+mod flush_timer;
+
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
 
 use serde::Serialize;
 
 use crate::Error;
+pub use cells::format_real;
+use cells::Cells;
+use flush_timer::FlushTimer;
 
-/// Rows are flushed at least this often, so that a run that dies keeps
+/// Bytes gathered before they go to the file in one write: a few hundred
+/// rows of the paper system, so that the system calls do not count.
+const BUFFER: usize = 256 * 1024;
+
+/// results.csv, row by row. Rows reach the file at least every 250 ms
+/// ([`flush_timer`]) and at every [`Self::flush`]: a run that dies keeps
 /// (almost) every row; an error flushes at once.
-const FLUSH_EVERY: Duration = Duration::from_millis(250);
-
 pub struct CsvWriter {
     path: PathBuf,
-    out: BufWriter<File>,
-    last_flush: Instant,
-    line: String,
+    file: File,
+    /// Whole rows not yet written to `file`, and the row being made.
+    buffer: Vec<u8>,
+    /// Where the row being made starts in `buffer`.
+    row_start: usize,
+    cells: Cells,
+    column: usize,
+    /// The longest row of numbers: every cell a separator and 25 bytes.
+    row_capacity: usize,
+    timer: FlushTimer,
     pub rows: u64,
-}
-
-/// Reals in the shortest text that reads back to the same bits (zmij:
-/// plain decimals for moderate magnitudes, an exponent for very small or
-/// large ones; `NaN`, `inf`, `-inf` as Rust writes them).
-pub fn format_real(x: f64, out: &mut String) {
-    if x.is_finite() {
-        out.push_str(zmij::Buffer::new().format_finite(x));
-    } else {
-        use std::fmt::Write as _;
-        let _ = write!(out, "{x}");
-    }
 }
 
 impl CsvWriter {
     pub fn create(path: &Path, columns: &[String]) -> Result<Self, Error> {
         let file = File::create(path).map_err(|e| Error::io(path, e))?;
-        let mut w = Self {
-            path: path.to_path_buf(),
-            out: BufWriter::new(file),
-            last_flush: Instant::now(),
-            line: String::new(),
-            rows: 0,
-        };
         let mut header = String::from("time");
         for c in columns {
             header.push(',');
@@ -55,49 +51,82 @@ impl CsvWriter {
             }
         }
         header.push('\n');
-        w.out
-            .write_all(header.as_bytes())
-            .map_err(|e| Error::io(path, e))?;
-        Ok(w)
+        let mut buffer = Vec::with_capacity(BUFFER);
+        buffer.extend_from_slice(header.as_bytes());
+        Ok(Self {
+            path: path.to_path_buf(),
+            file,
+            row_start: buffer.len(),
+            buffer,
+            cells: Cells::new(columns.len() + 1),
+            row_capacity: (columns.len() + 1) * 26,
+            column: 0,
+            timer: FlushTimer::start(),
+            rows: 0,
+        })
     }
 
     /// Start a row at `time`; add values with [`Self::real`] etc., end it
     /// with [`Self::end_row`].
     pub fn start_row(&mut self, time: f64) {
-        self.line.clear();
-        format_real(time, &mut self.line);
+        self.buffer.truncate(self.row_start);
+        // Room for the whole row, so that no cell has to grow the buffer.
+        self.buffer.reserve(self.row_capacity);
+        self.column = 0;
+        self.cells.real(0, time, &mut self.buffer);
     }
 
+    #[inline]
     pub fn real(&mut self, x: f64) {
-        self.line.push(',');
-        format_real(x, &mut self.line);
+        self.column += 1;
+        self.buffer.push(b',');
+        self.cells.real(self.column, x, &mut self.buffer);
     }
 
+    #[inline]
     pub fn integer(&mut self, i: i32) {
-        use std::fmt::Write as _;
-        let _ = write!(self.line, ",{i}");
+        self.column += 1;
+        self.buffer.push(b',');
+        self.cells.integer(self.column, i, &mut self.buffer);
     }
 
     pub fn text(&mut self, s: &str) {
-        self.line.push(',');
-        self.line += &format!("\"{}\"", s.replace('"', "\"\""));
+        self.column += 1;
+        self.buffer.push(b',');
+        self.buffer
+            .extend_from_slice(format!("\"{}\"", s.replace('"', "\"\"")).as_bytes());
     }
 
     pub fn end_row(&mut self) -> Result<(), Error> {
-        self.line.push('\n');
-        self.out
-            .write_all(self.line.as_bytes())
-            .map_err(|e| Error::io(&self.path, e))?;
+        self.buffer.push(b'\n');
+        self.row_start = self.buffer.len();
         self.rows += 1;
-        if self.last_flush.elapsed() >= FLUSH_EVERY {
+        if self.buffer.len() >= BUFFER - BUFFER / 8 || self.timer.due() {
             self.flush()?;
         }
         Ok(())
     }
 
+    /// Write the whole rows so far to the file.
     pub fn flush(&mut self) -> Result<(), Error> {
-        self.last_flush = Instant::now();
-        self.out.flush().map_err(|e| Error::io(&self.path, e))
+        self.timer.flushed();
+        let rows = &self.buffer[..self.row_start];
+        if !rows.is_empty() {
+            self.file
+                .write_all(rows)
+                .map_err(|e| Error::io(&self.path, e))?;
+        }
+        self.buffer.drain(..self.row_start);
+        self.row_start = 0;
+        Ok(())
+    }
+}
+
+/// Rows not yet written go to the file when the writer goes, as they did
+/// from a `BufWriter` (an error then has no one left to tell).
+impl Drop for CsvWriter {
+    fn drop(&mut self) {
+        let _ = self.flush();
     }
 }
 
@@ -174,5 +203,88 @@ mod tests {
             assert_eq!(s.parse::<f64>().unwrap().to_bits(), x.to_bits(), "{s}");
             assert!(s.len() < 26, "{s} is longer than needed");
         }
+    }
+
+    /// The special values, each held for two rows and then changed, in
+    /// two columns that change at different rows.
+    fn rows_of_special_values() -> Vec<[f64; 3]> {
+        let values = [
+            0.0,
+            -0.0,
+            5e-324,
+            -2.2250738585072014e-308,
+            1e-9,
+            0.1,
+            1.0 / 3.0,
+            123456.789,
+            6.02e23,
+            1e300,
+            -f64::MAX,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        (0..2 * values.len())
+            .map(|k| {
+                [
+                    k as f64 * 1e-4,
+                    values[k / 2],
+                    values[k.div_ceil(2) % values.len()],
+                ]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn results_csv_reads_back_to_the_same_bits() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("results.csv");
+        let rows = rows_of_special_values();
+        let mut w = CsvWriter::create(&path, &["a.x".into(), "b.y".into(), "c.n".into()]).unwrap();
+        for (k, r) in rows.iter().enumerate() {
+            w.start_row(r[0]);
+            w.real(r[1]);
+            w.real(r[2]);
+            w.integer(k as i32 / 3 - 4);
+            w.end_row().unwrap();
+        }
+        w.flush().unwrap();
+        assert_eq!(w.rows, rows.len() as u64);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("time,a.x,b.y,c.n"));
+        for (k, (line, r)) in lines.by_ref().zip(&rows).enumerate() {
+            let fields: Vec<&str> = line.split(',').collect();
+            assert_eq!(fields.len(), 4, "{line}");
+            for (field, x) in fields.iter().zip(r) {
+                let read: f64 = field.parse().unwrap();
+                assert_eq!(read.to_bits(), x.to_bits(), "row {k}: {field} for {x:e}");
+            }
+            assert_eq!(fields[3], (k as i32 / 3 - 4).to_string(), "row {k}");
+        }
+        assert_eq!(text.lines().count(), rows.len() + 1);
+    }
+
+    #[test]
+    fn rows_are_on_disk_after_a_flush_and_after_the_writer_goes() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("results.csv");
+        let mut w = CsvWriter::create(&path, &["x".into()]).unwrap();
+        w.flush().unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "time,x\n");
+        w.start_row(0.0);
+        w.real(1.5);
+        w.end_row().unwrap();
+        // A row being made is not written by a flush.
+        w.start_row(0.5);
+        w.real(2.5);
+        w.flush().unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "time,x\n0.0,1.5\n");
+        w.end_row().unwrap();
+        drop(w);
+        assert_eq!(
+            std::fs::read_to_string(&path).unwrap(),
+            "time,x\n0.0,1.5\n0.5,2.5\n"
+        );
     }
 }

@@ -21,8 +21,7 @@ pub mod jacobi;
 pub mod jacobi_extrapolating;
 pub mod jacobi_feedthrough;
 
-use std::time::{Duration, Instant};
-
+use crate::clock::Tick;
 use crate::exchange::{Exchange, Pools};
 use crate::graph::{Graph, Port, ValueKind};
 use crate::simulator::Simulator;
@@ -54,11 +53,12 @@ pub trait Algorithm<S: Simulator> {
     fn step(&mut self, system: &mut Coupling<'_, S>, n: u64, t: f64, h: f64) -> Result<(), Error>;
 }
 
-/// doStep calls of one instance and the wall time inside them.
+/// doStep calls of one instance and the wall time inside them, in ticks
+/// of [`crate::clock`] (turned into time when the run ends).
 #[derive(Debug, Default, Clone, Copy)]
 pub struct StepStats {
     pub calls: u64,
-    pub time: Duration,
+    pub ticks: u64,
 }
 
 /// How an algebraic loop is solved at a communication point: passes of
@@ -171,10 +171,10 @@ impl<'a, S: Simulator> Coupling<'a, S> {
     /// summary.
     #[inline]
     pub fn do_step(&mut self, i: usize, t: f64, h: f64) -> Result<(), Error> {
-        let clock = Instant::now();
+        let from = Tick::now();
         let r = self.simulators[i].do_step(t, h);
         let s = &mut self.stats[i];
-        s.time += clock.elapsed();
+        s.ticks += Tick::now().since(from);
         s.calls += 1;
         r
     }
