@@ -69,6 +69,23 @@ struct Ports {
 }
 
 impl Ports {
+    /// Set the input buffers in `sim`. A type with no connected input is
+    /// no call at all: in a worker process (`--isolate`) even a call with
+    /// no values is a round trip through the pipe.
+    #[inline]
+    fn set<S: Simulator>(&self, sim: &mut S) -> Result<(), Error> {
+        if !self.in_real_vr.is_empty() {
+            sim.set_real(&self.in_real_vr, &self.in_real)?;
+        }
+        if !self.in_int_vr.is_empty() {
+            sim.set_integer(&self.in_int_vr, &self.in_int)?;
+        }
+        if !self.in_bool_vr.is_empty() {
+            sim.set_boolean(&self.in_bool_vr, &self.in_bool)?;
+        }
+        Ok(())
+    }
+
     /// Apply the connections' LinearTransformations to the Real inputs.
     #[inline]
     fn transform_reals(&mut self) {
@@ -171,9 +188,7 @@ impl Exchange {
         for (v, &s) in x.in_bool.iter_mut().zip(&x.in_bool_src) {
             *v = p.boolean[s];
         }
-        sim.set_real(&x.in_real_vr, &x.in_real)?;
-        sim.set_integer(&x.in_int_vr, &x.in_int)?;
-        sim.set_boolean(&x.in_bool_vr, &x.in_bool)
+        x.set(sim)
     }
 
     /// As [`Self::write_inputs`], with the value of Real input `k` (in the
@@ -197,9 +212,7 @@ impl Exchange {
         for (v, &s) in x.in_bool.iter_mut().zip(&x.in_bool_src) {
             *v = p.boolean[s];
         }
-        sim.set_real(&x.in_real_vr, &x.in_real)?;
-        sim.set_integer(&x.in_int_vr, &x.in_int)?;
-        sim.set_boolean(&x.in_bool_vr, &x.in_bool)
+        x.set(sim)
     }
 
     /// Read the connected outputs of `sim` (instance `i`) into the pools.
@@ -207,17 +220,24 @@ impl Exchange {
     pub fn read_outputs<S: Simulator>(&mut self, i: usize, sim: &mut S) -> Result<(), Error> {
         let x = &self.ports[i];
         let p = &mut self.pools;
-        sim.get_real(
-            &x.out_real_vr,
-            &mut p.real[x.out_real_at..x.out_real_at + x.out_real_vr.len()],
-        )?;
-        sim.get_integer(
-            &x.out_int_vr,
-            &mut p.int[x.out_int_at..x.out_int_at + x.out_int_vr.len()],
-        )?;
-        sim.get_boolean(
-            &x.out_bool_vr,
-            &mut p.boolean[x.out_bool_at..x.out_bool_at + x.out_bool_vr.len()],
-        )
+        if !x.out_real_vr.is_empty() {
+            sim.get_real(
+                &x.out_real_vr,
+                &mut p.real[x.out_real_at..x.out_real_at + x.out_real_vr.len()],
+            )?;
+        }
+        if !x.out_int_vr.is_empty() {
+            sim.get_integer(
+                &x.out_int_vr,
+                &mut p.int[x.out_int_at..x.out_int_at + x.out_int_vr.len()],
+            )?;
+        }
+        if !x.out_bool_vr.is_empty() {
+            sim.get_boolean(
+                &x.out_bool_vr,
+                &mut p.boolean[x.out_bool_at..x.out_bool_at + x.out_bool_vr.len()],
+            )?;
+        }
+        Ok(())
     }
 }

@@ -30,17 +30,28 @@ pub trait Values {
     fn get_string(&mut self, instance: usize, vrs: &[u32]) -> Result<Vec<String>, Error>;
 }
 
-/// [`Values`] over the execution's simulators.
+/// [`Values`] over the execution's simulators. Asking for no variables
+/// asks the simulator nothing (for an FMU in a worker process that would
+/// be a round trip through its pipe).
 pub(crate) struct SimulatorValues<'a, S>(pub &'a mut [S]);
 
 impl<S: Simulator> Values for SimulatorValues<'_, S> {
     fn get_real(&mut self, i: usize, vrs: &[u32], out: &mut [f64]) -> Result<(), Error> {
+        if vrs.is_empty() && out.is_empty() {
+            return Ok(());
+        }
         self.0[i].get_real(vrs, out)
     }
     fn get_integer(&mut self, i: usize, vrs: &[u32], out: &mut [i32]) -> Result<(), Error> {
+        if vrs.is_empty() && out.is_empty() {
+            return Ok(());
+        }
         self.0[i].get_integer(vrs, out)
     }
     fn get_boolean(&mut self, i: usize, vrs: &[u32], out: &mut [c_int]) -> Result<(), Error> {
+        if vrs.is_empty() && out.is_empty() {
+            return Ok(());
+        }
         self.0[i].get_boolean(vrs, out)
     }
     fn get_string(&mut self, i: usize, vrs: &[u32]) -> Result<Vec<String>, Error> {
