@@ -238,7 +238,17 @@ impl<'a, S: Simulator> Coupling<'a, S> {
     /// the connected Reals settle to the loop solver's tolerance; an error
     /// naming the loop when they do not within its passes or become
     /// non-finite. A system without a loop returns at once.
+    #[inline]
     pub fn solve_loop(&mut self, n: u64, t: f64) -> Result<(), Error> {
+        // Inline up to here: every step of every algorithm asks, and
+        // almost no system has a loop.
+        if self.topology.algebraic_loop.is_none() {
+            return Ok(());
+        }
+        self.iterate_loop(n, t)
+    }
+
+    fn iterate_loop(&mut self, n: u64, t: f64) -> Result<(), Error> {
         let Some(cycle) = self.algebraic_loop() else {
             return Ok(());
         };
