@@ -12,7 +12,7 @@ use serde::Serialize;
 
 use crate::Error;
 pub use cells::format_real;
-use cells::Cells;
+use cells::Row;
 use flush_timer::FlushTimer;
 
 /// Bytes gathered before they go to the file in one write: a few hundred
@@ -25,14 +25,11 @@ const BUFFER: usize = 256 * 1024;
 pub struct CsvWriter {
     path: PathBuf,
     file: File,
-    /// Whole rows not yet written to `file`, and the row being made.
+    /// Whole rows not yet written to `file`.
     buffer: Vec<u8>,
-    /// Where the row being made starts in `buffer`.
-    row_start: usize,
-    cells: Cells,
+    /// The row being made.
+    row: Row,
     column: usize,
-    /// The longest row of numbers: every cell a separator and 25 bytes.
-    row_capacity: usize,
     timer: FlushTimer,
     pub rows: u64,
 }
@@ -56,10 +53,8 @@ impl CsvWriter {
         Ok(Self {
             path: path.to_path_buf(),
             file,
-            row_start: buffer.len(),
             buffer,
-            cells: Cells::new(columns.len() + 1),
-            row_capacity: (columns.len() + 1) * 26,
+            row: Row::new(columns.len() + 1),
             column: 0,
             timer: FlushTimer::start(),
             rows: 0,
@@ -69,37 +64,33 @@ impl CsvWriter {
     /// Start a row at `time`; add values with [`Self::real`] etc., end it
     /// with [`Self::end_row`].
     pub fn start_row(&mut self, time: f64) {
-        self.buffer.truncate(self.row_start);
-        // Room for the whole row, so that no cell has to grow the buffer.
-        self.buffer.reserve(self.row_capacity);
+        self.row.clear();
         self.column = 0;
-        self.cells.real(0, time, &mut self.buffer);
+        self.row.real(0, time);
     }
 
     #[inline]
     pub fn real(&mut self, x: f64) {
         self.column += 1;
-        self.buffer.push(b',');
-        self.cells.real(self.column, x, &mut self.buffer);
+        self.row.real(self.column, x);
     }
 
     #[inline]
     pub fn integer(&mut self, i: i32) {
         self.column += 1;
-        self.buffer.push(b',');
-        self.cells.integer(self.column, i, &mut self.buffer);
+        self.row.integer(self.column, i);
     }
 
     pub fn text(&mut self, s: &str) {
         self.column += 1;
-        self.buffer.push(b',');
-        self.buffer
-            .extend_from_slice(format!("\"{}\"", s.replace('"', "\"\"")).as_bytes());
+        self.row
+            .raw(format!(",\"{}\"", s.replace('"', "\"\"")).as_bytes());
     }
 
     pub fn end_row(&mut self) -> Result<(), Error> {
-        self.buffer.push(b'\n');
-        self.row_start = self.buffer.len();
+        self.row.raw(b"\n");
+        self.buffer.extend_from_slice(self.row.as_bytes());
+        self.row.clear();
         self.rows += 1;
         if self.buffer.len() >= BUFFER - BUFFER / 8 || self.timer.due() {
             self.flush()?;
@@ -110,14 +101,12 @@ impl CsvWriter {
     /// Write the whole rows so far to the file.
     pub fn flush(&mut self) -> Result<(), Error> {
         self.timer.flushed();
-        let rows = &self.buffer[..self.row_start];
-        if !rows.is_empty() {
+        if !self.buffer.is_empty() {
             self.file
-                .write_all(rows)
+                .write_all(&self.buffer)
                 .map_err(|e| Error::io(&self.path, e))?;
         }
-        self.buffer.drain(..self.row_start);
-        self.row_start = 0;
+        self.buffer.clear();
         Ok(())
     }
 }

@@ -33,16 +33,6 @@ impl Cell {
         text: [0; LONGEST],
     };
 
-    /// Append the text to `out`: all of `text` (a copy of fixed length,
-    /// which compiles to a few moves instead of a call to memcpy), then
-    /// cut back to the text's length.
-    #[inline]
-    fn append_to(&self, out: &mut Vec<u8>) {
-        let end = out.len() + self.len as usize;
-        out.extend_from_slice(&self.text);
-        out.truncate(end);
-    }
-
     fn keep(&mut self, value: Value, text: &str) {
         self.value = value;
         self.len = text.len() as u8;
@@ -50,47 +40,96 @@ impl Cell {
     }
 }
 
-/// One cached cell per column, in column order.
+/// The row being written: its text in a buffer of fixed length (a cell is
+/// copied as a whole `LONGEST` bytes at its place, with one bounds check
+/// and no capacity logic), and the cached cell of each column.
 #[derive(Debug, Default)]
-pub struct Cells {
+pub struct Row {
     cells: Vec<Cell>,
+    text: Vec<u8>,
+    len: usize,
 }
 
-impl Cells {
+impl Row {
     /// For `columns` columns (more are added as they are first written).
     pub fn new(columns: usize) -> Self {
         Self {
             cells: vec![Cell::EMPTY; columns],
+            text: vec![0; columns * (LONGEST + 1) + 1],
+            len: 0,
         }
+    }
+
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    /// The row so far.
+    pub fn as_bytes(&self) -> &[u8] {
+        &self.text[..self.len]
+    }
+
+    /// Room for `n` more bytes.
+    #[inline]
+    fn room(&mut self, n: usize) {
+        if self.len + n > self.text.len() {
+            self.grow(self.len + n);
+        }
+    }
+
+    #[cold]
+    fn grow(&mut self, len: usize) {
+        self.text.resize(len.max(2 * self.text.len()), 0);
+    }
+
+    /// Append `bytes` as they are.
+    pub fn raw(&mut self, bytes: &[u8]) {
+        self.room(bytes.len());
+        self.text[self.len..self.len + bytes.len()].copy_from_slice(bytes);
+        self.len += bytes.len();
     }
 
     #[inline]
     fn cell(&mut self, column: usize) -> &mut Cell {
         if column >= self.cells.len() {
-            self.grow(column);
+            self.grow_cells(column);
         }
         &mut self.cells[column]
     }
 
     #[cold]
-    fn grow(&mut self, column: usize) {
+    fn grow_cells(&mut self, column: usize) {
         self.cells.resize(column + 1, Cell::EMPTY);
     }
 
-    /// Append real `x` of `column` to `out` as [`format_real`] writes it.
+    /// Append the text of `column`'s cell, after a comma unless it is the
+    /// first column.
     #[inline]
-    pub fn real(&mut self, column: usize, x: f64, out: &mut Vec<u8>) {
+    fn put(&mut self, column: usize) {
+        self.room(LONGEST + 1);
+        if column > 0 {
+            self.text[self.len] = b',';
+            self.len += 1;
+        }
+        let cell = &self.cells[column];
+        self.text[self.len..self.len + LONGEST].copy_from_slice(&cell.text);
+        self.len += cell.len as usize;
+    }
+
+    /// Append real `x` as column `column`, as [`format_real`] writes it.
+    #[inline]
+    pub fn real(&mut self, column: usize, x: f64) {
         let value = Value::Real(x.to_bits());
         let cell = self.cell(column);
         if cell.value != value {
             format_into(cell, x);
         }
-        cell.append_to(out);
+        self.put(column);
     }
 
-    /// Append integer `i` of `column` to `out` in decimal.
+    /// Append integer `i` as column `column`, in decimal.
     #[inline]
-    pub fn integer(&mut self, column: usize, i: i32, out: &mut Vec<u8>) {
+    pub fn integer(&mut self, column: usize, i: i32) {
         let value = Value::Integer(i);
         let cell = self.cell(column);
         if cell.value != value {
@@ -98,7 +137,7 @@ impl Cells {
             let _ = write!(s, "{i}");
             cell.keep(value, &s);
         }
-        cell.append_to(out);
+        self.put(column);
     }
 }
 
@@ -130,10 +169,10 @@ pub fn format_real(x: f64, out: &mut String) {
 mod tests {
     use super::*;
 
-    fn written(cells: &mut Cells, column: usize, x: f64) -> String {
-        let mut out = Vec::new();
-        cells.real(column, x, &mut out);
-        String::from_utf8(out).unwrap()
+    fn written(row: &mut Row, column: usize, x: f64) -> String {
+        row.clear();
+        row.real(column, x);
+        String::from_utf8(row.as_bytes().to_vec()).unwrap()
     }
 
     fn formatted(x: f64) -> String {
@@ -158,13 +197,13 @@ mod tests {
             f64::INFINITY,
             f64::NEG_INFINITY,
         ];
-        let mut cells = Cells::default();
+        let mut row = Row::new(1);
         // Every value after every other in one column, each twice (the
         // second time from the cache).
         for &a in &values {
             for &b in &values {
                 for x in [a, a, b, b] {
-                    assert_eq!(written(&mut cells, 3, x), formatted(x), "{a} then {b}");
+                    assert_eq!(written(&mut row, 0, x), formatted(x), "{a} then {b}");
                 }
             }
         }
@@ -172,28 +211,48 @@ mod tests {
 
     #[test]
     fn zero_and_negative_zero_are_different_values() {
-        let mut cells = Cells::default();
-        assert_eq!(written(&mut cells, 0, 0.0), "0.0");
-        assert_eq!(written(&mut cells, 0, -0.0), "-0.0");
-        assert_eq!(written(&mut cells, 0, 0.0), "0.0");
+        let mut row = Row::new(1);
+        assert_eq!(written(&mut row, 0, 0.0), "0.0");
+        assert_eq!(written(&mut row, 0, -0.0), "-0.0");
+        assert_eq!(written(&mut row, 0, 0.0), "0.0");
     }
 
     #[test]
     fn a_real_and_an_integer_of_the_same_bits_do_not_share_text() {
-        let mut cells = Cells::default();
-        let mut out = Vec::new();
-        cells.integer(0, 0, &mut out);
-        cells.real(0, 0.0, &mut out);
-        cells.integer(0, -7, &mut out);
-        cells.integer(0, i32::MIN, &mut out);
-        assert_eq!(String::from_utf8(out).unwrap(), "00.0-7-2147483648");
+        let mut row = Row::new(1);
+        row.integer(0, 0);
+        row.real(0, 0.0);
+        row.integer(0, -7);
+        row.integer(0, i32::MIN);
+        assert_eq!(row.as_bytes(), b"00.0-7-2147483648");
     }
 
     #[test]
-    fn columns_keep_their_own_text() {
-        let mut cells = Cells::default();
-        assert_eq!(written(&mut cells, 0, 1.5), "1.5");
-        assert_eq!(written(&mut cells, 1, 2.5), "2.5");
-        assert_eq!(written(&mut cells, 0, 1.5), "1.5");
+    fn columns_keep_their_own_text_after_a_comma() {
+        let mut row = Row::new(2);
+        for _ in 0..2 {
+            row.clear();
+            row.real(0, 1.5);
+            row.real(1, -2.5e-300);
+            row.integer(2, 42);
+            assert_eq!(row.as_bytes(), b"1.5,-2.5e-300,42");
+        }
+    }
+
+    #[test]
+    fn a_row_longer_than_its_columns_foresaw_grows() {
+        let mut row = Row::new(1);
+        let text = "x".repeat(1000);
+        row.real(0, -f64::MAX);
+        row.raw(text.as_bytes());
+        for k in 1..50 {
+            row.real(k, -2.2250738585072014e-308);
+        }
+        let expected = format!(
+            "{}{text}{}",
+            formatted(-f64::MAX),
+            ",-2.2250738585072014e-308".repeat(49)
+        );
+        assert_eq!(row.as_bytes(), expected.as_bytes());
     }
 }
