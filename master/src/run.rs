@@ -112,8 +112,11 @@ pub struct Simulation {
     pub warnings: Vec<String>,
     columns: Vec<String>,
     recorded: Sampler,
+    /// The recorded variables, in column order.
+    recorded_refs: Vec<VarRef>,
     trace_columns: Vec<String>,
     traced: Sampler,
+    traced_refs: Vec<VarRef>,
     options: RunOptions,
     execution: Execution<FmuSimulator>,
     observers: Vec<Box<dyn Observer>>,
@@ -203,7 +206,9 @@ impl Simulation {
             warnings,
             columns,
             recorded,
+            recorded_refs: record,
             trace_columns: Vec::new(),
+            traced_refs: Vec::new(),
             options,
             execution,
             observers: Vec::new(),
@@ -228,6 +233,7 @@ impl Simulation {
             }
             self.traced.add(r.instance, kind_of(v), v.value_reference);
             self.trace_columns.push(n.clone());
+            self.traced_refs.push(r);
         }
         Ok(())
     }
@@ -276,6 +282,18 @@ impl Simulation {
             results_csv.clone(),
             sources,
         );
+        // When every point is a row and every traced variable is recorded,
+        // results.csv's samples are the trace's: kept by the CSV observer,
+        // the instances are asked once per point, not twice.
+        let from_rows: Option<Vec<usize>> =
+            (self.output_every == 1 && results_csv.is_some() && !self.traced_refs.is_empty())
+                .then(|| {
+                    self.traced_refs
+                        .iter()
+                        .map(|r| self.recorded_refs.iter().position(|x| x == r))
+                        .collect()
+                })
+                .flatten();
         let mut trace = TraceObserver::new(
             std::mem::take(&mut self.trace_columns),
             std::mem::take(&mut self.traced),
@@ -298,7 +316,12 @@ impl Simulation {
                         self.output_every,
                     )
                 })
-                .map(Some),
+                .map(|mut csv| {
+                    if let Some(variables) = from_rows {
+                        csv.keep_trace(trace.take_columns(), variables);
+                    }
+                    Some(csv)
+                }),
             _ => Ok(None),
         };
         let (end, mut csv) = match csv {
@@ -353,7 +376,10 @@ impl Simulation {
                 .filter(|i| i.cleanup != "never instantiated")
                 .map(|i| (i.name, i.log))
                 .collect(),
-            trace: trace.trace,
+            trace: csv
+                .as_mut()
+                .and_then(|c| c.take_trace())
+                .unwrap_or(trace.trace),
             records: records.map(|r| r.records),
         }
     }

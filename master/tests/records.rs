@@ -98,3 +98,63 @@ fn records_in_memory_are_the_rows_of_results_csv_to_the_bit() {
     );
     assert_ne!(v[2], v[1], "lag2.y after its first step");
 }
+
+/// The trace a run keeps is the same whether it comes from results.csv's
+/// samples (every point a row, every traced variable recorded) or from an
+/// observer of its own (no output folder, or rows only every few steps).
+#[test]
+fn the_trace_from_results_csv_rows_is_the_trace_of_its_own_observer() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (lag, gain) = (fmu("lag"), fmu("gain"));
+    let text = ssd(
+        &[
+            ("src", &gain, &[("offset", 1.0)]),
+            ("lag1", &lag, &[("tau", 0.05)]),
+            ("lag2", &lag, &[("tau", 0.03)]),
+        ],
+        &[("src.y", "lag1.u"), ("lag1.y", "lag2.u")],
+        0.5,
+        0.01,
+    );
+    let system = SystemDescription::open(&write(dir.path(), "s.ssd", &text)).unwrap();
+    let traced: Vec<String> = ["lag2.y", "src.y", "lag1.y"].map(String::from).to_vec();
+    let run = |output_dir: Option<std::path::PathBuf>, output_interval: Option<f64>| {
+        let options = RunOptions {
+            output_dir,
+            output_interval,
+            // A slow instance: its values are held between its step ends
+            // in both ways of keeping the trace.
+            step_multiples: vec![("lag2".into(), 5)],
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(&system, options).unwrap();
+        sim.trace(&traced).unwrap();
+        let outcome = sim.run();
+        assert!(outcome.error.is_none(), "{:?}", outcome.error);
+        outcome.trace
+    };
+    let from_rows = run(Some(dir.path().join("every-step")), None);
+    let own = run(None, None);
+    let own_beside_sparse_rows = run(Some(dir.path().join("sparse")), Some(0.03));
+    // 51 points, the traced columns in the order asked, lag2 held over
+    // its five steps and rising.
+    assert_eq!(from_rows.columns, traced);
+    assert_eq!(from_rows.time.len(), 51);
+    let lag2 = from_rows.column("lag2.y").unwrap();
+    assert_eq!(lag2[1], lag2[4], "lag2 holds between its step ends");
+    assert!(lag2[50] > lag2[5] && lag2[5] > 0.0, "{lag2:?}");
+    for other in [&own, &own_beside_sparse_rows] {
+        assert_eq!(other.columns, from_rows.columns);
+        assert_eq!(other.time.len(), from_rows.time.len());
+        let bits = |t: &pneutronic::Trace| -> Vec<Vec<u64>> {
+            std::iter::once(&t.time)
+                .chain(&t.values)
+                .map(|v| v.iter().map(|x| x.to_bits()).collect())
+                .collect()
+        };
+        assert_eq!(bits(other), bits(&from_rows));
+    }
+}

@@ -1,11 +1,13 @@
 //! results.csv: a row at the start, then every `output_every` steps and at
 //! the last step, of the recorded variables (held between the step ends
-//! of slow instances).
+//! of slow instances). When every point is a row it can keep the trace
+//! too, from the same samples ([`CsvObserver::keep_trace`]).
 
 use std::path::Path;
 
 use super::rows::RowSchedule;
 use super::sampler::{Sample, Sampler};
+use super::trace::Trace;
 use super::{Observer, Point, RunStart, Values};
 use crate::execution::End;
 use crate::results::CsvWriter;
@@ -15,6 +17,8 @@ pub struct CsvObserver {
     writer: CsvWriter,
     sampler: Sampler,
     schedule: RowSchedule,
+    /// The trace and, for each of its columns, the sampler's variable.
+    trace: Option<(Trace, Vec<usize>)>,
 }
 
 impl CsvObserver {
@@ -30,7 +34,23 @@ impl CsvObserver {
             writer: CsvWriter::create(path, columns)?,
             sampler,
             schedule: RowSchedule::new(output_every),
+            trace: None,
         })
+    }
+
+    /// Keep `trace` (empty, its columns named) at every row, column c the
+    /// sampler's variable `variables[c]`: what a [`super::trace::TraceObserver`]
+    /// of the same variables keeps when every point is a row
+    /// (`output_every` 1), without asking the instances a second time.
+    pub fn keep_trace(&mut self, trace: Trace, variables: Vec<usize>) {
+        let mut trace = trace;
+        trace.values = vec![Vec::new(); variables.len()];
+        self.trace = Some((trace, variables));
+    }
+
+    /// The trace kept with [`Self::keep_trace`].
+    pub fn take_trace(&mut self) -> Option<Trace> {
+        self.trace.take().map(|(t, _)| t)
     }
 
     /// Rows written so far.
@@ -49,6 +69,12 @@ impl Observer for CsvObserver {
     fn communication_point(&mut self, p: Point, values: &mut dyn Values) -> Result<(), Error> {
         if !self.schedule.sample(&mut self.sampler, p, values)? {
             return Ok(());
+        }
+        if let Some((trace, variables)) = &mut self.trace {
+            trace.time.push(p.time);
+            for (column, &k) in trace.values.iter_mut().zip(variables.iter()) {
+                column.push(self.sampler.get(k).as_f64().unwrap_or(f64::NAN));
+            }
         }
         let w = &mut self.writer;
         w.start_row(p.time);

@@ -49,6 +49,16 @@ impl TraceObserver {
     }
 }
 
+impl TraceObserver {
+    /// Hand the trace's columns to another observer that keeps them (see
+    /// [`super::csv::CsvObserver::keep_trace`]): this one then keeps
+    /// nothing and asks nothing.
+    pub fn take_columns(&mut self) -> Trace {
+        self.sampler = Sampler::default();
+        std::mem::take(&mut self.trace)
+    }
+}
+
 impl Observer for TraceObserver {
     fn started(&mut self, run: &RunStart<'_>) -> Result<(), Error> {
         self.multiples = run.multiples.to_vec();
