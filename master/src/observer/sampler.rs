@@ -129,8 +129,9 @@ impl Sampler {
         Ok(())
     }
 
-    /// The newest value of sampled variable `k`.
-    #[inline]
+    /// The newest value of sampled variable `k` (always inlined: results.csv
+    /// asks for every column of every row).
+    #[inline(always)]
     pub fn get(&self, k: usize) -> Sample<'_> {
         match self.plan[k] {
             Column::Real(i, j) => Sample::Real(self.per_instance[i].real[j]),

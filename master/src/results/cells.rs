@@ -104,7 +104,7 @@ impl Row {
 
     /// Append the text of `column`'s cell, after a comma unless it is the
     /// first column.
-    #[inline]
+    #[inline(always)]
     fn put(&mut self, column: usize) {
         self.room(LONGEST + 1);
         if column > 0 {
