@@ -23,8 +23,7 @@ pub mod jacobi_extrapolating;
 pub mod jacobi_feedthrough;
 pub mod sample_grid;
 
-use std::time::{Duration, Instant};
-
+use crate::clock::Tick;
 use crate::exchange::{Exchange, Pools};
 use crate::graph::{Graph, Port, ValueKind};
 use crate::simulator::Simulator;
@@ -57,11 +56,12 @@ pub trait Algorithm<S: Simulator> {
     fn step(&mut self, system: &mut Coupling<'_, S>, n: u64, t: f64, h: f64) -> Result<(), Error>;
 }
 
-/// doStep calls of one instance and the wall time inside them.
+/// doStep calls of one instance and the wall time inside them, in ticks
+/// of [`crate::clock`] (turned into time when the run ends).
 #[derive(Debug, Default, Clone, Copy)]
 pub struct StepStats {
     pub calls: u64,
-    pub time: Duration,
+    pub ticks: u64,
 }
 
 /// How an algebraic loop is solved at a communication point: passes of
@@ -174,10 +174,10 @@ impl<'a, S: Simulator> Coupling<'a, S> {
     /// summary.
     #[inline]
     pub fn do_step(&mut self, i: usize, t: f64, h: f64) -> Result<(), Error> {
-        let clock = Instant::now();
+        let from = Tick::now();
         let r = self.simulators[i].do_step(t, h);
         let s = &mut self.stats[i];
-        s.time += clock.elapsed();
+        s.ticks += Tick::now().since(from);
         s.calls += 1;
         r
     }
@@ -241,7 +241,17 @@ impl<'a, S: Simulator> Coupling<'a, S> {
     /// the connected Reals settle to the loop solver's tolerance; an error
     /// naming the loop when they do not within its passes or become
     /// non-finite. A system without a loop returns at once.
+    #[inline]
     pub fn solve_loop(&mut self, n: u64, t: f64) -> Result<(), Error> {
+        // Inline up to here: every step of every algorithm asks, and
+        // almost no system has a loop.
+        if self.topology.algebraic_loop.is_none() {
+            return Ok(());
+        }
+        self.iterate_loop(n, t)
+    }
+
+    fn iterate_loop(&mut self, n: u64, t: f64) -> Result<(), Error> {
         let Some(cycle) = self.algebraic_loop() else {
             return Ok(());
         };
