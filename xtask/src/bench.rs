@@ -3,7 +3,8 @@
 //! this machine has it: each FMU's µs per doStep, driven and at rest, with
 //! the old integrator and the new one (`fmu-bench`, same process, same
 //! code), then the paper system's simulation wall and real-time factor at
-//! h = 1 ms and 0.1 ms, this master with `dist/` against a baseline master
+//! h = 1 ms and 0.1 ms, this master with `dist/` (the cylinder at the
+//! baseline's tolerance, and at the system's own) against a baseline master
 //! with its FMUs (`$PNEUTRONIC_BASELINE`, default `/work/baseline`:
 //! `pneutronic` and `dist/` in it; skipped with a note when absent); last
 //! the runs per second of `pneutronic sweep` with 1 and 2 jobs.
@@ -93,7 +94,7 @@ fn paper_table(sides: &[Side], step: &str, repeats: usize, scratch: &Path) -> Re
         }
     }
     println!("\npaper system, h = {step} s, median of {repeats} (simulation only)");
-    let mut header = format!("{:<8} {:>9} {:>9}", "", "wall [s]", "x RT");
+    let mut header = format!("{:<10} {:>9} {:>9}", "", "wall [s]", "x RT");
     for (name, _) in &timings[0][0].per_instance {
         header += &format!(" {:>9}", format!("{name} µs"));
     }
@@ -104,7 +105,7 @@ fn paper_table(sides: &[Side], step: &str, repeats: usize, scratch: &Path) -> Re
         let wall = median(t.iter().map(|x| x.wall_s).collect());
         walls.push(wall);
         let mut line = format!(
-            "{:<8} {:>9.4} {:>9.1}",
+            "{:<10} {:>9.4} {:>9.1}",
             label,
             wall,
             median(t.iter().map(|x| x.real_time_factor).collect())
@@ -117,8 +118,12 @@ fn paper_table(sides: &[Side], step: &str, repeats: usize, scratch: &Path) -> Re
         }
         println!("{line}");
     }
-    if let [old, new] = walls[..] {
-        println!("gain     {:>8.1}x", old / new);
+    // The first side is the baseline when there is one: each other side's
+    // gain over it.
+    if sides.len() > 1 && sides[0].0 == "baseline" {
+        for (k, (label, ..)) in sides.iter().enumerate().skip(1) {
+            println!("gain {label}: {:.1}x", walls[0] / walls[k]);
+        }
     }
     Ok(())
 }
@@ -152,9 +157,18 @@ pub fn run(repeats: usize) -> Result<()> {
     }
     // The baseline master knows only Gauss-Seidel: the same algorithm on
     // both sides (the paper system's own default is now adaptive), so
-    // that the difference is the FMUs' and the master's cost.
+    // that the difference is the FMUs' and the master's cost. The same
+    // tolerances too: `this` runs the cylinder at its own 1e-7 as the
+    // baseline does; `this-1e-9` at the 1e-9 the system now sets for it
+    // (systems/positioning.ssd: what the whole run's convergence needs).
     sides.push((
         "this",
+        master.clone(),
+        ws.root.join("dist"),
+        vec!["--algorithm", "gauss-seidel", "--tolerance", "mpl=1e-7"],
+    ));
+    sides.push((
+        "this-1e-9",
         master,
         ws.root.join("dist"),
         vec!["--algorithm", "gauss-seidel"],
