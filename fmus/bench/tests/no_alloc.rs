@@ -6,7 +6,10 @@
 use fmu_export::alloc_count::{allocations, Counting};
 
 use fmu_bench::{Case, CylinderCase, PiezoCase, ValveCase};
+use fmu_export::fmi2::c_api::fmi2Status;
+use fmu_export::fmi2::model_description::{Causality, Variability};
 use fmu_export::ode::{override_method, Method};
+use fmu_export::{Instance, Kind, Model, ModelVariables};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -21,6 +24,36 @@ fn allocations_in(case: &mut dyn Case, warm: u64, steps: u64) -> u64 {
     let before = allocations();
     for k in warm..warm + steps {
         case.step(k);
+    }
+    allocations() - before
+}
+
+/// Allocations of fmi2GetRealOutputDerivatives (order 1, every
+/// continuous Real output), asked after each of `steps` more steps of
+/// `case` as the interpolating algorithms ask it at every point.
+fn derivative_allocations<C: Case, M: Model + ModelVariables>(
+    case: &mut C,
+    instance: fn(&mut C) -> &mut Instance<M>,
+    steps: u64,
+) -> u64 {
+    let vrs: Vec<u32> = M::VARIABLES
+        .iter()
+        .filter(|v| {
+            v.causality == Causality::Output
+                && v.kind == Kind::Real
+                && v.variability == Variability::Continuous
+        })
+        .map(|v| v.value_reference)
+        .collect();
+    assert!(!vrs.is_empty());
+    let orders = vec![1; vrs.len()];
+    let mut values = vec![0.0; vrs.len()];
+    case.step(0);
+    let before = allocations();
+    for k in 1..=steps {
+        case.step(k);
+        let status = instance(case).get_real_output_derivatives(&vrs, &orders, &mut values);
+        assert_eq!(status, fmi2Status::OK);
     }
     allocations() - before
 }
@@ -63,6 +96,24 @@ fn steady_stepping_allocates_nothing() {
         allocations_in(&mut PiezoCase::new(false), 50, 500),
         0,
         "piezo, at rest"
+    );
+
+    // The output derivatives the interpolating algorithms read at every
+    // communication point, driven.
+    assert_eq!(
+        derivative_allocations(&mut ValveCase::new(true), |c| &mut c.i, 300),
+        0,
+        "valve derivatives"
+    );
+    assert_eq!(
+        derivative_allocations(&mut CylinderCase::new(true), |c| &mut c.i, 300),
+        0,
+        "cylinder derivatives"
+    );
+    assert_eq!(
+        derivative_allocations(&mut PiezoCase::new(true), |c| &mut c.i, 300),
+        0,
+        "piezo derivatives"
     );
 
     // The counter does count: the restarted diffsol BDF builds a solver on

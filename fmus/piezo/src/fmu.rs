@@ -508,12 +508,18 @@ impl Model for Piezo {
             return None;
         }
         let s = &self.states;
-        let mut rate = vec![0.0; s.len()];
+        let n = s.len();
+        // Stack scratch: a host asks for derivatives at every communication
+        // point (the interpolating algorithms), which must not allocate.
+        let mut rate = [0.0; ode::MAX_N];
         self.sep
-            .derivatives(s, self.u, self.a_base_seen, &self.memory, &mut rate);
+            .derivatives(s, self.u, self.a_base_seen, &self.memory, &mut rate[..n]);
         let moved = |e: f64| {
-            let x: Vec<f64> = s.iter().zip(&rate).map(|(x, d)| x + e * d).collect();
-            self.sep.outputs(&x, self.u, &self.memory)
+            let mut x = [0.0; ode::MAX_N];
+            for (xi, (si, d)) in x.iter_mut().zip(s.iter().zip(&rate[..n])) {
+                *xi = si + e * d;
+            }
+            self.sep.outputs(&x[..n], self.u, &self.memory)
         };
         let central = |f: fn(&crate::physics::sep::Outputs) -> f64| {
             (f(&moved(DERIVATIVE_DT)) - f(&moved(-DERIVATIVE_DT))) / (2.0 * DERIVATIVE_DT)

@@ -232,11 +232,12 @@ impl Valve {
     /// The rates of the states (fluxes, spool position and velocity) at
     /// the communication point, with the coil voltages set now.
     fn state_rates(&self) -> ([f64; 4], [f64; 4]) {
-        let mut p = self.physics.clone();
-        p.u = [self.u1, self.u2];
+        let p = &self.physics;
         let (mut x, mut dx) = ([0.0; 4], [0.0; 4]);
         p.states(&mut x);
-        p.derivatives(0.0, &x, &mut dx);
+        // The inputs set since the step, without a copy of the physics
+        // (its integrator memory is on the heap).
+        p.derivatives_with([self.u1, self.u2], &x, &mut dx);
         (x, dx)
     }
 }

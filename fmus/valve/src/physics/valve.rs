@@ -197,11 +197,38 @@ impl Valve {
     }
 
     /// Voltage actually applied to coil `k` (the 3/2 valve has no coil 2).
-    fn voltage(&self, k: usize) -> f64 {
+    fn voltage(&self, u: [f64; 2], k: usize) -> f64 {
         if k == 1 && !self.params.has_second_solenoid() {
             0.0
         } else {
-            self.u[k]
+            u[k]
+        }
+    }
+
+    /// The derivatives at states `x` with coil voltages `u` (the held
+    /// ones, or inputs set since the step: the output derivatives).
+    pub fn derivatives_with(&self, u: [f64; 2], x: &[f64], dx: &mut [f64]) {
+        let (phi, z, v) = ([x[0], x[1]], x[2], x[3]);
+        let g = self.gaps(z);
+        let m = &self.params.magnet;
+        dx[0] = m.flux_rate(self.voltage(u, 0), phi[0], g[0]);
+        dx[1] = if self.params.has_second_solenoid() {
+            m.flux_rate(self.voltage(u, 1), phi[1], g[1])
+        } else {
+            0.0
+        };
+        match self.mode {
+            Mode::Moving { .. } => {
+                dx[2] = v;
+                dx[3] = self
+                    .params
+                    .spool
+                    .acceleration(self.magnetic_force(phi), z, v, self.mode);
+            }
+            Mode::Held(_) => {
+                dx[2] = 0.0;
+                dx[3] = 0.0;
+            }
         }
     }
 
@@ -257,28 +284,7 @@ impl OdeModel for Valve {
     }
 
     fn derivatives(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
-        let (phi, z, v) = ([x[0], x[1]], x[2], x[3]);
-        let g = self.gaps(z);
-        let m = &self.params.magnet;
-        dx[0] = m.flux_rate(self.voltage(0), phi[0], g[0]);
-        dx[1] = if self.params.has_second_solenoid() {
-            m.flux_rate(self.voltage(1), phi[1], g[1])
-        } else {
-            0.0
-        };
-        match self.mode {
-            Mode::Moving { .. } => {
-                dx[2] = v;
-                dx[3] = self
-                    .params
-                    .spool
-                    .acceleration(self.magnetic_force(phi), z, v, self.mode);
-            }
-            Mode::Held(_) => {
-                dx[2] = 0.0;
-                dx[3] = 0.0;
-            }
-        }
+        self.derivatives_with(self.u, x, dx);
     }
 
     fn event_indicators(&self, _t: f64, x: &[f64], g: &mut [f64]) {
