@@ -12,6 +12,7 @@ pub const MAX_N: usize = 16;
 /// and above it), recording the row swapped into place at each column in
 /// `piv`. Returns false if a pivot is zero or not finite: the matrix is
 /// singular for this purpose and the caller must change the step.
+#[inline]
 pub fn lu_factor(a: &mut [f64], piv: &mut [u8], n: usize) -> bool {
     debug_assert!(n <= MAX_N && a.len() >= n * n && piv.len() >= n);
     for k in 0..n {
@@ -49,6 +50,7 @@ pub fn lu_factor(a: &mut [f64], piv: &mut [u8], n: usize) -> bool {
 }
 
 /// Solve `A x = b` in place with the factors of [`lu_factor`].
+#[inline]
 pub fn lu_solve(lu: &[f64], piv: &[u8], n: usize, b: &mut [f64]) {
     for k in 0..n {
         b.swap(k, piv[k] as usize);

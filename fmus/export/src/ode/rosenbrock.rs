@@ -148,57 +148,75 @@ impl RosenbrockMemory {
     }
 }
 
-/// The fixed data of one call: sizes and tolerances.
-struct Setup {
+/// State counts up to which every routine is compiled for its exact size
+/// (scratch exactly `n` long, loops unrolled); larger systems share one
+/// build with capacity [`MAX_N`] and a runtime length. The figure bounds
+/// the code one model instantiates: nine builds, not sixteen.
+const EXACT_N: usize = 8;
+
+/// The fixed data of one call: sizes and tolerances, for `N` states (or
+/// for up to `N` when `N > EXACT_N`, see [`Setup::n`]).
+struct Setup<const N: usize> {
     n: usize,
     ne: usize,
     rtol: f64,
-    atol: [f64; MAX_N],
-    nominal: [f64; MAX_N],
+    atol: [f64; N],
+    nominal: [f64; N],
     autonomous: bool,
     scheme: Scheme,
 }
 
-impl Setup {
+impl<const N: usize> Setup<N> {
+    /// The state count: `N` itself for the exact builds (a constant the
+    /// compiler unrolls loops by), the runtime count for the shared one.
+    #[inline(always)]
+    fn n(&self) -> usize {
+        if N <= EXACT_N {
+            N
+        } else {
+            self.n
+        }
+    }
+
     /// Root-mean-square of `v_i / (atol_i + rtol·max(|a_i|, |b_i|))`.
     fn norm(&self, v: &[f64], a: &[f64], b: &[f64]) -> f64 {
         let mut s = 0.0;
-        for i in 0..self.n {
+        for i in 0..self.n() {
             let w = self.atol[i] + self.rtol * a[i].abs().max(b[i].abs());
             let r = v[i] / w;
             s += r * r;
         }
-        (s / self.n as f64).sqrt()
+        (s / self.n() as f64).sqrt()
     }
 }
 
 /// The stages of one attempted step.
-struct Stages {
-    k1: [f64; MAX_N],
-    k2: [f64; MAX_N],
+struct Stages<const N: usize> {
+    k1: [f64; N],
+    k2: [f64; N],
     /// The new state and the derivative there.
-    x: [f64; MAX_N],
-    f: [f64; MAX_N],
+    x: [f64; N],
+    f: [f64; N],
 }
 
-impl Stages {
+impl<const N: usize> Stages<N> {
     fn new() -> Self {
         Self {
-            k1: [0.0; MAX_N],
-            k2: [0.0; MAX_N],
-            x: [0.0; MAX_N],
-            f: [0.0; MAX_N],
+            k1: [0.0; N],
+            k2: [0.0; N],
+            x: [0.0; N],
+            f: [0.0; N],
         }
     }
 
     /// The dense output at `t + θ·h` (`0 <= θ <= 1`) of the step from `p`.
-    fn interpolate(&self, s: &Setup, p: &Point, h: f64, theta: f64, out: &mut [f64]) {
+    fn interpolate(&self, s: &Setup<N>, p: &Point<N>, h: f64, theta: f64, out: &mut [f64]) {
         match s.scheme {
             // ode23s's own, second order.
             Scheme::W23 => {
                 let c1 = theta * (1.0 - theta) / (1.0 - 2.0 * D);
                 let c2 = theta * (theta - 2.0 * D) / (1.0 - 2.0 * D);
-                for i in 0..s.n {
+                for i in 0..s.n() {
                     out[i] = p.x[i] + h * (c1 * self.k1[i] + c2 * self.k2[i]);
                 }
             }
@@ -209,7 +227,7 @@ impl Stages {
                 let h10 = theta * u * u;
                 let h01 = t2 * (3.0 - 2.0 * theta);
                 let h11 = -t2 * u;
-                for i in 0..s.n {
+                for i in 0..s.n() {
                     out[i] =
                         h00 * p.x[i] + h10 * h * p.f[i] + h01 * self.x[i] + h11 * h * self.f[i];
                 }
@@ -219,44 +237,44 @@ impl Stages {
 }
 
 /// Where the state is during a call.
-struct Point {
+struct Point<const N: usize> {
     t: f64,
-    x: [f64; MAX_N],
+    x: [f64; N],
     /// `f(t, x)` with the current inputs (first same as last).
-    f: [f64; MAX_N],
+    f: [f64; N],
     /// `∂f/∂t` at `(t, x)`; zero for an autonomous model.
-    ft: [f64; MAX_N],
+    ft: [f64; N],
     g: [f64; MAX_EVENT_INDICATORS],
 }
 
-impl Point {
-    fn at<T: OdeModel + ?Sized>(m: &T, s: &Setup, t: f64, x: &[f64]) -> Self {
+impl<const N: usize> Point<N> {
+    fn at<T: OdeModel + ?Sized>(m: &T, s: &Setup<N>, t: f64, x: &[f64]) -> Self {
         let mut p = Point {
             t,
-            x: [0.0; MAX_N],
-            f: [0.0; MAX_N],
-            ft: [0.0; MAX_N],
+            x: [0.0; N],
+            f: [0.0; N],
+            ft: [0.0; N],
             g: [0.0; MAX_EVENT_INDICATORS],
         };
-        p.x[..s.n].copy_from_slice(&x[..s.n]);
-        m.derivatives(t, &p.x[..s.n], &mut p.f[..s.n]);
+        p.x[..s.n()].copy_from_slice(&x[..s.n()]);
+        m.derivatives(t, &p.x[..s.n()], &mut p.f[..s.n()]);
         p.time_derivative(m, s, 0.0);
         if s.ne > 0 {
-            m.event_indicators(t, &p.x[..s.n], &mut p.g[..s.ne]);
+            m.event_indicators(t, &p.x[..s.n()], &mut p.g[..s.ne]);
         }
         p
     }
 
     /// `∂f/∂t` by a forward difference, for models that use `t`.
-    fn time_derivative<T: OdeModel + ?Sized>(&mut self, m: &T, s: &Setup, h: f64) {
+    fn time_derivative<T: OdeModel + ?Sized>(&mut self, m: &T, s: &Setup<N>, h: f64) {
         if s.autonomous {
             return;
         }
         let dt = f64::EPSILON.sqrt() * (self.t.abs() + h).max(f64::EPSILON.sqrt());
         let tp = self.t + dt;
         let dt = tp - self.t;
-        m.derivatives(tp, &self.x[..s.n], &mut self.ft[..s.n]);
-        for i in 0..s.n {
+        m.derivatives(tp, &self.x[..s.n()], &mut self.ft[..s.n()]);
+        for i in 0..s.n() {
             self.ft[i] = (self.ft[i] - self.f[i]) / dt;
         }
     }
@@ -268,13 +286,18 @@ fn too_big(what: &str, n: usize, max: usize) -> ModelError {
 
 /// The Jacobian at `p`: the model's own if it has one, else forward
 /// difference quotients, column `j` perturbed by `√ε·max(|x_j|, nominal_j)`.
-fn jacobian<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, jac: &mut [f64]) {
-    let n = s.n;
+fn jacobian<T: OdeModel + ?Sized, const N: usize>(
+    m: &T,
+    s: &Setup<N>,
+    p: &Point<N>,
+    jac: &mut [f64],
+) {
+    let n = s.n();
     if m.jacobian(p.t, &p.x[..n], &mut jac[..n * n]) {
         return;
     }
     let mut xp = p.x;
-    let mut fp = [0.0; MAX_N];
+    let mut fp = [0.0; N];
     for j in 0..n {
         let sigma =
             f64::EPSILON.sqrt() * p.x[j].abs().max(s.nominal[j].abs()).max(f64::MIN_POSITIVE);
@@ -289,6 +312,7 @@ fn jacobian<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, jac: &mut [f64]) 
 }
 
 /// Factor `W = I - hg·J` into the memory; false if it is singular.
+#[inline]
 fn factor(mem: &mut RosenbrockMemory, n: usize, hg: f64) -> bool {
     for i in 0..n {
         for j in 0..n {
@@ -302,13 +326,13 @@ fn factor(mem: &mut RosenbrockMemory, n: usize, hg: f64) -> bool {
 
 /// Attempt one step of size `h` from `p` with the factored `W`; returns
 /// the scaled error estimate (infinite if the step produced non-numbers).
-fn attempt<T: OdeModel + ?Sized>(
+fn attempt<T: OdeModel + ?Sized, const N: usize>(
     m: &T,
-    s: &Setup,
+    s: &Setup<N>,
     mem: &RosenbrockMemory,
-    p: &Point,
+    p: &Point<N>,
     h: f64,
-    st: &mut Stages,
+    st: &mut Stages<N>,
 ) -> f64 {
     match s.scheme {
         Scheme::W23 => attempt23(m, s, mem, p, h, st),
@@ -318,21 +342,21 @@ fn attempt<T: OdeModel + ?Sized>(
 
 /// A step of ROS34PW2; the derivative at the new state is evaluated for
 /// the dense output and the next step.
-fn attempt34<T: OdeModel + ?Sized>(
+fn attempt34<T: OdeModel + ?Sized, const N: usize>(
     m: &T,
-    s: &Setup,
+    s: &Setup<N>,
     mem: &RosenbrockMemory,
-    p: &Point,
+    p: &Point<N>,
     h: f64,
-    st: &mut Stages,
+    st: &mut Stages<N>,
 ) -> f64 {
     use ros34pw2::*;
-    let n = s.n;
+    let n = s.n();
     let (lu, piv, jac) = (&mem.lu[..], &mem.piv[..], &mem.jac[..]);
-    let mut k = [[0.0; MAX_N]; 4];
-    let mut xs = [0.0; MAX_N];
-    let mut fs = [0.0; MAX_N];
-    let mut v = [0.0; MAX_N];
+    let mut k = [[0.0; N]; 4];
+    let mut xs = [0.0; N];
+    let mut fs = [0.0; N];
+    let mut v = [0.0; N];
     for i in 0..4 {
         let mut alpha = 0.0;
         let mut gamma_i = GAMMA;
@@ -363,7 +387,7 @@ fn attempt34<T: OdeModel + ?Sized>(
         }
         lu_solve(lu, piv, n, &mut ki[..n]);
     }
-    let mut e = [0.0; MAX_N];
+    let mut e = [0.0; N];
     for r in 0..n {
         let mut x1 = p.x[r];
         for i in 0..4 {
@@ -383,15 +407,15 @@ fn attempt34<T: OdeModel + ?Sized>(
 
 /// A step of ode23s; its error estimate needs the derivative at the new
 /// state, which the next step reuses.
-fn attempt23<T: OdeModel + ?Sized>(
+fn attempt23<T: OdeModel + ?Sized, const N: usize>(
     m: &T,
-    s: &Setup,
+    s: &Setup<N>,
     mem: &RosenbrockMemory,
-    p: &Point,
+    p: &Point<N>,
     h: f64,
-    st: &mut Stages,
+    st: &mut Stages<N>,
 ) -> f64 {
-    let n = s.n;
+    let n = s.n();
     let (lu, piv) = (&mem.lu[..], &mem.piv[..]);
     let hd = h * D;
     // k1 = W⁻¹ (f0 + h d f_t)
@@ -400,7 +424,7 @@ fn attempt23<T: OdeModel + ?Sized>(
     }
     lu_solve(lu, piv, n, &mut st.k1[..n]);
     // f1 = f(t + h/2, x + h/2 k1); k2 = W⁻¹ (f1 - k1) + k1
-    let mut f1 = [0.0; MAX_N];
+    let mut f1 = [0.0; N];
     for i in 0..n {
         st.x[i] = p.x[i] + 0.5 * h * st.k1[i];
     }
@@ -415,12 +439,12 @@ fn attempt23<T: OdeModel + ?Sized>(
     }
     // f2 = f(t + h, x_new); k3 = W⁻¹ (f2 - e32 (k2 - f1) - 2 (k1 - f0) + h d f_t)
     m.derivatives(p.t + h, &st.x[..n], &mut st.f[..n]);
-    let mut k3 = [0.0; MAX_N];
+    let mut k3 = [0.0; N];
     for i in 0..n {
         k3[i] = st.f[i] - E32 * (st.k2[i] - f1[i]) - 2.0 * (st.k1[i] - p.f[i]) + hd * p.ft[i];
     }
     lu_solve(lu, piv, n, &mut k3[..n]);
-    let mut e = [0.0; MAX_N];
+    let mut e = [0.0; N];
     for i in 0..n {
         e[i] = h / 6.0 * (st.k1[i] - 2.0 * st.k2[i] + k3[i]);
     }
@@ -434,8 +458,13 @@ fn attempt23<T: OdeModel + ?Sized>(
 
 /// A first step size from the derivatives (Hairer, Nørsett and Wanner,
 /// Solving ODEs I, II.4), for a method of order 2.
-fn initial_step<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, remaining: f64) -> f64 {
-    let n = s.n;
+fn initial_step<T: OdeModel + ?Sized, const N: usize>(
+    m: &T,
+    s: &Setup<N>,
+    p: &Point<N>,
+    remaining: f64,
+) -> f64 {
+    let n = s.n();
     let d0 = s.norm(&p.x[..n], &p.x[..n], &p.x[..n]);
     let d1 = s.norm(&p.f[..n], &p.x[..n], &p.x[..n]);
     let h0 = if d0 < 1e-5 || d1 < 1e-5 {
@@ -444,8 +473,8 @@ fn initial_step<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, remaining: f6
         0.01 * d0 / d1
     }
     .min(remaining);
-    let mut x1 = [0.0; MAX_N];
-    let mut f1 = [0.0; MAX_N];
+    let mut x1 = [0.0; N];
+    let mut f1 = [0.0; N];
     for i in 0..n {
         x1[i] = p.x[i] + h0 * p.f[i];
     }
@@ -469,11 +498,16 @@ fn initial_step<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, remaining: f6
 /// time dependence whose every state would change by less than
 /// [`QUIET_FRACTION`] of its tolerance over `h`, with no event indicator
 /// at zero or changing sign between `t` and `t + h` at the held state.
-fn at_rest<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, h: f64) -> bool {
+fn at_rest<T: OdeModel + ?Sized, const N: usize>(
+    m: &T,
+    s: &Setup<N>,
+    p: &Point<N>,
+    h: f64,
+) -> bool {
     if !s.autonomous {
         return false;
     }
-    for i in 0..s.n {
+    for i in 0..s.n() {
         let w = s.atol[i] + s.rtol * p.x[i].abs();
         if !(h * p.f[i].abs() <= QUIET_FRACTION * w) {
             return false;
@@ -481,7 +515,7 @@ fn at_rest<T: OdeModel + ?Sized>(m: &T, s: &Setup, p: &Point, h: f64) -> bool {
     }
     if s.ne > 0 {
         let mut g = [0.0; MAX_EVENT_INDICATORS];
-        m.event_indicators(p.t + h, &p.x[..s.n], &mut g[..s.ne]);
+        m.event_indicators(p.t + h, &p.x[..s.n()], &mut g[..s.ne]);
         for (a, b) in p.g[..s.ne].iter().zip(&g[..s.ne]) {
             if !(*a != 0.0 && a.signum() == b.signum() && *b != 0.0) {
                 return false;
@@ -501,17 +535,17 @@ fn crossed(before: f64, after: f64) -> bool {
 /// the accepted step `[p.t, p.t + h]` (Illinois regula falsi). Returns the
 /// fraction `s` of the step (on the far side of the crossing) and the
 /// indicator, the lowest index on a tie.
-fn locate<T: OdeModel + ?Sized>(
+fn locate<T: OdeModel + ?Sized, const N: usize>(
     m: &T,
-    s: &Setup,
-    p: &Point,
-    st: &Stages,
+    s: &Setup<N>,
+    p: &Point<N>,
+    st: &Stages<N>,
     h: f64,
     g_new: &[f64],
 ) -> Option<(f64, usize)> {
     let mut first: Option<(f64, usize)> = None;
     let t_tol = 4.0 * f64::EPSILON * p.t.abs().max((p.t + h).abs()).max(f64::MIN_POSITIVE);
-    let mut xs = [0.0; MAX_N];
+    let mut xs = [0.0; N];
     let mut g = [0.0; MAX_EVENT_INDICATORS];
     for i in 0..s.ne {
         if !crossed(p.g[i], g_new[i]) {
@@ -528,7 +562,7 @@ fn locate<T: OdeModel + ?Sized>(
                 c = 0.5 * (a + b);
             }
             st.interpolate(s, p, h, c, &mut xs);
-            m.event_indicators(p.t + c * h, &xs[..s.n], &mut g[..s.ne]);
+            m.event_indicators(p.t + c * h, &xs[..s.n()], &mut g[..s.ne]);
             let gc = g[i];
             if gc == 0.0 || gc.signum() == gb.signum() {
                 b = c;
@@ -560,14 +594,14 @@ enum Segment {
 }
 
 /// Step from `p` (updated in place) until `t_end` or the first event.
-fn segment<T: OdeModel + ?Sized>(
+fn segment<T: OdeModel + ?Sized, const N: usize>(
     m: &T,
-    s: &Setup,
+    s: &Setup<N>,
     ig: &mut Integrator,
-    p: &mut Point,
+    p: &mut Point<N>,
     t_end: f64,
 ) -> Result<Segment, ModelError> {
-    let n = s.n;
+    let n = s.n();
     let mut jac_here = false;
     if !ig.rosenbrock.jac_valid {
         jacobian(m, s, p, &mut ig.rosenbrock.jac);
@@ -676,19 +710,19 @@ fn segment<T: OdeModel + ?Sized>(
 /// step exactly to it, unless that lands short of the crossing (then the
 /// dense output, which is on the far side by construction).
 #[allow(clippy::too_many_arguments)]
-fn step_to_event<T: OdeModel + ?Sized>(
+fn step_to_event<T: OdeModel + ?Sized, const N: usize>(
     m: &T,
-    s: &Setup,
+    s: &Setup<N>,
     ig: &mut Integrator,
-    p: &mut Point,
-    st: &Stages,
+    p: &mut Point<N>,
+    st: &Stages<N>,
     h: f64,
     frac: f64,
     index: usize,
     g_end: &[f64],
     t_end_step: f64,
 ) {
-    let n = s.n;
+    let n = s.n();
     if frac == 1.0 {
         p.t = t_end_step;
         p.x = st.x;
@@ -709,7 +743,7 @@ fn step_to_event<T: OdeModel + ?Sized>(
     if ok {
         p.x = exact.x;
     } else {
-        let mut xs = [0.0; MAX_N];
+        let mut xs = [0.0; N];
         st.interpolate(s, p, h, frac, &mut xs);
         p.x = xs;
     }
@@ -719,6 +753,33 @@ fn step_to_event<T: OdeModel + ?Sized>(
 /// Advance `m` from `t0` to `t0 + h` with the Rosenbrock method (see the
 /// module documentation); the caller has checked `n_states() > 0`.
 pub(super) fn integrate<T: OdeModel + ?Sized>(
+    m: &mut T,
+    cx: &StepContext,
+    t0: f64,
+    h: f64,
+    scheme: Scheme,
+) -> Result<StepOutcome, ModelError> {
+    // One dispatch per call to the build for this state count (see
+    // EXACT_N).
+    match m.n_states() {
+        1 => integrate_n::<T, 1>(m, cx, t0, h, scheme),
+        2 => integrate_n::<T, 2>(m, cx, t0, h, scheme),
+        3 => integrate_n::<T, 3>(m, cx, t0, h, scheme),
+        4 => integrate_n::<T, 4>(m, cx, t0, h, scheme),
+        5 => integrate_n::<T, 5>(m, cx, t0, h, scheme),
+        6 => integrate_n::<T, 6>(m, cx, t0, h, scheme),
+        7 => integrate_n::<T, 7>(m, cx, t0, h, scheme),
+        8 => integrate_n::<T, 8>(m, cx, t0, h, scheme),
+        _ => integrate_n::<T, MAX_N>(m, cx, t0, h, scheme),
+    }
+}
+
+const _: () = assert!(
+    EXACT_N == 8 && EXACT_N < MAX_N,
+    "integrate dispatches 1..=8 exactly"
+);
+
+fn integrate_n<T: OdeModel + ?Sized, const N: usize>(
     m: &mut T,
     cx: &StepContext,
     t0: f64,
@@ -739,12 +800,12 @@ pub(super) fn integrate<T: OdeModel + ?Sized>(
             "the Rosenbrock integrator needs a relative tolerance > 0, got {rtol}"
         )));
     }
-    let mut s = Setup {
+    let mut s = Setup::<N> {
         n,
         ne,
         rtol,
-        atol: [0.0; MAX_N],
-        nominal: [1.0; MAX_N],
+        atol: [0.0; N],
+        nominal: [1.0; N],
         autonomous: m.autonomous(),
         scheme,
     };
@@ -761,17 +822,17 @@ pub(super) fn integrate<T: OdeModel + ?Sized>(
     out
 }
 
-fn run<T: OdeModel + ?Sized>(
+fn run<T: OdeModel + ?Sized, const N: usize>(
     m: &mut T,
     cx: &StepContext,
-    s: &Setup,
+    s: &Setup<N>,
     ig: &mut Integrator,
     t0: f64,
     h: f64,
 ) -> Result<StepOutcome, ModelError> {
-    let n = s.n;
+    let n = s.n();
     let t_end = t0 + h;
-    let mut x = [0.0; MAX_N];
+    let mut x = [0.0; N];
     m.states(&mut x[..n]);
     let mut p = Point::at(m, s, t0, &x);
     if at_rest(m, s, &p, h) {
