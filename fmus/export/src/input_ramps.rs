@@ -47,6 +47,7 @@ impl InputRamps {
     /// right-hand side that reads inputs only through [`Self::at`] does not
     /// depend on `t` through them (an integrator may treat it as
     /// autonomous).
+    #[inline]
     pub fn is_constant(&self) -> bool {
         self.ramps[..self.len]
             .iter()
@@ -97,7 +98,12 @@ impl InputRamps {
         self.t0
     }
 
+    #[inline]
     fn find(&self, vr: u32) -> Option<usize> {
+        // Most steps ramp nothing: no search at all then.
+        if self.len == 0 {
+            return None;
+        }
         self.ramps[..self.len].iter().position(|r| r.vr == vr)
     }
 
@@ -126,6 +132,7 @@ impl InputRamps {
     }
 
     /// Forget the derivatives of `vr` (its value was set anew).
+    #[inline]
     pub(crate) fn clear_input(&mut self, vr: u32) {
         if let Some(i) = self.find(vr) {
             self.ramps.copy_within(i + 1..self.len, i);
@@ -134,6 +141,7 @@ impl InputRamps {
     }
 
     /// Forget every derivative (the step they were given for is over).
+    #[inline]
     pub(crate) fn clear(&mut self) {
         self.len = 0;
     }

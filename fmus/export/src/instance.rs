@@ -611,6 +611,7 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.check(func, allowed::SET) {
             return s;
         }
+        let mut parameter_changed = false;
         for (vr, v) in vrs.iter().zip(values) {
             let spec = match self.spec(func, *vr, T::KIND) {
                 Ok(s) => s,
@@ -624,10 +625,8 @@ impl<M: Model> Instance<M> {
                     return s;
                 }
             }
+            parameter_changed |= spec.causality == Causality::Parameter;
         }
-        let parameter_changed = vrs
-            .iter()
-            .any(|vr| M::spec(*vr).is_some_and(|s| s.causality == Causality::Parameter));
         // Only a tunable parameter change while stepping can be refused
         // (below) and rolled back: the old values are copied for that case
         // alone, so setting inputs between steps allocates nothing.

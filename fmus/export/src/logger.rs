@@ -108,7 +108,9 @@ impl Logger {
         Ok(())
     }
 
-    /// Checked on hot paths (every call traces): the cheap test first.
+    /// Checked on hot paths (every call traces): the cheap test first,
+    /// inlined into the caller.
+    #[inline]
     fn debug_enabled(&self, category: &str) -> bool {
         self.debug_logging
             && (self.enabled[LOG_ALL] || category_index(category).is_some_and(|i| self.enabled[i]))
@@ -162,6 +164,7 @@ impl Logger {
     }
 
     /// A `logEvents` debug line, formatted only if wanted.
+    #[inline]
     pub fn event(&self, message: impl FnOnce() -> String) {
         if self.debug_enabled("logEvents") {
             self.log(fmi2Status::OK, "logEvents", &message());
@@ -169,6 +172,7 @@ impl Logger {
     }
 
     /// A `logAll` trace line, formatted only if wanted.
+    #[inline]
     pub fn trace(&self, message: impl FnOnce() -> String) {
         if self.debug_enabled("logAll") {
             self.log(fmi2Status::OK, "logAll", &message());

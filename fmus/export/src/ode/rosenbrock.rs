@@ -32,7 +32,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::dense::{lu_factor, lu_solve, MAX_N};
-use super::{EventAction, Integrator, OdeModel, MAX_EVENTS_PER_STEP};
+use super::{EventAction, OdeModel, MAX_EVENTS_PER_STEP};
 use crate::model::{ModelError, StepContext, StepOutcome};
 
 /// Most event indicators the method handles (stack scratch size).
@@ -248,6 +248,8 @@ struct Point<const N: usize> {
 }
 
 impl<const N: usize> Point<N> {
+    // Inlined so that the point is built in place, not returned by memcpy.
+    #[inline(always)]
     fn at<T: OdeModel + ?Sized>(m: &T, s: &Setup<N>, t: f64, x: &[f64]) -> Self {
         let mut p = Point {
             t,
@@ -597,17 +599,17 @@ enum Segment {
 fn segment<T: OdeModel + ?Sized, const N: usize>(
     m: &T,
     s: &Setup<N>,
-    ig: &mut Integrator,
+    ig: &mut Call,
     p: &mut Point<N>,
     t_end: f64,
 ) -> Result<Segment, ModelError> {
     let n = s.n();
     let mut jac_here = false;
-    if !ig.rosenbrock.jac_valid {
-        jacobian(m, s, p, &mut ig.rosenbrock.jac);
+    if !ig.mem.jac_valid {
+        jacobian(m, s, p, &mut ig.mem.jac);
         ig.jacobians += 1;
-        ig.rosenbrock.jac_valid = true;
-        ig.rosenbrock.lu_hg = None;
+        ig.mem.jac_valid = true;
+        ig.mem.lu_hg = None;
         jac_here = true;
     }
     let mut st = Stages::new();
@@ -616,7 +618,7 @@ fn segment<T: OdeModel + ?Sized, const N: usize>(
     let mut steps = 0u64;
     loop {
         let remaining = t_end - p.t;
-        let mut h = match ig.rosenbrock.h {
+        let mut h = match ig.mem.h {
             Some(h) => h,
             None => initial_step(m, s, p, remaining),
         };
@@ -634,12 +636,9 @@ fn segment<T: OdeModel + ?Sized, const N: usize>(
         }
         // The LU of W is reused while the step size stays put.
         let hg = h * s.scheme.gamma();
-        let reuse = ig
-            .rosenbrock
-            .lu_hg
-            .is_some_and(|w| (hg - w).abs() <= 1e-8 * w);
-        let err = if reuse || factor(&mut ig.rosenbrock, n, hg) {
-            attempt(m, s, &ig.rosenbrock, p, h, &mut st)
+        let reuse = ig.mem.lu_hg.is_some_and(|w| (hg - w).abs() <= 1e-8 * w);
+        let err = if reuse || factor(&mut ig.mem, n, hg) {
+            attempt(m, s, &ig.mem, p, h, &mut st)
         } else {
             f64::INFINITY
         };
@@ -651,11 +650,11 @@ fn segment<T: OdeModel + ?Sized, const N: usize>(
             } else {
                 0.25
             };
-            ig.rosenbrock.h = Some(h * fac);
+            ig.mem.h = Some(h * fac);
             if !jac_here {
-                jacobian(m, s, p, &mut ig.rosenbrock.jac);
+                jacobian(m, s, p, &mut ig.mem.jac);
                 ig.jacobians += 1;
-                ig.rosenbrock.lu_hg = None;
+                ig.mem.lu_hg = None;
                 jac_here = true;
             }
             continue;
@@ -682,7 +681,7 @@ fn segment<T: OdeModel + ?Sized, const N: usize>(
         if (1.0..=1.2).contains(&fac) {
             fac = 1.0;
         }
-        ig.rosenbrock.h = Some(h * fac);
+        ig.mem.h = Some(h * fac);
         let t_new = if last { t_end } else { p.t + h };
         if s.ne > 0 {
             m.event_indicators(t_new, &st.x[..n], &mut g_new[..s.ne]);
@@ -713,7 +712,7 @@ fn segment<T: OdeModel + ?Sized, const N: usize>(
 fn step_to_event<T: OdeModel + ?Sized, const N: usize>(
     m: &T,
     s: &Setup<N>,
-    ig: &mut Integrator,
+    ig: &mut Call,
     p: &mut Point<N>,
     st: &Stages<N>,
     h: f64,
@@ -734,8 +733,8 @@ fn step_to_event<T: OdeModel + ?Sized, const N: usize>(
     let mut exact = Stages::new();
     let mut g = [0.0; MAX_EVENT_INDICATORS];
     let mut ok = he > 0.0
-        && factor(&mut ig.rosenbrock, n, he * s.scheme.gamma())
-        && attempt(m, s, &ig.rosenbrock, p, he, &mut exact).is_finite();
+        && factor(&mut ig.mem, n, he * s.scheme.gamma())
+        && attempt(m, s, &ig.mem, p, he, &mut exact).is_finite();
     if ok {
         m.event_indicators(te, &exact.x[..n], &mut g[..s.ne]);
         ok = crossed(p.g[index], g[index]) || g[index] == 0.0;
@@ -813,20 +812,44 @@ fn integrate_n<T: OdeModel + ?Sized, const N: usize>(
     for i in 0..n {
         s.atol[i] = rtol * s.nominal[i].abs().max(f64::MIN_POSITIVE);
     }
-    // The memory is moved out for the call (an empty Integrator holds no
-    // heap memory) so that the model can be borrowed while it is updated.
-    let mut ig = std::mem::take(m.integrator());
-    ig.rosenbrock.fit(n);
-    let out = run(m, cx, &s, &mut ig, t0, h);
-    *m.integrator() = ig;
+    // The memory is moved out for the call (an empty one holds no heap
+    // memory) so that the model can be borrowed while it is updated; only
+    // the memory, not the whole Integrator, which is too big to move
+    // without a memcpy call twice per step.
+    let mut call = Call {
+        mem: std::mem::take(&mut m.integrator().rosenbrock),
+        ..Call::default()
+    };
+    call.mem.fit(n);
+    let out = run(m, cx, &s, &mut call, t0, h);
+    let ig = m.integrator();
+    ig.rosenbrock = call.mem;
+    ig.steps += call.steps;
+    ig.rejected += call.rejected;
+    ig.jacobians += call.jacobians;
+    ig.events += call.events;
+    ig.quiet_steps += call.quiet_steps;
     out
+}
+
+/// What one call updates: the memory, moved out of the model for the
+/// call, and the counts it adds to the [`Integrator`](super::Integrator)'s
+/// statistics.
+#[derive(Default)]
+struct Call {
+    mem: RosenbrockMemory,
+    steps: u64,
+    rejected: u64,
+    jacobians: u64,
+    events: u64,
+    quiet_steps: u64,
 }
 
 fn run<T: OdeModel + ?Sized, const N: usize>(
     m: &mut T,
     cx: &StepContext,
     s: &Setup<N>,
-    ig: &mut Integrator,
+    ig: &mut Call,
     t0: f64,
     h: f64,
 ) -> Result<StepOutcome, ModelError> {
@@ -875,7 +898,7 @@ fn run<T: OdeModel + ?Sized, const N: usize>(
                     }
                 }
                 // The dynamics jumped: a new Jacobian and a new first step.
-                ig.rosenbrock.reset();
+                ig.mem.reset();
                 if t_end - te <= 1e3 * f64::EPSILON * t_end.abs().max(1.0) {
                     return Ok(StepOutcome::Completed);
                 }

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::*;
 use crate::ode::test_ball::{Ball, G};
-use crate::ode::{integrate, Method};
+use crate::ode::{integrate, Integrator, Method};
 use crate::Logger;
 
 /// Both Rosenbrock-W schemes.
