@@ -1,4 +1,4 @@
-//! `profile_case CASE [rest] [STEPS]`: nothing but STEPS doSteps (default
+//! `profile_case CASE [rest] [dump] [STEPS]`: nothing but STEPS doSteps (default
 //! 200 000) of one fmu-bench case, driven unless `rest`, for an
 //! instruction profile (`valgrind --tool=callgrind`) without the table's
 //! other cases in it. CASE: valve, cylinder, piezo or lag.
@@ -6,7 +6,9 @@
 //! Prints a hash of the model value at the end (states, outputs and the
 //! integrator's memory and statistics, through `Debug`, whose floats
 //! round-trip exactly): two builds whose hashes agree computed the same
-//! run bit for bit, which is how a pure speed change is checked.
+//! run bit for bit, which is how a pure speed change is checked. `dump`
+//! prints that value instead, to compare two builds whose integrator
+//! memory is laid out differently.
 
 use std::collections::hash_map::DefaultHasher;
 use std::fmt::Debug;
@@ -14,9 +16,13 @@ use std::hash::{Hash, Hasher};
 
 use fmu_bench::{Case, CylinderCase, LagCase, PiezoCase, ValveCase};
 
-fn run<C: Case>(mut case: C, steps: u64, model: impl Fn(&C) -> &dyn Debug) {
+fn run<C: Case>(mut case: C, steps: u64, dump: bool, model: impl Fn(&C) -> &dyn Debug) {
     for k in 0..steps {
         case.step(k);
+    }
+    if dump {
+        println!("{:#?}", model(&case));
+        return;
     }
     let mut hasher = DefaultHasher::new();
     format!("{:?}", model(&case)).hash(&mut hasher);
@@ -30,16 +36,17 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let name = args.first().map(String::as_str).unwrap_or("lag");
     let driven = !args.iter().any(|a| a == "rest");
+    let dump = args.iter().any(|a| a == "dump");
     let steps: u64 = args
         .iter()
         .skip(1)
         .find_map(|a| a.parse().ok())
         .unwrap_or(200_000);
     match name {
-        "valve" => run(ValveCase::new(driven), steps, |c| c.i.model()),
-        "cylinder" => run(CylinderCase::new(driven), steps, |c| c.i.model()),
-        "piezo" => run(PiezoCase::new(driven), steps, |c| c.i.model()),
-        "lag" => run(LagCase::new(driven), steps, |c| c.i.model()),
+        "valve" => run(ValveCase::new(driven), steps, dump, |c| c.i.model()),
+        "cylinder" => run(CylinderCase::new(driven), steps, dump, |c| c.i.model()),
+        "piezo" => run(PiezoCase::new(driven), steps, dump, |c| c.i.model()),
+        "lag" => run(LagCase::new(driven), steps, dump, |c| c.i.model()),
         other => panic!("unknown case {other}: valve, cylinder, piezo or lag"),
     }
 }

@@ -34,6 +34,7 @@ use serde::{Deserialize, Serialize};
 use super::dense::{lu_factor, lu_solve, MAX_N};
 use super::{EventAction, OdeModel, MAX_EVENTS_PER_STEP};
 use crate::model::{ModelError, StepContext, StepOutcome};
+use step_size::Proposal;
 
 /// Most event indicators the method handles (stack scratch size).
 pub const MAX_EVENT_INDICATORS: usize = 32;
@@ -47,9 +48,6 @@ const MAX_STEPS_PER_CALL: u64 = 1_000_000;
 /// tolerance: skipping the step then errs by less than one thousandth of
 /// what the error control would allow.
 pub const QUIET_FRACTION: f64 = 1e-3;
-
-/// The error below which the step-size factor is capped at 5: (0.9/5)³.
-const GROWTH_LIMIT_ERR: f64 = 0.005_832;
 
 /// `d = 1 / (2 + √2)`: the diagonal of the method, chosen for L-stability.
 const D: f64 = 0.292_893_218_813_452_5;
@@ -117,8 +115,8 @@ impl Scheme {
 /// What the method keeps between communication steps.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct RosenbrockMemory {
-    /// Step size to try next; `None`: choose one from the derivatives.
-    h: Option<f64>,
+    /// What the next step size follows from.
+    next: Proposal,
     /// Row-major Jacobian (or difference quotient), valid if `jac_valid`.
     jac: Vec<f64>,
     jac_valid: bool,
@@ -132,7 +130,7 @@ pub struct RosenbrockMemory {
 impl RosenbrockMemory {
     /// Forget the step size and the Jacobian: the dynamics jumped.
     pub fn reset(&mut self) {
-        self.h = None;
+        self.next = Proposal::Fresh;
         self.jac_valid = false;
         self.lu_hg = None;
     }
@@ -618,15 +616,18 @@ fn segment<T: OdeModel + ?Sized, const N: usize>(
     let mut steps = 0u64;
     loop {
         let remaining = t_end - p.t;
-        let mut h = match ig.mem.h {
-            Some(h) => h,
-            None => initial_step(m, s, p, remaining),
+        // Landing on t_end without leaving a sliver of a step behind.
+        let (h, last) = match ig.mem.next.next(remaining) {
+            Some(step) => step,
+            None => {
+                let h = initial_step(m, s, p, remaining);
+                if h >= remaining / 1.1 {
+                    (remaining, true)
+                } else {
+                    (h, false)
+                }
+            }
         };
-        // Land on t_end without leaving a sliver of a step behind.
-        let last = h >= remaining / 1.1;
-        if last {
-            h = remaining;
-        }
         let h_min = 16.0 * f64::EPSILON * p.t.abs().max(t_end.abs()).max(1.0);
         if !(h >= h_min) {
             return Err(ModelError::new(format!(
@@ -650,7 +651,7 @@ fn segment<T: OdeModel + ?Sized, const N: usize>(
             } else {
                 0.25
             };
-            ig.mem.h = Some(h * fac);
+            ig.mem.next = Proposal::Size(h * fac);
             if !jac_here {
                 jacobian(m, s, p, &mut ig.mem.jac);
                 ig.jacobians += 1;
@@ -667,21 +668,13 @@ fn segment<T: OdeModel + ?Sized, const N: usize>(
                 p.t
             )));
         }
-        // 0.9·err^(-1/3) >= 5 below this: no cube root needed (it is a
-        // large share of a small system's step).
-        let mut fac = if err <= GROWTH_LIMIT_ERR {
-            5.0
-        } else {
-            (0.9 / err.cbrt()).clamp(0.2, 5.0)
+        // The factor, a cube root, is taken only if the next step needs
+        // it (see step_size).
+        ig.mem.next = Proposal::Accepted {
+            h,
+            err,
+            after_rejection: rejected,
         };
-        if rejected {
-            fac = fac.min(1.0);
-        }
-        // Small growth is not worth a new LU.
-        if (1.0..=1.2).contains(&fac) {
-            fac = 1.0;
-        }
-        ig.mem.h = Some(h * fac);
         let t_new = if last { t_end } else { p.t + h };
         if s.ne > 0 {
             m.event_indicators(t_new, &st.x[..n], &mut g_new[..s.ne]);
@@ -907,6 +900,8 @@ fn run<T: OdeModel + ?Sized, const N: usize>(
         }
     }
 }
+
+mod step_size;
 
 #[cfg(test)]
 mod tests;

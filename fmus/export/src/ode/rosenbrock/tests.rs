@@ -368,7 +368,8 @@ fn the_jacobian_persists_until_a_reset() {
         integrate(&mut m, &cx(&logger, 1e-8), k as f64 * 1e-3, 1e-3).unwrap();
     }
     assert_eq!(m.ig.jacobians, 1);
-    let h_before = m.ig.rosenbrock.h.unwrap();
+    // The size it proposes when far from the communication point.
+    let (h_before, _) = m.ig.rosenbrock.next.next(1.0).unwrap();
     assert!(
         h_before >= 1e-3,
         "the step should have grown to the communication step: {h_before}"
@@ -376,7 +377,7 @@ fn the_jacobian_persists_until_a_reset() {
     // The input steps: the model says so.
     m.u = 2.0;
     m.ig.reset();
-    assert_eq!(m.ig.rosenbrock.h, None);
+    assert_eq!(m.ig.rosenbrock.next.next(1.0), None);
     let calls = m.rhs_calls.get();
     integrate(&mut m, &cx(&logger, 1e-8), 0.1, 1e-3).unwrap();
     assert_eq!(m.ig.jacobians, 2);
