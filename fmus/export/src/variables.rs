@@ -52,6 +52,16 @@ pub struct VariableSpec {
 }
 
 impl VariableSpec {
+    /// A Real the model computes (the host sets the others, bounded and
+    /// finite on the way in): an output, a calculated parameter, a local.
+    pub fn is_computed_real(&self) -> bool {
+        self.kind == Kind::Real
+            && matches!(
+                self.causality,
+                Causality::Output | Causality::CalculatedParameter | Causality::Local
+            )
+    }
+
     /// May the host set this variable before or during initialization?
     /// (FMI 2.0, section 2.2.7: variables with initial exact/approx, and
     /// inputs.)
@@ -124,6 +134,17 @@ pub trait ModelVariables: Sized {
     fn set_integer(&mut self, vr: u32, value: i32) -> bool;
     fn get_boolean(&self, vr: u32) -> Option<bool>;
     fn set_boolean(&mut self, vr: u32, value: bool) -> bool;
+
+    /// Whether every Real the model computes
+    /// ([`VariableSpec::is_computed_real`]) is finite: checked after every
+    /// step. This default reads them through the table; the derive reads
+    /// the fields directly, without a dispatch per variable.
+    fn computed_reals_finite(&self) -> bool {
+        Self::VARIABLES
+            .iter()
+            .filter(|s| s.is_computed_real())
+            .all(|s| self.get_real(s.value_reference).is_none_or(f64::is_finite))
+    }
 
     /// The variable of a value reference.
     fn spec(vr: u32) -> Option<&'static VariableSpec> {

@@ -194,3 +194,46 @@ fn reordering_and_adding_fields_renumbers_nothing() {
     assert!(v2.set_real(0, 9.0));
     assert_eq!((v2.a, v2.added, v2.b, v2.c), (9.0, 5.0, 2.0, 0.0));
 }
+
+/// The table's own answer: every computed Real read through get_real.
+fn finite_by_table(t: &Table) -> bool {
+    Table::VARIABLES
+        .iter()
+        .filter(|s| s.is_computed_real())
+        .all(|s| t.get_real(s.value_reference).unwrap().is_finite())
+}
+
+#[test]
+fn the_finiteness_check_on_the_fields_agrees_with_the_table() {
+    let computed: Vec<&str> = Table::VARIABLES
+        .iter()
+        .filter(|s| s.is_computed_real())
+        .map(|s| s.name)
+        .collect();
+    assert_eq!(computed, ["y", "tau", "guess"]);
+    let cases: [(&str, fn(&mut Table)); 7] = [
+        ("start values", |_| {}),
+        ("output NaN", |t| t.y = f64::NAN),
+        ("calculated parameter +inf", |t| t.tau = f64::INFINITY),
+        ("local -inf", |t| t.guess = f64::NEG_INFINITY),
+        // Large but finite: a plain sum of the values would overflow.
+        ("huge values", |t| {
+            t.y = f64::MAX;
+            t.tau = f64::MAX;
+            t.guess = -0.0;
+        }),
+        // Set by the host, checked on the way in, not here.
+        ("input NaN", |t| t.u = f64::NAN),
+        ("parameter inf", |t| t.r = f64::INFINITY),
+    ];
+    for (what, change) in cases {
+        let mut t = Table::start();
+        change(&mut t);
+        assert_eq!(t.computed_reals_finite(), finite_by_table(&t), "{what}");
+    }
+    let mut t = Table::start();
+    t.y = f64::NAN;
+    assert!(!t.computed_reals_finite());
+    t.y = f64::MAX;
+    assert!(t.computed_reals_finite());
+}

@@ -99,6 +99,16 @@ fn expand(input: &DeriveInput) -> syn::Result<TokenStream2> {
         }
     };
     let real = accessors(Kind::Real, quote!(f64), "get_real", "set_real");
+    let computed_reals = vars
+        .iter()
+        .filter(|v| {
+            v.kind == Kind::Real
+                && matches!(
+                    v.causality,
+                    Causality::Output | Causality::CalculatedParameter | Causality::Local
+                )
+        })
+        .map(|v| &v.field);
     let integer = accessors(Kind::Integer, quote!(i32), "get_integer", "set_integer");
     let boolean = accessors(Kind::Boolean, quote!(bool), "get_boolean", "set_boolean");
 
@@ -142,6 +152,15 @@ fn expand(input: &DeriveInput) -> syn::Result<TokenStream2> {
             #real
             #integer
             #boolean
+
+            // x·0 is ±0 for a finite x and NaN for an infinity or a NaN: the
+            // sum is zero exactly when every term is finite (and, unlike a
+            // sum of the values, cannot overflow).
+            #[allow(clippy::erasing_op)]
+            fn computed_reals_finite(&self) -> bool {
+                let zero: f64 = 0.0 #( + 0.0 * self.#computed_reals )*;
+                zero == 0.0
+            }
         }
     })
 }
