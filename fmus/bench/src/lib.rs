@@ -8,13 +8,33 @@
 //! the paper run (coils switched, a slide moved back and forth, a piezo
 //! command changed every sample); "at rest" holds every input.
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use fmu_export::fmi2::c_api::fmi2Status;
 use fmu_export::{describe, Instance, Logger, Model, ModelVariables};
 
-/// Communication step of the paper system [s].
+/// Communication step of the paper system [s], the cases' default.
 pub const H: f64 = 1e-3;
+
+/// The cases' communication step as bits; 0: [`H`].
+static STEP_BITS: AtomicU64 = AtomicU64::new(0);
+
+/// Step every case of this process with `h` instead of [`H`] (the cost of
+/// a doStep at small steps, where its fixed part dominates); the scripts
+/// keep their timing in seconds.
+pub fn set_step_size(h: f64) {
+    assert!(h > 0.0 && h.is_finite(), "a step size is > 0, got {h}");
+    STEP_BITS.store(h.to_bits(), Ordering::Relaxed);
+}
+
+/// The communication step of the cases [s].
+pub fn step_size() -> f64 {
+    match STEP_BITS.load(Ordering::Relaxed) {
+        0 => H,
+        bits => f64::from_bits(bits),
+    }
+}
 
 /// A started instance of `M` (initialised, ready for doStep at t = 0).
 pub fn started<M: Model>() -> Instance<M> {
@@ -93,14 +113,17 @@ impl ValveCase {
 impl Case for ValveCase {
     fn set_inputs(&mut self, k: u64) {
         let u = if self.driven {
-            coils(k as f64 * H)
+            coils(k as f64 * step_size())
         } else {
             [0.0; 2]
         };
         ok(self.i.set_real(&self.vr, &u), "valve inputs");
     }
     fn do_step(&mut self, k: u64) {
-        ok(self.i.do_step(k as f64 * H, H), "valve doStep");
+        ok(
+            self.i.do_step(k as f64 * step_size(), step_size()),
+            "valve doStep",
+        );
     }
 }
 
@@ -153,7 +176,10 @@ impl Case for CylinderCase {
     }
     fn do_step(&mut self, k: u64) {
         let t0 = Instant::now();
-        ok(self.i.do_step(k as f64 * H, H), "cylinder doStep");
+        ok(
+            self.i.do_step(k as f64 * step_size(), step_size()),
+            "cylinder doStep",
+        );
         self.busy += t0.elapsed().as_secs_f64();
     }
 }
@@ -178,7 +204,7 @@ impl PiezoCase {
 
 impl Case for PiezoCase {
     fn set_inputs(&mut self, k: u64) {
-        let t = k as f64 * H;
+        let t = k as f64 * step_size();
         let u = if self.driven {
             5.0 + 2.0 * (2.0 * std::f64::consts::PI * 5.0 * t).sin()
         } else {
@@ -187,7 +213,10 @@ impl Case for PiezoCase {
         ok(self.i.set_real(&[self.u], &[u]), "piezo input");
     }
     fn do_step(&mut self, k: u64) {
-        ok(self.i.do_step(k as f64 * H, H), "piezo doStep");
+        ok(
+            self.i.do_step(k as f64 * step_size(), step_size()),
+            "piezo doStep",
+        );
     }
 }
 
@@ -210,7 +239,7 @@ impl LagCase {
 
 impl Case for LagCase {
     fn set_inputs(&mut self, k: u64) {
-        let t = k as f64 * H;
+        let t = k as f64 * step_size();
         let u = if self.driven && (t / 0.05).floor() as i64 % 2 == 0 {
             1.0
         } else {
@@ -219,6 +248,9 @@ impl Case for LagCase {
         ok(self.i.set_real(&[self.u], &[u]), "lag input");
     }
     fn do_step(&mut self, k: u64) {
-        ok(self.i.do_step(k as f64 * H, H), "lag doStep");
+        ok(
+            self.i.do_step(k as f64 * step_size(), step_size()),
+            "lag doStep",
+        );
     }
 }

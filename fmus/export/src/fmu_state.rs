@@ -32,8 +32,9 @@ mod non_finite;
 
 const MAGIC: &[u8; 8] = b"PNTSTATE";
 const MAGIC_U64: u64 = u64::from_le_bytes(*MAGIC);
-/// Bump when the layout of the snapshot changes.
-pub const FORMAT_VERSION: u32 = 4;
+/// Bump when the layout of the snapshot changes (5: the Rosenbrock
+/// memory keeps its step proposal, not a step size).
+pub const FORMAT_VERSION: u32 = 5;
 
 /// Identifies the snapshot layout of this build: the model's type and the
 /// sizes of what is serialized, with the layer's version. FNV-1a, so that

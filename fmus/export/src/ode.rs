@@ -258,6 +258,7 @@ pub fn override_method(method: Option<Method>) {
     OVERRIDE.store(code, Ordering::Relaxed);
 }
 
+#[inline]
 fn method_override() -> Option<Method> {
     match OVERRIDE.load(Ordering::Relaxed) {
         1 => Some(Method::DiffsolBdfRestart),

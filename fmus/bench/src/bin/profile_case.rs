@@ -1,5 +1,6 @@
-//! `profile_case CASE [rest] [dump] [STEPS]`: nothing but STEPS doSteps (default
-//! 200 000) of one fmu-bench case, driven unless `rest`, for an
+//! `profile_case CASE [rest] [dump] [STEPS [H]]`: nothing but STEPS doSteps
+//! (default 200 000) of H seconds (default 1 ms) of one fmu-bench case,
+//! driven unless `rest`, for an
 //! instruction profile (`valgrind --tool=callgrind`) without the table's
 //! other cases in it. CASE: valve, cylinder, piezo or lag.
 //!
@@ -37,11 +38,11 @@ fn main() {
     let name = args.first().map(String::as_str).unwrap_or("lag");
     let driven = !args.iter().any(|a| a == "rest");
     let dump = args.iter().any(|a| a == "dump");
-    let steps: u64 = args
-        .iter()
-        .skip(1)
-        .find_map(|a| a.parse().ok())
-        .unwrap_or(200_000);
+    let mut numbers = args.iter().skip(1).filter_map(|a| a.parse::<f64>().ok());
+    let steps = numbers.next().map_or(200_000, |s| s as u64);
+    if let Some(h) = numbers.next() {
+        fmu_bench::set_step_size(h);
+    }
     match name {
         "valve" => run(ValveCase::new(driven), steps, dump, |c| c.i.model()),
         "cylinder" => run(CylinderCase::new(driven), steps, dump, |c| c.i.model()),

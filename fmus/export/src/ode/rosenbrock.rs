@@ -136,6 +136,7 @@ impl RosenbrockMemory {
     }
 
     /// Size the storage for `n` states (allocates only when `n` grows).
+    #[inline]
     fn fit(&mut self, n: usize) {
         if self.jac.len() != n * n {
             self.jac.resize(n * n, 0.0);

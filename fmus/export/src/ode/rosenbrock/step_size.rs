@@ -48,6 +48,7 @@ impl Proposal {
     /// communication step: `None` when there is nothing to go on, else the
     /// size and whether it is the last step (it then is `remaining`
     /// itself, so that no sliver of a step is left behind).
+    #[inline]
     pub(super) fn next(&self, remaining: f64) -> Option<(f64, bool)> {
         let reach = remaining / 1.1;
         let h = match *self {
@@ -96,6 +97,7 @@ pub(super) fn accepted_factor(err: f64, after_rejection: bool) -> f64 {
 /// `min(cap, 0.75·err^(-1/3))` (`cap`: 1 after a rejection, else 5), so
 /// `cap·h >= reach` and `err <= (0.75·h/reach)³` together suffice. False
 /// means "not shown", not "false".
+#[inline]
 fn reaches(h: f64, err: f64, after_rejection: bool, reach: f64) -> bool {
     let cap = if after_rejection { 1.0 } else { 5.0 };
     let target = reach * (1.0 + BOUND_SLACK);
