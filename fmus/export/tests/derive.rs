@@ -211,7 +211,8 @@ fn the_finiteness_check_on_the_fields_agrees_with_the_table() {
         .map(|s| s.name)
         .collect();
     assert_eq!(computed, ["y", "tau", "guess"]);
-    let cases: [(&str, fn(&mut Table)); 7] = [
+    type Change = fn(&mut Table);
+    let cases: [(&str, Change); 7] = [
         ("start values", |_| {}),
         ("output NaN", |t| t.y = f64::NAN),
         ("calculated parameter +inf", |t| t.tau = f64::INFINITY),
