@@ -1,9 +1,10 @@
-//! `cargo run --release -p fmu-bench [-- REPEATS]`: one run of the table
+//! `cargo run --release -p fmu-bench [-- REPEATS [H]]`: one run of the table
 //! of µs per doStep, each FMU driven and at rest, with the restarted
 //! diffsol BDF (the integrator before the persistent one) and with the
 //! models' own method (ROS34PW2), in the same process on the same code.
 //! Each figure is the median of REPEATS (default 5) fresh runs of 2000
-//! timed steps after 500 steps into the regime.
+//! timed steps after 500 steps into the regime, each step H seconds
+//! (default 1 ms; 0.0001 shows the fixed cost of a doStep).
 
 use fmu_bench::{time_case, Case, CylinderCase, LagCase, PiezoCase, ValveCase};
 use fmu_export::ode::{override_method, Integrator, Method};
@@ -85,7 +86,13 @@ fn main() {
         .nth(1)
         .map(|a| a.parse().expect("REPEATS must be a count"))
         .unwrap_or(5);
-    println!("µs per doStep, h = 1 ms, median of {repeats}");
+    if let Some(h) = std::env::args().nth(2) {
+        fmu_bench::set_step_size(h.parse().expect("H must be a step size in seconds"));
+    }
+    println!(
+        "µs per doStep, h = {} ms, median of {repeats}",
+        fmu_bench::step_size() * 1e3
+    );
     println!(
         "{:<10} {:>12} {:>12} {:>8} {:>12} {:>12} {:>8}",
         "FMU", "driven old", "driven new", "gain", "rest old", "rest new", "gain"
