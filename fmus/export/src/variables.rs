@@ -153,6 +153,16 @@ pub trait ModelVariables: Sized {
 
     /// Where the variable of a value reference is in [`Self::VARIABLES`].
     fn position(vr: u32) -> Option<usize> {
+        // Value references are mostly numbered 0, 1, 2, ...: then the
+        // variable of vr is at index vr (sorted and unique, so a match
+        // there is the match), found without a search on every get/set.
+        let direct = vr as usize;
+        if Self::VARIABLES
+            .get(direct)
+            .is_some_and(|v| v.value_reference == vr)
+        {
+            return Some(direct);
+        }
         Self::VARIABLES
             .binary_search_by_key(&vr, |v| v.value_reference)
             .ok()

@@ -238,3 +238,15 @@ fn the_finiteness_check_on_the_fields_agrees_with_the_table() {
     t.y = f64::MAX;
     assert!(t.computed_reals_finite());
 }
+
+#[test]
+fn every_value_reference_finds_its_variable_before_and_after_a_gap() {
+    // u, R, n sit at the index of their value reference; y, tau, guess
+    // and flag after the gap at 3 do not.
+    for v in Table::VARIABLES {
+        assert_eq!(Table::spec(v.value_reference).map(|s| s.name), Some(v.name));
+    }
+    for missing in [3, 8, 9, u32::MAX] {
+        assert!(Table::spec(missing).is_none(), "vr {missing}");
+    }
+}
