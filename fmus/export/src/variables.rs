@@ -52,6 +52,16 @@ pub struct VariableSpec {
 }
 
 impl VariableSpec {
+    /// A Real the model computes (the host sets the others, bounded and
+    /// finite on the way in): an output, a calculated parameter, a local.
+    pub fn is_computed_real(&self) -> bool {
+        self.kind == Kind::Real
+            && matches!(
+                self.causality,
+                Causality::Output | Causality::CalculatedParameter | Causality::Local
+            )
+    }
+
     /// May the host set this variable before or during initialization?
     /// (FMI 2.0, section 2.2.7: variables with initial exact/approx, and
     /// inputs.)
@@ -125,6 +135,17 @@ pub trait ModelVariables: Sized {
     fn get_boolean(&self, vr: u32) -> Option<bool>;
     fn set_boolean(&mut self, vr: u32, value: bool) -> bool;
 
+    /// Whether every Real the model computes
+    /// ([`VariableSpec::is_computed_real`]) is finite: checked after every
+    /// step. This default reads them through the table; the derive reads
+    /// the fields directly, without a dispatch per variable.
+    fn computed_reals_finite(&self) -> bool {
+        Self::VARIABLES
+            .iter()
+            .filter(|s| s.is_computed_real())
+            .all(|s| self.get_real(s.value_reference).is_none_or(f64::is_finite))
+    }
+
     /// The variable of a value reference.
     fn spec(vr: u32) -> Option<&'static VariableSpec> {
         Self::position(vr).map(|i| &Self::VARIABLES[i])
@@ -132,6 +153,16 @@ pub trait ModelVariables: Sized {
 
     /// Where the variable of a value reference is in [`Self::VARIABLES`].
     fn position(vr: u32) -> Option<usize> {
+        // Value references are mostly numbered 0, 1, 2, ...: then the
+        // variable of vr is at index vr (sorted and unique, so a match
+        // there is the match), found without a search on every get/set.
+        let direct = vr as usize;
+        if Self::VARIABLES
+            .get(direct)
+            .is_some_and(|v| v.value_reference == vr)
+        {
+            return Some(direct);
+        }
         Self::VARIABLES
             .binary_search_by_key(&vr, |v| v.value_reference)
             .ok()
