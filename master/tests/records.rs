@@ -6,12 +6,8 @@ use common::*;
 use pneutronic::observer::records::Column;
 use pneutronic::{RunOptions, Simulation, SystemDescription};
 
-#[test]
-fn records_in_memory_are_the_rows_of_results_csv_to_the_bit() {
-    if !packaged(&["lag", "gain"]) {
-        return;
-    }
-    let dir = tempfile::tempdir().unwrap();
+/// A constant into two lags in a chain, 0.5 s at 10 ms, written in `dir`.
+fn gain_lag_lag(dir: &std::path::Path) -> SystemDescription {
     let (lag, gain) = (fmu("lag"), fmu("gain"));
     let text = ssd(
         &[
@@ -23,7 +19,16 @@ fn records_in_memory_are_the_rows_of_results_csv_to_the_bit() {
         0.5,
         0.01,
     );
-    let system = SystemDescription::open(&write(dir.path(), "s.ssd", &text)).unwrap();
+    SystemDescription::open(&write(dir, "s.ssd", &text)).unwrap()
+}
+
+#[test]
+fn records_in_memory_are_the_rows_of_results_csv_to_the_bit() {
+    if !packaged(&["lag", "gain"]) {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let system = gain_lag_lag(dir.path());
     let out = dir.path().join("out");
     // A slow instance and rows every 3 steps (the stop time 50 steps on is
     // no multiple of 3: the last step is a row of its own): the rows and
@@ -108,18 +113,7 @@ fn the_trace_from_results_csv_rows_is_the_trace_of_its_own_observer() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let (lag, gain) = (fmu("lag"), fmu("gain"));
-    let text = ssd(
-        &[
-            ("src", &gain, &[("offset", 1.0)]),
-            ("lag1", &lag, &[("tau", 0.05)]),
-            ("lag2", &lag, &[("tau", 0.03)]),
-        ],
-        &[("src.y", "lag1.u"), ("lag1.y", "lag2.u")],
-        0.5,
-        0.01,
-    );
-    let system = SystemDescription::open(&write(dir.path(), "s.ssd", &text)).unwrap();
+    let system = gain_lag_lag(dir.path());
     let traced: Vec<String> = ["lag2.y", "src.y", "lag1.y"].map(String::from).to_vec();
     let run = |output_dir: Option<std::path::PathBuf>, output_interval: Option<f64>| {
         let options = RunOptions {
