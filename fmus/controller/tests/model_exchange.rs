@@ -4,6 +4,7 @@
 
 use controller::Controller;
 use fmu_export::fmi2::c_api::fmi2Status::OK;
+use fmu_export::seeded::uniform;
 use fmu_export::{me_driver, Instance, Interface, Logger, ModelVariables};
 
 const T0: f64 = 0.1;
@@ -68,14 +69,6 @@ fn samples_are_time_events_at_t0_plus_k_ts_with_the_co_simulation_outputs() {
     }
     // The program did something: the outputs moved.
     assert_ne!(cs_rows[0], cs_rows[n]);
-}
-
-/// A seeded uniform in [0, 1) (64-bit LCG, Knuth's constants).
-fn uniform(seed: &mut u64) -> f64 {
-    *seed = seed
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    (*seed >> 11) as f64 / (1u64 << 53) as f64
 }
 
 /// The controller has no continuous states: its outputs are discrete,

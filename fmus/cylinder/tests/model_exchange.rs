@@ -6,6 +6,7 @@
 
 use cylinder::Cylinder;
 use fmu_export::fmi2::c_api::fmi2Status::OK;
+use fmu_export::seeded::uniform;
 use fmu_export::{me_driver, Instance, Interface, Logger, Model, ModelVariables};
 
 const S_NOMINAL: f64 = std::f64::consts::PI * 4e-3 * 4e-3 / 4.0;
@@ -78,14 +79,6 @@ fn the_advance_in_model_exchange_follows_the_co_simulation_run() {
             "signal {k}: {worst:?} of {range:?}"
         );
     }
-}
-
-/// A seeded uniform in [0, 1) (64-bit LCG, Knuth's constants).
-fn uniform(seed: &mut u64) -> f64 {
-    *seed = seed
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    (*seed >> 11) as f64 / (1u64 << 53) as f64
 }
 
 #[test]

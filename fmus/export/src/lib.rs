@@ -45,6 +45,7 @@ pub mod me_state_machine;
 pub mod model;
 pub mod model_exchange;
 pub mod ode;
+pub mod seeded;
 pub mod state_machine;
 pub mod structure_probe;
 pub mod variables;

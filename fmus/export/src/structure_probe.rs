@@ -12,6 +12,7 @@ use crate::description::describe;
 use crate::instance::{Instance, Interface};
 use crate::logger::Logger;
 use crate::model::Model;
+use crate::seeded::uniform;
 use crate::variables::Kind;
 
 /// A known or unknown of the description, by value reference.
@@ -205,14 +206,6 @@ pub fn initial_unknowns<M: Model>() -> Findings {
         }
     }
     findings
-}
-
-/// A seeded uniform in [0, 1) (64-bit LCG, Knuth's constants).
-fn uniform(seed: &mut u64) -> f64 {
-    *seed = seed
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    (*seed >> 11) as f64 / (1u64 << 53) as f64
 }
 
 /// State derivatives in continuous-time mode after initialization with

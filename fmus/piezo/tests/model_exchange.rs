@@ -3,6 +3,7 @@
 //! seeded random states.
 
 use fmu_export::fmi2::c_api::fmi2Status::OK;
+use fmu_export::seeded::uniform;
 use fmu_export::{Instance, Logger, Model, ModelVariables};
 use piezo::Piezo;
 
@@ -22,14 +23,6 @@ fn started(hysteresis: i32) -> Instance<Piezo> {
     i.new_discrete_states().unwrap();
     assert_eq!(i.enter_continuous_time_mode(), OK);
     i
-}
-
-/// A seeded uniform in [0, 1) (64-bit LCG, Knuth's constants).
-fn uniform(seed: &mut u64) -> f64 {
-    *seed = seed
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    (*seed >> 11) as f64 / (1u64 << 53) as f64
 }
 
 #[test]

@@ -4,6 +4,7 @@
 //! the spool travels to its stop).
 
 use fmu_export::fmi2::c_api::fmi2Status::OK;
+use fmu_export::seeded::uniform;
 use fmu_export::{me_driver, Instance, Interface, Logger, Model, ModelVariables};
 use valve::Valve;
 
@@ -68,14 +69,6 @@ fn the_step_in_model_exchange_follows_the_co_simulation_run() {
     assert!(worst[0] < 1e-5 * z_max, "z: {worst:?}");
     assert!(worst[1] < 1e-5 * phi_range, "phi1: {worst:?}");
     assert!(worst[2] < 1e-4, "opening: {worst:?}");
-}
-
-/// A seeded uniform in [0, 1) (64-bit LCG, Knuth's constants).
-fn uniform(seed: &mut u64) -> f64 {
-    *seed = seed
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    (*seed >> 11) as f64 / (1u64 << 53) as f64
 }
 
 #[test]

@@ -229,34 +229,16 @@ impl Sep {
 mod tests {
     use super::*;
     use crate::physics::amplifier::Amplifier;
-    use crate::physics::stage::{Stage, Stops};
+    use fmu_export::seeded::uniform;
 
     fn sep(hysteresis: Hysteresis, creep: bool) -> Sep {
         Sep {
             amplifier: Amplifier::new(100.0, 0.0, 1000.0, 2000.0, 0.02, 0.3e-6),
             stack: Stack::new(1.3e5, 700e-6, 1000.0, 0.3e-6),
-            stage: Stage {
-                m: 3.5,
-                c: 25.0,
-                k: 1300.0,
-                stops: Stops {
-                    x_min: -0.1e-3,
-                    x_max: 0.8e-3,
-                    k_stop: 1e7,
-                    c_stop: 2000.0,
-                },
-            },
+            stage: crate::physics::stage::tests::stage(3.5),
             hysteresis,
             creep: creep.then_some(0.015),
         }
-    }
-
-    /// A seeded uniform in [0, 1) (64-bit LCG, Knuth's constants).
-    fn uniform(seed: &mut u64) -> f64 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (*seed >> 11) as f64 / (1u64 << 53) as f64
     }
 
     #[test]
