@@ -177,6 +177,15 @@ fn triangle_gives_a_clockwise_loop_of_10_to_15_percent() {
     assert!(widest.abs() < ring, "linear stack: gap {widest}");
 }
 
+/// The instants where samples `v` (one every `h` from t = 0) cross zero
+/// upwards, each interpolated linearly between its two samples.
+fn upward_crossings(v: &[f64], h: f64) -> Vec<f64> {
+    (1..v.len())
+        .filter(|&i| v[i - 1] < 0.0 && v[i] >= 0.0)
+        .map(|i| h * (i as f64 + v[i - 1] / (v[i - 1] - v[i])))
+        .collect()
+}
+
 #[test]
 fn small_signal_resonance_is_sqrt_k_total_over_m() {
     // From 5 V, a 0.05 V step (5 V at the stack: below the slew limit)
@@ -185,10 +194,7 @@ fn small_signal_resonance_is_sqrt_k_total_over_m() {
     let h = 1e-4;
     let rows = run(&mut p, 1000, h, |_| 5.05);
     let v: Vec<f64> = rows.iter().map(|(_, s)| s.x_dot).collect();
-    let crossings: Vec<f64> = (1..v.len())
-        .filter(|&i| v[i - 1] < 0.0 && v[i] >= 0.0)
-        .map(|i| h * (i as f64 + v[i - 1] / (v[i - 1] - v[i])))
-        .collect();
+    let crossings = upward_crossings(&v, h);
     assert!(crossings.len() >= 6, "{} crossings", crossings.len());
     let periods = (crossings.len() - 1) as f64;
     let f_measured = periods / (crossings.last().unwrap() - crossings[0]);
@@ -212,10 +218,7 @@ fn free_response(payload: f64) -> (f64, f64, Piezo) {
     let h = 1e-4;
     let rows = run(&mut p, 5000, h, |_| 5.05);
     let v: Vec<f64> = rows.iter().map(|(_, s)| s.x_dot).collect();
-    let crossings: Vec<f64> = (1..v.len())
-        .filter(|&i| v[i - 1] < 0.0 && v[i] >= 0.0)
-        .map(|i| h * (i as f64 + v[i - 1] / (v[i - 1] - v[i])))
-        .collect();
+    let crossings = upward_crossings(&v, h);
     assert!(crossings.len() >= 6, "{} crossings", crossings.len());
     let f_d = (crossings.len() - 1) as f64 / (crossings.last().unwrap() - crossings[0]);
     // One positive peak per period between crossings; skip the first

@@ -114,10 +114,12 @@ impl Stage {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn stage(m: f64) -> Stage {
+    /// The shipped stage's constants with moving mass `m` (also the
+    /// stage of the SEP's own tests).
+    pub(crate) fn stage(m: f64) -> Stage {
         Stage {
             m,
             c: 25.0,
