@@ -30,6 +30,14 @@ pub fn release_cli(subcommand: &str) -> Command {
 
 /// Runs `command` to completion, inheriting stdin/stdout/stderr, and
 /// returns its exit status; fails only if it could not be started.
+/// `python -m pip install`, quiet and without pip's version check; the
+/// caller adds what to install.
+pub fn pip_install(python: &Path) -> Command {
+    let mut command = Command::new(python);
+    command.args(["-m", "pip", "install", "--disable-pip-version-check", "-q"]);
+    command
+}
+
 pub fn status(command: &mut Command) -> Result<ExitStatus> {
     command
         .status()

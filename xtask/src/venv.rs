@@ -38,18 +38,7 @@ pub fn ensure(ws_root: &Path) -> Result<PathBuf> {
     let stamp_mtime = fs::metadata(&stamp).and_then(|meta| meta.modified()).ok();
     if needs_install(requirements_mtime, stamp_mtime) {
         eprintln!("xtask: installing {}", requirements.display());
-        cmd::run(
-            Command::new(&python)
-                .args([
-                    "-m",
-                    "pip",
-                    "install",
-                    "--disable-pip-version-check",
-                    "-q",
-                    "-r",
-                ])
-                .arg(&requirements),
-        )?;
+        cmd::run(cmd::pip_install(&python).arg("-r").arg(&requirements))?;
         touch(&stamp, requirements_mtime)?;
     }
     Ok(python)

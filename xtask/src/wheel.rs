@@ -55,16 +55,8 @@ pub fn build_and_install(ws: &Workspace, python: &Path) -> Result<PathBuf> {
         );
     };
     cmd::run(
-        Command::new(python)
-            .args([
-                "-m",
-                "pip",
-                "install",
-                "--disable-pip-version-check",
-                "-q",
-                "--force-reinstall",
-                "--no-deps",
-            ])
+        cmd::pip_install(python)
+            .args(["--force-reinstall", "--no-deps"])
             .arg(wheel),
     )?;
     Ok(wheel.clone())
