@@ -315,12 +315,29 @@ fn guid_of(xml: &str) -> String {
     )
 }
 
+/// The XML of `description` (its GUID set), from `unsigned`, the same
+/// description written with an empty GUID: the GUID put into its one
+/// empty `guid` attribute instead of serializing it all again. Every FMU
+/// instance pays this once per process, at its first fmi2Instantiate,
+/// and the serializer is most of it. A GUID is hex digits, dashes and
+/// braces: nothing to escape.
+fn signed(unsigned: &str, description: &md::ModelDescription) -> Result<String, String> {
+    const EMPTY: &str = " guid=\"\"";
+    if unsigned.matches(EMPTY).count() == 1 {
+        Ok(unsigned.replacen(EMPTY, &format!(" guid=\"{}\"", description.guid), 1))
+    } else {
+        // Another attribute left empty with the same name cannot be told
+        // apart: serialize again.
+        description.to_xml().map_err(|e| e.to_string())
+    }
+}
+
 /// The complete description of `M`, with its GUID.
 pub fn describe<M: Model>() -> Result<Described, String> {
     let mut description = build::<M>()?;
     let unsigned = description.to_xml().map_err(|e| e.to_string())?;
     description.guid = guid_of(&unsigned);
-    let xml = description.to_xml().map_err(|e| e.to_string())?;
+    let xml = signed(&unsigned, &description)?;
     let xml_c = CString::new(xml.clone()).map_err(|_| "description contains NUL".to_string())?;
     let guid = description.guid.clone();
     Ok(Described {
