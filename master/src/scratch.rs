@@ -6,10 +6,10 @@
 //! kill) never drops it, and an FMU unzipped per run is megabytes left in
 //! the temporary directory each time. So each folder holds a lock file
 //! that its owner keeps locked (an advisory lock on an open file, which the
-//! kernel releases however the process ends), and making a folder first
-//! removes the folders of the same prefix whose lock nobody holds. The
-//! lock file sits beside the folder's content (in `content/`), so an
-//! unzipped archive holds exactly its own files.
+//! kernel releases however the process ends), and a process's first
+//! folder of a prefix removes the folders of that prefix whose lock nobody
+//! holds. The lock file sits beside the folder's content (in `content/`),
+//! so an unzipped archive holds exactly its own files.
 //!
 //! Why a lock and not the owner's process id: a pid says nothing across
 //! pid namespaces (two containers sharing `/tmp`) and is reused; a lock is
@@ -24,6 +24,7 @@
 use std::fs::File;
 use std::io;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::time::{Duration, SystemTime};
 
 /// The lock file inside each scratch folder.
@@ -50,12 +51,16 @@ pub struct ScratchDir {
 }
 
 impl ScratchDir {
-    /// Make a folder named `prefix` + a random suffix, after removing the
-    /// stale folders of the same prefix (errors there are ignored: another
-    /// process may be removing the same folder).
+    /// Make a folder named `prefix` + a random suffix. The first folder of
+    /// a prefix in a process removes the stale folders of that prefix
+    /// first: once is enough, since this process's own folders cannot go
+    /// stale while it lives, and a sweep makes hundreds of folders. Errors
+    /// there are ignored: another process may be removing the same folder.
     pub fn new(prefix: &str) -> io::Result<Self> {
         let parent = std::env::temp_dir();
-        remove_stale(&parent, prefix, MIN_AGE, MIN_AGE_UNLOCKED);
+        if first_of_prefix(prefix) {
+            remove_stale(&parent, prefix, MIN_AGE, MIN_AGE_UNLOCKED);
+        }
         let dir = tempfile::Builder::new()
             .prefix(prefix)
             .tempdir_in(&parent)?;
@@ -74,6 +79,19 @@ impl ScratchDir {
     pub fn path(&self) -> &Path {
         &self.content
     }
+}
+
+/// Whether this is the first call with `prefix` in this process.
+fn first_of_prefix(prefix: &str) -> bool {
+    static SWEPT: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    // A poisoned lock only means another thread panicked while holding
+    // it; the list is still whole.
+    let mut swept = SWEPT.lock().unwrap_or_else(|e| e.into_inner());
+    if swept.iter().any(|p| p == prefix) {
+        return false;
+    }
+    swept.push(prefix.to_string());
+    true
 }
 
 /// Remove the folders `parent/prefix*` that no live process owns: a lock
@@ -187,6 +205,13 @@ mod tests {
         let removed = remove_stale(parent.path(), PREFIX, Duration::ZERO, Duration::ZERO);
         assert!(removed.is_empty(), "{removed:?}");
         assert!(other.is_dir() && exact.is_dir() && file.is_file());
+    }
+
+    #[test]
+    fn only_the_first_folder_of_a_prefix_sweeps() {
+        assert!(first_of_prefix("scratch-test-once-"));
+        assert!(!first_of_prefix("scratch-test-once-"));
+        assert!(first_of_prefix("scratch-test-other-"));
     }
 
     #[test]
