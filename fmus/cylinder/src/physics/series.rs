@@ -9,8 +9,9 @@
 //!
 //! The left side falls and the right side rises with p_m, so there is
 //! exactly one root between p_1 and p_2; it is found per evaluation by
-//! Newton's method on the law's analytic slope, kept inside the bracket
-//! (bisection where a step would leave it), to a few ulps.
+//! Newton's method on the squared flows with the law's analytic slope,
+//! kept inside the bracket (bisection where a step would leave it), to a
+//! few ulps.
 //!
 //! Why not an effective section (`1/S² = 1/S_1² + 1/S_2²`, or the
 //! `1/S³` rule of catalogues): they are fits. For the default pair (2 mm²
@@ -18,7 +19,7 @@
 //! solution, but for comparable sections, which occur every time the spool
 //! opens or closes (the edge passes through 2 mm²) or with the throttle
 //! opened up, they are off by 5 % (1/S³) to 12 % (1/S²); see the test
-//! `lumped_rules_vs_exact`. The exact solution costs 2-8 evaluations of
+//! `lumped_rules_vs_exact`. The exact solution costs 1-5 evaluations of
 //! the orifice law and its slope per right-hand side and is smooth to
 //! rounding, which the solver's finite-difference Jacobian needs.
 
@@ -33,9 +34,12 @@ pub struct SeriesFlow {
     pub p_mid: f64,
 }
 
-/// Iterations after which the root search stops even if not converged
-/// (never reached in the tests: convergence takes 2-8).
+/// Evaluations after which the root search stops even if not converged
+/// (never reached in the tests: convergence takes 1-5).
 const MAX_ITERATIONS: usize = 100;
+
+/// Relative size of a Newton step taken as converged: a few ulps.
+const ROUNDING: f64 = 4.0 * f64::EPSILON;
 
 /// Flow through section `s_1` (on the side at `p_1`) then section `s_2`
 /// (on the side at `p_2`), each with its own law (a valve edge and a
@@ -58,46 +62,7 @@ pub fn series_flow(
             p_mid,
         };
     }
-    // g(p_m) = flow in through s_1 minus flow out through s_2, decreasing
-    // from the sign of p_1 - p_2 at p_m = p_2 (nothing leaves through s_2)
-    // to the opposite sign at p_m = p_1, with its slope.
-    let g = |pm: f64| {
-        let (q_1, _, dq_1) = law_1.mass_flow_with_slopes(s_1, p_1, pm);
-        let (q_2, dq_2, _) = law_2.mass_flow_with_slopes(s_2, pm, p_2);
-        (q_1 - q_2, dq_1 - dq_2)
-    };
-    // Safeguarded Newton: the bracket (lo where g has the sign of
-    // p_1 - p_2) shrinks with every evaluation; a Newton step that leaves
-    // it (a corner of the law, a flat slope) bisects instead. The first
-    // guess: the pressure divides as between incompressible orifices
-    // (Δp ∝ (q/S)²: p_m - p_2 : p_1 - p_m = S_1² : S_2²).
-    let sign_lo = (p_1 - p_2).signum();
-    let (mut lo, mut hi) = (p_2, p_1);
-    let mut pm = p_2 + (p_1 - p_2) * (s_1 * s_1 / (s_1 * s_1 + s_2 * s_2));
-    for _ in 0..MAX_ITERATIONS {
-        let (f, df) = g(pm);
-        if f == 0.0 {
-            break;
-        }
-        if f.signum() == sign_lo {
-            lo = pm;
-        } else {
-            hi = pm;
-        }
-        let newton = pm - f / df;
-        // Converged to rounding: the Newton step is a few ulps (tested
-        // before the bracket, which such a step may touch).
-        if (newton - pm).abs() <= 4.0 * f64::EPSILON * pm.abs() {
-            pm = newton;
-            break;
-        }
-        let inside = (newton - lo) * (newton - hi) < 0.0;
-        pm = if inside { newton } else { 0.5 * (lo + hi) };
-        if (hi - lo).abs() <= 4.0 * f64::EPSILON * lo.abs().max(hi.abs()) {
-            break;
-        }
-    }
-    let p_mid = pm;
+    let (p_mid, _) = mid_pressure(law_1, law_2, s_1, s_2, p_1, p_2);
     // Report the flow of the section whose ratio is further from 1: the
     // less steep one, least sensitive to the last ulp of p_mid.
     let ratio = |x: f64, y: f64| x.min(y) / x.max(y);
@@ -107,6 +72,89 @@ pub fn series_flow(
         law_2.mass_flow(s_2, p_mid, p_2)
     };
     SeriesFlow { mass_flow, p_mid }
+}
+
+/// The root p_m of the flow balance between p_1 and p_2 (both sections
+/// open, p_1 != p_2), and the number of evaluations of the two laws it
+/// took.
+///
+/// Safeguarded Newton on the balance of the squared flows, `g(p_m) =
+/// q_1·|q_1| - q_2·|q_2|`: the same root, as q·|q| is monotone in q, but
+/// a residual Newton handles far better. An edge near a pressure ratio of
+/// 1 passes `q ∝ √Δp`, a curve whose slope grows without bound at the far
+/// end of the bracket: Newton on `q_1 - q_2` overshoots out of the
+/// bracket and bisects (6.6 evaluations per call over the driven
+/// cylinder); `q²` is close to linear in Δp there (exactly so for
+/// incompressible orifices, which the first guess solves). The bracket
+/// (lo where g has the sign of p_1 - p_2) shrinks with every evaluation;
+/// a Newton step that leaves it (a corner of the law, a flat slope)
+/// bisects instead.
+fn mid_pressure(
+    law_1: &FlowLaw,
+    law_2: &FlowLaw,
+    s_1: f64,
+    s_2: f64,
+    p_1: f64,
+    p_2: f64,
+) -> (f64, usize) {
+    let g = |pm: f64| {
+        let (q_1, _, dq_1) = law_1.mass_flow_with_slopes(s_1, p_1, pm);
+        let (q_2, dq_2, _) = law_2.mass_flow_with_slopes(s_2, pm, p_2);
+        let (a_1, a_2) = (q_1.abs(), q_2.abs());
+        (q_1 * a_1 - q_2 * a_2, 2.0 * (a_1 * dq_1 - a_2 * dq_2))
+    };
+    // The first guess: the pressure divides as between incompressible
+    // orifices (Δp ∝ (q/S)²: p_m - p_2 : p_1 - p_m = S_1² : S_2²).
+    let sign_lo = (p_1 - p_2).signum();
+    let (mut lo, mut hi) = (p_2, p_1);
+    let mut pm = p_2 + (p_1 - p_2) * (s_1 * s_1 / (s_1 * s_1 + s_2 * s_2));
+    // The size of the last Newton step, infinite after a bisection.
+    let mut last_step = f64::INFINITY;
+    let mut evaluations = 0;
+    while evaluations < MAX_ITERATIONS {
+        let (f, df) = g(pm);
+        evaluations += 1;
+        if f == 0.0 {
+            break;
+        }
+        if f.signum() == sign_lo {
+            lo = pm;
+        } else {
+            hi = pm;
+        }
+        let newton = pm - f / df;
+        let step = (newton - pm).abs();
+        // Converged to rounding: the Newton step is a few ulps (tested
+        // before the bracket, which such a step may touch).
+        if step <= ROUNDING * pm.abs() {
+            pm = newton;
+            break;
+        }
+        let inside = (newton - lo) * (newton - hi) < 0.0;
+        if !inside {
+            pm = 0.5 * (lo + hi);
+            last_step = f64::INFINITY;
+        } else {
+            // Converging quadratically (the step shrank tenfold or more
+            // since the last Newton step), the next step would be about
+            // step·(step/last_step)²: if that is within rounding, this
+            // step lands there and the evaluation that would confirm it
+            // (a quarter of the cost) is saved.
+            let shrink = step / last_step;
+            pm = newton;
+            if last_step.is_finite()
+                && shrink <= 0.1
+                && step * shrink * shrink <= ROUNDING * newton.abs()
+            {
+                break;
+            }
+            last_step = step;
+        }
+        if (hi - lo).abs() <= ROUNDING * lo.abs().max(hi.abs()) {
+            break;
+        }
+    }
+    (pm, evaluations)
 }
 
 #[cfg(test)]
@@ -146,6 +194,62 @@ mod tests {
                 assert!((r.mass_flow - q1).abs() <= 1e-9 * q1.abs());
             }
         }
+    }
+
+    /// The root by bisection alone on the plain balance `q_1 - q_2`, to
+    /// the last representable pressure: slow, but nothing in it can
+    /// stop early.
+    fn bisected(l1: &FlowLaw, l2: &FlowLaw, s1: f64, s2: f64, p1: f64, p2: f64) -> f64 {
+        let (mut lo, mut hi) = (p2, p1);
+        for _ in 0..2000 {
+            let mid = 0.5 * (lo + hi);
+            if mid == lo || mid == hi {
+                break;
+            }
+            let f = l1.mass_flow(s1, p1, mid) - l2.mass_flow(s2, mid, p2);
+            if f.signum() == (p1 - p2).signum() {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
+    #[test]
+    fn newton_on_squared_flows_finds_the_bisected_root_in_few_evaluations() {
+        let edge = law();
+        let iso = FlowLaw::new(Shape::Iso6358, 0.04042, 0.3, 0.999, 1.4, 293.0);
+        let mut calls = 0;
+        let mut evaluations = 0;
+        let mut most = 0;
+        for (l1, l2) in [(&edge, &edge), (&edge, &iso)] {
+            for (s1, s2) in [
+                (12.6e-6, 2e-6),
+                (2e-6, 12.6e-6),
+                (5e-6, 5e-6),
+                (0.3e-6, 2e-6),
+            ] {
+                for p1 in [1.02e5, 1.1e5, 2e5, 4e5, 7e5] {
+                    for (a, b) in [(p1, P0), (P0, p1)] {
+                        let (pm, n) = mid_pressure(l1, l2, s1, s2, a, b);
+                        let want = bisected(l1, l2, s1, s2, a, b);
+                        assert!(
+                            (pm - want).abs() <= 1e-12 * want,
+                            "s = {s1:e}, {s2:e}, {a} -> {b}: {pm} vs bisected {want}"
+                        );
+                        calls += 1;
+                        evaluations += n;
+                        most = most.max(n);
+                    }
+                }
+            }
+        }
+        let mean = evaluations as f64 / calls as f64;
+        assert!(
+            mean <= 4.0 && most <= 6,
+            "{mean} evaluations per call, at most {most}"
+        );
     }
 
     #[test]
