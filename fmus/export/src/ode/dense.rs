@@ -8,9 +8,12 @@
 /// Largest system the dense one-step methods handle (stack scratch size).
 pub const MAX_N: usize = 16;
 
-/// Factor `a` in place into `L U` (unit lower L below the diagonal, U on
-/// and above it), recording the row swapped into place at each column in
-/// `piv`. Returns false if a pivot is zero or not finite: the matrix is
+/// Factor `a` in place into `L U` (unit lower L below the diagonal, U
+/// above it, and on the diagonal the reciprocals of U's diagonal),
+/// recording the row swapped into place at each column in `piv`. The
+/// reciprocals because every solve divides by them: a division is a long
+/// link in the serial chain of a Rosenbrock step's stages, a
+/// multiplication a short one. Returns false if a pivot is zero or not finite: the matrix is
 /// singular for this purpose and the caller must change the step.
 #[inline]
 pub fn lu_factor(a: &mut [f64], piv: &mut [u8], n: usize) -> bool {
@@ -36,6 +39,7 @@ pub fn lu_factor(a: &mut [f64], piv: &mut [u8], n: usize) -> bool {
             }
         }
         let inv = 1.0 / a[k * n + k];
+        a[k * n + k] = inv;
         for i in k + 1..n {
             let l = a[i * n + k] * inv;
             a[i * n + k] = l;
@@ -67,7 +71,7 @@ pub fn lu_solve(lu: &[f64], piv: &[u8], n: usize, b: &mut [f64]) {
         for j in i + 1..n {
             s -= lu[i * n + j] * b[j];
         }
-        b[i] = s / lu[i * n + i];
+        b[i] = s * lu[i * n + i];
     }
 }
 

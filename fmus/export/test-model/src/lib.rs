@@ -186,8 +186,11 @@ impl OdeModel for Lag {
         self.y = x[0];
     }
 
+    // By the rate 1/tau, not divided by tau: the reciprocal does not
+    // depend on the state, so it is off the serial chain of a step's
+    // stages, where a division is three times as long as a multiplication.
     fn derivatives(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        dx[0] = (self.k * self.u_at(t) - x[0]) / self.tau;
+        dx[0] = (self.k * self.u_at(t) - x[0]) * (1.0 / self.tau);
     }
 
     fn event_indicators(&self, _t: f64, x: &[f64], g: &mut [f64]) {
