@@ -290,7 +290,7 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.check(F, allowed::DO_STEP) {
             return s;
         }
-        if !(h.is_finite() && h > 0.0) {
+        if !crate::checks::is_positive_finite(h) {
             return self.fail(F, format!("communicationStepSize = {h} must be > 0"));
         }
         if !t.is_finite() || !same_time(t, self.run.time) {

@@ -113,37 +113,66 @@ impl Scheme {
 }
 
 /// What the method keeps between communication steps.
+///
+/// In two parts, because a call moves it out of the model (so that the
+/// model can be borrowed while the memory is updated): the small fixed-size part is copied out and back,
+/// the matrices stay on the heap and only their `Vec` moves. One `Vec`
+/// and inline pivots, not three `Vec`s: the move and the drop checks of
+/// the emptied `Vec`s were a tenth of a one-state model's step.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct RosenbrockMemory {
+    steady: Steady,
+    /// The row-major Jacobian (or difference quotient), valid if
+    /// `steady.jac_valid`, then the LU factors of `W = I - lu_hg·J`
+    /// (`lu_hg` = step size times the method's diagonal), valid if
+    /// `steady.lu_hg` is some: n² each.
+    dense: Vec<f64>,
+}
+
+/// The part of [`RosenbrockMemory`] that fits in a few registers.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+struct Steady {
     /// What the next step size follows from.
     next: Proposal,
-    /// Row-major Jacobian (or difference quotient), valid if `jac_valid`.
-    jac: Vec<f64>,
     jac_valid: bool,
-    /// LU factors of `W = I - lu_hg·J` (`lu_hg` = step size times the
-    /// method's diagonal), valid if `lu_hg` is some.
-    lu: Vec<f64>,
-    piv: Vec<u8>,
     lu_hg: Option<f64>,
+    /// The row swapped into place at each column of the LU.
+    piv: [u8; MAX_N],
 }
 
 impl RosenbrockMemory {
     /// Forget the step size and the Jacobian: the dynamics jumped.
     pub fn reset(&mut self) {
-        self.next = Proposal::Fresh;
-        self.jac_valid = false;
-        self.lu_hg = None;
+        self.steady.next = Proposal::Fresh;
+        self.steady.jac_valid = false;
+        self.steady.lu_hg = None;
     }
 
     /// Size the storage for `n` states (allocates only when `n` grows).
     #[inline]
     fn fit(&mut self, n: usize) {
-        if self.jac.len() != n * n {
-            self.jac.resize(n * n, 0.0);
-            self.lu.resize(n * n, 0.0);
-            self.piv.resize(n, 0);
+        if self.dense.len() != 2 * n * n {
+            self.dense.resize(2 * n * n, 0.0);
             self.reset();
         }
+    }
+
+    /// The Jacobian, n² entries.
+    #[inline]
+    fn jac(&self) -> &[f64] {
+        &self.dense[..self.dense.len() / 2]
+    }
+
+    #[inline]
+    fn jac_mut(&mut self) -> &mut [f64] {
+        let half = self.dense.len() / 2;
+        &mut self.dense[..half]
+    }
+
+    /// The LU factors of W, n² entries.
+    #[inline]
+    fn lu(&self) -> &[f64] {
+        &self.dense[self.dense.len() / 2..]
     }
 }
 
@@ -315,13 +344,14 @@ fn jacobian<T: OdeModel + ?Sized, const N: usize>(
 /// Factor `W = I - hg·J` into the memory; false if it is singular.
 #[inline]
 fn factor(mem: &mut RosenbrockMemory, n: usize, hg: f64) -> bool {
+    let (jac, lu) = mem.dense.split_at_mut(n * n);
     for i in 0..n {
         for j in 0..n {
-            mem.lu[i * n + j] = -hg * mem.jac[i * n + j] + if i == j { 1.0 } else { 0.0 };
+            lu[i * n + j] = -hg * jac[i * n + j] + if i == j { 1.0 } else { 0.0 };
         }
     }
-    let ok = lu_factor(&mut mem.lu, &mut mem.piv, n);
-    mem.lu_hg = ok.then_some(hg);
+    let ok = lu_factor(lu, &mut mem.steady.piv, n);
+    mem.steady.lu_hg = ok.then_some(hg);
     ok
 }
 
@@ -353,7 +383,7 @@ fn attempt34<T: OdeModel + ?Sized, const N: usize>(
 ) -> f64 {
     use ros34pw2::*;
     let n = s.n();
-    let (lu, piv, jac) = (&mem.lu[..], &mem.piv[..], &mem.jac[..]);
+    let (lu, piv, jac) = (mem.lu(), &mem.steady.piv[..], mem.jac());
     let mut k = [[0.0; N]; 4];
     let mut xs = [0.0; N];
     let mut fs = [0.0; N];
@@ -384,7 +414,11 @@ fn attempt34<T: OdeModel + ?Sized, const N: usize>(
             for c in 0..n {
                 jv += jac[r * n + c] * v[c];
             }
-            ki[r] = h * (fs[r] + jv) + h * h * gamma_i * p.ft[r];
+            ki[r] = h * (fs[r] + jv);
+            // An autonomous model's f_t is zero: nothing to add.
+            if !s.autonomous {
+                ki[r] += h * h * gamma_i * p.ft[r];
+            }
         }
         lu_solve(lu, piv, n, &mut ki[..n]);
     }
@@ -417,7 +451,7 @@ fn attempt23<T: OdeModel + ?Sized, const N: usize>(
     st: &mut Stages<N>,
 ) -> f64 {
     let n = s.n();
-    let (lu, piv) = (&mem.lu[..], &mem.piv[..]);
+    let (lu, piv) = (mem.lu(), &mem.steady.piv[..]);
     let hd = h * D;
     // k1 = W⁻¹ (f0 + h d f_t)
     for i in 0..n {
@@ -604,21 +638,24 @@ fn segment<T: OdeModel + ?Sized, const N: usize>(
 ) -> Result<Segment, ModelError> {
     let n = s.n();
     let mut jac_here = false;
-    if !ig.mem.jac_valid {
-        jacobian(m, s, p, &mut ig.mem.jac);
+    if !ig.mem.steady.jac_valid {
+        jacobian(m, s, p, ig.mem.jac_mut());
         ig.jacobians += 1;
-        ig.mem.jac_valid = true;
-        ig.mem.lu_hg = None;
+        ig.mem.steady.jac_valid = true;
+        ig.mem.steady.lu_hg = None;
         jac_here = true;
     }
     let mut st = Stages::new();
     let mut g_new = [0.0; MAX_EVENT_INDICATORS];
     let mut rejected = false;
     let mut steps = 0u64;
+    // The smallest step that still moves t, for all of the segment: p.t
+    // stays between its start and t_end.
+    let h_min = 16.0 * f64::EPSILON * p.t.abs().max(t_end.abs()).max(1.0);
     loop {
         let remaining = t_end - p.t;
         // Landing on t_end without leaving a sliver of a step behind.
-        let (h, last) = match ig.mem.next.next(remaining) {
+        let (h, last) = match ig.mem.steady.next.next(remaining) {
             Some(step) => step,
             None => {
                 let h = initial_step(m, s, p, remaining);
@@ -629,7 +666,6 @@ fn segment<T: OdeModel + ?Sized, const N: usize>(
                 }
             }
         };
-        let h_min = 16.0 * f64::EPSILON * p.t.abs().max(t_end.abs()).max(1.0);
         if !(h >= h_min) {
             return Err(ModelError::new(format!(
                 "Rosenbrock integrator: step size {h:e} s too small near t = {} (the model may be singular or discontinuous there)",
@@ -638,7 +674,11 @@ fn segment<T: OdeModel + ?Sized, const N: usize>(
         }
         // The LU of W is reused while the step size stays put.
         let hg = h * s.scheme.gamma();
-        let reuse = ig.mem.lu_hg.is_some_and(|w| (hg - w).abs() <= 1e-8 * w);
+        let reuse = ig
+            .mem
+            .steady
+            .lu_hg
+            .is_some_and(|w| (hg - w).abs() <= 1e-8 * w);
         let err = if reuse || factor(&mut ig.mem, n, hg) {
             attempt(m, s, &ig.mem, p, h, &mut st)
         } else {
@@ -652,11 +692,11 @@ fn segment<T: OdeModel + ?Sized, const N: usize>(
             } else {
                 0.25
             };
-            ig.mem.next = Proposal::Size(h * fac);
+            ig.mem.steady.next = Proposal::Size(h * fac);
             if !jac_here {
-                jacobian(m, s, p, &mut ig.mem.jac);
+                jacobian(m, s, p, ig.mem.jac_mut());
                 ig.jacobians += 1;
-                ig.mem.lu_hg = None;
+                ig.mem.steady.lu_hg = None;
                 jac_here = true;
             }
             continue;
@@ -671,7 +711,7 @@ fn segment<T: OdeModel + ?Sized, const N: usize>(
         }
         // The factor, a cube root, is taken only if the next step needs
         // it (see step_size).
-        ig.mem.next = Proposal::Accepted {
+        ig.mem.steady.next = Proposal::Accepted {
             h,
             err,
             after_rejection: rejected,
@@ -788,7 +828,7 @@ fn integrate_n<T: OdeModel + ?Sized, const N: usize>(
         return Err(too_big("event indicators", ne, MAX_EVENT_INDICATORS));
     }
     let rtol = m.integrator().tolerance(cx.tolerance);
-    if !(rtol > 0.0 && rtol.is_finite()) {
+    if !crate::checks::is_positive_finite(rtol) {
         return Err(ModelError::new(format!(
             "the Rosenbrock integrator needs a relative tolerance > 0, got {rtol}"
         )));
@@ -810,14 +850,19 @@ fn integrate_n<T: OdeModel + ?Sized, const N: usize>(
     // memory) so that the model can be borrowed while it is updated; only
     // the memory, not the whole Integrator, which is too big to move
     // without a memcpy call twice per step.
+    let ig = m.integrator();
     let mut call = Call {
-        mem: std::mem::take(&mut m.integrator().rosenbrock),
+        mem: RosenbrockMemory {
+            steady: ig.rosenbrock.steady,
+            dense: std::mem::take(&mut ig.rosenbrock.dense),
+        },
         ..Call::default()
     };
     call.mem.fit(n);
     let out = run(m, cx, &s, &mut call, t0, h);
     let ig = m.integrator();
-    ig.rosenbrock = call.mem;
+    ig.rosenbrock.steady = call.mem.steady;
+    ig.rosenbrock.dense = call.mem.dense;
     ig.steps += call.steps;
     ig.rejected += call.rejected;
     ig.jacobians += call.jacobians;

@@ -111,7 +111,7 @@ fn it_is_l_stable_a_huge_step_kills_the_fast_mode() {
         let p = Point::at(&m, &s, 0.0, &m.x);
         let mut mem = RosenbrockMemory::default();
         mem.fit(2);
-        jacobian(&m, &s, &p, &mut mem.jac);
+        jacobian(&m, &s, &p, mem.jac_mut());
         assert!(factor(&mut mem, 2, 1.0 * scheme.gamma()));
         let mut st = Stages::new();
         attempt(&m, &s, &mem, &p, 1.0, &mut st);
@@ -159,7 +159,7 @@ fn riccati_fixed(k: usize, jac_scale: f64, scheme: Scheme) -> f64 {
     mem.fit(1);
     for i in 0..k {
         let p = Point::at(&Riccati, &s, i as f64 * h, &x);
-        mem.jac[0] = -2.0 * x[0] * jac_scale;
+        mem.jac_mut()[0] = -2.0 * x[0] * jac_scale;
         assert!(factor(&mut mem, 1, h * scheme.gamma()));
         let mut st = Stages::new();
         attempt(&Riccati, &s, &mem, &p, h, &mut st);
@@ -208,7 +208,7 @@ fn the_error_estimate_is_third_order() {
         let est = |h: f64| {
             let mut mem = RosenbrockMemory::default();
             mem.fit(1);
-            mem.jac[0] = -2.0;
+            mem.jac_mut()[0] = -2.0;
             assert!(factor(&mut mem, 1, h * scheme.gamma()));
             attempt(&Riccati, &s, &mem, &p, h, &mut Stages::new())
         };
@@ -369,7 +369,7 @@ fn the_jacobian_persists_until_a_reset() {
     }
     assert_eq!(m.ig.jacobians, 1);
     // The size it proposes when far from the communication point.
-    let (h_before, _) = m.ig.rosenbrock.next.next(1.0).unwrap();
+    let (h_before, _) = m.ig.rosenbrock.steady.next.next(1.0).unwrap();
     assert!(
         h_before >= 1e-3,
         "the step should have grown to the communication step: {h_before}"
@@ -377,7 +377,7 @@ fn the_jacobian_persists_until_a_reset() {
     // The input steps: the model says so.
     m.u = 2.0;
     m.ig.reset();
-    assert_eq!(m.ig.rosenbrock.next.next(1.0), None);
+    assert_eq!(m.ig.rosenbrock.steady.next.next(1.0), None);
     let calls = m.rhs_calls.get();
     integrate(&mut m, &cx(&logger, 1e-8), 0.1, 1e-3).unwrap();
     assert_eq!(m.ig.jacobians, 2);
