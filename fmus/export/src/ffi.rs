@@ -367,16 +367,7 @@ pub unsafe fn get_boolean<M: Model>(
     unsafe {
         with_instance::<M>(c, "fmi2GetBoolean", |inst| {
             match (slice(vr, n), slice_mut(value, n)) {
-                (Some(vr), Some(out)) => {
-                    let mut b = vec![false; n];
-                    let s = inst.get_boolean(vr, &mut b);
-                    if s == fmi2Status::OK {
-                        for (o, x) in out.iter_mut().zip(b) {
-                            *o = if x { FMI2_TRUE } else { FMI2_FALSE };
-                        }
-                    }
-                    s
-                }
+                (Some(vr), Some(out)) => inst.get_boolean_c(vr, out),
                 _ => inst.fail("fmi2GetBoolean", NULL_ARRAYS),
             }
         })
@@ -450,10 +441,7 @@ pub unsafe fn set_boolean<M: Model>(
     unsafe {
         with_instance::<M>(c, "fmi2SetBoolean", |inst| {
             match (slice(vr, n), slice(value, n)) {
-                (Some(vr), Some(v)) => {
-                    let b: Vec<bool> = v.iter().map(|x| *x != FMI2_FALSE).collect();
-                    inst.set_boolean(vr, &b)
-                }
+                (Some(vr), Some(v)) => inst.set_boolean_c(vr, v),
                 _ => inst.fail("fmi2SetBoolean", NULL_ARRAYS),
             }
         })

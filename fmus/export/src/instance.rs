@@ -115,7 +115,10 @@ impl<M: Model> Instance<M> {
         self.resource_location.as_deref()
     }
 
-    /// Log an error for `func` and return `fmi2Error`.
+    /// Log an error for `func` and return `fmi2Error`. Out of line: the
+    /// formatting stays off the paths of calls that succeed.
+    #[cold]
+    #[inline(never)]
     pub(crate) fn fail(&self, func: &str, message: impl std::fmt::Display) -> fmi2Status {
         self.logger.error(&format!("{func}: {message}"));
         fmi2Status::Error
@@ -455,74 +458,87 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> fmi2Status {
-        const F: &str = "fmi2GetReal";
-        if let Err(s) = self.prepare_get(F, vrs.len()) {
+    /// The shared part of the three getters. The fast path is one
+    /// dispatch per value: the derived accessor answers only for a value
+    /// reference of this kind, so a `Some` that is finite needs no table
+    /// look-up; everything else (an unknown or mistyped value reference, a
+    /// model-exchange variable, a value that is not finite) takes
+    /// [`Self::get_slow`], which says what is wrong.
+    #[inline]
+    fn get_values<T: Scalar, O>(
+        &mut self,
+        func: &str,
+        vrs: &[u32],
+        out: &mut [O],
+        convert: impl Fn(T) -> O,
+    ) -> fmi2Status {
+        if let Err(s) = self.prepare_get(func, vrs.len()) {
             return s;
         }
-        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
-            match self.spec(F, *vr, Kind::Real) {
-                Ok(spec) => {
-                    let v = match self.model.get_real(*vr) {
-                        Some(v) => v,
-                        None => {
-                            let (_, var) =
-                                Self::me_variable(*vr).expect("table and dispatch agree");
-                            self.me_real(var)
-                        }
-                    };
-                    // Outputs with direct feedthrough are computed on
-                    // reading, after the last step's check.
-                    if !v.is_finite() {
-                        return self.fail(
-                            F,
-                            format!("the {} '{}' = {v} is not finite", spec.role(), spec.name),
-                        );
-                    }
-                    *out = v;
-                }
-                Err(s) => return s,
-            }
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            let v = match T::get(&self.model, *vr) {
+                Some(v) if v.is_finite() => v,
+                _ => match self.get_slow::<T>(func, *vr) {
+                    Ok(v) => v,
+                    Err(s) => return s,
+                },
+            };
+            *o = convert(v);
         }
         fmi2Status::OK
+    }
+
+    /// One value the fast path of [`Self::get_values`] could not give:
+    /// checked against the table, with the error that names the problem.
+    #[cold]
+    #[inline(never)]
+    fn get_slow<T: Scalar>(&mut self, func: &str, vr: u32) -> Result<T, fmi2Status> {
+        let spec = self.spec(func, vr, T::KIND)?;
+        let v = match T::get(&self.model, vr) {
+            Some(v) => v,
+            None => {
+                let (_, var) = Self::me_variable(vr).expect("table and dispatch agree");
+                T::from_real(self.me_real(var)).expect("added variables are Reals")
+            }
+        };
+        // Outputs with direct feedthrough are computed on reading, after
+        // the last step's check.
+        if !v.is_finite() {
+            return Err(self.fail(
+                func,
+                format!(
+                    "the {} '{}' = {} is not finite",
+                    spec.role(),
+                    spec.name,
+                    v.as_f64()
+                ),
+            ));
+        }
+        Ok(v)
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> fmi2Status {
+        self.get_values("fmi2GetReal", vrs, values, |v: f64| v)
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> fmi2Status {
-        const F: &str = "fmi2GetInteger";
-        if let Err(s) = self.prepare_get(F, vrs.len()) {
-            return s;
-        }
-        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
-            match self.spec(F, *vr, Kind::Integer) {
-                Ok(_) => {
-                    *out = self
-                        .model
-                        .get_integer(*vr)
-                        .expect("table and dispatch agree")
-                }
-                Err(s) => return s,
-            }
-        }
-        fmi2Status::OK
+        self.get_values("fmi2GetInteger", vrs, values, |v: i32| v)
     }
 
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> fmi2Status {
-        const F: &str = "fmi2GetBoolean";
-        if let Err(s) = self.prepare_get(F, vrs.len()) {
-            return s;
-        }
-        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
-            match self.spec(F, *vr, Kind::Boolean) {
-                Ok(_) => {
-                    *out = self
-                        .model
-                        .get_boolean(*vr)
-                        .expect("table and dispatch agree")
-                }
-                Err(s) => return s,
+        self.get_values("fmi2GetBoolean", vrs, values, |v: bool| v)
+    }
+
+    /// fmi2GetBoolean into the C array: fmi2True / fmi2False written
+    /// directly, without a Rust `bool` copy of the array.
+    pub fn get_boolean_c(&mut self, vrs: &[u32], values: &mut [c_api::fmi2Boolean]) -> fmi2Status {
+        self.get_values("fmi2GetBoolean", vrs, values, |v: bool| {
+            if v {
+                c_api::FMI2_TRUE
+            } else {
+                c_api::FMI2_FALSE
             }
-        }
-        fmi2Status::OK
+        })
     }
 
     /// This layer's models have no String variables: any value reference
@@ -548,7 +564,9 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// May `spec` be set now?
+    /// May `spec` be set now? Inlined into the setters' loop; the
+    /// message is made out of line, only for a refusal.
+    #[inline]
     fn writable(&self, func: &str, spec: &VariableSpec) -> Result<(), fmi2Status> {
         let ok = match self.run.state {
             State::Instantiated | State::InitializationMode => spec.settable_before_init(),
@@ -560,8 +578,15 @@ impl<M: Model> Instance<M> {
             _ => spec.settable_after_init(),
         };
         if ok {
-            return Ok(());
+            Ok(())
+        } else {
+            Err(self.not_writable(func, spec))
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn not_writable(&self, func: &str, spec: &VariableSpec) -> fmi2Status {
         let when = match self.run.state {
             State::Instantiated | State::InitializationMode => "",
             State::ContinuousTimeMode => {
@@ -569,53 +594,69 @@ impl<M: Model> Instance<M> {
             }
             _ => " after initialization",
         };
-        Err(self.fail(
+        self.fail(
             func,
             format!(
                 "'{}' is a {} and cannot be set{when}",
                 spec.name,
                 spec.role()
             ),
-        ))
+        )
     }
 
+    /// Finite and within min/max. Inlined as [`Self::writable`] is; a NaN
+    /// fails the first test.
+    #[inline]
     fn check_bounds(&self, func: &str, spec: &VariableSpec, v: f64) -> Result<(), fmi2Status> {
-        if !v.is_finite() {
-            return Err(self.fail(
-                func,
-                format!("'{}' = {v}: the value must be finite", spec.name),
-            ));
+        if v.is_finite()
+            && spec.min.is_none_or(|min| v >= min)
+            && spec.max.is_none_or(|max| v <= max)
+        {
+            Ok(())
+        } else {
+            Err(self.out_of_bounds(func, spec, v))
         }
-        if let Some(min) = spec.min {
-            if v < min {
-                return Err(self.fail(
-                    func,
-                    format!("'{}' = {v} is below its min = {min}", spec.name),
-                ));
-            }
-        }
-        if let Some(max) = spec.max {
-            if v > max {
-                return Err(self.fail(
-                    func,
-                    format!("'{}' = {v} is above its max = {max}", spec.name),
-                ));
-            }
-        }
-        Ok(())
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn out_of_bounds(&self, func: &str, spec: &VariableSpec, v: f64) -> fmi2Status {
+        let message = if !v.is_finite() {
+            format!("'{}' = {v}: the value must be finite", spec.name)
+        } else if let Some(min) = spec.min.filter(|&min| v < min) {
+            format!("'{}' = {v} is below its min = {min}", spec.name)
+        } else {
+            let max = spec.max.unwrap_or(f64::NAN);
+            format!("'{}' = {v} is above its max = {max}", spec.name)
+        };
+        self.fail(func, message)
     }
 
     /// The shared part of the three setters: check everything first, then
     /// write everything, then let the model refuse a tunable change.
-    fn set_values<T: Scalar>(&mut self, func: &str, vrs: &[u32], values: &[T]) -> fmi2Status {
+    /// `convert` turns the host's element into the variable's type (a C
+    /// fmi2Boolean into a `bool`) without a converted copy of the array.
+    fn set_values<S: Copy, T: Scalar>(
+        &mut self,
+        func: &str,
+        vrs: &[u32],
+        values: &[S],
+        convert: impl Fn(S) -> T,
+    ) -> fmi2Status {
         if let Err(s) = self.check(func, allowed::SET) {
             return s;
         }
         let mut parameter_changed = false;
         for (vr, v) in vrs.iter().zip(values) {
-            let spec = match self.spec(func, *vr, T::KIND) {
-                Ok(s) => s,
-                Err(s) => return s,
+            let v = convert(*v);
+            // The table entry directly; only a miss asks `spec` for the
+            // message that names it.
+            let spec = match M::spec(*vr) {
+                Some(s) if s.kind == T::KIND => s,
+                _ => match self.spec(func, *vr, T::KIND) {
+                    Ok(s) => s,
+                    Err(s) => return s,
+                },
             };
             if let Err(s) = self.writable(func, spec) {
                 return s;
@@ -643,7 +684,7 @@ impl<M: Model> Instance<M> {
             Vec::new()
         };
         for (vr, v) in vrs.iter().zip(values) {
-            T::set(&mut self.model, *vr, *v);
+            T::set(&mut self.model, *vr, convert(*v));
         }
         match self.run.state {
             State::Instantiated | State::InitializationMode => self.run.values_dirty = true,
@@ -670,23 +711,27 @@ impl<M: Model> Instance<M> {
                 self.run.outputs_dirty = true;
             }
         }
-        // A value set alone means the value held: its old polynomial goes.
-        for vr in vrs {
-            self.input_value_set(*vr);
-        }
+        self.input_values_set(vrs);
         fmi2Status::OK
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi2Status {
-        self.set_values("fmi2SetReal", vrs, values)
+        self.set_values("fmi2SetReal", vrs, values, |v: f64| v)
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> fmi2Status {
-        self.set_values("fmi2SetInteger", vrs, values)
+        self.set_values("fmi2SetInteger", vrs, values, |v: i32| v)
     }
 
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> fmi2Status {
-        self.set_values("fmi2SetBoolean", vrs, values)
+        self.set_values("fmi2SetBoolean", vrs, values, |v: bool| v)
+    }
+
+    /// fmi2SetBoolean from the C array: any value but fmi2False is true.
+    pub fn set_boolean_c(&mut self, vrs: &[u32], values: &[c_api::fmi2Boolean]) -> fmi2Status {
+        self.set_values("fmi2SetBoolean", vrs, values, |v: c_api::fmi2Boolean| {
+            v != c_api::FMI2_FALSE
+        })
     }
 
     // ---- features this FMU does not offer --------------------------------
@@ -704,6 +749,13 @@ trait Scalar: Copy {
     const KIND: Kind;
     /// The value as f64 for the min/max check, if the type has bounds.
     fn bounded(self) -> Option<f64>;
+    /// Only a Real can be NaN or infinite.
+    fn is_finite(self) -> bool;
+    /// For messages.
+    fn as_f64(self) -> f64;
+    /// A Real value (of a model-exchange variable) as this type: `None`
+    /// unless this type is Real.
+    fn from_real(x: f64) -> Option<Self>;
     fn get<M: ModelVariables>(m: &M, vr: u32) -> Option<Self>;
     fn set<M: ModelVariables>(m: &mut M, vr: u32, v: Self) -> bool;
 }
@@ -712,6 +764,16 @@ impl Scalar for f64 {
     const KIND: Kind = Kind::Real;
     fn bounded(self) -> Option<f64> {
         Some(self)
+    }
+    #[inline]
+    fn is_finite(self) -> bool {
+        f64::is_finite(self)
+    }
+    fn as_f64(self) -> f64 {
+        self
+    }
+    fn from_real(x: f64) -> Option<Self> {
+        Some(x)
     }
     fn get<M: ModelVariables>(m: &M, vr: u32) -> Option<Self> {
         m.get_real(vr)
@@ -726,6 +788,16 @@ impl Scalar for i32 {
     fn bounded(self) -> Option<f64> {
         Some(self as f64)
     }
+    #[inline]
+    fn is_finite(self) -> bool {
+        true
+    }
+    fn as_f64(self) -> f64 {
+        self as f64
+    }
+    fn from_real(_: f64) -> Option<Self> {
+        None
+    }
     fn get<M: ModelVariables>(m: &M, vr: u32) -> Option<Self> {
         m.get_integer(vr)
     }
@@ -737,6 +809,16 @@ impl Scalar for i32 {
 impl Scalar for bool {
     const KIND: Kind = Kind::Boolean;
     fn bounded(self) -> Option<f64> {
+        None
+    }
+    #[inline]
+    fn is_finite(self) -> bool {
+        true
+    }
+    fn as_f64(self) -> f64 {
+        self as u8 as f64
+    }
+    fn from_real(_: f64) -> Option<Self> {
         None
     }
     fn get<M: ModelVariables>(m: &M, vr: u32) -> Option<Self> {

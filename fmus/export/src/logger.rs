@@ -174,7 +174,8 @@ impl Logger {
     /// A `logAll` trace line, formatted only if wanted.
     #[inline]
     pub fn trace(&self, message: impl FnOnce() -> String) {
-        if self.debug_enabled("logAll") {
+        // Every fmi2 call traces: the category by its index, not its name.
+        if self.debug_logging && self.enabled[LOG_ALL] {
             self.log(fmi2Status::OK, "logAll", &message());
         }
     }

@@ -99,10 +99,14 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// A new value of input `vr` replaces its polynomial.
-    pub(super) fn input_value_set(&mut self, vr: u32) {
+    /// New values of inputs `vrs` replace their polynomials: a value set
+    /// alone means the value holds.
+    #[inline]
+    pub(super) fn input_values_set(&mut self, vrs: &[u32]) {
         if let Some(r) = self.model.input_ramps() {
-            r.clear_input(vr);
+            for vr in vrs {
+                r.clear_input(*vr);
+            }
         }
     }
 

@@ -173,6 +173,32 @@ fn unknown_value_reference_is_named() {
 }
 
 #[test]
+fn c_booleans_any_nonzero_is_true_and_reads_come_back_as_fmi2_true_or_false() {
+    use fmi2::c_api::{FMI2_FALSE, FMI2_TRUE};
+    let (mut i, lines) = started();
+    let b = vr("b");
+    let mut out = [-5];
+    for (given, stored, read) in [(7, true, FMI2_TRUE), (FMI2_FALSE, false, FMI2_FALSE)] {
+        assert_eq!(i.set_boolean_c(&[b], &[given]), OK);
+        assert_eq!(i.model().b, stored, "fmi2SetBoolean({given})");
+        assert_eq!(i.get_boolean_c(&[b], &mut out), OK);
+        assert_eq!(out, [read], "fmi2GetBoolean after fmi2SetBoolean({given})");
+    }
+    assert_eq!(i.get_boolean_c(&[b, vr("n")], &mut [0, 0]), ERR);
+    assert!(
+        last_error(&lines).contains("'n', a Integer, not a Boolean"),
+        "{}",
+        last_error(&lines)
+    );
+    assert_eq!(i.set_boolean_c(&[vr("u")], &[FMI2_TRUE]), ERR);
+    assert!(
+        last_error(&lines).contains("'u', a Real, not a Boolean"),
+        "{}",
+        last_error(&lines)
+    );
+}
+
+#[test]
 fn non_finite_and_out_of_range_values_are_refused_and_not_stored() {
     let (mut i, lines) = started();
     assert_eq!(i.set_real(&[vr("u")], &[0.5]), OK);
