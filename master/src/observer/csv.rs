@@ -78,8 +78,8 @@ impl Observer for CsvObserver {
         }
         let w = &mut self.writer;
         w.start_row(p.time);
-        for k in 0..self.sampler.len() {
-            match self.sampler.get(k) {
+        for sample in self.sampler.samples() {
+            match sample {
                 Sample::Real(x) => w.real(x),
                 Sample::Integer(i) => w.integer(i),
                 Sample::Boolean(b) => w.integer(b as i32),

@@ -129,15 +129,27 @@ impl Sampler {
         Ok(())
     }
 
-    /// The newest value of sampled variable `k` (always inlined: results.csv
-    /// asks for every column of every row).
+    /// The newest value of every sampled variable, in order: what
+    /// [`Self::get`] gives for k = 0, 1, ..., without an index per value.
+    #[inline]
+    pub fn samples(&self) -> impl Iterator<Item = Sample<'_>> + '_ {
+        self.plan.iter().map(|c| self.sample(*c))
+    }
+
     #[inline(always)]
-    pub fn get(&self, k: usize) -> Sample<'_> {
-        match self.plan[k] {
+    fn sample(&self, column: Column) -> Sample<'_> {
+        match column {
             Column::Real(i, j) => Sample::Real(self.per_instance[i].real[j]),
             Column::Int(i, j) => Sample::Integer(self.per_instance[i].int[j]),
             Column::Bool(i, j) => Sample::Boolean(self.per_instance[i].boolean[j] != 0),
             Column::Str(i, j) => Sample::Text(&self.per_instance[i].string[j]),
         }
+    }
+
+    /// The newest value of sampled variable `k` (always inlined: results.csv
+    /// asks for every column of every row).
+    #[inline(always)]
+    pub fn get(&self, k: usize) -> Sample<'_> {
+        self.sample(self.plan[k])
     }
 }

@@ -103,17 +103,18 @@ impl Row {
     }
 
     /// Append the text of `column`'s cell, after a comma unless it is the
-    /// first column.
+    /// first column: one window of `LONGEST + 1` bytes, one bounds check.
+    /// The comma is always stored at the window's start and the text after
+    /// it or over it, so that no branch decides where the text goes.
     #[inline(always)]
     fn put(&mut self, column: usize) {
         self.room(LONGEST + 1);
-        if column > 0 {
-            self.text[self.len] = b',';
-            self.len += 1;
-        }
         let cell = &self.cells[column];
-        self.text[self.len..self.len + LONGEST].copy_from_slice(&cell.text);
-        self.len += cell.len as usize;
+        let comma = usize::from(column > 0);
+        let window = &mut self.text[self.len..self.len + LONGEST + 1];
+        window[0] = b',';
+        window[comma..comma + LONGEST].copy_from_slice(&cell.text);
+        self.len += comma + cell.len as usize;
     }
 
     /// Append real `x` as column `column`, as [`format_real`] writes it.
