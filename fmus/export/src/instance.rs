@@ -124,27 +124,44 @@ impl<M: Model> Instance<M> {
         fmi2Status::Error
     }
 
-    /// The state-machine check every function starts with.
+    /// The state-machine check every function starts with: inlined, a
+    /// bit test and the logging flag; the trace line and the refusal are
+    /// made out of line.
+    #[inline]
     pub(crate) fn check(&self, func: &str, mask: Mask) -> Result<(), fmi2Status> {
-        self.logger
-            .trace(|| format!("{func} in state {:?}", self.run.state));
+        if self.logger.tracing() {
+            self.trace_call(func);
+        }
         if mask.contains(self.run.state) {
             Ok(())
         } else {
-            let allowed = mask.describe();
-            Err(self.fail(
-                func,
-                format!(
-                    "illegal call sequence: called in state {:?}, allowed in: {}",
-                    self.run.state,
-                    if allowed.is_empty() {
-                        "none (this FMU never steps asynchronously)".into()
-                    } else {
-                        allowed
-                    }
-                ),
-            ))
+            Err(self.illegal_call(func, mask))
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn trace_call(&self, func: &str) {
+        self.logger
+            .trace(|| format!("{func} in state {:?}", self.run.state));
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn illegal_call(&self, func: &str, mask: Mask) -> fmi2Status {
+        let allowed = mask.describe();
+        self.fail(
+            func,
+            format!(
+                "illegal call sequence: called in state {:?}, allowed in: {}",
+                self.run.state,
+                if allowed.is_empty() {
+                    "none (this FMU never steps asynchronously)".into()
+                } else {
+                    allowed
+                }
+            ),
+        )
     }
 
     fn tolerance(&self) -> f64 {
@@ -441,21 +458,30 @@ impl<M: Model> Instance<M> {
     }
 
     /// Before reading: state check, and initial values up to date.
+    #[inline]
     fn prepare_get(&mut self, func: &str, n: usize) -> Result<(), fmi2Status> {
         self.check(func, allowed::GET)?;
         if n > 0 && self.run.state == State::InitializationMode {
             self.refresh_initial_values(func)?;
         }
         if self.run.outputs_dirty {
-            if self.is_model_exchange() {
-                let t = self.run.time;
-                self.me_update_outputs(t);
-            } else {
-                self.model.calculate_outputs();
-            }
-            self.run.outputs_dirty = false;
+            self.refresh_outputs();
         }
         Ok(())
+    }
+
+    /// The outputs after an input change since the last step: once, at
+    /// the first read (a step computes them itself, so most reads between
+    /// steps do not come here).
+    #[inline(never)]
+    fn refresh_outputs(&mut self) {
+        if self.is_model_exchange() {
+            let t = self.run.time;
+            self.me_update_outputs(t);
+        } else {
+            self.model.calculate_outputs();
+        }
+        self.run.outputs_dirty = false;
     }
 
     /// The shared part of the three getters. The fast path is one

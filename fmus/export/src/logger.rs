@@ -171,11 +171,17 @@ impl Logger {
         }
     }
 
+    /// Whether [`Self::trace`] lines are delivered: every fmi2 call asks,
+    /// so the category is found by its index, not its name.
+    #[inline]
+    pub fn tracing(&self) -> bool {
+        self.debug_logging && self.enabled[LOG_ALL]
+    }
+
     /// A `logAll` trace line, formatted only if wanted.
     #[inline]
     pub fn trace(&self, message: impl FnOnce() -> String) {
-        // Every fmi2 call traces: the category by its index, not its name.
-        if self.debug_logging && self.enabled[LOG_ALL] {
+        if self.tracing() {
             self.log(fmi2Status::OK, "logAll", &message());
         }
     }

@@ -50,6 +50,7 @@ impl Mask {
         Mask(bits)
     }
 
+    #[inline]
     pub fn contains(self, s: State) -> bool {
         self.0 & s.bit() != 0
     }
