@@ -3,15 +3,6 @@
 //! straight into by `get_real`), and per instance the value references
 //! and buffers of its connected inputs. Built once per run, so a step
 //! allocates nothing.
-//!
-//! An instance is sent only the types of input whose values changed
-//! since they were last sent to it (bit for bit): most inputs of a system
-//! hold still for many steps (a de-energised coil, a closed section), and
-//! an fmi2Set of the values an FMU already holds changes nothing. What
-//! else can change an instance's inputs (a restored state, input
-//! derivatives, any direct use of the simulator) makes the next
-//! [`Exchange::write_inputs`] send everything again
-//! ([`Exchange::forget_sent`]).
 
 use std::collections::HashMap;
 use std::os::raw::c_int;
@@ -75,12 +66,6 @@ struct Ports {
     out_int_at: usize,
     out_bool_vr: Vec<u32>,
     out_bool_at: usize,
-    /// The values the instance was last sent, when `sent_valid`: the
-    /// instance holds exactly these.
-    sent_real: Vec<f64>,
-    sent_int: Vec<i32>,
-    sent_bool: Vec<c_int>,
-    sent_valid: bool,
 }
 
 impl Ports {
@@ -101,31 +86,6 @@ impl Ports {
         Ok(())
     }
 
-    /// As [`Self::set`], but only the types whose values differ from the
-    /// ones last sent (all of them when those are not known), and
-    /// remember what was sent.
-    #[inline]
-    fn set_changed<S: Simulator>(&mut self, sim: &mut S) -> Result<(), Error> {
-        let valid = std::mem::replace(&mut self.sent_valid, false);
-        let real_changed = !valid || !same_bits(&self.in_real, &self.sent_real);
-        if real_changed && !self.in_real_vr.is_empty() {
-            sim.set_real(&self.in_real_vr, &self.in_real)?;
-            self.sent_real.copy_from_slice(&self.in_real);
-        }
-        if (!valid || self.in_int != self.sent_int) && !self.in_int_vr.is_empty() {
-            sim.set_integer(&self.in_int_vr, &self.in_int)?;
-            self.sent_int.copy_from_slice(&self.in_int);
-        }
-        if (!valid || self.in_bool != self.sent_bool) && !self.in_bool_vr.is_empty() {
-            sim.set_boolean(&self.in_bool_vr, &self.in_bool)?;
-            self.sent_bool.copy_from_slice(&self.in_bool);
-        }
-        // Only a write that went through completely is known to the
-        // instance: an error above leaves `sent_valid` false.
-        self.sent_valid = true;
-        Ok(())
-    }
-
     /// Apply the connections' LinearTransformations to the Real inputs.
     #[inline]
     fn transform_reals(&mut self) {
@@ -133,12 +93,6 @@ impl Ports {
             self.in_real[k] = factor * self.in_real[k] + offset;
         }
     }
-}
-
-/// Equal bit for bit: 0.0 and -0.0 differ, a NaN equals the same NaN.
-#[inline]
-fn same_bits(a: &[f64], b: &[f64]) -> bool {
-    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 #[derive(Debug, Default)]
@@ -207,29 +161,10 @@ impl Exchange {
                 }
             }
         }
-        for x in &mut ports {
-            x.sent_real = x.in_real.clone();
-            x.sent_int = x.in_int.clone();
-            x.sent_bool = x.in_bool.clone();
-        }
         Self {
             ports,
             pools,
             slots,
-        }
-    }
-
-    /// The next [`Self::write_inputs`] to instance `i` sends every value:
-    /// something other than this exchange may have changed its inputs.
-    #[inline]
-    pub fn forget_sent(&mut self, i: usize) {
-        self.ports[i].sent_valid = false;
-    }
-
-    /// [`Self::forget_sent`] for every instance.
-    pub fn forget_all_sent(&mut self) {
-        for x in &mut self.ports {
-            x.sent_valid = false;
         }
     }
 
@@ -253,7 +188,7 @@ impl Exchange {
         for (v, &s) in x.in_bool.iter_mut().zip(&x.in_bool_src) {
             *v = p.boolean[s];
         }
-        x.set_changed(sim)
+        x.set(sim)
     }
 
     /// As [`Self::write_inputs`], with the value of Real input `k` (in the
@@ -277,9 +212,6 @@ impl Exchange {
         for (v, &s) in x.in_bool.iter_mut().zip(&x.in_bool_src) {
             *v = p.boolean[s];
         }
-        // Input derivatives follow these values: what the instance holds
-        // is more than the values, so the next plain write sends again.
-        x.sent_valid = false;
         x.set(sim)
     }
 
@@ -307,67 +239,5 @@ impl Exchange {
             )?;
         }
         Ok(())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::simulator::in_process::InProcess;
-
-    /// Instance 1 ("b", a lag: variable 0 its input u) fed by output 1 of
-    /// instance 0.
-    fn b_fed_by_a() -> (Exchange, InProcess) {
-        let mut graph = Graph::chain(&["a", "b"]);
-        graph.connect_real(0, 1, 1, 0);
-        (Exchange::new(&graph), InProcess::lag("b", 0.1, 0.0, 0.0))
-    }
-
-    fn input_of(b: &mut InProcess) -> f64 {
-        let mut u = [f64::NAN];
-        b.get_real(&[0], &mut u).unwrap();
-        u[0]
-    }
-
-    #[test]
-    fn inputs_are_sent_only_when_they_changed_bit_for_bit() {
-        let (mut x, mut b) = b_fed_by_a();
-        let probe = b.probe();
-        // (value in the pool, set_real calls expected after the write)
-        let script = [
-            (2.0, 1), // nothing sent yet: sent
-            (2.0, 1), // held: not sent
-            (3.5, 2),
-            (0.0, 3),
-            (-0.0, 4), // equal as numbers, not as bits: sent
-            (-0.0, 4),
-        ];
-        for (value, sets) in script {
-            x.pools.real[0] = value;
-            x.write_inputs(1, &mut b).unwrap();
-            assert_eq!(probe.calls().real_sets, sets, "after writing {value}");
-            assert_eq!(input_of(&mut b).to_bits(), value.to_bits());
-        }
-    }
-
-    #[test]
-    fn a_forgotten_or_derivative_write_makes_the_next_write_send_again() {
-        let (mut x, mut b) = b_fed_by_a();
-        let probe = b.probe();
-        x.pools.real[0] = 1.0;
-        x.write_inputs(1, &mut b).unwrap();
-        x.forget_sent(1);
-        x.write_inputs(1, &mut b).unwrap();
-        assert_eq!(probe.calls().real_sets, 2, "after forget_sent");
-        x.write_inputs_with(1, &mut b, |p, _, s| p.real[s]).unwrap();
-        x.write_inputs(1, &mut b).unwrap();
-        assert_eq!(
-            probe.calls().real_sets,
-            4,
-            "after a write that input derivatives may follow"
-        );
-        x.forget_all_sent();
-        x.write_inputs(1, &mut b).unwrap();
-        assert_eq!(probe.calls().real_sets, 5, "after forget_all_sent");
     }
 }

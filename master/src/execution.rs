@@ -180,8 +180,6 @@ impl<S: Simulator> Execution<S> {
 
     /// The simulators created so far (in declaration order).
     pub fn simulators_mut(&mut self) -> &mut [S] {
-        // The caller may set connected inputs: the next step sends them all.
-        self.exchange.forget_all_sent();
         &mut self.simulators
     }
 
@@ -220,8 +218,6 @@ impl<S: Simulator> Execution<S> {
     }
 
     fn initialize(&mut self) -> Result<(), Error> {
-        // Fresh simulators know none of the values sent before.
-        self.exchange.forget_all_sent();
         for (sim, node) in self.simulators.iter_mut().zip(&self.graph.nodes) {
             sim.setup_experiment(node.tolerance, self.start, Some(self.stop))?;
         }

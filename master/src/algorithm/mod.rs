@@ -287,9 +287,6 @@ impl<'a, S: Simulator> Coupling<'a, S> {
     /// Instance `i`, for everything else (state, capabilities, values
     /// that are not connected).
     pub fn simulator(&mut self, i: usize) -> &mut S {
-        // Whatever is done with it (a restored state, a value set) may
-        // change its inputs behind the exchange's back.
-        self.exchange.forget_sent(i);
         &mut self.simulators[i]
     }
 }

@@ -38,8 +38,6 @@ pub struct Calls {
     pub steps: Vec<(f64, f64)>,
     /// How often a saved state was restored.
     pub restores: usize,
-    /// How many `set_real` calls went through.
-    pub real_sets: usize,
     pub terminated: bool,
 }
 
@@ -326,7 +324,6 @@ impl Simulator for InProcess {
             let i = self.index("fmi2SetReal", vr)?;
             self.variables[i] = x;
         }
-        self.probe.record(|c| c.real_sets += 1);
         if let Some(outputs) = &self.outputs {
             outputs(&mut self.variables);
         }
