@@ -240,6 +240,25 @@ impl Valve {
         p.derivatives_with([self.u1, self.u2], &x, &mut dx);
         (x, dx)
     }
+
+    /// The second time derivatives of the states along their trajectory
+    /// from `x` moving at `dx`: the rates' change along `dx` (a central
+    /// difference over ±[`SECOND_DERIVATIVE_DT`]), except the spool
+    /// position's, which is its acceleration `dx[3]` exactly.
+    fn state_accelerations(&self, x: &[f64; 4], dx: &[f64; 4]) -> [f64; 4] {
+        let p = &self.physics;
+        let e = SECOND_DERIVATIVE_DT;
+        let rates_at = |sign: f64| {
+            let moved: [f64; 4] = std::array::from_fn(|k| x[k] + sign * e * dx[k]);
+            let mut r = [0.0; 4];
+            p.derivatives_with([self.u1, self.u2], &moved, &mut r);
+            r
+        };
+        let (ahead, behind) = (rates_at(1.0), rates_at(-1.0));
+        let mut ddx: [f64; 4] = std::array::from_fn(|k| (ahead[k] - behind[k]) / (2.0 * e));
+        ddx[2] = dx[3];
+        ddx
+    }
 }
 
 /// Value references of the outputs.
@@ -323,6 +342,12 @@ impl ModelExchange for Valve {
 /// outputs without a closed-form rate): far below the coil's time constant
 /// (~10 ms) and the spool's travel time.
 const DERIVATIVE_DT: f64 = 1e-8;
+
+/// Half-width of the differences behind the second derivatives: a second
+/// difference over 1e-8 s would lose every digit to rounding (its error
+/// grows as ε/δ²); 1 µs is still a thousandth of the coil's and the
+/// spool's time scales (truncation ~1e-6 relative).
+const SECOND_DERIVATIVE_DT: f64 = 1e-6;
 
 impl Model for Valve {
     fn validate(&self) -> Result<(), ModelError> {
@@ -419,9 +444,13 @@ impl Model for Valve {
 
     /// Order 1: the sections' rates are dA/dz times the spool velocity
     /// (exact, the edges are linear), z' = v, the fluxes' rates come from
-    /// eq. 3. A second order would need the spool's acceleration through
-    /// the corners of the edges, where dA/dz jumps.
-    const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 1;
+    /// eq. 3. Order 2: the sections' dA/dz times the spool's acceleration
+    /// (d²A/dz² is zero off the edges' corners; on a corner, the side the
+    /// spool moves into), z'' = the acceleration of eq. 1, the fluxes' and
+    /// currents' from differences along the trajectory. A host that
+    /// follows a section opening from zero with its end tangent alone
+    /// misses the spool's acceleration there; the second order carries it.
+    const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 2;
 
     const CONTINUOUS_STATES: &'static [ContinuousState] = CONTINUOUS_STATES;
 
@@ -441,9 +470,17 @@ impl Model for Valve {
     }
 
     fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
-        if order != 1 {
-            return None;
+        match order {
+            1 => self.output_rate(vr),
+            2 => self.output_acceleration(vr),
+            _ => None,
         }
+    }
+}
+
+impl Valve {
+    /// The first time derivative of output `vr`.
+    fn output_rate(&self, vr: u32) -> Option<f64> {
         let p = &self.physics;
         let (x, dx) = self.state_rates();
         let (z, dz) = (x[2], dx[2]);
@@ -465,6 +502,37 @@ impl Model for Valve {
                     p.params.magnet.current(x[k] + e * dx[k], g[k])
                 };
                 Some((current(DERIVATIVE_DT) - current(-DERIVATIVE_DT)) / (2.0 * DERIVATIVE_DT))
+            }
+            _ => None,
+        }
+    }
+
+    /// The second time derivative of output `vr`.
+    fn output_acceleration(&self, vr: u32) -> Option<f64> {
+        let p = &self.physics;
+        let (x, dx) = self.state_rates();
+        let ddx = self.state_accelerations(&x, &dx);
+        let (z, dz, ddz) = (x[2], dx[2], ddx[2]);
+        let accelerations = p.sections_acceleration_at(z, dz, ddz);
+        let [s1, e1, s2, e2] = vr::SECTIONS;
+        match vr {
+            _ if vr == s1 => Some(accelerations.supply_1),
+            _ if vr == e1 => Some(accelerations.exhaust_1),
+            _ if vr == s2 => Some(accelerations.supply_2),
+            _ if vr == e2 => Some(accelerations.exhaust_2),
+            vr::OPENING => Some(accelerations.supply_1 / p.params.metering.nominal_section()),
+            vr::Z => Some(ddz),
+            _ if vr == vr::PHI[0] => Some(ddx[0]),
+            _ if vr == vr::PHI[1] => Some(ddx[1]),
+            _ if vr::I.contains(&vr) => {
+                // The current along the state's quadratic Taylor path.
+                let k = usize::from(vr == vr::I[1]);
+                let e = SECOND_DERIVATIVE_DT;
+                let current = |s: f64| {
+                    let at = |j: usize| x[j] + s * dx[j] + 0.5 * s * s * ddx[j];
+                    p.params.magnet.current(at(k), p.gaps(at(2))[k])
+                };
+                Some((current(e) - 2.0 * current(0.0) + current(-e)) / (e * e))
             }
             _ => None,
         }

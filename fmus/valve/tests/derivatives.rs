@@ -35,13 +35,48 @@ const OUTPUTS: [&str; 10] = [
 
 fn read(i: &mut Instance<Valve>) -> (Vec<f64>, Vec<f64>) {
     let vrs: Vec<u32> = OUTPUTS.iter().map(|n| vr(n)).collect();
-    let (mut v, mut d) = (vec![0.0; vrs.len()], vec![0.0; vrs.len()]);
+    let mut v = vec![0.0; vrs.len()];
     assert_eq!(i.get_real(&vrs, &mut v), OK);
+    (v, derivatives(i, 1))
+}
+
+fn derivatives(i: &mut Instance<Valve>, order: i32) -> Vec<f64> {
+    let vrs: Vec<u32> = OUTPUTS.iter().map(|n| vr(n)).collect();
+    let mut d = vec![0.0; vrs.len()];
     assert_eq!(
-        i.get_real_output_derivatives(&vrs, &vec![1; vrs.len()], &mut d),
+        i.get_real_output_derivatives(&vrs, &vec![order; vrs.len()], &mut d),
         OK
     );
-    (v, d)
+    d
+}
+
+/// Coil 1 on at 24 V from t = 0, 0.1 ms steps to `t`; then the trapezoid
+/// of the second derivatives over a 1 µs step against the change of the
+/// first ones.
+fn check_second_at(configuration: i32, t: f64, moving: &str) {
+    let mut i = started(configuration);
+    assert_eq!(i.set_real(&[vr("u1")], &[24.0]), OK);
+    let n = (t / 1e-4).round() as usize;
+    for k in 0..n {
+        assert_eq!(i.do_step(k as f64 * 1e-4, 1e-4), OK);
+    }
+    let (d0, c0) = (derivatives(&mut i, 1), derivatives(&mut i, 2));
+    let h = 1e-6;
+    assert_eq!(i.do_step(t, h), OK);
+    let (d1, c1) = (derivatives(&mut i, 1), derivatives(&mut i, 2));
+    let k = OUTPUTS.iter().position(|n| *n == moving).unwrap();
+    assert!(c0[k].abs() > 0.0, "{moving} accelerates at t = {t}");
+    for (k, name) in OUTPUTS.iter().enumerate() {
+        let change = (d1[k] - d0[k]) / h;
+        let mean = 0.5 * (c0[k] + c1[k]);
+        let scale = c0[k].abs().max(c1[k].abs()).max(1e-300);
+        assert!(
+            (change - mean).abs() <= 2e-3 * scale,
+            "{name} at t = {t}: change of the rate {change}, second derivatives {} .. {}",
+            c0[k],
+            c1[k]
+        );
+    }
 }
 
 /// Coil 1 on at 24 V from t = 0, 0.1 ms steps to `t`; then the trapezoid
@@ -84,6 +119,26 @@ fn section_rates_are_the_spool_velocity_through_the_edges_3_2() {
 }
 
 #[test]
+fn section_second_derivatives_are_the_spool_acceleration_through_the_edges_5_3() {
+    check_second_at(0, 0.0125, "section_supply_2");
+}
+
+#[test]
+fn section_second_derivatives_are_the_spool_acceleration_through_the_edges_3_2() {
+    check_second_at(1, 0.0125, "z");
+}
+
+#[test]
+fn a_third_order_is_refused() {
+    let mut i = started(0);
+    let mut d = [0.0];
+    assert_eq!(
+        i.get_real_output_derivatives(&[vr("z")], &[3], &mut d),
+        Error
+    );
+}
+
+#[test]
 fn the_coil_voltages_take_no_derivatives() {
     let mut i = started(0);
     assert_eq!(
@@ -96,5 +151,5 @@ fn the_coil_voltages_take_no_derivatives() {
         .co_simulation
         .unwrap();
     assert!(!cs.can_interpolate_inputs);
-    assert_eq!(cs.max_output_derivative_order, 1);
+    assert_eq!(cs.max_output_derivative_order, 2);
 }

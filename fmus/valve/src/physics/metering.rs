@@ -93,18 +93,34 @@ impl Metering {
         self.nominal_section() * (opening / self.nominal_opening()).clamp(0.0, 1.0)
     }
 
-    /// Rate of [`Self::edge`] when the opening changes at `rate` [m/s]:
-    /// the linear law's slope inside (0, z_n), zero where the edge is
-    /// closed or fully open; on a corner, the side the opening moves into.
-    pub fn edge_rate(&self, opening: f64, rate: f64) -> f64 {
+    /// Slope d(section)/d(opening) of [`Self::edge`] on the side the
+    /// opening moves into (`direction`'s sign): the linear law's inside
+    /// (0, z_n), zero where the edge is closed or fully open. On a corner
+    /// the side matters: an edge at zero that opens has the full slope.
+    pub fn edge_slope(&self, opening: f64, direction: f64) -> f64 {
         let zn = self.nominal_opening();
-        let above_closed = opening > 0.0 || (opening == 0.0 && rate > 0.0);
-        let below_open = opening < zn || (opening == zn && rate < 0.0);
+        let above_closed = opening > 0.0 || (opening == 0.0 && direction > 0.0);
+        let below_open = opening < zn || (opening == zn && direction < 0.0);
         if above_closed && below_open {
-            self.nominal_section() / zn * rate
+            self.nominal_section() / zn
         } else {
             0.0
         }
+    }
+
+    /// Rate of [`Self::edge`] when the opening changes at `rate` [m/s].
+    pub fn edge_rate(&self, opening: f64, rate: f64) -> f64 {
+        self.edge_slope(opening, rate) * rate
+    }
+
+    /// Second time derivative of [`Self::edge`] when the opening changes
+    /// at `rate` [m/s] with acceleration `acceleration` [m/s²]: the edge is
+    /// linear in the opening, so only the acceleration bends it (no
+    /// d²S/dz² term away from the corners). At rest on a corner, the side
+    /// is the one the acceleration moves it into.
+    pub fn edge_acceleration(&self, opening: f64, rate: f64, acceleration: f64) -> f64 {
+        let direction = if rate != 0.0 { rate } else { acceleration };
+        self.edge_slope(opening, direction) * acceleration
     }
 
     /// Rates of [`Self::five_three`] at `z` moving at `dz`.
@@ -118,12 +134,36 @@ impl Metering {
         }
     }
 
+    /// Second time derivatives of [`Self::five_three`] at `z` moving at
+    /// `dz` with acceleration `ddz`.
+    pub fn five_three_acceleration(&self, z: f64, dz: f64, ddz: f64) -> Sections {
+        let (zn, ov) = (self.nominal_opening(), self.overlap());
+        Sections {
+            supply_1: self.edge_acceleration(zn + z, dz, ddz),
+            exhaust_1: self.edge_acceleration(-z - ov, -dz, -ddz),
+            supply_2: self.edge_acceleration(zn - z, -dz, -ddz),
+            exhaust_2: self.edge_acceleration(z - ov, dz, ddz),
+        }
+    }
+
     /// Rates of [`Self::three_two`] at `z` moving at `dz`.
     pub fn three_two_rate(&self, z: f64, dz: f64) -> Sections {
         let (zn, ov) = (self.nominal_opening(), self.overlap());
         Sections {
             supply_1: self.edge_rate(z - ov, dz),
             exhaust_1: self.edge_rate(zn - z, -dz),
+            supply_2: 0.0,
+            exhaust_2: 0.0,
+        }
+    }
+
+    /// Second time derivatives of [`Self::three_two`] at `z` moving at
+    /// `dz` with acceleration `ddz`.
+    pub fn three_two_acceleration(&self, z: f64, dz: f64, ddz: f64) -> Sections {
+        let (zn, ov) = (self.nominal_opening(), self.overlap());
+        Sections {
+            supply_1: self.edge_acceleration(z - ov, dz, ddz),
+            exhaust_1: self.edge_acceleration(zn - z, -dz, -ddz),
             supply_2: 0.0,
             exhaust_2: 0.0,
         }
@@ -307,5 +347,46 @@ mod tests {
             [a_n, 0.0, 0.0, 0.0],
             "on: supply to port"
         );
+    }
+
+    #[test]
+    fn section_acceleration_is_the_second_difference_of_the_section() {
+        // z(t) = z0 + v t + a t²/2 through the linear part of each edge:
+        // the section's second difference over ±δ is its second derivative
+        // (exact for a quadratic up to rounding), and zero where the edge
+        // is closed or fully open.
+        let m = metering();
+        let (zn, ov) = (m.nominal_opening(), m.overlap());
+        let (v, a, dt) = (0.3, 400.0, 1e-6);
+        let z_at = |z0: f64, t: f64| z0 + v * t + 0.5 * a * t * t;
+        for z0 in [
+            -0.5 * zn,
+            0.4 * zn,
+            ov + 0.3 * zn,
+            -ov - 0.6 * zn,
+            2.0 * (ov + zn),
+        ] {
+            let f = |t: f64| all(&m.five_three(z_at(z0, t)));
+            let g = |t: f64| all(&m.three_two(z_at(z0, t)));
+            let (d5, d3) = (
+                all(&m.five_three_acceleration(z0, v, a)),
+                all(&m.three_two_acceleration(z0, v, a)),
+            );
+            for (exact, s) in [(d5, &f as &dyn Fn(f64) -> [f64; 4]), (d3, &g)] {
+                let (lo, mid, hi) = (s(-dt), s(0.0), s(dt));
+                for k in 0..4 {
+                    let second = (hi[k] - 2.0 * mid[k] + lo[k]) / (dt * dt);
+                    assert!(
+                        (second - exact[k]).abs() <= 1e-4 * m.nominal_section() / zn * a,
+                        "edge {k} at z = {z0}: {second} vs {}",
+                        exact[k]
+                    );
+                }
+            }
+        }
+        // Opening from zero at rest: the acceleration picks the side.
+        assert!(m.edge_acceleration(0.0, 0.0, a) > 0.0);
+        assert_eq!(m.edge_acceleration(0.0, 0.0, -a), 0.0);
+        assert_eq!(m.edge_acceleration(0.0, -v, a), 0.0);
     }
 }

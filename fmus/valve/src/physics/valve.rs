@@ -196,6 +196,17 @@ impl Valve {
         }
     }
 
+    /// Second time derivatives of the flow sections at spool position `z`
+    /// moving at `dz` with acceleration `ddz` (d²A/dt² = dA/dz d²z/dt²:
+    /// the edges are linear in z, d²A/dz² is zero off their corners).
+    pub fn sections_acceleration_at(&self, z: f64, dz: f64, ddz: f64) -> Sections {
+        let m = &self.params.metering;
+        match self.params.configuration {
+            Configuration::FiveThree => m.five_three_acceleration(z, dz, ddz),
+            Configuration::ThreeTwo => m.three_two_acceleration(z, dz, ddz),
+        }
+    }
+
     /// Voltage actually applied to coil `k` (the 3/2 valve has no coil 2).
     fn voltage(&self, u: [f64; 2], k: usize) -> f64 {
         if k == 1 && !self.params.has_second_solenoid() {
