@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import os
 import shutil
 import sys
@@ -250,6 +251,10 @@ class Slopes:
         self.previous_step = None
         self.slope: dict = {}
         self.end: dict = {}
+        # Second output derivatives at the step's start and end, of the
+        # sources with maxOutputDerivativeOrder >= 2.
+        self.curvature: dict = {}
+        self.end_curvature: dict = {}
         self.interpolated = []
         for (a, ac, b, bc) in links:
             src, dst = nodes[a].vars[ac], nodes[b].vars[bc]
@@ -266,6 +271,8 @@ class Slopes:
             if (node.md.coSimulation.maxOutputDerivativeOrder or 0) >= 1:
                 vr = node.vars[ac].valueReference
                 self.slope[(a, ac)] = node.slave.getRealOutputDerivatives([vr], [1])[0]
+                if self.curved(a):
+                    self.curvature[(a, ac)] = node.slave.getRealOutputDerivatives([vr], [2])[0]
             elif self.previous_step is not None:
                 self.slope[(a, ac)] = (self.start[(a, ac)] - self.previous[(a, ac)]) / self.previous_step
             else:
@@ -275,6 +282,9 @@ class Slopes:
     def derived(self, a: int) -> bool:
         return (self.nodes[a].md.coSimulation.maxOutputDerivativeOrder or 0) >= 1
 
+    def curved(self, a: int) -> bool:
+        return (self.nodes[a].md.coSimulation.maxOutputDerivativeOrder or 0) >= 2
+
     def read_source_end(self, i: int) -> None:
         """After instance i stepped: its output derivatives at the step's end,
         for the bends of its outputs into the instances after it."""
@@ -282,49 +292,69 @@ class Slopes:
             if a == i and self.derived(a):
                 vr = self.nodes[a].vars[ac].valueReference
                 self.end[(a, ac)] = self.nodes[a].slave.getRealOutputDerivatives([vr], [1])[0]
+                if self.curved(a):
+                    self.end_curvature[(a, ac)] = self.nodes[a].slave.getRealOutputDerivatives([vr], [2])[0]
 
     def step_gauss_seidel(self, i: int, t: float, h: float) -> None:
         """Step instance i from t by h in a Gauss-Seidel sweep. An input from a
-        source that has stepped and gives output derivatives follows the two
-        tangents at the step's ends where they say the signal bends inside the
-        step (bend), the step then taken in pieces at the instants where the
-        tangents meet; any other input as write_inputs sets it."""
+        source that has stepped and gives output derivatives follows, where
+        they say the signal bends inside the step (bend), the Taylor
+        polynomial of each end (to second order where the source gives it)
+        on its side of the instant where the two meet (curved_bend), the
+        step then taken in pieces there; elsewhere the quadratic through both
+        values whose slope goes from d0 to d1 (smooth). An input from a source
+        without derivatives follows the chord, one from a source later in the
+        order its extrapolated slope; any other input as write_inputs sets
+        it."""
         slave = self.nodes[i].slave
         mine = [x for x in self.interpolated if x[2] == i]
         bends = []
         for (a, ac, _, _) in mine:
             k = None
+            key = (a, ac)
             if self.position[a] < self.position[i] and self.derived(a):
-                k = bend(self.start[(a, ac)], self.values[(a, ac)], self.slope[(a, ac)], self.end[(a, ac)], h)
+                u0, u1, d0, d1 = self.start[key], self.values[key], self.slope[key], self.end[key]
+                k = bend(u0, u1, d0, d1, h)
+                if k is not None and self.curved(a):
+                    k = curved_bend(u0, u1, d0, d1, self.curvature[key], self.end_curvature[key], h, k)
             bends.append(k)
         found = sorted(k for k in bends if k is not None)
-        if not found:
-            self.write_inputs(i, h)
-            slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-            return
-        cuts = [found[0]]
-        for k in found[1:]:
-            if k - cuts[-1] > 1e-9 * h:
+        cuts = []
+        for k in found:
+            if not cuts or k - cuts[-1] > 1e-9 * h:
                 cuts.append(k)
         cuts.append(h)
         a0 = 0.0
         for n, b in enumerate(cuts):
             self.plain(i)
             for (a, ac, _, dst), k in zip(mine, bends):
-                u0, u1 = self.start[(a, ac)], self.values[(a, ac)]
+                key = (a, ac)
+                u0, u1 = self.start[key], self.values[key]
                 lo, hi = min(u0, u1), max(u0, u1)
+                c2 = 0.0
                 if k is not None:
-                    d0, d1 = self.slope[(a, ac)], self.end[(a, ac)]
-                    value, du = (u0 + d0 * a0, d0) if b <= k else (u1 - d1 * (h - a0), d1)
+                    d0, d1 = self.slope[key], self.end[key]
+                    c0, c1 = (self.curvature[key], self.end_curvature[key]) if self.curved(a) else (0.0, 0.0)
+                    if b <= k:
+                        value, du, c2 = u0 + d0 * a0 + 0.5 * c0 * a0 * a0, d0 + c0 * a0, c0
+                    else:
+                        r = h - a0
+                        value, du, c2 = u1 - d1 * r + 0.5 * c1 * r * r, d1 - c1 * r, c1
                     value = min(max(value, lo), hi)
+                elif self.position[a] < self.position[i] and self.derived(a):
+                    c2 = (self.end[key] - self.slope[key]) / h
+                    du0 = (u1 - u0) / h - 0.5 * c2 * h
+                    value, du = u0 + du0 * a0 + 0.5 * c2 * a0 * a0, du0 + c2 * a0
                 elif self.position[a] < self.position[i]:
                     du = (u1 - u0) / h
                     value = min(max(u0 + du * a0, lo), hi)
                 else:
-                    du = self.slope[(a, ac)]
+                    du = self.slope[key]
                     value = u0 + du * a0
                 slave.setReal([dst.valueReference], [value])
                 slave.setRealInputDerivatives([dst.valueReference], [1], [du])
+                if c2 != 0.0:
+                    slave.setRealInputDerivatives([dst.valueReference], [2], [c2])
             frm = t + a0
             to = t + h if n + 1 == len(cuts) else t + b
             slave.doStep(currentCommunicationPoint=frm, communicationStepSize=to - frm)
@@ -355,6 +385,28 @@ def bend(u0: float, u1: float, d0: float, d1: float, h: float):
         return None
     s = (u1 - u0 - d1 * h) / (d0 - d1)
     return s if 1e-9 * h < s < h * (1.0 - 1e-9) else None
+
+
+def curved_bend(u0: float, u1: float, d0: float, d1: float, c0: float, c1: float, h: float, k: float) -> float:
+    """Where the quadratic Taylor polynomials of the two ends of a step of h
+    meet: the root in the step of their difference, a quadratic in the
+    instant s from the step's start, nearest the tangents' meeting point k;
+    the vertex where the two only touch or miss each other; k where no
+    candidate lies inside the step."""
+    qa = 0.5 * (c1 - c0)
+    qb = d1 - c1 * h - d0
+    qc = u1 - d1 * h + 0.5 * c1 * h * h - u0
+    if abs(qa) * h <= 1e-12 * abs(qb):
+        roots = [-qc / qb]
+    else:
+        disc = qb * qb - 4.0 * qa * qc
+        if disc <= 0.0:
+            roots = [-qb / (2.0 * qa)]
+        else:
+            q = -0.5 * (qb + math.copysign(math.sqrt(disc), qb))
+            roots = [q / qa, qc / q]
+    inside = [r for r in roots if math.isfinite(r) and 1e-9 * h < r < h * (1.0 - 1e-9)]
+    return min(inside, key=lambda r: abs(r - k)) if inside else k
 
 
 def early_end_step(node: Node, slopes: Slopes, i: int, s: float, end: float) -> float:

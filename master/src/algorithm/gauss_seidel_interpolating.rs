@@ -4,10 +4,13 @@
 //! order (already at `t + h`) the line joins `u(t)` and `u(t + h)`; from a
 //! later one it is extrapolated (see [`super::interpolation`]).
 //!
-//! Where a source that gives output derivatives bends inside the step
-//! (a valve's section opening from zero), the receiver follows the two
-//! tangents instead of the chord, its step taken in two pieces (see
-//! [`InputSlopes::step_gauss_seidel`]).
+//! From a source that gives output derivatives the input follows the
+//! quadratic through its two values whose slope goes from the source's
+//! derivative at `t` to the one at `t + h`; where the source bends inside
+//! the step (a valve's section opening from zero), the receiver follows
+//! the Taylor polynomial of each end instead (second order where the
+//! source gives its second derivatives, else the tangents), its step taken
+//! in pieces where they meet (see [`InputSlopes::step_gauss_seidel`]).
 //!
 //! The first instance of the order may end its step early at an event
 //! (see [`super::early_end`]): the others then step to the event, and the
@@ -32,7 +35,7 @@ impl<S: Simulator> Algorithm<S> for GaussSeidelInterpolating {
     }
 
     fn setup(&mut self, c: &mut Coupling<'_, S>) -> Result<(), Error> {
-        self.slopes = Some(InputSlopes::plan(c));
+        self.slopes = Some(InputSlopes::plan(c).with_curvatures(c));
         self.early_end = EarlyEnd::plan(c, c.order().first().copied());
         Ok(())
     }

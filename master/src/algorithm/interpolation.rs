@@ -1,12 +1,16 @@
 //! Input derivatives over a communication step (FMI 2.0
-//! `fmi2SetRealInputDerivatives`, first order): instead of holding a
-//! continuous input at one value over the step (zero-order hold), the
-//! receiving FMU follows `u(t) + s·du` for `s` in `[0, h]`.
+//! `fmi2SetRealInputDerivatives`): instead of holding a continuous input
+//! at one value over the step (zero-order hold), the receiving FMU follows
+//! `u(t) + s·du` (or `+ s²·ddu/2`) for `s` in `[0, h]`.
 //!
 //! Where the slope `du` comes from, best first:
 //! - the source has already stepped to `t + h` in this step (Gauss-Seidel,
 //!   a source earlier in the order): `(u(t+h) - u(t))/h`, an
-//!   interpolation between two known values (second-order accurate);
+//!   interpolation between two known values (second-order accurate); in
+//!   the interpolating Gauss-Seidel, from a source that gives output
+//!   derivatives, the quadratic through both values with the slopes'
+//!   change ([`smooth`]), or across a bend the Taylor polynomials of the
+//!   two ends ([`InputSlopes::step_gauss_seidel`]);
 //! - the source declares `maxOutputDerivativeOrder >= 1`: its
 //!   `fmi2GetRealOutputDerivatives` at `t`;
 //! - otherwise a polynomial extrapolation from the past communication
@@ -44,6 +48,10 @@ struct Receiver {
     vrs: Vec<u32>,
     orders: Vec<i32>,
     values: Vec<f64>,
+    /// The second derivatives of the same inputs (order 2 each), given
+    /// only where a source's curvature is followed.
+    second_orders: Vec<i32>,
+    curvatures: Vec<f64>,
 }
 
 /// The output derivatives one source gives, and its call's buffers.
@@ -54,6 +62,10 @@ struct Source {
     orders: Vec<i32>,
     slots: Vec<usize>,
     values: Vec<f64>,
+    /// Does it give second derivatives too (`maxOutputDerivativeOrder`
+    /// >= 2, and the algorithm follows curvatures)?
+    second: bool,
+    second_orders: Vec<i32>,
 }
 
 /// What an interpolating algorithm keeps from step to step.
@@ -79,6 +91,12 @@ pub struct InputSlopes {
     position: Vec<usize>,
     /// Each slot's value at the start of a piece of a split step.
     piece_value: Vec<f64>,
+    /// The source's second derivative of each slot that has one, at the
+    /// start and at the end of the step (see [`Self::with_curvatures`]).
+    start_curvature: Vec<f64>,
+    end_curvature: Vec<f64>,
+    /// Does the slot's source give its second derivative?
+    curved: Vec<bool>,
 }
 
 impl InputSlopes {
@@ -124,6 +142,8 @@ impl InputSlopes {
             r.vrs.push(conn.to.vr);
             r.orders.push(1);
             r.values.push(0.0);
+            r.second_orders.push(2);
+            r.curvatures.push(0.0);
             if derivatives[src] && !derivative_slots[src].iter().any(|&(_, s)| s == slot) {
                 derivative_slots[src].push((conn.from.vr, slot));
             }
@@ -138,6 +158,8 @@ impl InputSlopes {
                 orders: vec![1; d.len()],
                 slots: d.iter().map(|&(_, s)| s).collect(),
                 values: vec![0.0; d.len()],
+                second: false,
+                second_orders: vec![2; d.len()],
             })
             .collect();
         let mut position = vec![0; n];
@@ -163,7 +185,35 @@ impl InputSlopes {
             extrapolated: vec![0.0; reals],
             position,
             piece_value: vec![0.0; reals],
+            start_curvature: vec![0.0; reals],
+            end_curvature: vec![0.0; reals],
+            curved: vec![false; reals],
         }
+    }
+
+    /// Also read the second output derivative of every source that gives
+    /// one (`maxOutputDerivativeOrder` >= 2), for
+    /// [`Self::step_gauss_seidel`]: after a bend, an input then follows
+    /// the quadratic from the step's end (value, slope, curvature) instead
+    /// of its tangent. A valve's section opening from zero is straight only
+    /// while the spool moves at constant speed; it accelerates there, and
+    /// the end tangent held back over the piece after the bend was off by
+    /// ½·A''·(h - s)², an error set by where the bend falls in the step,
+    /// not by h, that kept the error's ratio per halving of the step at 1.
+    pub fn with_curvatures<S: Simulator>(mut self, c: &mut Coupling<'_, S>) -> Self {
+        for s in &mut self.sources {
+            s.second = c
+                .simulator(s.instance)
+                .capabilities()
+                .max_output_derivative_order
+                >= 2;
+            if s.second {
+                for &slot in &s.slots {
+                    self.curved[slot] = true;
+                }
+            }
+        }
+        self
     }
 
     /// `u(t)` of pool slot `slot` at the start of the step.
@@ -222,6 +272,16 @@ impl InputSlopes {
             for (&slot, &d) in s.slots.iter().zip(&s.values) {
                 self.extrapolated[slot] = d;
             }
+            if s.second {
+                c.simulator(s.instance).get_real_output_derivatives(
+                    &s.vrs,
+                    &s.second_orders,
+                    &mut s.values,
+                )?;
+                for (&slot, &d) in s.slots.iter().zip(&s.values) {
+                    self.start_curvature[slot] = d;
+                }
+            }
         }
         self.previous_step = Some(h);
         Ok(())
@@ -276,6 +336,16 @@ impl InputSlopes {
             for (&slot, &d) in s.slots.iter().zip(&s.values) {
                 self.end_slope[slot] = d;
             }
+            if s.second {
+                c.simulator(i).get_real_output_derivatives(
+                    &s.vrs,
+                    &s.second_orders,
+                    &mut s.values,
+                )?;
+                for (&slot, &d) in s.slots.iter().zip(&s.values) {
+                    self.end_curvature[slot] = d;
+                }
+            }
         }
         Ok(())
     }
@@ -311,13 +381,27 @@ impl InputSlopes {
         let mut bends: Vec<Option<f64>> = Vec::with_capacity(self.receivers[i].slopes.len());
         for s in &self.receivers[i].slopes {
             let b = if stepped(s.source) && self.derived[s.slot] {
-                bend(
-                    self.start[s.slot],
-                    now[s.slot],
-                    self.extrapolated[s.slot],
-                    self.end_slope[s.slot],
-                    h,
-                )
+                let (u0, u1) = (self.start[s.slot], now[s.slot]);
+                let (d0, d1) = (self.extrapolated[s.slot], self.end_slope[s.slot]);
+                bend(u0, u1, d0, d1, h).map(|k| {
+                    if self.curved[s.slot] {
+                        let (c0, c1) = (self.start_curvature[s.slot], self.end_curvature[s.slot]);
+                        curved_bend(
+                            Ends {
+                                u0,
+                                u1,
+                                d0,
+                                d1,
+                                c0,
+                                c1,
+                            },
+                            h,
+                            k,
+                        )
+                    } else {
+                        k
+                    }
+                })
             } else {
                 None
             };
@@ -325,10 +409,6 @@ impl InputSlopes {
                 cuts.push(x);
             }
             bends.push(b);
-        }
-        if cuts.is_empty() {
-            self.write_inputs(c, i, h, true)?;
-            return c.do_step(i, t, h);
         }
         cuts.sort_by(f64::total_cmp);
         cuts.dedup_by(|b, a| *b - *a <= 1e-9 * h);
@@ -338,37 +418,56 @@ impl InputSlopes {
             let last = n + 1 == cuts.len();
             let now = &c.exchange.pools.real;
             let r = &mut self.receivers[i];
-            for ((v, s), bend) in r.values.iter_mut().zip(&r.slopes).zip(&bends) {
+            let mut curved = false;
+            for (((v, w), s), bend) in r
+                .values
+                .iter_mut()
+                .zip(r.curvatures.iter_mut())
+                .zip(&r.slopes)
+                .zip(&bends)
+            {
                 let (u0, u1) = (self.start[s.slot], now[s.slot]);
-                // Both lines are monotone between the two known values
+                // Both pieces are monotone between the two known values
                 // (a bend is only taken where the derivatives do not
                 // change sign): kept in their range against rounding, so
                 // that a section opening from zero never starts below it.
                 let within = |x: f64| x.clamp(u0.min(u1), u0.max(u1));
-                let (value, slope) = match *bend {
+                let (value, slope, curvature) = match *bend {
                     Some(k) => {
                         let (d0, d1) = (self.extrapolated[s.slot], self.end_slope[s.slot]);
-                        if b <= k {
-                            (within(u0 + d0 * a), d0)
+                        let (c0, c1) = if self.curved[s.slot] {
+                            (self.start_curvature[s.slot], self.end_curvature[s.slot])
                         } else {
-                            (within(u1 - d1 * (h - a)), d1)
+                            (0.0, 0.0)
+                        };
+                        if b <= k {
+                            (within(u0 + d0 * a + 0.5 * c0 * a * a), d0 + c0 * a, c0)
+                        } else {
+                            let back = h - a;
+                            (
+                                within(u1 - d1 * back + 0.5 * c1 * back * back),
+                                d1 - c1 * back,
+                                c1,
+                            )
                         }
+                    }
+                    None if stepped(s.source) && self.derived[s.slot] => {
+                        let (d0, d1) = (self.extrapolated[s.slot], self.end_slope[s.slot]);
+                        smooth(u0, u1, d0, d1, h).at(a)
                     }
                     None if stepped(s.source) => {
                         let m = (u1 - u0) / h;
-                        (within(u0 + m * a), m)
+                        (within(u0 + m * a), m, 0.0)
                     }
                     None => {
                         let e = self.extrapolated[s.slot];
-                        (u0 + e * a, e)
+                        (u0 + e * a, e, 0.0)
                     }
                 };
                 self.piece_value[s.slot] = value;
-                *v = if s.factor == 1.0 {
-                    slope
-                } else {
-                    s.factor * slope
-                };
+                *v = s.factor * slope;
+                *w = s.factor * curvature;
+                curved |= curvature != 0.0;
             }
             let (piece, interpolated) = (&self.piece_value, &r.interpolated);
             let sim = &mut c.simulators[i];
@@ -380,6 +479,9 @@ impl InputSlopes {
                 }
             })?;
             sim.set_real_input_derivatives(&r.vrs, &r.orders, &r.values)?;
+            if curved {
+                sim.set_real_input_derivatives(&r.vrs, &r.second_orders, &r.curvatures)?;
+            }
             let from = t + a;
             let to = if last { t + h } else { t + b };
             c.do_step(i, from, to - from)?;
@@ -464,9 +566,170 @@ pub fn bend(u0: f64, u1: f64, d0: f64, d1: f64, h: f64) -> Option<f64> {
     (s > 1e-9 * h && s < h * (1.0 - 1e-9)).then_some(s)
 }
 
+/// `u(s) = value + slope·s + curvature·s²/2`, `s` from a step's start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quadratic {
+    pub value: f64,
+    pub slope: f64,
+    pub curvature: f64,
+}
+
+impl Quadratic {
+    /// Value, slope and curvature at `s`.
+    pub fn at(&self, s: f64) -> (f64, f64, f64) {
+        (
+            self.value + self.slope * s + 0.5 * self.curvature * s * s,
+            self.slope + self.curvature * s,
+            self.curvature,
+        )
+    }
+}
+
+/// The input over a step of `h` where the signal does not bend (values
+/// `u0`, `u1`, derivatives `d0`, `d1` at the ends): the quadratic through
+/// both values whose slope changes by `d1 - d0` over the step, exact for
+/// any quadratic signal. The chord is off by `u''·s(h - s)/2` inside the
+/// step, of one sign along a curve: the cylinder's position and
+/// acceleration into the piezo drifted by that from step to step (the
+/// trial-1 gap at 0.25 ms was 10x this one's).
+pub fn smooth(u0: f64, u1: f64, d0: f64, d1: f64, h: f64) -> Quadratic {
+    let curvature = (d1 - d0) / h;
+    Quadratic {
+        value: u0,
+        slope: (u1 - u0) / h - 0.5 * curvature * h,
+        curvature,
+    }
+}
+
+/// A signal's values, first and second derivatives at the two ends of a
+/// step.
+#[derive(Debug, Clone, Copy)]
+pub struct Ends {
+    pub u0: f64,
+    pub u1: f64,
+    pub d0: f64,
+    pub d1: f64,
+    pub c0: f64,
+    pub c1: f64,
+}
+
+/// Where the quadratics from the two ends of a step of `h` (each end's
+/// value, slope and curvature, see [`Ends`]) meet, near the tangents'
+/// meeting point `k` ([`bend`]). A bend is a kink between two smooth
+/// pieces; each quadratic is the piece on its side to third order, so
+/// where they meet is the kink to second order, where the tangents' is only
+/// to first. Their difference is a quadratic in the instant: its root in
+/// the step nearest `k`; where the pieces only touch (a spool starting
+/// from rest on an edge's corner bends the section's second derivative
+/// alone, the two roots merge) or pass each other, the instant they come
+/// closest. `k` itself where none is inside the step.
+pub fn curved_bend(e: Ends, h: f64, k: f64) -> f64 {
+    // end(s) - start(s) = a·s² + b·s + g, s from the step's start.
+    let a = 0.5 * (e.c1 - e.c0);
+    let b = e.d1 - e.c1 * h - e.d0;
+    let g = e.u1 - e.d1 * h + 0.5 * e.c1 * h * h - e.u0;
+    let inside = |s: f64| s > 1e-9 * h && s < h * (1.0 - 1e-9);
+    let candidates: [f64; 2] = if a.abs() * h <= 1e-12 * b.abs() {
+        [-g / b, f64::NAN]
+    } else {
+        let disc = b * b - 4.0 * a * g;
+        if disc <= 0.0 {
+            [-b / (2.0 * a), f64::NAN]
+        } else {
+            // The root without cancellation, and the other from the
+            // product of the two.
+            let q = -0.5 * (b + b.signum() * disc.sqrt());
+            [q / a, g / q]
+        }
+    };
+    candidates
+        .into_iter()
+        .filter(|s| s.is_finite() && inside(*s))
+        .min_by(|x, y| (x - k).abs().total_cmp(&(y - k).abs()))
+        .unwrap_or(k)
+}
+
 #[cfg(test)]
 mod tests {
-    use super::bend;
+    use super::{bend, curved_bend, smooth, Ends};
+
+    #[test]
+    fn the_quadratics_of_an_accelerating_ramp_from_rest_meet_where_it_starts() {
+        // 0 until 0.3 ms, then u = r·τ + a·τ²/2 (τ from 0.3 ms): a section
+        // opening from zero as the spool accelerates through the edge.
+        let (h, k, r, acc) = (1e-3, 3e-4, 2.0, 3e3);
+        let tau = h - k;
+        let ends = Ends {
+            u0: 0.0,
+            u1: r * tau + 0.5 * acc * tau * tau,
+            d0: 0.0,
+            d1: r + acc * tau,
+            c0: 0.0,
+            c1: acc,
+        };
+        let tangents = bend(ends.u0, ends.u1, ends.d0, ends.d1, h).unwrap();
+        // The end tangent, steeper than the ramp's start, meets zero late.
+        assert!(tangents > k + 1e-5, "{tangents}");
+        let s = curved_bend(ends, h, tangents);
+        assert!((s - k).abs() < 1e-12, "{s}");
+    }
+
+    #[test]
+    fn a_quadratic_start_from_a_corner_is_cut_where_it_touches() {
+        // Held at 1 until 0.4 ms, then 1 - a·τ²/2: value and slope are
+        // continuous there, only the curvature jumps.
+        let (h, k, acc) = (1e-3, 4e-4, 5e3);
+        let tau = h - k;
+        let ends = Ends {
+            u0: 1.0,
+            u1: 1.0 - 0.5 * acc * tau * tau,
+            d0: 0.0,
+            d1: -acc * tau,
+            c0: 0.0,
+            c1: -acc,
+        };
+        let tangents = bend(ends.u0, ends.u1, ends.d0, ends.d1, h).unwrap();
+        assert!((tangents - (h - 0.5 * tau)).abs() < 1e-12, "{tangents}");
+        // A double root is found to √ε only (rounding splits it), which is
+        // all it needs: the pieces agree to second order there.
+        let s = curved_bend(ends, h, tangents);
+        assert!((s - k).abs() < 1e-6 * h, "{s}");
+    }
+
+    #[test]
+    fn the_smooth_quadratic_is_any_quadratic_signal_itself() {
+        // u = 2 - 3s + 40s² over a step of 0.1 from 0.3.
+        let u = |s: f64| 2.0 - 3.0 * s + 40.0 * s * s;
+        let du = |s: f64| -3.0 + 80.0 * s;
+        let (t, h) = (0.3, 0.1);
+        let q = smooth(u(t), u(t + h), du(t), du(t + h), h);
+        for k in 0..=4 {
+            let s = h * k as f64 / 4.0;
+            let (value, slope, curvature) = q.at(s);
+            assert!((value - u(t + s)).abs() < 1e-12, "{s}");
+            assert!((slope - du(t + s)).abs() < 1e-11, "{s}");
+            assert!((curvature - 80.0).abs() < 1e-9);
+        }
+        // A chord would be off by 40·s(h - s) in the middle: 0.1.
+        let (mid, _, _) = q.at(0.5 * h);
+        let chord = 0.5 * (u(t) + u(t + h));
+        assert!((chord - mid - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn without_curvature_the_tangents_meeting_point_stays() {
+        let (h, rate) = (1e-3, 2.0);
+        let ends = Ends {
+            u0: 0.0,
+            u1: rate * 7e-4,
+            d0: 0.0,
+            d1: rate,
+            c0: 0.0,
+            c1: 0.0,
+        };
+        let k = bend(ends.u0, ends.u1, ends.d0, ends.d1, h).unwrap();
+        assert!((curved_bend(ends, h, k) - k).abs() < 1e-15);
+    }
 
     #[test]
     fn the_tangents_of_a_ramp_from_rest_meet_where_it_starts() {
