@@ -255,6 +255,9 @@ class Slopes:
         # sources with maxOutputDerivativeOrder >= 2.
         self.curvature: dict = {}
         self.end_curvature: dict = {}
+        # ... and third ones, of the sources with maxOutputDerivativeOrder >= 3.
+        self.jerk: dict = {}
+        self.end_jerk: dict = {}
         self.interpolated = []
         for (a, ac, b, bc) in links:
             src, dst = nodes[a].vars[ac], nodes[b].vars[bc]
@@ -273,6 +276,8 @@ class Slopes:
                 self.slope[(a, ac)] = node.slave.getRealOutputDerivatives([vr], [1])[0]
                 if self.curved(a):
                     self.curvature[(a, ac)] = node.slave.getRealOutputDerivatives([vr], [2])[0]
+                if self.jerked(a):
+                    self.jerk[(a, ac)] = node.slave.getRealOutputDerivatives([vr], [3])[0]
             elif self.previous_step is not None:
                 self.slope[(a, ac)] = (self.start[(a, ac)] - self.previous[(a, ac)]) / self.previous_step
             else:
@@ -285,6 +290,9 @@ class Slopes:
     def curved(self, a: int) -> bool:
         return (self.nodes[a].md.coSimulation.maxOutputDerivativeOrder or 0) >= 2
 
+    def jerked(self, a: int) -> bool:
+        return (self.nodes[a].md.coSimulation.maxOutputDerivativeOrder or 0) >= 3
+
     def read_source_end(self, i: int) -> None:
         """After instance i stepped: its output derivatives at the step's end,
         for the bends of its outputs into the instances after it."""
@@ -294,6 +302,8 @@ class Slopes:
                 self.end[(a, ac)] = self.nodes[a].slave.getRealOutputDerivatives([vr], [1])[0]
                 if self.curved(a):
                     self.end_curvature[(a, ac)] = self.nodes[a].slave.getRealOutputDerivatives([vr], [2])[0]
+                if self.jerked(a):
+                    self.end_jerk[(a, ac)] = self.nodes[a].slave.getRealOutputDerivatives([vr], [3])[0]
 
     def step_gauss_seidel(self, i: int, t: float, h: float) -> None:
         """Step instance i from t by h in a Gauss-Seidel sweep. An input from a
@@ -316,7 +326,10 @@ class Slopes:
                 u0, u1, d0, d1 = self.start[key], self.values[key], self.slope[key], self.end[key]
                 k = bend(u0, u1, d0, d1, h)
                 if k is not None and self.curved(a):
-                    k = curved_bend(u0, u1, d0, d1, self.curvature[key], self.end_curvature[key], h, k)
+                    c0, c1 = self.curvature[key], self.end_curvature[key]
+                    k = curved_bend(u0, u1, d0, d1, c0, c1, h, k)
+                    if self.jerked(a):
+                        k = cubic_bend(u0, u1, d0, d1, c0, c1, self.jerk[key], self.end_jerk[key], h, k)
             bends.append(k)
         found = sorted(k for k in bends if k is not None)
         cuts = []
@@ -335,6 +348,11 @@ class Slopes:
                 if k is not None:
                     d0, d1 = self.slope[key], self.end[key]
                     c0, c1 = (self.curvature[key], self.end_curvature[key]) if self.curved(a) else (0.0, 0.0)
+                    if self.jerked(a):
+                        # The receiver takes quadratics: on each side of the
+                        # cut, the one with the cubic's integral over the piece.
+                        c0 = c0 + 0.25 * self.jerk[key] * k
+                        c1 = c1 + 0.25 * (-self.end_jerk[key]) * (h - k)
                     if b <= k:
                         value, du, c2 = u0 + d0 * a0 + 0.5 * c0 * a0 * a0, d0 + c0 * a0, c0
                     else:
@@ -407,6 +425,32 @@ def curved_bend(u0: float, u1: float, d0: float, d1: float, c0: float, c1: float
             roots = [q / qa, qc / q]
     inside = [r for r in roots if math.isfinite(r) and 1e-9 * h < r < h * (1.0 - 1e-9)]
     return min(inside, key=lambda r: abs(r - k)) if inside else k
+
+
+def cubic_bend(u0, u1, d0, d1, c0, c1, j0, j1, h: float, q: float) -> float:
+    """Where the cubic Taylor polynomials of the two ends meet: Newton from the
+    quadratics' meeting point q, q itself if it leaves the step or does not
+    settle in 20 iterations."""
+    def gap(s):
+        r = h - s
+        return (u1 - d1 * r + 0.5 * c1 * r * r - j1 * r * r * r / 6.0) - (u0 + d0 * s + 0.5 * c0 * s * s + j0 * s * s * s / 6.0)
+
+    def rate(s):
+        r = h - s
+        return (d1 - c1 * r + 0.5 * j1 * r * r) - (d0 + c0 * s + 0.5 * j0 * s * s)
+
+    s = q
+    for _ in range(20):
+        d = rate(s)
+        if d == 0.0 or not math.isfinite(d):
+            return q
+        nxt = s - gap(s) / d
+        if not (1e-9 * h < nxt < h * (1.0 - 1e-9)):
+            return q
+        if abs(nxt - s) <= 1e-12 * h:
+            return nxt
+        s = nxt
+    return q
 
 
 def early_end_step(node: Node, slopes: Slopes, i: int, s: float, end: float) -> float:

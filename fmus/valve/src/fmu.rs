@@ -259,6 +259,26 @@ impl Valve {
         ddx[2] = dx[3];
         ddx
     }
+
+    /// The third time derivatives of the states: the rates' second
+    /// difference along the state's quadratic path (over
+    /// ±[`THIRD_DERIVATIVE_DT`]), the spool position's its acceleration's
+    /// rate `ddx[3]`.
+    fn state_jerks(&self, x: &[f64; 4], dx: &[f64; 4], ddx: &[f64; 4]) -> [f64; 4] {
+        let p = &self.physics;
+        let e = THIRD_DERIVATIVE_DT;
+        let rates_at = |s: f64| {
+            let moved: [f64; 4] = std::array::from_fn(|k| x[k] + s * dx[k] + 0.5 * s * s * ddx[k]);
+            let mut r = [0.0; 4];
+            p.derivatives_with([self.u1, self.u2], &moved, &mut r);
+            r
+        };
+        let (ahead, behind) = (rates_at(e), rates_at(-e));
+        let mut dddx: [f64; 4] =
+            std::array::from_fn(|k| (ahead[k] - 2.0 * dx[k] + behind[k]) / (e * e));
+        dddx[2] = ddx[3];
+        dddx
+    }
 }
 
 /// Value references of the outputs.
@@ -348,6 +368,10 @@ const DERIVATIVE_DT: f64 = 1e-8;
 /// grows as ε/δ²); 1 µs is still a thousandth of the coil's and the
 /// spool's time scales (truncation ~1e-6 relative).
 const SECOND_DERIVATIVE_DT: f64 = 1e-6;
+
+/// Half-width of the differences behind the third derivatives (rounding
+/// grows as ε/δ³ there): 10 µs, a hundredth of the time scales.
+const THIRD_DERIVATIVE_DT: f64 = 1e-5;
 
 impl Model for Valve {
     fn validate(&self) -> Result<(), ModelError> {
@@ -450,7 +474,9 @@ impl Model for Valve {
     /// currents' from differences along the trajectory. A host that
     /// follows a section opening from zero with its end tangent alone
     /// misses the spool's acceleration there; the second order carries it.
-    const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 2;
+    /// Order 3 likewise, with the acceleration's rate: a host can then give
+    /// the piece after such a kink the quadratic of the right integral.
+    const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 3;
 
     const CONTINUOUS_STATES: &'static [ContinuousState] = CONTINUOUS_STATES;
 
@@ -473,6 +499,7 @@ impl Model for Valve {
         match order {
             1 => self.output_rate(vr),
             2 => self.output_acceleration(vr),
+            3 => self.output_jerk(vr),
             _ => None,
         }
     }
@@ -502,6 +529,42 @@ impl Valve {
                     p.params.magnet.current(x[k] + e * dx[k], g[k])
                 };
                 Some((current(DERIVATIVE_DT) - current(-DERIVATIVE_DT)) / (2.0 * DERIVATIVE_DT))
+            }
+            _ => None,
+        }
+    }
+
+    /// The third time derivative of output `vr`.
+    fn output_jerk(&self, vr: u32) -> Option<f64> {
+        let p = &self.physics;
+        let (x, dx) = self.state_rates();
+        let ddx = self.state_accelerations(&x, &dx);
+        let dddx = self.state_jerks(&x, &dx, &ddx);
+        let slopes = p.sections_slope_at(x[2], dx[2], ddx[2]);
+        let [s1, e1, s2, e2] = vr::SECTIONS;
+        match vr {
+            _ if vr == s1 => Some(slopes.supply_1 * dddx[2]),
+            _ if vr == e1 => Some(slopes.exhaust_1 * dddx[2]),
+            _ if vr == s2 => Some(slopes.supply_2 * dddx[2]),
+            _ if vr == e2 => Some(slopes.exhaust_2 * dddx[2]),
+            vr::OPENING => Some(slopes.supply_1 * dddx[2] / p.params.metering.nominal_section()),
+            vr::Z => Some(dddx[2]),
+            _ if vr == vr::PHI[0] => Some(dddx[0]),
+            _ if vr == vr::PHI[1] => Some(dddx[1]),
+            _ if vr::I.contains(&vr) => {
+                // The current along the state's cubic Taylor path.
+                let k = usize::from(vr == vr::I[1]);
+                let e = THIRD_DERIVATIVE_DT;
+                let current = |s: f64| {
+                    let at = |j: usize| {
+                        x[j] + s * dx[j] + 0.5 * s * s * ddx[j] + s * s * s * dddx[j] / 6.0
+                    };
+                    p.params.magnet.current(at(k), p.gaps(at(2))[k])
+                };
+                Some(
+                    (current(2.0 * e) - 2.0 * current(e) + 2.0 * current(-e) - current(-2.0 * e))
+                        / (2.0 * e * e * e),
+                )
             }
             _ => None,
         }

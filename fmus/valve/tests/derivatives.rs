@@ -51,28 +51,33 @@ fn derivatives(i: &mut Instance<Valve>, order: i32) -> Vec<f64> {
 }
 
 /// Coil 1 on at 24 V from t = 0, 0.1 ms steps to `t`; then the trapezoid
-/// of the second derivatives over a 1 µs step against the change of the
-/// first ones.
-fn check_second_at(configuration: i32, t: f64, moving: &str) {
+/// of the derivatives of order `order + 1` over a 1 µs step against the
+/// change of those of order `order`.
+fn check_next_order_at(configuration: i32, t: f64, moving: &str, order: i32) {
     let mut i = started(configuration);
     assert_eq!(i.set_real(&[vr("u1")], &[24.0]), OK);
     let n = (t / 1e-4).round() as usize;
     for k in 0..n {
         assert_eq!(i.do_step(k as f64 * 1e-4, 1e-4), OK);
     }
-    let (d0, c0) = (derivatives(&mut i, 1), derivatives(&mut i, 2));
+    let (d0, c0) = (derivatives(&mut i, order), derivatives(&mut i, order + 1));
     let h = 1e-6;
     assert_eq!(i.do_step(t, h), OK);
-    let (d1, c1) = (derivatives(&mut i, 1), derivatives(&mut i, 2));
+    let (d1, c1) = (derivatives(&mut i, order), derivatives(&mut i, order + 1));
     let k = OUTPUTS.iter().position(|n| *n == moving).unwrap();
-    assert!(c0[k].abs() > 0.0, "{moving} accelerates at t = {t}");
+    assert!(
+        c0[k].abs() > 0.0,
+        "{moving}: order {} at t = {t}",
+        order + 1
+    );
     for (k, name) in OUTPUTS.iter().enumerate() {
         let change = (d1[k] - d0[k]) / h;
         let mean = 0.5 * (c0[k] + c1[k]);
         let scale = c0[k].abs().max(c1[k].abs()).max(1e-300);
         assert!(
             (change - mean).abs() <= 2e-3 * scale,
-            "{name} at t = {t}: change of the rate {change}, second derivatives {} .. {}",
+            "{name} at t = {t}: change of order {order} {change}, order {} {} .. {}",
+            order + 1,
             c0[k],
             c1[k]
         );
@@ -120,20 +125,30 @@ fn section_rates_are_the_spool_velocity_through_the_edges_3_2() {
 
 #[test]
 fn section_second_derivatives_are_the_spool_acceleration_through_the_edges_5_3() {
-    check_second_at(0, 0.0125, "section_supply_2");
+    check_next_order_at(0, 0.0125, "section_supply_2", 1);
+}
+
+#[test]
+fn section_third_derivatives_are_the_acceleration_rate_through_the_edges_5_3() {
+    check_next_order_at(0, 0.0125, "section_supply_2", 2);
+}
+
+#[test]
+fn section_third_derivatives_are_the_acceleration_rate_through_the_edges_3_2() {
+    check_next_order_at(1, 0.0125, "z", 2);
 }
 
 #[test]
 fn section_second_derivatives_are_the_spool_acceleration_through_the_edges_3_2() {
-    check_second_at(1, 0.0125, "z");
+    check_next_order_at(1, 0.0125, "z", 1);
 }
 
 #[test]
-fn a_third_order_is_refused() {
+fn a_fourth_order_is_refused() {
     let mut i = started(0);
     let mut d = [0.0];
     assert_eq!(
-        i.get_real_output_derivatives(&[vr("z")], &[3], &mut d),
+        i.get_real_output_derivatives(&[vr("z")], &[4], &mut d),
         Error
     );
 }
@@ -151,5 +166,5 @@ fn the_coil_voltages_take_no_derivatives() {
         .co_simulation
         .unwrap();
     assert!(!cs.can_interpolate_inputs);
-    assert_eq!(cs.max_output_derivative_order, 2);
+    assert_eq!(cs.max_output_derivative_order, 3);
 }

@@ -66,6 +66,9 @@ struct Source {
     /// >= 2, and the algorithm follows curvatures)?
     second: bool,
     second_orders: Vec<i32>,
+    /// And third derivatives (`maxOutputDerivativeOrder` >= 3)?
+    third: bool,
+    third_orders: Vec<i32>,
 }
 
 /// What an interpolating algorithm keeps from step to step.
@@ -97,6 +100,10 @@ pub struct InputSlopes {
     end_curvature: Vec<f64>,
     /// Does the slot's source give its second derivative?
     curved: Vec<bool>,
+    /// The source's third derivative of each slot that has one, at the
+    /// start and at the end of the step.
+    start_jerk: Vec<f64>,
+    end_jerk: Vec<f64>,
 }
 
 impl InputSlopes {
@@ -160,6 +167,8 @@ impl InputSlopes {
                 values: vec![0.0; d.len()],
                 second: false,
                 second_orders: vec![2; d.len()],
+                third: false,
+                third_orders: vec![3; d.len()],
             })
             .collect();
         let mut position = vec![0; n];
@@ -188,6 +197,8 @@ impl InputSlopes {
             start_curvature: vec![0.0; reals],
             end_curvature: vec![0.0; reals],
             curved: vec![false; reals],
+            start_jerk: vec![0.0; reals],
+            end_jerk: vec![0.0; reals],
         }
     }
 
@@ -202,11 +213,12 @@ impl InputSlopes {
     /// not by h, that kept the error's ratio per halving of the step at 1.
     pub fn with_curvatures<S: Simulator>(mut self, c: &mut Coupling<'_, S>) -> Self {
         for s in &mut self.sources {
-            s.second = c
+            let order = c
                 .simulator(s.instance)
                 .capabilities()
-                .max_output_derivative_order
-                >= 2;
+                .max_output_derivative_order;
+            s.second = order >= 2;
+            s.third = order >= 3;
             if s.second {
                 for &slot in &s.slots {
                     self.curved[slot] = true;
@@ -282,6 +294,16 @@ impl InputSlopes {
                     self.start_curvature[slot] = d;
                 }
             }
+            if s.third {
+                c.simulator(s.instance).get_real_output_derivatives(
+                    &s.vrs,
+                    &s.third_orders,
+                    &mut s.values,
+                )?;
+                for (&slot, &d) in s.slots.iter().zip(&s.values) {
+                    self.start_jerk[slot] = d;
+                }
+            }
         }
         self.previous_step = Some(h);
         Ok(())
@@ -346,6 +368,16 @@ impl InputSlopes {
                     self.end_curvature[slot] = d;
                 }
             }
+            if s.third {
+                c.simulator(i).get_real_output_derivatives(
+                    &s.vrs,
+                    &s.third_orders,
+                    &mut s.values,
+                )?;
+                for (&slot, &d) in s.slots.iter().zip(&s.values) {
+                    self.end_jerk[slot] = d;
+                }
+            }
         }
         Ok(())
     }
@@ -386,18 +418,17 @@ impl InputSlopes {
                 bend(u0, u1, d0, d1, h).map(|k| {
                     if self.curved[s.slot] {
                         let (c0, c1) = (self.start_curvature[s.slot], self.end_curvature[s.slot]);
-                        curved_bend(
-                            Ends {
-                                u0,
-                                u1,
-                                d0,
-                                d1,
-                                c0,
-                                c1,
-                            },
-                            h,
-                            k,
-                        )
+                        let (j0, j1) = (self.start_jerk[s.slot], self.end_jerk[s.slot]);
+                        let ends = Ends {
+                            u0,
+                            u1,
+                            d0,
+                            d1,
+                            c0,
+                            c1,
+                        };
+                        let q = curved_bend(ends, h, k);
+                        cubic_bend(ends, j0, j1, h, q)
                     } else {
                         k
                     }
@@ -440,6 +471,13 @@ impl InputSlopes {
                         } else {
                             (0.0, 0.0)
                         };
+                        // The receiver takes quadratics: on each side, the
+                        // one of the cubic's integral over the piece (see
+                        // [`integral_curvature`]).
+                        let (c0, c1) = (
+                            integral_curvature(c0, self.start_jerk[s.slot], k),
+                            integral_curvature(c1, -self.end_jerk[s.slot], h - k),
+                        );
                         if b <= k {
                             (within(u0 + d0 * a + 0.5 * c0 * a * a), d0 + c0 * a, c0)
                         } else {
@@ -649,9 +687,88 @@ pub fn curved_bend(e: Ends, h: f64, k: f64) -> f64 {
         .unwrap_or(k)
 }
 
+/// The curvature of the quadratic with a cubic's value and slope at one end
+/// of a piece of length `length` (curvature `curvature`, third derivative
+/// `jerk` there, both taken in the direction away from that end) and the
+/// same integral over the piece: `curvature + jerk·length/4`. Across a
+/// valve's kink the cylinder takes in what the section lets through over
+/// the piece after it, its integral first: the Taylor quadratic misses
+/// `jerk·length⁴/24` of it, a figure set by where the kink falls, the
+/// same in two grids whose steps end there, and at 1 ms five times the
+/// rest of the coupling error.
+pub fn integral_curvature(curvature: f64, jerk: f64, length: f64) -> f64 {
+    curvature + 0.25 * jerk * length
+}
+
+/// Where the cubic Taylor polynomials of the two ends of a step of `h`
+/// (`e` and the third derivatives `j0`, `j1`) meet: Newton's method on
+/// their difference from `q`, the quadratics' meeting point
+/// ([`curved_bend`]); `q` where it leaves the step or does not settle.
+pub fn cubic_bend(e: Ends, j0: f64, j1: f64, h: f64, q: f64) -> f64 {
+    let gap = |s: f64| {
+        let r = h - s;
+        (e.u1 - e.d1 * r + 0.5 * e.c1 * r * r - j1 * r * r * r / 6.0)
+            - (e.u0 + e.d0 * s + 0.5 * e.c0 * s * s + j0 * s * s * s / 6.0)
+    };
+    let rate = |s: f64| {
+        let r = h - s;
+        (e.d1 - e.c1 * r + 0.5 * j1 * r * r) - (e.d0 + e.c0 * s + 0.5 * j0 * s * s)
+    };
+    let mut s = q;
+    for _ in 0..20 {
+        let d = rate(s);
+        if d == 0.0 || !d.is_finite() {
+            return q;
+        }
+        let next = s - gap(s) / d;
+        if !(next > 1e-9 * h && next < h * (1.0 - 1e-9)) {
+            return q;
+        }
+        if (next - s).abs() <= 1e-12 * h {
+            return next;
+        }
+        s = next;
+    }
+    q
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{bend, curved_bend, smooth, Ends};
+    use super::{bend, cubic_bend, curved_bend, integral_curvature, smooth, Ends};
+
+    #[test]
+    fn the_integral_quadratic_keeps_the_cubic_integral() {
+        // p(r) = 1 + 2r + 30r²/2 + 900r³/6 over [0, 0.01] from its end.
+        let (c, j, l): (f64, f64, f64) = (30.0, 900.0, 0.01);
+        let g = integral_curvature(c, j, l);
+        let cubic = l + l * l + c * l.powi(3) / 6.0 + j * l.powi(4) / 24.0;
+        let quadratic = l + l * l + g * l.powi(3) / 6.0;
+        assert!((cubic - quadratic).abs() < 1e-15, "{cubic} {quadratic}");
+        // The Taylor quadratic alone misses j·l⁴/24.
+        let taylor = l + l * l + c * l.powi(3) / 6.0;
+        assert!((cubic - taylor - j * l.powi(4) / 24.0).abs() < 1e-17);
+    }
+
+    #[test]
+    fn the_cubics_of_a_section_opening_with_a_jerk_meet_where_it_opens() {
+        // 0 until 0.35 ms, then r·τ + a·τ²/2 + j·τ³/6.
+        let (h, k, r, acc, jerk): (f64, f64, f64, f64, f64) = (1e-3, 3.5e-4, 1.5, 2e3, 4e6);
+        let tau = h - k;
+        let ends = Ends {
+            u0: 0.0,
+            u1: r * tau + 0.5 * acc * tau * tau + jerk * tau.powi(3) / 6.0,
+            d0: 0.0,
+            d1: r + acc * tau + 0.5 * jerk * tau * tau,
+            c0: 0.0,
+            c1: acc + jerk * tau,
+        };
+        let tangents = bend(ends.u0, ends.u1, ends.d0, ends.d1, h).unwrap();
+        let q = curved_bend(ends, h, tangents);
+        // The quadratics are off; the cubics meet at the opening.
+        assert!((q - k).abs() > 1e-6, "{q}");
+        let s = cubic_bend(ends, 0.0, jerk, h, q);
+        assert!((s - k).abs() < 1e-12, "{s}");
+    }
 
     #[test]
     fn the_quadratics_of_an_accelerating_ramp_from_rest_meet_where_it_starts() {

@@ -123,6 +123,34 @@ impl Metering {
         self.edge_slope(opening, direction) * acceleration
     }
 
+    /// d(section)/dz of each edge of [`Self::five_three`] at `z`, on the
+    /// side the spool moves into (`dz`'s sign, or `ddz`'s from rest): any
+    /// time derivative of a section is this times the same derivative of z
+    /// (the edges are linear in z).
+    pub fn five_three_slopes(&self, z: f64, dz: f64, ddz: f64) -> Sections {
+        let (zn, ov) = (self.nominal_opening(), self.overlap());
+        let dir = if dz != 0.0 { dz } else { ddz };
+        Sections {
+            supply_1: self.edge_slope(zn + z, dir),
+            exhaust_1: -self.edge_slope(-z - ov, -dir),
+            supply_2: -self.edge_slope(zn - z, -dir),
+            exhaust_2: self.edge_slope(z - ov, dir),
+        }
+    }
+
+    /// d(section)/dz of each edge of [`Self::three_two`], as
+    /// [`Self::five_three_slopes`].
+    pub fn three_two_slopes(&self, z: f64, dz: f64, ddz: f64) -> Sections {
+        let (zn, ov) = (self.nominal_opening(), self.overlap());
+        let dir = if dz != 0.0 { dz } else { ddz };
+        Sections {
+            supply_1: self.edge_slope(z - ov, dir),
+            exhaust_1: -self.edge_slope(zn - z, -dir),
+            supply_2: 0.0,
+            exhaust_2: 0.0,
+        }
+    }
+
     /// Rates of [`Self::five_three`] at `z` moving at `dz`.
     pub fn five_three_rate(&self, z: f64, dz: f64) -> Sections {
         let (zn, ov) = (self.nominal_opening(), self.overlap());
@@ -382,6 +410,26 @@ mod tests {
                         exact[k]
                     );
                 }
+            }
+        }
+        // The slopes are the same law: rate = slope·dz, acceleration =
+        // slope·ddz.
+        for z0 in [-0.5 * zn, 0.4 * zn, ov + 0.3 * zn] {
+            let (k5, k3) = (
+                all(&m.five_three_slopes(z0, v, a)),
+                all(&m.three_two_slopes(z0, v, a)),
+            );
+            let (r5, r3) = (
+                all(&m.five_three_rate(z0, v)),
+                all(&m.three_two_rate(z0, v)),
+            );
+            let (a5, a3) = (
+                all(&m.five_three_acceleration(z0, v, a)),
+                all(&m.three_two_acceleration(z0, v, a)),
+            );
+            for k in 0..4 {
+                assert!((k5[k] * v - r5[k]).abs() <= 1e-15 && (k3[k] * v - r3[k]).abs() <= 1e-15);
+                assert!((k5[k] * a - a5[k]).abs() <= 1e-12 && (k3[k] * a - a3[k]).abs() <= 1e-12);
             }
         }
         // Opening from zero at rest: the acceleration picks the side.

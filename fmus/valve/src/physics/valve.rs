@@ -207,6 +207,17 @@ impl Valve {
         }
     }
 
+    /// d(section)/dz of each edge at `z`, on the side the spool moves
+    /// into (`dz`, or `ddz` from rest): a section's n-th time derivative is
+    /// this times z's (the edges are linear in z).
+    pub fn sections_slope_at(&self, z: f64, dz: f64, ddz: f64) -> Sections {
+        let m = &self.params.metering;
+        match self.params.configuration {
+            Configuration::FiveThree => m.five_three_slopes(z, dz, ddz),
+            Configuration::ThreeTwo => m.three_two_slopes(z, dz, ddz),
+        }
+    }
+
     /// Voltage actually applied to coil `k` (the 3/2 valve has no coil 2).
     fn voltage(&self, u: [f64; 2], k: usize) -> f64 {
         if k == 1 && !self.params.has_second_solenoid() {
