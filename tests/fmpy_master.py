@@ -348,16 +348,23 @@ class Slopes:
                 if k is not None:
                     d0, d1 = self.slope[key], self.end[key]
                     c0, c1 = (self.curvature[key], self.end_curvature[key]) if self.curved(a) else (0.0, 0.0)
-                    if self.jerked(a):
-                        # The receiver takes quadratics: on each side of the
-                        # cut, the one with the cubic's integral over the piece.
-                        c0 = c0 + 0.25 * self.jerk[key] * k
-                        c1 = c1 + 0.25 * (-self.end_jerk[key]) * (h - k)
+                    j0, j1 = (self.jerk[key], self.end_jerk[key]) if self.jerked(a) else (0.0, 0.0)
+                    # Each end's cubic Taylor polynomial on its side of the
+                    # cut; the receiver takes quadratics: on each piece the
+                    # one with the cubic's value and slope at the piece's end
+                    # nearer the cubic's step end and the cubic's integral
+                    # over the piece (curvature + jerk * length / 4).
+                    n_len = b - a0
                     if b <= k:
-                        value, du, c2 = u0 + d0 * a0 + 0.5 * c0 * a0 * a0, d0 + c0 * a0, c0
+                        value = u0 + d0 * a0 + 0.5 * c0 * a0 * a0 + j0 * a0 * a0 * a0 / 6.0
+                        du = d0 + c0 * a0 + 0.5 * j0 * a0 * a0
+                        c2 = (c0 + j0 * a0) + 0.25 * j0 * n_len
                     else:
-                        r = h - a0
-                        value, du, c2 = u1 - d1 * r + 0.5 * c1 * r * r, d1 - c1 * r, c1
+                        r = h - b
+                        pv = u1 - d1 * r + 0.5 * c1 * r * r - j1 * r * r * r / 6.0
+                        ps = d1 - c1 * r + 0.5 * j1 * r * r
+                        c2 = (c1 - j1 * r) + 0.25 * (-j1) * n_len
+                        value, du = pv - ps * n_len + 0.5 * c2 * n_len * n_len, ps - c2 * n_len
                     value = min(max(value, lo), hi)
                 elif self.position[a] < self.position[i] and self.derived(a):
                     c2 = (self.end[key] - self.slope[key]) / h

@@ -471,21 +471,26 @@ impl InputSlopes {
                         } else {
                             (0.0, 0.0)
                         };
-                        // The receiver takes quadratics: on each side, the
-                        // one of the cubic's integral over the piece (see
-                        // [`integral_curvature`]).
-                        let (c0, c1) = (
-                            integral_curvature(c0, self.start_jerk[s.slot], k),
-                            integral_curvature(c1, -self.end_jerk[s.slot], h - k),
-                        );
+                        let (j0, j1) = (self.start_jerk[s.slot], self.end_jerk[s.slot]);
+                        // The receiver takes quadratics: on each piece, the
+                        // one of the cubic's integral over it (see
+                        // [`integral_curvature`]), anchored at the piece's
+                        // end nearer the step end its cubic comes from.
+                        let len = b - a;
                         if b <= k {
-                            (within(u0 + d0 * a + 0.5 * c0 * a * a), d0 + c0 * a, c0)
+                            let value = u0 + d0 * a + 0.5 * c0 * a * a + j0 * a * a * a / 6.0;
+                            let slope = d0 + c0 * a + 0.5 * j0 * a * a;
+                            let g = integral_curvature(c0 + j0 * a, j0, len);
+                            (within(value), slope, g)
                         } else {
-                            let back = h - a;
+                            let r = h - b;
+                            let value = u1 - d1 * r + 0.5 * c1 * r * r - j1 * r * r * r / 6.0;
+                            let slope = d1 - c1 * r + 0.5 * j1 * r * r;
+                            let g = integral_curvature(c1 - j1 * r, -j1, len);
                             (
-                                within(u1 - d1 * back + 0.5 * c1 * back * back),
-                                d1 - c1 * back,
-                                c1,
+                                within(value - slope * len + 0.5 * g * len * len),
+                                slope - g * len,
+                                g,
                             )
                         }
                     }
