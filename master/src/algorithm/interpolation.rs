@@ -386,15 +386,17 @@ impl InputSlopes {
     /// sources earlier in the order are at `t + h`, and
     /// [`Self::read_source_end`] has read their output derivatives there).
     /// An input from such a source follows the chord between its two
-    /// values, except where the source's derivatives at the two ends say
-    /// the signal bends inside the step (see [`bend`]): then it follows
-    /// the two tangents, and the step is taken in pieces at the instants
-    /// where they meet. A valve's flow section opening from zero or
-    /// reaching its stop is such a bend: the chord across it is off by up
-    /// to h·|Δu'|/8, by an amount that depends on where the bend falls in
-    /// the step, and that made the error's ratio from one step to its
-    /// half anything from 1.5 to 6.6. The tangents meet the two pieces of
-    /// a straight-sided bend exactly.
+    /// values ([`smooth`] where the source gives output derivatives),
+    /// except where the source's derivatives at the two ends say the
+    /// signal bends inside the step (see [`bend`]): then it follows the
+    /// Taylor polynomial of each end on its side (the tangents; quadratics
+    /// and cubics where the source gives orders 2 and 3, see
+    /// [`curved_bend`], [`cubic_bend`], [`integral_curvature`]), and the
+    /// step is taken in pieces at the instants where they meet. A valve's
+    /// flow section opening from zero or reaching its stop is such a bend:
+    /// the chord across it is off by up to h·|Δu'|/8, by an amount that
+    /// depends on where the bend falls in the step, and that made the
+    /// error's ratio from one step to its half anything from 1.5 to 6.6.
     pub fn step_gauss_seidel<S: Simulator>(
         &mut self,
         c: &mut Coupling<'_, S>,
