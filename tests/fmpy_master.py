@@ -366,7 +366,10 @@ class Slopes:
                         c2 = (c1 - j1 * r) + 0.25 * (-j1) * n_len
                         value, du = pv - ps * n_len + 0.5 * c2 * n_len * n_len, ps - c2 * n_len
                     value = min(max(value, lo), hi)
-                elif self.position[a] < self.position[i] and self.derived(a):
+                elif (self.position[a] < self.position[i] and self.derived(a)
+                      and min(self.slope[key], self.end[key]) <= (u1 - u0) / h <= max(self.slope[key], self.end[key])):
+                    # The values agree with the derivatives (the chord's slope
+                    # between them, as a smooth signal's; not across a jump).
                     c2 = (self.end[key] - self.slope[key]) / h
                     du0 = (u1 - u0) / h - 0.5 * c2 * h
                     value, du = u0 + du0 * a0 + 0.5 * c2 * a0 * a0, du0 + c2 * a0

@@ -496,7 +496,10 @@ impl InputSlopes {
                             )
                         }
                     }
-                    None if stepped(s.source) && self.derived[s.slot] => {
+                    None if stepped(s.source)
+                        && self.derived[s.slot]
+                        && agrees(u0, u1, self.extrapolated[s.slot], self.end_slope[s.slot], h) =>
+                    {
                         let (d0, d1) = (self.extrapolated[s.slot], self.end_slope[s.slot]);
                         smooth(u0, u1, d0, d1, h).at(a)
                     }
@@ -646,6 +649,17 @@ pub fn smooth(u0: f64, u1: f64, d0: f64, d1: f64, h: f64) -> Quadratic {
     }
 }
 
+/// Do a signal's values at the two ends of a step of `h` agree with its
+/// derivatives there, as those of a smooth signal do: the chord's slope
+/// between the two derivatives (a quadratic's is their mean)? Across a jump
+/// (the cylinder's acceleration when the brake bites) it is far outside,
+/// and the quadratic of [`smooth`] would overshoot where the chord stays
+/// between the two values.
+pub fn agrees(u0: f64, u1: f64, d0: f64, d1: f64, h: f64) -> bool {
+    let m = (u1 - u0) / h;
+    d0.min(d1) <= m && m <= d0.max(d1)
+}
+
 /// A signal's values, first and second derivatives at the two ends of a
 /// step.
 #[derive(Debug, Clone, Copy)]
@@ -741,7 +755,7 @@ pub fn cubic_bend(e: Ends, j0: f64, j1: f64, h: f64, q: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::{bend, cubic_bend, curved_bend, integral_curvature, smooth, Ends};
+    use super::{agrees, bend, cubic_bend, curved_bend, integral_curvature, smooth, Ends};
 
     #[test]
     fn the_integral_quadratic_keeps_the_cubic_integral() {
@@ -838,6 +852,19 @@ mod tests {
         let (mid, _, _) = q.at(0.5 * h);
         let chord = 0.5 * (u(t) + u(t + h));
         assert!((chord - mid - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_jump_disagrees_with_its_derivatives_and_a_curve_agrees() {
+        // A step of 1 inside [0, 1 ms], flat on both sides.
+        assert!(!agrees(0.0, 1.0, 0.0, 0.0, 1e-3));
+        // ... or with a decay after it.
+        assert!(!agrees(0.0, 1.0, 0.0, -50.0, 1e-3));
+        // sin over a hundredth of its period.
+        let (w, h, t) = (2.0 * std::f64::consts::PI, 0.01, 0.1);
+        let (u0, u1) = ((w * t).sin(), (w * (t + h)).sin());
+        let (d0, d1) = (w * (w * t).cos(), w * (w * (t + h)).cos());
+        assert!(agrees(u0, u1, d0, d1, h));
     }
 
     #[test]
