@@ -28,9 +28,10 @@ fn allocations_in(case: &mut dyn Case, warm: u64, steps: u64) -> u64 {
     allocations() - before
 }
 
-/// Allocations of fmi2GetRealOutputDerivatives (order 1, every
-/// continuous Real output), asked after each of `steps` more steps of
-/// `case` as the interpolating algorithms ask it at every point.
+/// Allocations of fmi2GetRealOutputDerivatives (every order up to
+/// `maxOutputDerivativeOrder`, every continuous Real output), asked after
+/// each of `steps` more steps of `case` as the interpolating algorithms
+/// ask it at every point.
 fn derivative_allocations<C: Case, M: Model + ModelVariables>(
     case: &mut C,
     instance: fn(&mut C) -> &mut Instance<M>,
@@ -46,14 +47,18 @@ fn derivative_allocations<C: Case, M: Model + ModelVariables>(
         .map(|v| v.value_reference)
         .collect();
     assert!(!vrs.is_empty());
-    let orders = vec![1; vrs.len()];
+    let orders: Vec<Vec<i32>> = (1..=M::MAX_OUTPUT_DERIVATIVE_ORDER as i32)
+        .map(|order| vec![order; vrs.len()])
+        .collect();
     let mut values = vec![0.0; vrs.len()];
     case.step(0);
     let before = allocations();
     for k in 1..=steps {
         case.step(k);
-        let status = instance(case).get_real_output_derivatives(&vrs, &orders, &mut values);
-        assert_eq!(status, fmi2Status::OK);
+        for orders in &orders {
+            let status = instance(case).get_real_output_derivatives(&vrs, orders, &mut values);
+            assert_eq!(status, fmi2Status::OK);
+        }
     }
     allocations() - before
 }
