@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import os
 import shutil
 import sys
@@ -250,6 +251,13 @@ class Slopes:
         self.previous_step = None
         self.slope: dict = {}
         self.end: dict = {}
+        # Second output derivatives at the step's start and end, of the
+        # sources with maxOutputDerivativeOrder >= 2.
+        self.curvature: dict = {}
+        self.end_curvature: dict = {}
+        # ... and third ones, of the sources with maxOutputDerivativeOrder >= 3.
+        self.jerk: dict = {}
+        self.end_jerk: dict = {}
         self.interpolated = []
         for (a, ac, b, bc) in links:
             src, dst = nodes[a].vars[ac], nodes[b].vars[bc]
@@ -266,6 +274,10 @@ class Slopes:
             if (node.md.coSimulation.maxOutputDerivativeOrder or 0) >= 1:
                 vr = node.vars[ac].valueReference
                 self.slope[(a, ac)] = node.slave.getRealOutputDerivatives([vr], [1])[0]
+                if self.curved(a):
+                    self.curvature[(a, ac)] = node.slave.getRealOutputDerivatives([vr], [2])[0]
+                if self.jerked(a):
+                    self.jerk[(a, ac)] = node.slave.getRealOutputDerivatives([vr], [3])[0]
             elif self.previous_step is not None:
                 self.slope[(a, ac)] = (self.start[(a, ac)] - self.previous[(a, ac)]) / self.previous_step
             else:
@@ -275,6 +287,12 @@ class Slopes:
     def derived(self, a: int) -> bool:
         return (self.nodes[a].md.coSimulation.maxOutputDerivativeOrder or 0) >= 1
 
+    def curved(self, a: int) -> bool:
+        return (self.nodes[a].md.coSimulation.maxOutputDerivativeOrder or 0) >= 2
+
+    def jerked(self, a: int) -> bool:
+        return (self.nodes[a].md.coSimulation.maxOutputDerivativeOrder or 0) >= 3
+
     def read_source_end(self, i: int) -> None:
         """After instance i stepped: its output derivatives at the step's end,
         for the bends of its outputs into the instances after it."""
@@ -282,49 +300,89 @@ class Slopes:
             if a == i and self.derived(a):
                 vr = self.nodes[a].vars[ac].valueReference
                 self.end[(a, ac)] = self.nodes[a].slave.getRealOutputDerivatives([vr], [1])[0]
+                if self.curved(a):
+                    self.end_curvature[(a, ac)] = self.nodes[a].slave.getRealOutputDerivatives([vr], [2])[0]
+                if self.jerked(a):
+                    self.end_jerk[(a, ac)] = self.nodes[a].slave.getRealOutputDerivatives([vr], [3])[0]
 
     def step_gauss_seidel(self, i: int, t: float, h: float) -> None:
         """Step instance i from t by h in a Gauss-Seidel sweep. An input from a
-        source that has stepped and gives output derivatives follows the two
-        tangents at the step's ends where they say the signal bends inside the
-        step (bend), the step then taken in pieces at the instants where the
-        tangents meet; any other input as write_inputs sets it."""
+        source that has stepped and gives output derivatives follows, where
+        they say the signal bends inside the step (bend), the Taylor
+        polynomial of each end (to second order where the source gives it)
+        on its side of the instant where the two meet (curved_bend), the
+        step then taken in pieces there; elsewhere the quadratic through both
+        values whose slope goes from d0 to d1 (smooth). An input from a source
+        without derivatives follows the chord, one from a source later in the
+        order its extrapolated slope; any other input as write_inputs sets
+        it."""
         slave = self.nodes[i].slave
         mine = [x for x in self.interpolated if x[2] == i]
         bends = []
         for (a, ac, _, _) in mine:
             k = None
+            key = (a, ac)
             if self.position[a] < self.position[i] and self.derived(a):
-                k = bend(self.start[(a, ac)], self.values[(a, ac)], self.slope[(a, ac)], self.end[(a, ac)], h)
+                u0, u1, d0, d1 = self.start[key], self.values[key], self.slope[key], self.end[key]
+                k = bend(u0, u1, d0, d1, h)
+                if k is not None and self.curved(a):
+                    c0, c1 = self.curvature[key], self.end_curvature[key]
+                    k = curved_bend(u0, u1, d0, d1, c0, c1, h, k)
+                    if self.jerked(a):
+                        k = cubic_bend(u0, u1, d0, d1, c0, c1, self.jerk[key], self.end_jerk[key], h, k)
             bends.append(k)
         found = sorted(k for k in bends if k is not None)
-        if not found:
-            self.write_inputs(i, h)
-            slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
-            return
-        cuts = [found[0]]
-        for k in found[1:]:
-            if k - cuts[-1] > 1e-9 * h:
+        cuts = []
+        for k in found:
+            if not cuts or k - cuts[-1] > 1e-9 * h:
                 cuts.append(k)
         cuts.append(h)
         a0 = 0.0
         for n, b in enumerate(cuts):
             self.plain(i)
             for (a, ac, _, dst), k in zip(mine, bends):
-                u0, u1 = self.start[(a, ac)], self.values[(a, ac)]
+                key = (a, ac)
+                u0, u1 = self.start[key], self.values[key]
                 lo, hi = min(u0, u1), max(u0, u1)
+                c2 = 0.0
                 if k is not None:
-                    d0, d1 = self.slope[(a, ac)], self.end[(a, ac)]
-                    value, du = (u0 + d0 * a0, d0) if b <= k else (u1 - d1 * (h - a0), d1)
+                    d0, d1 = self.slope[key], self.end[key]
+                    c0, c1 = (self.curvature[key], self.end_curvature[key]) if self.curved(a) else (0.0, 0.0)
+                    j0, j1 = (self.jerk[key], self.end_jerk[key]) if self.jerked(a) else (0.0, 0.0)
+                    # Each end's cubic Taylor polynomial on its side of the
+                    # cut; the receiver takes quadratics: on each piece the
+                    # one with the cubic's value and slope at the piece's end
+                    # nearer the cubic's step end and the cubic's integral
+                    # over the piece (curvature + jerk * length / 4).
+                    n_len = b - a0
+                    if b <= k:
+                        value = u0 + d0 * a0 + 0.5 * c0 * a0 * a0 + j0 * a0 * a0 * a0 / 6.0
+                        du = d0 + c0 * a0 + 0.5 * j0 * a0 * a0
+                        c2 = (c0 + j0 * a0) + 0.25 * j0 * n_len
+                    else:
+                        r = h - b
+                        pv = u1 - d1 * r + 0.5 * c1 * r * r - j1 * r * r * r / 6.0
+                        ps = d1 - c1 * r + 0.5 * j1 * r * r
+                        c2 = (c1 - j1 * r) + 0.25 * (-j1) * n_len
+                        value, du = pv - ps * n_len + 0.5 * c2 * n_len * n_len, ps - c2 * n_len
                     value = min(max(value, lo), hi)
+                elif (self.position[a] < self.position[i] and self.derived(a)
+                      and min(self.slope[key], self.end[key]) <= (u1 - u0) / h <= max(self.slope[key], self.end[key])):
+                    # The values agree with the derivatives (the chord's slope
+                    # between them, as a smooth signal's; not across a jump).
+                    c2 = (self.end[key] - self.slope[key]) / h
+                    du0 = (u1 - u0) / h - 0.5 * c2 * h
+                    value, du = u0 + du0 * a0 + 0.5 * c2 * a0 * a0, du0 + c2 * a0
                 elif self.position[a] < self.position[i]:
                     du = (u1 - u0) / h
                     value = min(max(u0 + du * a0, lo), hi)
                 else:
-                    du = self.slope[(a, ac)]
+                    du = self.slope[key]
                     value = u0 + du * a0
                 slave.setReal([dst.valueReference], [value])
                 slave.setRealInputDerivatives([dst.valueReference], [1], [du])
+                if c2 != 0.0:
+                    slave.setRealInputDerivatives([dst.valueReference], [2], [c2])
             frm = t + a0
             to = t + h if n + 1 == len(cuts) else t + b
             slave.doStep(currentCommunicationPoint=frm, communicationStepSize=to - frm)
@@ -355,6 +413,54 @@ def bend(u0: float, u1: float, d0: float, d1: float, h: float):
         return None
     s = (u1 - u0 - d1 * h) / (d0 - d1)
     return s if 1e-9 * h < s < h * (1.0 - 1e-9) else None
+
+
+def curved_bend(u0: float, u1: float, d0: float, d1: float, c0: float, c1: float, h: float, k: float) -> float:
+    """Where the quadratic Taylor polynomials of the two ends of a step of h
+    meet: the root in the step of their difference, a quadratic in the
+    instant s from the step's start, nearest the tangents' meeting point k;
+    the vertex where the two only touch or miss each other; k where no
+    candidate lies inside the step."""
+    qa = 0.5 * (c1 - c0)
+    qb = d1 - c1 * h - d0
+    qc = u1 - d1 * h + 0.5 * c1 * h * h - u0
+    if abs(qa) * h <= 1e-12 * abs(qb):
+        roots = [-qc / qb]
+    else:
+        disc = qb * qb - 4.0 * qa * qc
+        if disc <= 0.0:
+            roots = [-qb / (2.0 * qa)]
+        else:
+            q = -0.5 * (qb + math.copysign(math.sqrt(disc), qb))
+            roots = [q / qa, qc / q]
+    inside = [r for r in roots if math.isfinite(r) and 1e-9 * h < r < h * (1.0 - 1e-9)]
+    return min(inside, key=lambda r: abs(r - k)) if inside else k
+
+
+def cubic_bend(u0, u1, d0, d1, c0, c1, j0, j1, h: float, q: float) -> float:
+    """Where the cubic Taylor polynomials of the two ends meet: Newton from the
+    quadratics' meeting point q, q itself if it leaves the step or does not
+    settle in 20 iterations."""
+    def gap(s):
+        r = h - s
+        return (u1 - d1 * r + 0.5 * c1 * r * r - j1 * r * r * r / 6.0) - (u0 + d0 * s + 0.5 * c0 * s * s + j0 * s * s * s / 6.0)
+
+    def rate(s):
+        r = h - s
+        return (d1 - c1 * r + 0.5 * j1 * r * r) - (d0 + c0 * s + 0.5 * j0 * s * s)
+
+    s = q
+    for _ in range(20):
+        d = rate(s)
+        if d == 0.0 or not math.isfinite(d):
+            return q
+        nxt = s - gap(s) / d
+        if not (1e-9 * h < nxt < h * (1.0 - 1e-9)):
+            return q
+        if abs(nxt - s) <= 1e-12 * h:
+            return nxt
+        s = nxt
+    return q
 
 
 def early_end_step(node: Node, slopes: Slopes, i: int, s: float, end: float) -> float:

@@ -1,12 +1,16 @@
 //! Input derivatives over a communication step (FMI 2.0
-//! `fmi2SetRealInputDerivatives`, first order): instead of holding a
-//! continuous input at one value over the step (zero-order hold), the
-//! receiving FMU follows `u(t) + s·du` for `s` in `[0, h]`.
+//! `fmi2SetRealInputDerivatives`): instead of holding a continuous input
+//! at one value over the step (zero-order hold), the receiving FMU follows
+//! `u(t) + s·du` (or `+ s²·ddu/2`) for `s` in `[0, h]`.
 //!
 //! Where the slope `du` comes from, best first:
 //! - the source has already stepped to `t + h` in this step (Gauss-Seidel,
 //!   a source earlier in the order): `(u(t+h) - u(t))/h`, an
-//!   interpolation between two known values (second-order accurate);
+//!   interpolation between two known values (second-order accurate); in
+//!   the interpolating Gauss-Seidel, from a source that gives output
+//!   derivatives, the quadratic through both values with the slopes'
+//!   change ([`smooth`]), or across a bend the Taylor polynomials of the
+//!   two ends ([`InputSlopes::step_gauss_seidel`]);
 //! - the source declares `maxOutputDerivativeOrder >= 1`: its
 //!   `fmi2GetRealOutputDerivatives` at `t`;
 //! - otherwise a polynomial extrapolation from the past communication
@@ -44,6 +48,10 @@ struct Receiver {
     vrs: Vec<u32>,
     orders: Vec<i32>,
     values: Vec<f64>,
+    /// The second derivatives of the same inputs (order 2 each), given
+    /// only where a source's curvature is followed.
+    second_orders: Vec<i32>,
+    curvatures: Vec<f64>,
 }
 
 /// The output derivatives one source gives, and its call's buffers.
@@ -54,6 +62,13 @@ struct Source {
     orders: Vec<i32>,
     slots: Vec<usize>,
     values: Vec<f64>,
+    /// Does it give second derivatives too (`maxOutputDerivativeOrder`
+    /// >= 2, and the algorithm follows curvatures)?
+    second: bool,
+    second_orders: Vec<i32>,
+    /// And third derivatives (`maxOutputDerivativeOrder` >= 3)?
+    third: bool,
+    third_orders: Vec<i32>,
 }
 
 /// What an interpolating algorithm keeps from step to step.
@@ -79,6 +94,16 @@ pub struct InputSlopes {
     position: Vec<usize>,
     /// Each slot's value at the start of a piece of a split step.
     piece_value: Vec<f64>,
+    /// The source's second derivative of each slot that has one, at the
+    /// start and at the end of the step (see [`Self::with_curvatures`]).
+    start_curvature: Vec<f64>,
+    end_curvature: Vec<f64>,
+    /// Does the slot's source give its second derivative?
+    curved: Vec<bool>,
+    /// The source's third derivative of each slot that has one, at the
+    /// start and at the end of the step.
+    start_jerk: Vec<f64>,
+    end_jerk: Vec<f64>,
 }
 
 impl InputSlopes {
@@ -124,6 +149,8 @@ impl InputSlopes {
             r.vrs.push(conn.to.vr);
             r.orders.push(1);
             r.values.push(0.0);
+            r.second_orders.push(2);
+            r.curvatures.push(0.0);
             if derivatives[src] && !derivative_slots[src].iter().any(|&(_, s)| s == slot) {
                 derivative_slots[src].push((conn.from.vr, slot));
             }
@@ -138,6 +165,10 @@ impl InputSlopes {
                 orders: vec![1; d.len()],
                 slots: d.iter().map(|&(_, s)| s).collect(),
                 values: vec![0.0; d.len()],
+                second: false,
+                second_orders: vec![2; d.len()],
+                third: false,
+                third_orders: vec![3; d.len()],
             })
             .collect();
         let mut position = vec![0; n];
@@ -163,7 +194,38 @@ impl InputSlopes {
             extrapolated: vec![0.0; reals],
             position,
             piece_value: vec![0.0; reals],
+            start_curvature: vec![0.0; reals],
+            end_curvature: vec![0.0; reals],
+            curved: vec![false; reals],
+            start_jerk: vec![0.0; reals],
+            end_jerk: vec![0.0; reals],
         }
+    }
+
+    /// Also read the second output derivative of every source that gives
+    /// one (`maxOutputDerivativeOrder` >= 2), for
+    /// [`Self::step_gauss_seidel`]: after a bend, an input then follows
+    /// the quadratic from the step's end (value, slope, curvature) instead
+    /// of its tangent. A valve's section opening from zero is straight only
+    /// while the spool moves at constant speed; it accelerates there, and
+    /// the end tangent held back over the piece after the bend was off by
+    /// ½·A''·(h - s)², an error set by where the bend falls in the step,
+    /// not by h, that kept the error's ratio per halving of the step at 1.
+    pub fn with_curvatures<S: Simulator>(mut self, c: &mut Coupling<'_, S>) -> Self {
+        for s in &mut self.sources {
+            let order = c
+                .simulator(s.instance)
+                .capabilities()
+                .max_output_derivative_order;
+            s.second = order >= 2;
+            s.third = order >= 3;
+            if s.second {
+                for &slot in &s.slots {
+                    self.curved[slot] = true;
+                }
+            }
+        }
+        self
     }
 
     /// `u(t)` of pool slot `slot` at the start of the step.
@@ -222,6 +284,26 @@ impl InputSlopes {
             for (&slot, &d) in s.slots.iter().zip(&s.values) {
                 self.extrapolated[slot] = d;
             }
+            if s.second {
+                c.simulator(s.instance).get_real_output_derivatives(
+                    &s.vrs,
+                    &s.second_orders,
+                    &mut s.values,
+                )?;
+                for (&slot, &d) in s.slots.iter().zip(&s.values) {
+                    self.start_curvature[slot] = d;
+                }
+            }
+            if s.third {
+                c.simulator(s.instance).get_real_output_derivatives(
+                    &s.vrs,
+                    &s.third_orders,
+                    &mut s.values,
+                )?;
+                for (&slot, &d) in s.slots.iter().zip(&s.values) {
+                    self.start_jerk[slot] = d;
+                }
+            }
         }
         self.previous_step = Some(h);
         Ok(())
@@ -276,6 +358,26 @@ impl InputSlopes {
             for (&slot, &d) in s.slots.iter().zip(&s.values) {
                 self.end_slope[slot] = d;
             }
+            if s.second {
+                c.simulator(i).get_real_output_derivatives(
+                    &s.vrs,
+                    &s.second_orders,
+                    &mut s.values,
+                )?;
+                for (&slot, &d) in s.slots.iter().zip(&s.values) {
+                    self.end_curvature[slot] = d;
+                }
+            }
+            if s.third {
+                c.simulator(i).get_real_output_derivatives(
+                    &s.vrs,
+                    &s.third_orders,
+                    &mut s.values,
+                )?;
+                for (&slot, &d) in s.slots.iter().zip(&s.values) {
+                    self.end_jerk[slot] = d;
+                }
+            }
         }
         Ok(())
     }
@@ -284,15 +386,17 @@ impl InputSlopes {
     /// sources earlier in the order are at `t + h`, and
     /// [`Self::read_source_end`] has read their output derivatives there).
     /// An input from such a source follows the chord between its two
-    /// values, except where the source's derivatives at the two ends say
-    /// the signal bends inside the step (see [`bend`]): then it follows
-    /// the two tangents, and the step is taken in pieces at the instants
-    /// where they meet. A valve's flow section opening from zero or
-    /// reaching its stop is such a bend: the chord across it is off by up
-    /// to h·|Δu'|/8, by an amount that depends on where the bend falls in
-    /// the step, and that made the error's ratio from one step to its
-    /// half anything from 1.5 to 6.6. The tangents meet the two pieces of
-    /// a straight-sided bend exactly.
+    /// values ([`smooth`] where the source gives output derivatives),
+    /// except where the source's derivatives at the two ends say the
+    /// signal bends inside the step (see [`bend`]): then it follows the
+    /// Taylor polynomial of each end on its side (the tangents; quadratics
+    /// and cubics where the source gives orders 2 and 3, see
+    /// [`curved_bend`], [`cubic_bend`], [`integral_curvature`]), and the
+    /// step is taken in pieces at the instants where they meet. A valve's
+    /// flow section opening from zero or reaching its stop is such a bend:
+    /// the chord across it is off by up to h·|Δu'|/8, by an amount that
+    /// depends on where the bend falls in the step, and that made the
+    /// error's ratio from one step to its half anything from 1.5 to 6.6.
     pub fn step_gauss_seidel<S: Simulator>(
         &mut self,
         c: &mut Coupling<'_, S>,
@@ -311,13 +415,26 @@ impl InputSlopes {
         let mut bends: Vec<Option<f64>> = Vec::with_capacity(self.receivers[i].slopes.len());
         for s in &self.receivers[i].slopes {
             let b = if stepped(s.source) && self.derived[s.slot] {
-                bend(
-                    self.start[s.slot],
-                    now[s.slot],
-                    self.extrapolated[s.slot],
-                    self.end_slope[s.slot],
-                    h,
-                )
+                let (u0, u1) = (self.start[s.slot], now[s.slot]);
+                let (d0, d1) = (self.extrapolated[s.slot], self.end_slope[s.slot]);
+                bend(u0, u1, d0, d1, h).map(|k| {
+                    if self.curved[s.slot] {
+                        let (c0, c1) = (self.start_curvature[s.slot], self.end_curvature[s.slot]);
+                        let (j0, j1) = (self.start_jerk[s.slot], self.end_jerk[s.slot]);
+                        let ends = Ends {
+                            u0,
+                            u1,
+                            d0,
+                            d1,
+                            c0,
+                            c1,
+                        };
+                        let q = curved_bend(ends, h, k);
+                        cubic_bend(ends, j0, j1, h, q)
+                    } else {
+                        k
+                    }
+                })
             } else {
                 None
             };
@@ -325,10 +442,6 @@ impl InputSlopes {
                 cuts.push(x);
             }
             bends.push(b);
-        }
-        if cuts.is_empty() {
-            self.write_inputs(c, i, h, true)?;
-            return c.do_step(i, t, h);
         }
         cuts.sort_by(f64::total_cmp);
         cuts.dedup_by(|b, a| *b - *a <= 1e-9 * h);
@@ -338,37 +451,71 @@ impl InputSlopes {
             let last = n + 1 == cuts.len();
             let now = &c.exchange.pools.real;
             let r = &mut self.receivers[i];
-            for ((v, s), bend) in r.values.iter_mut().zip(&r.slopes).zip(&bends) {
+            let mut curved = false;
+            for (((v, w), s), bend) in r
+                .values
+                .iter_mut()
+                .zip(r.curvatures.iter_mut())
+                .zip(&r.slopes)
+                .zip(&bends)
+            {
                 let (u0, u1) = (self.start[s.slot], now[s.slot]);
-                // Both lines are monotone between the two known values
+                // Both pieces are monotone between the two known values
                 // (a bend is only taken where the derivatives do not
                 // change sign): kept in their range against rounding, so
                 // that a section opening from zero never starts below it.
                 let within = |x: f64| x.clamp(u0.min(u1), u0.max(u1));
-                let (value, slope) = match *bend {
+                let (value, slope, curvature) = match *bend {
                     Some(k) => {
                         let (d0, d1) = (self.extrapolated[s.slot], self.end_slope[s.slot]);
-                        if b <= k {
-                            (within(u0 + d0 * a), d0)
+                        let (c0, c1) = if self.curved[s.slot] {
+                            (self.start_curvature[s.slot], self.end_curvature[s.slot])
                         } else {
-                            (within(u1 - d1 * (h - a)), d1)
+                            (0.0, 0.0)
+                        };
+                        let (j0, j1) = (self.start_jerk[s.slot], self.end_jerk[s.slot]);
+                        // The receiver takes quadratics: on each piece, the
+                        // one of the cubic's integral over it (see
+                        // [`integral_curvature`]), anchored at the piece's
+                        // end nearer the step end its cubic comes from.
+                        let len = b - a;
+                        if b <= k {
+                            let value = u0 + d0 * a + 0.5 * c0 * a * a + j0 * a * a * a / 6.0;
+                            let slope = d0 + c0 * a + 0.5 * j0 * a * a;
+                            let g = integral_curvature(c0 + j0 * a, j0, len);
+                            (within(value), slope, g)
+                        } else {
+                            let r = h - b;
+                            let value = u1 - d1 * r + 0.5 * c1 * r * r - j1 * r * r * r / 6.0;
+                            let slope = d1 - c1 * r + 0.5 * j1 * r * r;
+                            let g = integral_curvature(c1 - j1 * r, -j1, len);
+                            (
+                                within(value - slope * len + 0.5 * g * len * len),
+                                slope - g * len,
+                                g,
+                            )
                         }
+                    }
+                    None if stepped(s.source)
+                        && self.derived[s.slot]
+                        && agrees(u0, u1, self.extrapolated[s.slot], self.end_slope[s.slot], h) =>
+                    {
+                        let (d0, d1) = (self.extrapolated[s.slot], self.end_slope[s.slot]);
+                        smooth(u0, u1, d0, d1, h).at(a)
                     }
                     None if stepped(s.source) => {
                         let m = (u1 - u0) / h;
-                        (within(u0 + m * a), m)
+                        (within(u0 + m * a), m, 0.0)
                     }
                     None => {
                         let e = self.extrapolated[s.slot];
-                        (u0 + e * a, e)
+                        (u0 + e * a, e, 0.0)
                     }
                 };
                 self.piece_value[s.slot] = value;
-                *v = if s.factor == 1.0 {
-                    slope
-                } else {
-                    s.factor * slope
-                };
+                *v = s.factor * slope;
+                *w = s.factor * curvature;
+                curved |= curvature != 0.0;
             }
             let (piece, interpolated) = (&self.piece_value, &r.interpolated);
             let sim = &mut c.simulators[i];
@@ -380,6 +527,9 @@ impl InputSlopes {
                 }
             })?;
             sim.set_real_input_derivatives(&r.vrs, &r.orders, &r.values)?;
+            if curved {
+                sim.set_real_input_derivatives(&r.vrs, &r.second_orders, &r.curvatures)?;
+            }
             let from = t + a;
             let to = if last { t + h } else { t + b };
             c.do_step(i, from, to - from)?;
@@ -464,9 +614,273 @@ pub fn bend(u0: f64, u1: f64, d0: f64, d1: f64, h: f64) -> Option<f64> {
     (s > 1e-9 * h && s < h * (1.0 - 1e-9)).then_some(s)
 }
 
+/// `u(s) = value + slope·s + curvature·s²/2`, `s` from a step's start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quadratic {
+    pub value: f64,
+    pub slope: f64,
+    pub curvature: f64,
+}
+
+impl Quadratic {
+    /// Value, slope and curvature at `s`.
+    pub fn at(&self, s: f64) -> (f64, f64, f64) {
+        (
+            self.value + self.slope * s + 0.5 * self.curvature * s * s,
+            self.slope + self.curvature * s,
+            self.curvature,
+        )
+    }
+}
+
+/// The input over a step of `h` where the signal does not bend (values
+/// `u0`, `u1`, derivatives `d0`, `d1` at the ends): the quadratic through
+/// both values whose slope changes by `d1 - d0` over the step, exact for
+/// any quadratic signal. The chord is off by `u''·s(h - s)/2` inside the
+/// step, of one sign along a curve: the cylinder's position and
+/// acceleration into the piezo drifted by that from step to step (the
+/// trial-1 gap at 0.25 ms was 10x this one's).
+pub fn smooth(u0: f64, u1: f64, d0: f64, d1: f64, h: f64) -> Quadratic {
+    let curvature = (d1 - d0) / h;
+    Quadratic {
+        value: u0,
+        slope: (u1 - u0) / h - 0.5 * curvature * h,
+        curvature,
+    }
+}
+
+/// Do a signal's values at the two ends of a step of `h` agree with its
+/// derivatives there, as those of a smooth signal do: the chord's slope
+/// between the two derivatives (a quadratic's is their mean)? Across a jump
+/// (the cylinder's acceleration when the brake bites) it is far outside,
+/// and the quadratic of [`smooth`] would overshoot where the chord stays
+/// between the two values.
+pub fn agrees(u0: f64, u1: f64, d0: f64, d1: f64, h: f64) -> bool {
+    let m = (u1 - u0) / h;
+    d0.min(d1) <= m && m <= d0.max(d1)
+}
+
+/// A signal's values, first and second derivatives at the two ends of a
+/// step.
+#[derive(Debug, Clone, Copy)]
+pub struct Ends {
+    pub u0: f64,
+    pub u1: f64,
+    pub d0: f64,
+    pub d1: f64,
+    pub c0: f64,
+    pub c1: f64,
+}
+
+/// Where the quadratics from the two ends of a step of `h` (each end's
+/// value, slope and curvature, see [`Ends`]) meet, near the tangents'
+/// meeting point `k` ([`bend`]). A bend is a kink between two smooth
+/// pieces; each quadratic is the piece on its side to third order, so
+/// where they meet is the kink to second order, where the tangents' is only
+/// to first. Their difference is a quadratic in the instant: its root in
+/// the step nearest `k`; where the pieces only touch (a spool starting
+/// from rest on an edge's corner bends the section's second derivative
+/// alone, the two roots merge) or pass each other, the instant they come
+/// closest. `k` itself where none is inside the step.
+pub fn curved_bend(e: Ends, h: f64, k: f64) -> f64 {
+    // end(s) - start(s) = a·s² + b·s + g, s from the step's start.
+    let a = 0.5 * (e.c1 - e.c0);
+    let b = e.d1 - e.c1 * h - e.d0;
+    let g = e.u1 - e.d1 * h + 0.5 * e.c1 * h * h - e.u0;
+    let inside = |s: f64| s > 1e-9 * h && s < h * (1.0 - 1e-9);
+    let candidates: [f64; 2] = if a.abs() * h <= 1e-12 * b.abs() {
+        [-g / b, f64::NAN]
+    } else {
+        let disc = b * b - 4.0 * a * g;
+        if disc <= 0.0 {
+            [-b / (2.0 * a), f64::NAN]
+        } else {
+            // The root without cancellation, and the other from the
+            // product of the two.
+            let q = -0.5 * (b + b.signum() * disc.sqrt());
+            [q / a, g / q]
+        }
+    };
+    candidates
+        .into_iter()
+        .filter(|s| s.is_finite() && inside(*s))
+        .min_by(|x, y| (x - k).abs().total_cmp(&(y - k).abs()))
+        .unwrap_or(k)
+}
+
+/// The curvature of the quadratic with a cubic's value and slope at one end
+/// of a piece of length `length` (curvature `curvature`, third derivative
+/// `jerk` there, both taken in the direction away from that end) and the
+/// same integral over the piece: `curvature + jerk·length/4`. Across a
+/// valve's kink the cylinder takes in what the section lets through over
+/// the piece after it, its integral first: the Taylor quadratic misses
+/// `jerk·length⁴/24` of it, a figure set by where the kink falls, the
+/// same in two grids whose steps end there, and at 1 ms five times the
+/// rest of the coupling error.
+pub fn integral_curvature(curvature: f64, jerk: f64, length: f64) -> f64 {
+    curvature + 0.25 * jerk * length
+}
+
+/// Where the cubic Taylor polynomials of the two ends of a step of `h`
+/// (`e` and the third derivatives `j0`, `j1`) meet: Newton's method on
+/// their difference from `q`, the quadratics' meeting point
+/// ([`curved_bend`]); `q` where it leaves the step or does not settle.
+pub fn cubic_bend(e: Ends, j0: f64, j1: f64, h: f64, q: f64) -> f64 {
+    let gap = |s: f64| {
+        let r = h - s;
+        (e.u1 - e.d1 * r + 0.5 * e.c1 * r * r - j1 * r * r * r / 6.0)
+            - (e.u0 + e.d0 * s + 0.5 * e.c0 * s * s + j0 * s * s * s / 6.0)
+    };
+    let rate = |s: f64| {
+        let r = h - s;
+        (e.d1 - e.c1 * r + 0.5 * j1 * r * r) - (e.d0 + e.c0 * s + 0.5 * j0 * s * s)
+    };
+    let mut s = q;
+    for _ in 0..20 {
+        let d = rate(s);
+        if d == 0.0 || !d.is_finite() {
+            return q;
+        }
+        let next = s - gap(s) / d;
+        if !(next > 1e-9 * h && next < h * (1.0 - 1e-9)) {
+            return q;
+        }
+        if (next - s).abs() <= 1e-12 * h {
+            return next;
+        }
+        s = next;
+    }
+    q
+}
+
 #[cfg(test)]
 mod tests {
-    use super::bend;
+    use super::{agrees, bend, cubic_bend, curved_bend, integral_curvature, smooth, Ends};
+
+    #[test]
+    fn the_integral_quadratic_keeps_the_cubic_integral() {
+        // p(r) = 1 + 2r + 30r²/2 + 900r³/6 over [0, 0.01] from its end.
+        let (c, j, l): (f64, f64, f64) = (30.0, 900.0, 0.01);
+        let g = integral_curvature(c, j, l);
+        let cubic = l + l * l + c * l.powi(3) / 6.0 + j * l.powi(4) / 24.0;
+        let quadratic = l + l * l + g * l.powi(3) / 6.0;
+        assert!((cubic - quadratic).abs() < 1e-15, "{cubic} {quadratic}");
+        // The Taylor quadratic alone misses j·l⁴/24.
+        let taylor = l + l * l + c * l.powi(3) / 6.0;
+        assert!((cubic - taylor - j * l.powi(4) / 24.0).abs() < 1e-17);
+    }
+
+    #[test]
+    fn the_cubics_of_a_section_opening_with_a_jerk_meet_where_it_opens() {
+        // 0 until 0.35 ms, then r·τ + a·τ²/2 + j·τ³/6.
+        let (h, k, r, acc, jerk): (f64, f64, f64, f64, f64) = (1e-3, 3.5e-4, 1.5, 2e3, 4e6);
+        let tau = h - k;
+        let ends = Ends {
+            u0: 0.0,
+            u1: r * tau + 0.5 * acc * tau * tau + jerk * tau.powi(3) / 6.0,
+            d0: 0.0,
+            d1: r + acc * tau + 0.5 * jerk * tau * tau,
+            c0: 0.0,
+            c1: acc + jerk * tau,
+        };
+        let tangents = bend(ends.u0, ends.u1, ends.d0, ends.d1, h).unwrap();
+        let q = curved_bend(ends, h, tangents);
+        // The quadratics are off; the cubics meet at the opening.
+        assert!((q - k).abs() > 1e-6, "{q}");
+        let s = cubic_bend(ends, 0.0, jerk, h, q);
+        assert!((s - k).abs() < 1e-12, "{s}");
+    }
+
+    #[test]
+    fn the_quadratics_of_an_accelerating_ramp_from_rest_meet_where_it_starts() {
+        // 0 until 0.3 ms, then u = r·τ + a·τ²/2 (τ from 0.3 ms): a section
+        // opening from zero as the spool accelerates through the edge.
+        let (h, k, r, acc) = (1e-3, 3e-4, 2.0, 3e3);
+        let tau = h - k;
+        let ends = Ends {
+            u0: 0.0,
+            u1: r * tau + 0.5 * acc * tau * tau,
+            d0: 0.0,
+            d1: r + acc * tau,
+            c0: 0.0,
+            c1: acc,
+        };
+        let tangents = bend(ends.u0, ends.u1, ends.d0, ends.d1, h).unwrap();
+        // The end tangent, steeper than the ramp's start, meets zero late.
+        assert!(tangents > k + 1e-5, "{tangents}");
+        let s = curved_bend(ends, h, tangents);
+        assert!((s - k).abs() < 1e-12, "{s}");
+    }
+
+    #[test]
+    fn a_quadratic_start_from_a_corner_is_cut_where_it_touches() {
+        // Held at 1 until 0.4 ms, then 1 - a·τ²/2: value and slope are
+        // continuous there, only the curvature jumps.
+        let (h, k, acc) = (1e-3, 4e-4, 5e3);
+        let tau = h - k;
+        let ends = Ends {
+            u0: 1.0,
+            u1: 1.0 - 0.5 * acc * tau * tau,
+            d0: 0.0,
+            d1: -acc * tau,
+            c0: 0.0,
+            c1: -acc,
+        };
+        let tangents = bend(ends.u0, ends.u1, ends.d0, ends.d1, h).unwrap();
+        assert!((tangents - (h - 0.5 * tau)).abs() < 1e-12, "{tangents}");
+        // A double root is found to √ε only (rounding splits it), which is
+        // all it needs: the pieces agree to second order there.
+        let s = curved_bend(ends, h, tangents);
+        assert!((s - k).abs() < 1e-6 * h, "{s}");
+    }
+
+    #[test]
+    fn the_smooth_quadratic_is_any_quadratic_signal_itself() {
+        // u = 2 - 3s + 40s² over a step of 0.1 from 0.3.
+        let u = |s: f64| 2.0 - 3.0 * s + 40.0 * s * s;
+        let du = |s: f64| -3.0 + 80.0 * s;
+        let (t, h) = (0.3, 0.1);
+        let q = smooth(u(t), u(t + h), du(t), du(t + h), h);
+        for k in 0..=4 {
+            let s = h * k as f64 / 4.0;
+            let (value, slope, curvature) = q.at(s);
+            assert!((value - u(t + s)).abs() < 1e-12, "{s}");
+            assert!((slope - du(t + s)).abs() < 1e-11, "{s}");
+            assert!((curvature - 80.0).abs() < 1e-9);
+        }
+        // A chord would be off by 40·s(h - s) in the middle: 0.1.
+        let (mid, _, _) = q.at(0.5 * h);
+        let chord = 0.5 * (u(t) + u(t + h));
+        assert!((chord - mid - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_jump_disagrees_with_its_derivatives_and_a_curve_agrees() {
+        // A step of 1 inside [0, 1 ms], flat on both sides.
+        assert!(!agrees(0.0, 1.0, 0.0, 0.0, 1e-3));
+        // ... or with a decay after it.
+        assert!(!agrees(0.0, 1.0, 0.0, -50.0, 1e-3));
+        // sin over a hundredth of its period.
+        let (w, h, t) = (2.0 * std::f64::consts::PI, 0.01, 0.1);
+        let (u0, u1) = ((w * t).sin(), (w * (t + h)).sin());
+        let (d0, d1) = (w * (w * t).cos(), w * (w * (t + h)).cos());
+        assert!(agrees(u0, u1, d0, d1, h));
+    }
+
+    #[test]
+    fn without_curvature_the_tangents_meeting_point_stays() {
+        let (h, rate) = (1e-3, 2.0);
+        let ends = Ends {
+            u0: 0.0,
+            u1: rate * 7e-4,
+            d0: 0.0,
+            d1: rate,
+            c0: 0.0,
+            c1: 0.0,
+        };
+        let k = bend(ends.u0, ends.u1, ends.d0, ends.d1, h).unwrap();
+        assert!((curved_bend(ends, h, k) - k).abs() < 1e-15);
+    }
 
     #[test]
     fn the_tangents_of_a_ramp_from_rest_meet_where_it_starts() {
