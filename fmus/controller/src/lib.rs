@@ -13,8 +13,19 @@
 //! Discrete time: the program runs at t_k = t0 + k·T_s. A `doStep(t, h)`
 //! runs every sample instant in [t, t + h) with the input `y` set before the
 //! call (zero-order hold); the outputs after the call are those of the last
-//! sample. No output depends directly on `y` within a step, so the loop
-//! through the plant needs no iteration.
+//! sample.
+//!
+//! A sample instant runs when its input arrives: at a communication point
+//! t that is a sample instant not yet taken, setting `y` runs that sample
+//! provisionally, from the program's state before it, and the outputs
+//! answer the y just set (direct feedthrough, declared: every output
+//! depends on `y`). Setting `y` again re-runs it from the same state (the
+//! last value wins); the `doStep` from t commits it. Until `y` is set at t
+//! the outputs stay those of the previous sample (the left limit), so a
+//! host that reads the outputs after a step and sets the inputs before the
+//! next sees what it saw before. Jacobi hosts that pass feedthrough at the
+//! communication point get the command of y(t) for [t, t + h), as a
+//! Gauss-Seidel host stepping the controller first does.
 
 pub mod bec;
 pub mod clock;
@@ -167,37 +178,37 @@ pub struct Controller {
 
     // ---- outputs (Table 1 and the learning state) -----------------------
     /// Solenoid 1 of the 5/3 valve DPa
-    #[variable(vr = 36, causality = output, variability = discrete, unit = "V", depends_on = [])]
+    #[variable(vr = 36, causality = output, variability = discrete, unit = "V", depends_on = [y])]
     pub u1: f64,
     /// Solenoid 2 of the 5/3 valve DPa
-    #[variable(vr = 37, causality = output, variability = discrete, unit = "V", depends_on = [])]
+    #[variable(vr = 37, causality = output, variability = discrete, unit = "V", depends_on = [y])]
     pub u2: f64,
     /// Solenoid of the brake valve DPf (on = brake released)
-    #[variable(vr = 38, causality = output, variability = discrete, unit = "V", depends_on = [])]
+    #[variable(vr = 38, causality = output, variability = discrete, unit = "V", depends_on = [y])]
     pub u3: f64,
     /// Piezo amplifier input (5 V nominal, PI output in the piezo phase)
-    #[variable(vr = 39, causality = output, variability = discrete, unit = "V", depends_on = [])]
+    #[variable(vr = 39, causality = output, variability = discrete, unit = "V", depends_on = [y])]
     pub u_a: f64,
     /// Phase: 0 Reference, 1 AR, 2 AL, 3 S, 4 RR, 5 Piezo, 6 Done, 7 Failed
-    #[variable(vr = 40, causality = output, depends_on = [])]
+    #[variable(vr = 40, causality = output, depends_on = [y])]
     pub phase: i32,
     /// Trials (AR runs) started so far, k
-    #[variable(vr = 41, causality = output, depends_on = [])]
+    #[variable(vr = 41, causality = output, depends_on = [y])]
     pub trial: i32,
     /// Braking start y_f,k of the current (or next) trial
-    #[variable(vr = 42, causality = output, variability = discrete, unit = "m", depends_on = [])]
+    #[variable(vr = 42, causality = output, variability = discrete, unit = "m", depends_on = [y])]
     pub y_f: f64,
     /// Gross error eps_k = y_p - y_k of the last trial (0 before the first)
-    #[variable(vr = 43, causality = output, variability = discrete, unit = "m", depends_on = [])]
+    #[variable(vr = 43, causality = output, variability = discrete, unit = "m", depends_on = [y])]
     pub epsilon: f64,
     /// Positioned (phase Done)
-    #[variable(vr = 44, causality = output, depends_on = [])]
+    #[variable(vr = 44, causality = output, depends_on = [y])]
     pub done: bool,
     /// Convergence factor lambda of the last learning update
-    #[variable(vr = 45, causality = output, variability = discrete, unit = "1", depends_on = [])]
+    #[variable(vr = 45, causality = output, variability = discrete, unit = "1", depends_on = [y])]
     pub lambda: f64,
     /// Quantised load position the controller works with
-    #[variable(vr = 46, causality = output, variability = discrete, unit = "m", depends_on = [])]
+    #[variable(vr = 46, causality = output, variability = discrete, unit = "m", depends_on = [y])]
     pub y_q: f64,
 
     // ---- parameters: piezo PI, the notch at the loaded stage's resonance --
@@ -229,6 +240,9 @@ pub struct Controller {
 
     bec: Bec,
     clock: SampleClock,
+    /// The communication point reached [s]: where a sample may run
+    /// provisionally when `y` is set (see the crate documentation).
+    now: f64,
     /// Unused: the controller has no continuous states (see its
     /// `OdeModel`), but the trait hands out an integrator.
     integrator: Integrator,
@@ -291,7 +305,14 @@ impl Controller {
     }
 
     fn publish(&mut self) {
-        let b = &self.bec;
+        // Taken out and put back (no copy): `publish_from` writes `self`.
+        let b = std::mem::take(&mut self.bec);
+        self.publish_from(&b);
+        self.bec = b;
+    }
+
+    /// The outputs of the program in state `b`.
+    fn publish_from(&mut self, b: &Bec) {
         let s = b.signals();
         (self.u1, self.u2, self.u3, self.u_a) = (s.u1, s.u2, s.u3, s.u_a);
         self.phase = b.phase().code();
@@ -319,12 +340,17 @@ impl Model for Controller {
     fn initialize(&mut self, _cx: &StepContext, t0: f64) -> Result<(), ModelError> {
         self.bec = Bec::new(self.settings(), self.y);
         self.clock = SampleClock::new(t0, self.t_s);
+        self.now = t0;
         self.publish();
         Ok(())
     }
 
     fn do_step(&mut self, cx: &StepContext, t: f64, h: f64) -> Result<StepOutcome, ModelError> {
         let end = t + h;
+        // The provisional sample at t (if any) is committed here by
+        // running it again from the same state with the same y: the
+        // program is deterministic, so it lands exactly where it did.
+        self.now = end;
         loop {
             if self.step_timer(cx, t, h) {
                 break;
@@ -344,6 +370,15 @@ impl Model for Controller {
         }
         self.publish();
         Ok(StepOutcome::Completed)
+    }
+
+    /// `y` was set between steps: if the communication point is a sample
+    /// instant not yet taken, the outputs answer that sample run with this
+    /// y; else they stay those of the last sample.
+    fn calculate_outputs(&mut self) {
+        if let Some(b) = self.provisional_sample() {
+            self.publish_from(&b);
+        }
     }
 
     /// No continuous states.
@@ -388,6 +423,7 @@ impl Controller {
             return false;
         }
         if roll_back && at < t + h - tol {
+            self.now = at;
             cx.end_step_early(
                 at,
                 format!(
@@ -398,6 +434,24 @@ impl Controller {
             return true;
         }
         false
+    }
+
+    /// The program after the sample due at the communication point, run
+    /// from a copy with `y` as set now, or `None` if no sample is due
+    /// there. The braking timer fires first if it is due (as the step
+    /// from here would fire it); the notes are logged when the step
+    /// commits the sample.
+    fn provisional_sample(&self) -> Option<Bec> {
+        let tol = self.clock.tolerance();
+        if (self.clock.next_time() - self.now).abs() > tol {
+            return None;
+        }
+        let mut b = self.bec.clone();
+        if self.timer_at().is_some_and(|at| at < self.now + tol) {
+            b.fire_timer();
+        }
+        b.sample(self.y);
+        Some(b)
     }
 
     /// Run the program at the sample instants `due`, with `y` as held now.

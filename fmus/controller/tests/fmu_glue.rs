@@ -1,6 +1,7 @@
 //! The FMU glue through the export layer's safe `Instance` (no C ABI):
-//! variable table of the interface, no direct feedthrough, zero-order hold
-//! of y across a step and the sampling of long and short steps.
+//! variable table of the interface, zero-order hold of y across a step
+//! and the sampling of long and short steps (the provisional sample when
+//! y is set at a sample instant: provisional_sample.rs).
 
 use controller::Controller;
 use fmu_export::fmi2::c_api::fmi2Status::OK;
@@ -25,16 +26,12 @@ fn started(y: f64) -> Instance<Controller> {
 }
 
 #[test]
-fn interface_names_and_no_direct_feedthrough() {
+fn interface_names() {
     for name in [
         "u1", "u2", "u3", "u_a", "phase", "trial", "y_f", "epsilon", "done",
     ] {
         let spec = Controller::spec_by_name(name).unwrap();
         assert_eq!(spec.causality, Causality::Output, "{name}");
-        assert!(
-            spec.depends_on.is_empty(),
-            "{name} must not depend on y directly"
-        );
     }
     assert_eq!(
         Controller::spec_by_name("y").unwrap().causality,
@@ -79,11 +76,11 @@ fn a_step_samples_every_instant_in_it_with_y_held() {
 
 #[test]
 fn outputs_change_only_at_samples() {
-    // y jumps past y_f between samples: nothing changes until the next one.
+    // y jumps past y_f: nothing changes until the sample that sees it.
     let mut i = started(0.0);
     assert_eq!(i.do_step(0.0, 0.030), OK); // AR
     assert_eq!(i.set_real(&[vr("y")], &[0.221]), OK);
-    assert_eq!(i.model().phase, 1, "setting y changes no output");
+    assert_eq!(i.model().phase, 1, "setting y alone runs no sample");
     assert_eq!(i.do_step(0.030, 0.001), OK);
     assert_eq!(
         i.model().phase,
