@@ -37,6 +37,10 @@ pub struct Connection {
     /// (declared in the FMU's `ModelStructure`): a new input value changes
     /// that instance's outputs at the same instant.
     pub feeds_through: bool,
+    /// The inputs (value references) of the source instance that the
+    /// output it starts at depends on directly; `None`: every input (a
+    /// graph built by hand, or an FMU that does not say).
+    pub source_depends_on: Option<Vec<u32>>,
     /// A Real output of continuous variability: a signal an algorithm may
     /// interpolate or extrapolate over a step (not a sampled, discrete one).
     pub continuous: bool,
@@ -125,6 +129,21 @@ impl Graph {
                     kind,
                     label: l.label.clone(),
                     feeds_through: w.nodes[l.to.instance].fmu.input_feeds_through(l.to.index),
+                    source_depends_on: w.nodes[l.from.instance]
+                        .fmu
+                        .direct_dependencies(l.from.index)
+                        .map(|inputs| {
+                            inputs
+                                .iter()
+                                .map(|&index| {
+                                    w.var(crate::wiring::VarRef {
+                                        instance: l.from.instance,
+                                        index,
+                                    })
+                                    .value_reference
+                                })
+                                .collect()
+                        }),
                     continuous: kind == ValueKind::Real
                         && w.var(l.from).variability == Variability::Continuous,
                     linear: l.linear,
@@ -221,6 +240,7 @@ impl Graph {
             kind: ValueKind::Real,
             label,
             feeds_through,
+            source_depends_on: None,
             continuous: true,
             linear: None,
         });
@@ -229,56 +249,64 @@ impl Graph {
 
     /// A cycle of direct feedthrough, as the connections' labels in the
     /// order values travel: instance A's output feeds instance B's input
-    /// that reaches B's outputs directly, one of which feeds ... A again.
-    /// At instance level (an input that feeds through is taken to reach
-    /// every output of its instance): a cycle found that way that does not
-    /// exist between the variables only costs one more pass that changes
-    /// nothing.
+    /// that reaches B's output directly, which feeds ... A again. Between
+    /// variables: a connection's value travels on through its instance
+    /// only to the outputs that declare a dependency on the input it ends
+    /// at (every output, where the description does not say), so two
+    /// instances that each feed through some input are no loop unless
+    /// the dependencies close one.
     pub fn algebraic_loop(&self) -> Option<Vec<usize>> {
-        let n = self.nodes.len();
-        // Instance a -> b when a connection from a ends at an input of b
-        // that feeds through.
-        let edges = |a: usize| {
+        // Connection k -> j when j starts at an output that depends on
+        // the input k ends at, and j ends at an input that feeds through.
+        let next = |k: usize| -> Vec<usize> {
+            let c = &self.connections[k];
             self.connections
                 .iter()
                 .enumerate()
-                .filter(move |(_, c)| c.from.instance == a && c.feeds_through)
+                .filter(|(_, d)| {
+                    d.feeds_through
+                        && d.from.instance == c.to.instance
+                        && d.source_depends_on
+                            .as_ref()
+                            .is_none_or(|inputs| inputs.contains(&c.to.vr))
+                })
+                .map(|(j, _)| j)
+                .collect()
         };
-        // Depth-first search with colours; a grey instance reached again
-        // closes a cycle.
-        let mut colour = vec![0u8; n];
-        let mut via = vec![usize::MAX; n];
-        for root in 0..n {
+        // Depth-first search with colours over the connections that feed
+        // through; a grey connection reached again closes a cycle.
+        let m = self.connections.len();
+        let mut colour = vec![0u8; m];
+        let mut via = vec![usize::MAX; m];
+        for root in (0..m).filter(|&k| self.connections[k].feeds_through) {
             if colour[root] != 0 {
                 continue;
             }
-            let mut stack = vec![(root, edges(root).map(|(k, _)| k).collect::<Vec<_>>())];
+            let mut stack = vec![(root, next(root))];
             colour[root] = 1;
             while let Some((node, pending)) = stack.last_mut() {
                 let node = *node;
-                let Some(k) = pending.pop() else {
+                let Some(j) = pending.pop() else {
                     colour[node] = 2;
                     stack.pop();
                     continue;
                 };
-                let m = self.connections[k].to.instance;
-                if colour[m] == 1 {
-                    // Walk back from `node` to `m` along the connections
-                    // that reached each instance.
-                    let mut cycle = vec![k];
+                if colour[j] == 1 {
+                    // Walk back from `node` to `j` along the connections
+                    // that reached each one.
+                    let mut cycle = vec![node];
                     let mut at = node;
-                    while at != m {
-                        let c = via[at];
-                        cycle.push(c);
-                        at = self.connections[c].from.instance;
+                    while at != j {
+                        at = via[at];
+                        cycle.push(at);
                     }
                     cycle.reverse();
                     return Some(cycle);
                 }
-                if colour[m] == 0 {
-                    colour[m] = 1;
-                    via[m] = k;
-                    stack.push((m, edges(m).map(|(k, _)| k).collect()));
+                if colour[j] == 0 {
+                    colour[j] = 1;
+                    via[j] = node;
+                    stack.push((j, next(j)));
                 }
             }
         }

@@ -221,7 +221,12 @@ impl<S: Simulator> Algorithm<S> for Adaptive {
                 continue;
             }
             let receiver = c.simulator(i).capabilities();
-            if receiver.continuous_states == Some(0) && !conn.feeds_through {
+            // A stateless receiver without feedthrough, or a sampled one
+            // (it reads its inputs at its sample instants, where the
+            // substeps end and where it steps first): no coupling error
+            // reaches it between communication points.
+            let sampled = graph.nodes[i].sample_period.is_some();
+            if receiver.continuous_states == Some(0) && (!conn.feeds_through || sampled) {
                 continue;
             }
             let interpolated = slopes.interpolates(i, k);

@@ -91,6 +91,8 @@ pub struct Topology {
     pub(crate) feeds_through: Vec<bool>,
     /// The connections of a direct-feedthrough cycle, if there is one.
     pub(crate) algebraic_loop: Option<Vec<usize>>,
+    /// The instances a feedthrough pass visits, in its order.
+    pub(crate) pass_order: Vec<usize>,
     pub(crate) loop_solver: LoopSolver,
 }
 
@@ -104,6 +106,7 @@ impl Topology {
             multiples: graph.nodes.iter().map(|n| n.step_multiple as u64).collect(),
             feeds_through,
             algebraic_loop: graph.algebraic_loop(),
+            pass_order: crate::order::feedthrough_pass_order(graph),
             loop_solver: LoopSolver::default(),
         }
     }
@@ -227,9 +230,9 @@ impl<'a, S: Simulator> Coupling<'a, S> {
     }
 
     fn feedthrough_pass(&mut self, n: u64) -> Result<(), Error> {
-        let order = self.order();
-        for &i in order {
-            if self.topology.feeds_through[i] && self.ends(i, n) {
+        let topology = self.topology;
+        for &i in &topology.pass_order {
+            if self.ends(i, n) {
                 self.write_inputs(i)?;
                 self.read_outputs(i)?;
             }
