@@ -31,7 +31,14 @@ What a run does (FMI 2.0, 4.2.4 state machine):
    that feed it; where a cycle leaves no such instance, the first (in
    declaration order) whose inputs from the remaining instances have no
    direct feedthrough (``ModelStructure/Outputs``: ``dependencies`` absent
-   means all inputs, ``""`` none) goes first.
+   means all inputs, ``""`` none) goes first; but before it, a component the
+   system marks as sampled (``samplePeriod`` in its annotation): it samples its
+   inputs at the step's start, which it sees only when nothing it reads from
+   has stepped past it.
+6. Jacobi with feedthrough: after the outputs are read, every instance with a
+   feedthrough input gets its inputs again and its outputs are read again,
+   in the stepping order, repeated until no value changes (an instance
+   visited early may read an output that a later visit renews).
 
 Usage: ``python fmpy_master.py SYSTEM.ssd --output results.csv [--stop-time T]
 [--step H] [--algorithm gauss-seidel|jacobi|jacobi-feedthrough|gauss-seidel-interpolating] [--set inst.var=value]...
@@ -84,6 +91,7 @@ class Component:
     parameters: list[tuple[str, str, str]] = field(default_factory=list)  # (name, type, value)
     step_multiple: int = 1
     tolerance: float | None = None  # the system's choice, over the FMU's DefaultExperiment
+    sampled: bool = False  # the system declares a sample period for it
 
 
 @dataclass
@@ -145,7 +153,8 @@ def read_ssd(path: Path, base: Path | None = None) -> System:
         components.append(Component(
             name=c.get("name"), source=base / c.get("source"), parameters=bindings(c, base),
             step_multiple=int(settings.get("stepMultiple", "1")) if settings is not None else 1,
-            tolerance=float(settings.get("tolerance")) if settings is not None and settings.get("tolerance") else None))
+            tolerance=float(settings.get("tolerance")) if settings is not None and settings.get("tolerance") else None,
+            sampled=settings is not None and settings.get("samplePeriod") is not None))
     connections = []
     conns = child(system, "Connections")
     for k in children(conns, "Connection") if conns is not None else []:
@@ -184,6 +193,7 @@ class Node:
         self.md = md
         self.multiple = component.step_multiple
         self.tolerance = component.tolerance
+        self.sampled = component.sampled
         self.vars = {v.name: v for v in md.modelVariables}
         self.slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
                                modelIdentifier=md.coSimulation.modelIdentifier, instanceName=component.name)
@@ -224,6 +234,8 @@ def stepping_order(nodes: list[Node], links) -> list[int]:
 
     while len(order) < n:
         free = [i for i in range(n) if not placed[i] and not blocked(i, False)]
+        if not free:
+            free = [i for i in range(n) if not placed[i] and nodes[i].sampled]
         if not free:
             free = [i for i in range(n) if not placed[i] and not blocked(i, True)]
         if not free:
@@ -538,11 +550,18 @@ def run(ssd: Path, output: Path, stop_time=None, step=None, algorithm=None, sets
                         read_outputs(i)
                     if algorithm == "jacobi-feedthrough":
                         # Outputs that depend directly on inputs answer the
-                        # inputs of this point: set them again in order.
-                        for i in order:
-                            if i in ending and feeds[i]:
-                                write_inputs(i)
-                                read_outputs(i)
+                        # inputs of this point: set them again in order,
+                        # until nothing changes.
+                        for _ in range(len(nodes) + 1):
+                            before = dict(values)
+                            for i in order:
+                                if i in ending and feeds[i]:
+                                    write_inputs(i)
+                                    read_outputs(i)
+                            if values == before:
+                                break
+                        else:
+                            raise RuntimeError(f"the feedthrough passes at t = {t + h} did not settle")
                 else:
                     raise ValueError(f"unknown algorithm {algorithm}")
                 refresh(n + 1)

@@ -243,6 +243,11 @@ pub struct Controller {
     /// The communication point reached [s]: where a sample may run
     /// provisionally when `y` is set (see the crate documentation).
     now: f64,
+    /// The last step's size [s] and whether its host could redo it: what
+    /// the provisional sample takes the next step to be, for a braking
+    /// timer that step would fire at its start.
+    last_h: f64,
+    last_roll_back: bool,
     /// Unused: the controller has no continuous states (see its
     /// `OdeModel`), but the trait hands out an integrator.
     integrator: Integrator,
@@ -341,6 +346,7 @@ impl Model for Controller {
         self.bec = Bec::new(self.settings(), self.y);
         self.clock = SampleClock::new(t0, self.t_s);
         self.now = t0;
+        (self.last_h, self.last_roll_back) = (self.t_s, false);
         self.publish();
         Ok(())
     }
@@ -351,6 +357,7 @@ impl Model for Controller {
         // running it again from the same state with the same y: the
         // program is deterministic, so it lands exactly where it did.
         self.now = end;
+        (self.last_h, self.last_roll_back) = (h, cx.host_may_roll_back());
         loop {
             if self.step_timer(cx, t, h) {
                 break;
@@ -414,7 +421,8 @@ impl Controller {
         };
         let tol = self.clock.tolerance();
         let roll_back = cx.host_may_roll_back();
-        if at < t + tol || (!roll_back && at < t + 0.5 * h) {
+        let action = timer_action(at, t, h, roll_back, tol);
+        if action == TimerAction::Fire {
             for note in self.bec.fire_timer() {
                 if let Note::Event(m) = note {
                     cx.log_event(|| format!("t = {at} s: {m}"));
@@ -422,7 +430,7 @@ impl Controller {
             }
             return false;
         }
-        if roll_back && at < t + h - tol {
+        if action == TimerAction::EndStep {
             self.now = at;
             cx.end_step_early(
                 at,
@@ -438,19 +446,30 @@ impl Controller {
 
     /// The program after the sample due at the communication point, run
     /// from a copy with `y` as set now, or `None` if no sample is due
-    /// there. The braking timer fires first if it is due (as the step
-    /// from here would fire it); the notes are logged when the step
-    /// commits the sample.
+    /// there. As the step from here would, taken to be of the last step's
+    /// size and host: a braking timer due at its start fires before the
+    /// sample, one the sample arms fires after it if the step would fire
+    /// it at once. The notes are logged when the step commits the sample.
     fn provisional_sample(&self) -> Option<Bec> {
         let tol = self.clock.tolerance();
-        if (self.clock.next_time() - self.now).abs() > tol {
+        let at_sample = self.clock.next_time();
+        if (at_sample - self.now).abs() > tol {
             return None;
         }
+        let (h, roll_back) = (self.last_h, self.last_roll_back);
+        let fires = |b: &Bec, last_sample: f64| {
+            b.timer().is_some_and(|after| {
+                timer_action(last_sample + after, self.now, h, roll_back, tol) == TimerAction::Fire
+            })
+        };
         let mut b = self.bec.clone();
-        if self.timer_at().is_some_and(|at| at < self.now + tol) {
+        if fires(&b, self.clock.last_time()) {
             b.fire_timer();
         }
         b.sample(self.y);
+        if fires(&b, at_sample) {
+            b.fire_timer();
+        }
         Some(b)
     }
 
@@ -472,6 +491,28 @@ impl Controller {
                 break;
             }
         }
+    }
+}
+
+/// What a step from `t` of size `h` does with a braking timer due at
+/// `at`: fire it at the step's start if it is due there (within `tol`),
+/// or, for a host that cannot redo the step, if the start is the
+/// communication point nearest to it; end the step at it for a host that
+/// can; else leave it to a later step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum TimerAction {
+    Fire,
+    EndStep,
+    Later,
+}
+
+fn timer_action(at: f64, t: f64, h: f64, roll_back: bool, tol: f64) -> TimerAction {
+    if at < t + tol || (!roll_back && at < t + 0.5 * h) {
+        TimerAction::Fire
+    } else if roll_back && at < t + h - tol {
+        TimerAction::EndStep
+    } else {
+        TimerAction::Later
     }
 }
 

@@ -160,3 +160,40 @@ fn an_fmu_state_carries_the_provisional_sample() {
     assert_eq!(state_bytes(&i), after_step, "and the step commits it alike");
     assert_eq!(i.free_fmu_state(saved), OK);
 }
+
+/// Every output, as f64.
+fn outputs(i: &mut Instance<Controller>) -> Vec<f64> {
+    let mut v = reals(
+        i,
+        &["u1", "u2", "u3", "u_a", "y_f", "epsilon", "lambda", "y_q"],
+    );
+    v.push(f64::from(phase(i)));
+    v
+}
+
+#[test]
+fn a_set_at_each_sample_answers_what_the_step_from_there_gives() {
+    // A slide that ramps through y_f at several speeds: the braking timer
+    // arms between samples, nearer the one before or the one after. At
+    // every communication point the outputs read after setting y are
+    // those a host reads after the step from there (the Gauss-Seidel
+    // host stepping the controller first): no sample of delay.
+    for v in [0.3, 0.45, 0.6, 0.75, 0.8] {
+        let (mut early, mut late) = (started(), started());
+        let (h, mut t) = (0.001, 0.0);
+        let mut switched = false;
+        for k in 0..1000 {
+            // At rest for 40 ms (Reference -> AR), then moving.
+            let y = (v * (k as f64 * h - 0.04)).clamp(0.0, 0.25);
+            set_y(&mut early, y);
+            let answered = outputs(&mut early);
+            assert_eq!(early.do_step(t, h), OK);
+            set_y(&mut late, y);
+            assert_eq!(late.do_step(t, h), OK);
+            assert_eq!(answered, outputs(&mut late), "v = {v} m/s, t = {t} s");
+            switched |= phase(&mut late) == 2;
+            t += h;
+        }
+        assert!(switched, "v = {v} m/s: AR -> AL happened");
+    }
+}
