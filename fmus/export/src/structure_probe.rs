@@ -208,6 +208,84 @@ pub fn initial_unknowns<M: Model>() -> Findings {
     findings
 }
 
+/// Set `v` to `x` (an Integer or Boolean from its f64 reading).
+fn write<M: Model>(i: &mut Instance<M>, v: Var, x: f64) {
+    let status = match v.kind {
+        Kind::Real => i.set_real(&[v.vr], &[x]),
+        Kind::Integer => i.set_integer(&[v.vr], &[x as i32]),
+        Kind::Boolean => i.set_boolean(&[v.vr], &[x != 0.0]),
+    };
+    assert_eq!(status, OK, "write {}", v.vr);
+}
+
+/// Outputs in co-simulation, at each of `steps` communication points of
+/// size `h` after initialization with `inputs` (value reference, value):
+/// each input is set again to the value it holds (the base: a model may
+/// answer a set, as a sampled one does at a sample instant) and then
+/// perturbed, and an output that moved between the two readings without
+/// listing that input is reported. The input gets its value back before
+/// the next one and the step.
+pub fn outputs<M: Model>(inputs: &[(u32, f64)], steps: usize, h: f64) -> Findings {
+    let d = describe::<M>().expect("a description");
+    let guid: &'static str = Box::leak(d.guid.clone().into_boxed_str());
+    let unknowns = unknowns_of(
+        &d.description,
+        d.description.model_structure.outputs.as_ref(),
+    );
+    let knowns: Vec<Var> = M::VARIABLES
+        .iter()
+        .filter(|v| v.causality == md::Causality::Input)
+        .map(|v| Var {
+            vr: v.value_reference,
+            kind: v.kind,
+        })
+        .collect();
+    let mut i = Instance::<M>::new(guid, Logger::silent(), None);
+    assert_eq!(i.setup_experiment(Some(1e-8), 0.0, None), OK);
+    assert_eq!(i.enter_initialization_mode(), OK);
+    for (vr, x) in inputs {
+        assert_eq!(i.set_real(&[*vr], &[*x]), OK, "input {vr}");
+    }
+    assert_eq!(i.exit_initialization_mode(), OK);
+    let values =
+        |i: &mut Instance<M>| -> Vec<f64> { unknowns.iter().map(|(u, _)| read(i, *u)).collect() };
+    let mut findings = Findings::default();
+    let mut t = 0.0;
+    for _ in 0..steps {
+        for &known in &knowns {
+            let held = read(&mut i, known);
+            write(&mut i, known, held);
+            let base = values(&mut i);
+            if !(0..2).any(|attempt| set_perturbed(&mut i, known, attempt)) {
+                let n = name(&d.description, known.vr).to_string();
+                if !findings.not_probed.contains(&n) {
+                    findings.not_probed.push(n);
+                }
+                continue;
+            }
+            let moved = values(&mut i);
+            write(&mut i, known, held);
+            for (((u, deps), a), b) in unknowns.iter().zip(&base).zip(&moved) {
+                if a == b {
+                    continue;
+                }
+                findings.saw(u.vr, known.vr);
+                if !deps.as_ref().is_none_or(|d| d.contains(&known.vr)) {
+                    let line = format!(
+                        "output {} depends on {} ({a} -> {b})",
+                        name(&d.description, u.vr),
+                        name(&d.description, known.vr)
+                    );
+                    findings.unlisted.push(line);
+                }
+            }
+        }
+        assert_eq!(i.do_step(t, h), OK, "step from t = {t}");
+        t += h;
+    }
+    findings
+}
+
 /// State derivatives in continuous-time mode after initialization with
 /// `inputs` (value reference, value), at `points` seeded random states
 /// around the initial ones (`spread` of each state's nominal): each state
