@@ -197,6 +197,44 @@ def test_one_long_step_samples_every_instant(controller: ExtractedFMU, make_slav
     assert slave.get("phase") == 1 and slave.get("trial") == 1
 
 
+def test_a_sample_instant_runs_when_y_arrives(controller: ExtractedFMU, make_slave):
+    """Through FMPy: at a sample instant not yet taken, setting y runs that
+    sample and the outputs answer it (every output declares y); the last y
+    set wins; the next doStep commits it once; until y is set the outputs
+    are those of the previous sample; between sample instants a set
+    changes nothing."""
+    for name in OUTS:
+        deps = next(u.dependencies for u in controller.md.outputs if u.variable.name == name)
+        assert [d.name for d in deps] == ["y"], name
+    slave = make_slave(controller)
+    slave.set("y", 0.0)
+    slave.initialize()
+    slave.step(30 * T_S)  # 30 samples at rest: AR; the sample of 30 ms is due
+    assert slave.get("phase") == 1 and slave.get("u1") == 24.0, "left limit: AR"
+    slave.set("y", 0.221)  # past y_f,0 = 220 mm
+    assert slave.get("phase") == 2 and slave.get("u1") == 0.0, "the sample of 30 ms sees it: AL"
+    slave.set("y", 0.1)
+    assert slave.get("phase") == 1, "set again: the sample runs again from before it"
+    slave.set("y", 0.221)
+    assert slave.get("y_q") == pytest.approx(0.221, abs=RES / 2)
+    slave.step(T_S / 2)  # commits the sample of 30 ms with the last y
+    assert slave.get("phase") == 2 and slave.get("trial") == 1
+    # 30.5 ms is no sample instant: a set changes nothing.
+    slave.set("y", 0.1)
+    assert slave.get("y_q") == pytest.approx(0.221, abs=RES / 2)
+    # One sample committed once: the same as a host that set y once and stepped.
+    once = make_slave(controller)
+    once.set("y", 0.0)
+    once.initialize()
+    once.step(30 * T_S)
+    once.set("y", 0.221)
+    once.step(T_S / 2)
+    once.set("y", 0.1)
+    slave.step(T_S / 2)
+    once.step(T_S / 2)
+    assert slave.outputs() == once.outputs()
+
+
 def test_stall_ends_in_failed_with_a_logged_reason(controller: ExtractedFMU, make_slave):
     slave = make_slave(controller)
     slave.set("y", 0.0)

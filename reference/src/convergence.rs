@@ -94,9 +94,19 @@ pub fn stop_gaps(c: &Run, r: &Run) -> Vec<f64> {
 
 /// Run the study against the reference run `reference` of `config`.
 pub fn study(config: &Config, reference: &Run) -> Study {
+    study_of(config, reference, &Algorithm::ALL, &STEPS)
+}
+
+/// The study of some algorithms at some steps (as [`study`]).
+pub fn study_of(
+    config: &Config,
+    reference: &Run,
+    algorithms: &[Algorithm],
+    steps: &[f64],
+) -> Study {
     let mut rows = Vec::new();
-    for algorithm in Algorithm::ALL {
-        for h in STEPS {
+    for &algorithm in algorithms {
+        for &h in steps {
             rows.push(match cosim::run_with(config, h, algorithm) {
                 Ok(c) => Row {
                     algorithm: algorithm.name().to_string(),
