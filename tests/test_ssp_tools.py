@@ -40,13 +40,16 @@ SCENARIO = "paper-experiment"
 TOL = 1e-9
 
 # What is compared at each communication point t_k: outputs whose value at
-# t_k does not depend on an input set at t_k (states, and the controller's
-# sampled outputs). ecos reads values after it has set the next inputs, so a
-# direct-feedthrough output (sep.y_load = y_base + x) shows there the new
-# input already: sep.x stands for the piezo instead. libcosim records before
-# setting inputs, as we do, so there sep.y_load is compared too.
+# t_k does not depend on an input set at t_k (states). ecos reads values
+# after it has set the next inputs, so a direct-feedthrough output
+# (sep.y_load = y_base + x) shows there the new input already: sep.x stands
+# for the piezo instead. libcosim records before setting inputs, as we do,
+# so there sep.y_load is compared too. The controller's commands answer the
+# y set at a sample instant (the sample runs when y arrives): ecos shows at
+# t_k the sample of t_k, which we record after the step from t_k, at
+# t_(k+1); libcosim shows what we show.
+SAMPLED = ("bec.u1", "bec.u2", "bec.u3", "bec.u_a")
 COMPARED = (
-    "bec.u1", "bec.u2", "bec.u3", "bec.u_a",
     "dpa.section_supply_1", "dpa.section_1_exhaust", "dpa.section_supply_2", "dpa.section_2_exhaust",
     "dpf.opening",
     "mpl.y", "mpl.v", "mpl.a",
@@ -197,7 +200,7 @@ def test_ecos_agrees_with_our_jacobi_at_every_point(exported, ours):
         sim.init(parameter_set=SCENARIO)
         theirs = []
         for k in range(len(ours)):
-            row = {n: sim.get_real(n.replace(".", "::")) for n in COMPARED}
+            row = {n: sim.get_real(n.replace(".", "::")) for n in COMPARED + SAMPLED}
             row["time"] = sim.get_time()
             theirs.append(row)
             if k + 1 < len(ours):
@@ -206,6 +209,7 @@ def test_ecos_agrees_with_our_jacobi_at_every_point(exported, ours):
         sim.terminate()
     assert theirs[-1]["time"] == pytest.approx(ours[-1]["time"], abs=1e-9)
     assert_agree("ecos", theirs, ours, COMPARED)
+    assert_agree("ecos (the sample of t_k, ours after the step from it)", theirs[:-1], ours[1:], SAMPLED)
 
 
 # ---------------------------------------------------------------------------
@@ -226,7 +230,7 @@ def test_libcosim_agrees_with_our_jacobi_at_every_point(exported, ours):
     for info in ex.slave_infos():
         for v in ex.slave_variables(info.index):
             refs[f"{info.name.decode()}.{v.name.decode()}"] = (info.index, v.reference)
-    names = COMPARED + ("sep.y_load",)
+    names = COMPARED + SAMPLED + ("sep.y_load",)
     theirs = [None]  # libcosim initialises on its first step: t_0 is not observable before.
     for _ in range(1, len(ours)):
         assert ex.step()
