@@ -79,6 +79,18 @@ pub struct InputSlopes {
     position: Vec<usize>,
     /// Each slot's value at the start of a piece of a split step.
     piece_value: Vec<f64>,
+    /// The Real pool a predictor pass reached at the step's end.
+    predicted: Vec<f64>,
+}
+
+/// Where the values at a step's end come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Ends {
+    /// The pools: a Gauss-Seidel sweep, the sources before the receiver
+    /// already at the end.
+    Sweep,
+    /// A predictor pass: every source.
+    Predicted,
 }
 
 impl InputSlopes {
@@ -163,6 +175,7 @@ impl InputSlopes {
             extrapolated: vec![0.0; reals],
             position,
             piece_value: vec![0.0; reals],
+            predicted: Vec::new(),
         }
     }
 
@@ -300,13 +313,59 @@ impl InputSlopes {
         t: f64,
         h: f64,
     ) -> Result<(), Error> {
+        self.step_between(c, i, t, h, Ends::Sweep)
+    }
+
+    /// After a predictor pass (every instance stepped to `t + h` from the
+    /// values at `t`): remember the connected Reals it reached and read the
+    /// sources' output derivatives there, the far ends of the lines
+    /// [`Self::step_corrector`] gives the receivers. The pools may then be
+    /// set back to the values at `t`.
+    pub fn read_predicted<S: Simulator>(&mut self, c: &mut Coupling<'_, S>) -> Result<(), Error> {
+        self.predicted.clear();
+        self.predicted.extend_from_slice(&c.pools().real);
+        self.read_end_slopes(c)
+    }
+
+    /// Step instance `i` from `t` by `h` in a Jacobi corrector pass: as
+    /// [`Self::step_gauss_seidel`], with every source counted as stepped
+    /// and its value at `t + h` the predictor's ([`Self::read_predicted`]),
+    /// not the pools' (which hold the values at `t`, for the inputs that
+    /// are not interpolated).
+    pub fn step_corrector<S: Simulator>(
+        &mut self,
+        c: &mut Coupling<'_, S>,
+        i: usize,
+        t: f64,
+        h: f64,
+    ) -> Result<(), Error> {
+        self.step_between(c, i, t, h, Ends::Predicted)
+    }
+
+    /// Does instance `i` get any slope (else its inputs over a step are
+    /// the values at the step's start, whatever the algorithm)?
+    pub fn receives(&self, i: usize) -> bool {
+        !self.receivers[i].slopes.is_empty()
+    }
+
+    fn step_between<S: Simulator>(
+        &mut self,
+        c: &mut Coupling<'_, S>,
+        i: usize,
+        t: f64,
+        h: f64,
+        ends: Ends,
+    ) -> Result<(), Error> {
         if self.receivers[i].slopes.is_empty() {
             c.write_inputs(i)?;
             return c.do_step(i, t, h);
         }
         let position = &self.position;
-        let stepped = |src: usize| position[src] < position[i];
-        let now = &c.exchange.pools.real;
+        let stepped = |src: usize| ends == Ends::Predicted || position[src] < position[i];
+        let now = match ends {
+            Ends::Sweep => &c.exchange.pools.real,
+            Ends::Predicted => &self.predicted,
+        };
         let mut cuts: Vec<f64> = Vec::new();
         let mut bends: Vec<Option<f64>> = Vec::with_capacity(self.receivers[i].slopes.len());
         for s in &self.receivers[i].slopes {
@@ -326,7 +385,7 @@ impl InputSlopes {
             }
             bends.push(b);
         }
-        if cuts.is_empty() {
+        if cuts.is_empty() && ends == Ends::Sweep {
             self.write_inputs(c, i, h, true)?;
             return c.do_step(i, t, h);
         }
@@ -336,7 +395,10 @@ impl InputSlopes {
         let mut a = 0.0;
         for (n, &b) in cuts.iter().enumerate() {
             let last = n + 1 == cuts.len();
-            let now = &c.exchange.pools.real;
+            let now = match ends {
+                Ends::Sweep => &c.exchange.pools.real,
+                Ends::Predicted => &self.predicted,
+            };
             let r = &mut self.receivers[i];
             for ((v, s), bend) in r.values.iter_mut().zip(&r.slopes).zip(&bends) {
                 let (u0, u1) = (self.start[s.slot], now[s.slot]);
@@ -380,6 +442,12 @@ impl InputSlopes {
                 }
             })?;
             sim.set_real_input_derivatives(&r.vrs, &r.orders, &r.values)?;
+            if n == 0 && last {
+                // A whole step (a corrector's chord): h itself, not the
+                // rounded (t + h) - t.
+                c.do_step(i, t, h)?;
+                break;
+            }
             let from = t + a;
             let to = if last { t + h } else { t + b };
             c.do_step(i, from, to - from)?;

@@ -21,6 +21,7 @@ pub mod interpolation;
 pub mod jacobi;
 pub mod jacobi_extrapolating;
 pub mod jacobi_feedthrough;
+pub mod jacobi_interpolating;
 pub mod sample_grid;
 
 use crate::clock::Tick;
@@ -35,6 +36,7 @@ pub use gauss_seidel_interpolating::GaussSeidelInterpolating;
 pub use jacobi::Jacobi;
 pub use jacobi_extrapolating::JacobiExtrapolating;
 pub use jacobi_feedthrough::JacobiFeedthrough;
+pub use jacobi_interpolating::JacobiInterpolating;
 pub use sample_grid::SampleGrid;
 
 /// A coupling algorithm for simulators of type `S` (write it generic in
@@ -315,6 +317,10 @@ pub enum Builtin {
     /// Jacobi with feedthrough, continuous inputs extrapolated over the
     /// step (output derivatives, else past points).
     JacobiExtrapolating,
+    /// Jacobi in two passes per step: a predictor (jacobi-extrapolating)
+    /// gives every input's value at the step's end, then the instances
+    /// that interpolate are set back and step again along the chord.
+    JacobiInterpolating,
     /// Gauss-Seidel with interpolation in substeps of each communication
     /// step, sized by the coupling error, rejected steps rolled back.
     Adaptive,
@@ -322,12 +328,13 @@ pub enum Builtin {
 
 impl Builtin {
     /// Every built-in algorithm, for listings and `--algorithm`'s choices.
-    pub const ALL: [Builtin; 6] = [
+    pub const ALL: [Builtin; 7] = [
         Builtin::GaussSeidel,
         Builtin::Jacobi,
         Builtin::JacobiFeedthrough,
         Builtin::GaussSeidelInterpolating,
         Builtin::JacobiExtrapolating,
+        Builtin::JacobiInterpolating,
         Builtin::Adaptive,
     ];
 
@@ -338,6 +345,7 @@ impl Builtin {
             Builtin::JacobiFeedthrough => "jacobi-feedthrough",
             Builtin::GaussSeidelInterpolating => "gauss-seidel-interpolating",
             Builtin::JacobiExtrapolating => "jacobi-extrapolating",
+            Builtin::JacobiInterpolating => "jacobi-interpolating",
             Builtin::Adaptive => "adaptive",
         }
     }
@@ -349,6 +357,7 @@ impl Builtin {
             "jacobi-feedthrough" => Some(Self::JacobiFeedthrough),
             "gauss-seidel-interpolating" => Some(Self::GaussSeidelInterpolating),
             "jacobi-extrapolating" => Some(Self::JacobiExtrapolating),
+            "jacobi-interpolating" => Some(Self::JacobiInterpolating),
             "adaptive" => Some(Self::Adaptive),
             _ => None,
         }
@@ -362,6 +371,7 @@ impl Builtin {
             Builtin::JacobiFeedthrough => Box::new(JacobiFeedthrough),
             Builtin::GaussSeidelInterpolating => Box::<GaussSeidelInterpolating>::default(),
             Builtin::JacobiExtrapolating => Box::<JacobiExtrapolating>::default(),
+            Builtin::JacobiInterpolating => Box::<JacobiInterpolating>::default(),
             Builtin::Adaptive => Box::<Adaptive>::default(),
         }
     }

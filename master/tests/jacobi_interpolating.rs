@@ -1,0 +1,173 @@
+//! Jacobi with interpolation by a predictor pass, on in-process
+//! simulators with a closed form: a source feeds a first-order lag that
+//! follows the input line it is given exactly. The predictor steps the
+//! lag along the extrapolated line (at the first step, with nothing
+//! before it, a held input); the corrector sets it back and steps it
+//! along the chord of the source's values at both ends, or the two end
+//! tangents where the source bends inside the step.
+
+use pneutronic::algorithm::Builtin;
+use pneutronic::execution::{End, Execution};
+use pneutronic::fmi2::model_description::VariableKind;
+use pneutronic::graph::Graph;
+use pneutronic::observer::sampler::Sampler;
+use pneutronic::observer::trace::{Trace, TraceObserver};
+use pneutronic::simulator::in_process::InProcess;
+
+const TAU: f64 = 0.1;
+const RATE: f64 = 2.0;
+const T_K: f64 = 0.0123;
+const H: f64 = 0.01;
+const STOP: f64 = 0.05;
+
+/// The lag's answer to R·max(0, t - at) from rest:
+/// R·(s - τ·(1 - e^(-s/τ))), s = t - at.
+fn ramp_answer(t: f64, at: f64) -> f64 {
+    let s = (t - at).max(0.0);
+    RATE * (s - TAU * (1.0 - (-s / TAU).exp()))
+}
+
+/// R·max(0, t - at) as variable 0, with its output derivative if
+/// `derivative`.
+fn ramp(at: f64, derivative: bool) -> InProcess {
+    let ramp = InProcess::new(
+        "ramp",
+        vec![0.0],
+        Box::new(move |t, h, v| {
+            v[0] = RATE * (t + h - at).max(0.0);
+            Ok(())
+        }),
+    );
+    if !derivative {
+        return ramp;
+    }
+    ramp.with_output_derivative(Box::new(|v, vr| {
+        (vr == 0).then(|| if v[0] > 0.0 { RATE } else { 0.0 })
+    }))
+}
+
+/// `ramp -> lag` run by `algorithm`: the end, lag.y at every point.
+fn run(source: InProcess, lag: InProcess, algorithm: Builtin) -> (End, Trace) {
+    let mut graph = Graph::chain(&["ramp", "lag"]);
+    graph.connect_real(0, 0, 1, 0);
+    let mut sims = [Some(source), Some(lag)];
+    let execution = Execution::new(graph, 0.0, STOP, H, algorithm.build()).unwrap();
+    let mut sampler = Sampler::new(2);
+    sampler.add(1, VariableKind::Real, 1);
+    let mut trace = TraceObserver::new(vec!["lag.y".into()], sampler);
+    let end = execution.run(|i, _| Ok(sims[i].take().unwrap()), &mut [&mut trace]);
+    (end, trace.trace)
+}
+
+fn lag_y(trace: &Trace) -> impl Iterator<Item = (f64, f64)> + '_ {
+    let y = trace.column("lag.y").unwrap();
+    trace.time.iter().copied().zip(y.iter().copied())
+}
+
+#[test]
+fn the_corrector_gives_the_receiver_the_exact_ramp() {
+    // No output derivative, so the predictor's first step holds the input
+    // at 0: only the chord of the predicted end values gets the ramp.
+    let lag = InProcess::interpolating_lag("lag", TAU, 0.0, 0.0);
+    let probe = lag.probe();
+    let (end, trace) = run(ramp(0.0, false), lag, Builtin::JacobiInterpolating);
+    assert!(end.error.is_none(), "{:?}", end.error);
+    assert_eq!(trace.time.len(), 6);
+    for (t, y) in lag_y(&trace) {
+        let want = ramp_answer(t, 0.0);
+        assert!(
+            (y - want).abs() < 1e-12,
+            "lag.y({t}) = {y}, closed form {want}"
+        );
+    }
+    // Each step twice from its start: predictor and corrector, the lag
+    // set back in between.
+    let calls = probe.calls();
+    assert_eq!(calls.steps.len(), 10, "{:?}", calls.steps);
+    for (k, pair) in calls.steps.chunks(2).enumerate() {
+        let t = k as f64 * H;
+        let from_start = |&(s, h): &(f64, f64)| (s - t).abs() < 1e-12 && (h - H).abs() < 1e-15;
+        assert!(pair.iter().all(from_start), "{pair:?}");
+    }
+    assert_eq!(calls.restores, 5);
+
+    // Extrapolated alone (jacobi-extrapolating), the held first step
+    // leaves the lag off the ramp's answer for the rest of the run.
+    let lag = InProcess::interpolating_lag("lag", TAU, 0.0, 0.0);
+    let (_, trace) = run(ramp(0.0, false), lag, Builtin::JacobiExtrapolating);
+    let (t, y) = lag_y(&trace).last().unwrap();
+    assert!((y - ramp_answer(t, 0.0)).abs() > 1e-4, "{y}");
+}
+
+#[test]
+fn the_corrector_follows_the_two_tangents_of_a_bend() {
+    // At rest until T_K, inside the second step: the chord across it
+    // would be wrong; the source's derivatives at both ends show the bend.
+    let lag = InProcess::interpolating_lag("lag", TAU, 0.0, 0.0);
+    let probe = lag.probe();
+    let (end, trace) = run(ramp(T_K, true), lag, Builtin::JacobiInterpolating);
+    assert!(end.error.is_none(), "{:?}", end.error);
+    for (t, y) in lag_y(&trace) {
+        let want = ramp_answer(t, T_K);
+        assert!(
+            (y - want).abs() < 1e-12,
+            "lag.y({t}) = {y}, closed form {want}"
+        );
+    }
+    // The corrector of the second step in two pieces, split at T_K.
+    let steps = probe.calls().steps;
+    let split = steps.windows(2).any(|w| {
+        (w[0].0 - H).abs() < 1e-15
+            && (w[0].1 - (T_K - H)).abs() < 1e-15
+            && (w[1].0 - T_K).abs() < 1e-15
+            && (w[1].0 + w[1].1 - 2.0 * H).abs() < 1e-15
+    });
+    assert!(split, "{steps:?}");
+}
+
+#[test]
+fn a_set_back_receiver_ends_as_if_stepped_once_from_its_state() {
+    // On a chain, the interpolating Gauss-Seidel gives the lag the same
+    // chord once, without a predictor; the predictor stepped it along
+    // another line first, so anything the rollback left behind shows as
+    // a difference in the last bit. (A source without state, so that the
+    // Gauss-Seidel takes its plain sweep and splits no step at events.)
+    let (_, jacobi) = run(
+        ramp(0.0, false).without_state(),
+        InProcess::interpolating_lag("lag", TAU, 0.0, 0.0),
+        Builtin::JacobiInterpolating,
+    );
+    let (_, gauss_seidel) = run(
+        ramp(0.0, false).without_state(),
+        InProcess::interpolating_lag("lag", TAU, 0.0, 0.0),
+        Builtin::GaussSeidelInterpolating,
+    );
+    let (a, b) = (lag_y(&jacobi), lag_y(&gauss_seidel));
+    for ((t, x), (_, y)) in a.zip(b) {
+        assert_eq!(x.to_bits(), y.to_bits(), "lag.y({t}): {x} against {y}");
+    }
+}
+
+#[test]
+fn a_receiver_that_cannot_be_set_back_is_named() {
+    let lag = InProcess::interpolating_lag("lag", TAU, 0.0, 0.0).without_state();
+    let (end, _) = run(ramp(0.0, false), lag, Builtin::JacobiInterpolating);
+    let message = end.error.expect("refused").to_string();
+    assert!(
+        message.contains("instance lag") && message.contains("canGetAndSetFMUstate"),
+        "{message}"
+    );
+}
+
+#[test]
+fn a_source_that_cannot_be_set_back_is_stepped_once() {
+    // It gets no interpolated input, so it is never stepped again.
+    let source = ramp(0.0, false).without_state();
+    let probe = source.probe();
+    let lag = InProcess::interpolating_lag("lag", TAU, 0.0, 0.0);
+    let (end, trace) = run(source, lag, Builtin::JacobiInterpolating);
+    assert!(end.error.is_none(), "{:?}", end.error);
+    assert_eq!(probe.calls().steps.len(), 5);
+    let (t, y) = lag_y(&trace).last().unwrap();
+    assert!((y - ramp_answer(t, 0.0)).abs() < 1e-12);
+}
