@@ -171,3 +171,47 @@ fn a_source_that_cannot_be_set_back_is_stepped_once() {
     let (t, y) = lag_y(&trace).last().unwrap();
     assert!((y - ramp_answer(t, 0.0)).abs() < 1e-12);
 }
+
+/// The lag's answer to a unit step of its input at `at`.
+fn switch_answer(t: f64, at: f64) -> f64 {
+    if t <= at {
+        0.0
+    } else {
+        1.0 - (-(t - at) / TAU).exp()
+    }
+}
+
+#[test]
+fn a_source_that_ends_its_step_at_an_event_splits_the_step_there() {
+    // The switch is stepped once (it gets no slope), first of the order
+    // and able to be set back: it ends its step at T_E; every instance
+    // then steps to T_E, and from there with its output after the switch.
+    let source = InProcess::switch("ramp", T_K);
+    let source_probe = source.probe();
+    let lag = InProcess::interpolating_lag("lag", TAU, 0.0, 0.0);
+    let lag_probe = lag.probe();
+    let (end, trace) = run(source, lag, Builtin::JacobiInterpolating);
+    assert!(end.error.is_none(), "{:?}", end.error);
+    assert_eq!(trace.time.len(), 6, "the points stay t0 + n·h");
+    for (t, y) in lag_y(&trace) {
+        let want = switch_answer(t, T_K);
+        assert!(
+            (y - want).abs() < 1e-12,
+            "lag.y({t}) = {y}, closed form {want}"
+        );
+    }
+    // Held to the next point instead, the lag would be this far off:
+    assert!(switch_answer(0.03, T_K) - switch_answer(0.03, 0.02) > 0.02);
+    assert_eq!(source_probe.calls().restores, 1);
+    // The lag: predictor and corrector to T_E, then both from it.
+    let steps = lag_probe.calls().steps;
+    let to_event = |&(s, h): &(f64, f64)| (s - H).abs() < 1e-15 && (s + h - T_K).abs() < 1e-15;
+    let from_event =
+        |&(s, h): &(f64, f64)| (s - T_K).abs() < 1e-15 && (s + h - 2.0 * H).abs() < 1e-12;
+    assert_eq!(steps.iter().filter(|s| to_event(s)).count(), 2, "{steps:?}");
+    assert_eq!(
+        steps.iter().filter(|s| from_event(s)).count(),
+        2,
+        "{steps:?}"
+    );
+}

@@ -26,11 +26,12 @@
 //! the leader able to get and set its state; otherwise no state is taken
 //! and nothing changes.
 //!
-//! Not in Jacobi: there the others step from the leader's outputs of the
-//! step's start, and after a step that ends at the event those still hold
-//! the values before it (the event takes effect at the start of the
+//! Not in plain Jacobi: there the others step from the leader's outputs of
+//! the step's start, and after a step that ends at the event those still
+//! hold the values before it (the event takes effect at the start of the
 //! leader's next step), so splitting the step would change nothing they
-//! see.
+//! see. jacobi-interpolating splits it and, from the event on, lets the
+//! leader step first (see [`super::jacobi_interpolating`]).
 
 use super::Coupling;
 use crate::simulator::Simulator;

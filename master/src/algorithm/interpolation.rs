@@ -342,6 +342,19 @@ impl InputSlopes {
         self.step_between(c, i, t, h, Ends::Predicted)
     }
 
+    /// Instance `i`'s outputs jumped at the start of the step just begun
+    /// (it ended its last step at an event and its new step began with
+    /// it): the lines from it start at the values now in the pools, not
+    /// those [`Self::begin`] found before the jump.
+    pub fn restart_source<S: Simulator>(&mut self, c: &Coupling<'_, S>, i: usize) {
+        let now = &c.exchange.pools.real;
+        for r in &self.receivers {
+            for s in r.slopes.iter().filter(|s| s.source == i) {
+                self.start[s.slot] = now[s.slot];
+            }
+        }
+    }
+
     /// Does instance `i` get any slope (else its inputs over a step are
     /// the values at the step's start, whatever the algorithm)?
     pub fn receives(&self, i: usize) -> bool {

@@ -21,15 +21,24 @@
 //! valve that holds its commands) would step again from the same state
 //! with the same inputs, the values at `t` (discrete inputs as
 //! jacobi-feedthrough gives them): its predictor step is its corrector
-//! step, so it is stepped once and its state is never taken. Only the
-//! instances stepped again need `canGetAndSetFMUstate`.
+//! step, so it is stepped once and its state is not taken for it (only
+//! for an early end, below). Only the instances stepped again need
+//! `canGetAndSetFMUstate`.
 //!
-//! That also settles the controller's braking timer: its state is not
-//! held, so it is never offered a rollback and never ends a step early; it
-//! fires the timer at the communication point nearest the instant, as
-//! under any Jacobi host (see [`super::early_end`] for why splitting a
-//! Jacobi step there would change nothing the others see).
+//! An event inside a step (a sampled controller's braking timer): the
+//! first instance of the order, if it is stepped once and can be set back,
+//! is stepped before the others with its state held, and may end its step
+//! early at t_e (see [`super::early_end`]); every other instance then
+//! takes both passes to t_e, and the rest of the step is taken from there.
+//! In that rest the leader steps first and its outputs are read before
+//! the others step: its step began with the event, and what it gives after
+//! it shows only once it has stepped (a controller's commands hold until
+//! its next sample, so they are the values from t_e on). On the paper
+//! system at 1 ms this turns 2 trials into the reference's 3: fired at the
+//! nearest communication point instead, the AR -> AL switch of a trial
+//! moves by up to h/2.
 
+use super::early_end::EarlyEnd;
 use super::interpolation::InputSlopes;
 use super::{Algorithm, Coupling};
 use crate::exchange::Pools;
@@ -43,6 +52,8 @@ pub struct JacobiInterpolating {
     slopes: Option<InputSlopes>,
     /// The instances the corrector steps again: those that get a slope.
     restepped: Vec<usize>,
+    /// The instance that may end a step early at an event.
+    early_end: EarlyEnd,
     /// The connected values at the step's start.
     at_start: Pools,
 }
@@ -60,6 +71,7 @@ impl JacobiInterpolating {
             correctors: correctors.max(1),
             slopes: None,
             restepped: Vec::new(),
+            early_end: EarlyEnd::default(),
             at_start: Pools::default(),
         }
     }
@@ -83,21 +95,86 @@ impl<S: Simulator> Algorithm<S> for JacobiInterpolating {
                 )));
             }
         }
+        // The first of the order that is stepped once: set back only to
+        // end its step at an event (a sampled controller's braking timer).
+        let first = c.order().first().copied();
+        let first = first.filter(|&i| !slopes.receives(i));
+        self.early_end = EarlyEnd::plan(c, first);
         self.slopes = Some(slopes);
         Ok(())
     }
 
     fn step(&mut self, c: &mut Coupling<'_, S>, n: u64, t: f64, h: f64) -> Result<(), Error> {
+        let Some(leader) = self.early_end.leader() else {
+            self.slopes_mut()?.begin(c, h)?;
+            return self.substep(c, n, t, h, None);
+        };
+        // Every instance at multiple 1: substeps from `s` until the leader
+        // steps to `end` without an event.
+        let end = t + h;
+        let mut s = t;
+        let mut after_event = false;
+        loop {
+            // Before the leader steps: the sources' derivatives at `s`.
+            self.slopes_mut()?.begin(c, end - s)?;
+            let reached = self
+                .early_end
+                .step_leader(c, leader, s, end, |c, _| c.write_inputs(leader))?;
+            if reached < end {
+                self.slopes_mut()?.shorten(reached - s);
+            }
+            if after_event {
+                // Its step began with the event: what it gives from `s`
+                // on shows only once it has stepped past it (a sampled
+                // controller's commands hold until its next sample, so
+                // these are the values from `s` on, not those of its end).
+                c.read_outputs(leader)?;
+                let slopes = self.slopes_mut()?;
+                slopes.restart_source(c, leader);
+            }
+            let hs = if s == t && reached == end {
+                h
+            } else {
+                reached - s
+            };
+            self.substep(c, n, s, hs, Some(leader))?;
+            if reached >= end {
+                return Ok(());
+            }
+            s = reached;
+            after_event = true;
+        }
+    }
+}
+
+impl JacobiInterpolating {
+    fn slopes_mut(&mut self) -> Result<&mut InputSlopes, Error> {
+        self.slopes
+            .as_mut()
+            .ok_or_else(|| Error::system("jacobi-interpolating: step before setup"))
+    }
+
+    /// The predictor and corrector passes from `t` by `h` (the slopes
+    /// begun at `t`), every instance stepped in them but `stepped`
+    /// (already at `t + h`).
+    fn substep<S: Simulator>(
+        &mut self,
+        c: &mut Coupling<'_, S>,
+        n: u64,
+        t: f64,
+        h: f64,
+        stepped: Option<usize>,
+    ) -> Result<(), Error> {
         let Self {
             correctors,
             slopes,
             restepped,
             at_start,
+            ..
         } = self;
         let slopes = slopes
             .as_mut()
             .ok_or_else(|| Error::system("jacobi-interpolating: step before setup"))?;
-        slopes.begin(c, h)?;
         at_start.clone_from(c.pools());
         let mut states = Vec::with_capacity(restepped.len());
         for &i in restepped.iter() {
@@ -108,13 +185,14 @@ impl<S: Simulator> Algorithm<S> for JacobiInterpolating {
             states: &states,
             at_start,
             correctors: *correctors,
+            stepped,
         };
-        let stepped = pass.run(c, slopes, n, t, h);
+        let outcome = pass.run(c, slopes, n, t, h);
         let mut freed = Ok(());
         for (&i, state) in restepped.iter().zip(states) {
             freed = freed.and(c.simulator(i).free_state(state));
         }
-        stepped.and(freed)
+        outcome.and(freed)
     }
 }
 
@@ -125,6 +203,8 @@ struct Passes<'a> {
     states: &'a [SavedState],
     at_start: &'a Pools,
     correctors: usize,
+    /// An instance already stepped to the end (the early-end leader).
+    stepped: Option<usize>,
 }
 
 impl Passes<'_> {
@@ -143,14 +223,16 @@ impl Passes<'_> {
             states,
             at_start,
             correctors,
+            stepped,
         } = *self;
+        let predicts = |c: &Coupling<'_, S>, i: usize| c.starts(i, n) && stepped != Some(i);
         for i in 0..c.len() {
-            if c.starts(i, n) {
+            if predicts(c, i) {
                 slopes.write_inputs(c, i, h, false)?;
             }
         }
         for i in 0..c.len() {
-            if c.starts(i, n) {
+            if predicts(c, i) {
                 c.do_step(i, t, c.multiple(i) as f64 * h)?;
             }
         }
