@@ -388,6 +388,40 @@ fn the_default_algorithm_gives_the_references_trials_and_stops() {
     }
 }
 
+/// Jacobi with interpolation at the default step: as many trials as the
+/// monolithic reference, every stop within 50 µm of the reference's (a
+/// Jacobi master passes the values of a step's end only after every FMU
+/// has stepped; the predictor pass and the rollback give them to the
+/// corrector).
+///
+/// Measured: 3 trials, stops 12.1 / 0.5 / 31.3 µm off; without the early
+/// end at the braking timer 2 trials (64 / 199 µm), extrapolated only
+/// (jacobi-extrapolating) 2 trials (138 / 145 µm).
+#[test]
+fn jacobi_with_interpolation_gives_the_references_trials_and_stops_within_50_um() {
+    if !packaged() {
+        return;
+    }
+    let config = Config::default();
+    let r = reference::run(&config).unwrap();
+    let algorithm = pneutronic::Algorithm::JacobiInterpolating;
+    let c = cosim::run_with(&config, DEFAULT_STEP, algorithm).unwrap();
+    assert_eq!(
+        c.run.trials, r.trials,
+        "{} trials, reference {}",
+        c.run.trials, r.trials
+    );
+    let gaps = pneutronic_reference::convergence::stop_gaps(&c.run, &r);
+    assert_eq!(gaps.len() as i64, r.trials);
+    for (k, gap) in gaps.iter().enumerate() {
+        assert!(
+            *gap <= 50e-6,
+            "trial {}: stop {gap} m from the reference's",
+            k + 1
+        );
+    }
+}
+
 /// The criterion: "The co-simulation's final load position is within 5 µm
 /// of the monolithic reference at the default step, and the gap shrinks
 /// when the step halves."
