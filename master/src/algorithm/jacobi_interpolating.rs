@@ -64,19 +64,6 @@ impl Default for JacobiInterpolating {
     }
 }
 
-impl JacobiInterpolating {
-    /// With `correctors` corrector passes per step (0 counts as 1).
-    pub fn new(correctors: usize) -> Self {
-        Self {
-            correctors: correctors.max(1),
-            slopes: None,
-            restepped: Vec::new(),
-            early_end: EarlyEnd::default(),
-            at_start: Pools::default(),
-        }
-    }
-}
-
 impl<S: Simulator> Algorithm<S> for JacobiInterpolating {
     fn name(&self) -> &str {
         "jacobi-interpolating"
@@ -148,6 +135,17 @@ impl<S: Simulator> Algorithm<S> for JacobiInterpolating {
 }
 
 impl JacobiInterpolating {
+    /// With `correctors` corrector passes per step (0 counts as 1).
+    pub fn new(correctors: usize) -> Self {
+        Self {
+            correctors: correctors.max(1),
+            slopes: None,
+            restepped: Vec::new(),
+            early_end: EarlyEnd::default(),
+            at_start: Pools::default(),
+        }
+    }
+
     fn slopes_mut(&mut self) -> Result<&mut InputSlopes, Error> {
         self.slopes
             .as_mut()
