@@ -6,7 +6,7 @@
 //! along the chord of the source's values at both ends, or the two end
 //! tangents where the source bends inside the step.
 
-use pneutronic::algorithm::Builtin;
+use pneutronic::algorithm::{Algorithm, Builtin, JacobiInterpolating};
 use pneutronic::execution::{End, Execution};
 use pneutronic::fmi2::model_description::VariableKind;
 use pneutronic::graph::Graph;
@@ -214,4 +214,75 @@ fn a_source_that_ends_its_step_at_an_event_splits_the_step_there() {
         2,
         "{steps:?}"
     );
+}
+
+/// Two interpolating lags in a loop, a's input b's output and b's a's,
+/// from y_a = 1, y_b = 0: their sum stays 1 and their difference
+/// d = y_a - y_b decays as exp(-2t/τ). Both are set back and stepped
+/// again, each from the other's predicted end value. b.y at every point.
+fn loop_run(h: f64, algorithm: Box<dyn Algorithm<InProcess>>) -> Vec<f64> {
+    let lag = |name, y0| {
+        InProcess::interpolating_lag(name, TAU, 1.0 - y0, y0)
+            .with_output_derivative(InProcess::lag_derivative())
+    };
+    let mut graph = Graph::chain(&["a", "b"]);
+    graph.connect_real(0, 1, 1, 0);
+    graph.connect_real(1, 1, 0, 0);
+    let mut sims = [Some(lag("a", 1.0)), Some(lag("b", 0.0))];
+    let execution = Execution::new(graph, 0.0, 0.5, h, algorithm).unwrap();
+    let mut sampler = Sampler::new(2);
+    sampler.add(1, VariableKind::Real, 1);
+    let mut trace = TraceObserver::new(vec!["b.y".into()], sampler);
+    let end = execution.run(|i, _| Ok(sims[i].take().unwrap()), &mut [&mut trace]);
+    assert!(end.error.is_none(), "{:?}", end.error);
+    trace.trace.column("b.y").unwrap().to_vec()
+}
+
+/// The largest gap of b.y to the loop's solution, (1 - exp(-2t/τ))/2.
+fn loop_gap(h: f64, algorithm: Box<dyn Algorithm<InProcess>>) -> f64 {
+    let exact = |n: usize| (1.0 - (-2.0 * n as f64 * h / TAU).exp()) / 2.0;
+    let y = loop_run(h, algorithm);
+    y.iter()
+        .enumerate()
+        .map(|(n, y)| (y - exact(n)).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn repeated_correctors_reach_the_fixed_point_of_the_chords() {
+    // Converged, each lag's input is the chord between the other's values
+    // at the ends: a's input goes from y_b(n) to y_b(n+1), so the
+    // difference's input goes from -d(n) to -d(n+1), and the lag's exact
+    // step gives d(n+1) = -d(n) + 2·d(n)·e + k·(d(n) - d(n+1)), with
+    // e = exp(-h/τ) and k = (h - τ + τ·e)/h: d(n+1) = d(n)·(2e - 1 + k)/(1 + k).
+    // Each pass shrinks the distance to it by about h/(2τ) = 1/20.
+    let h = 0.01;
+    let y = loop_run(h, Box::new(JacobiInterpolating::new(12)));
+    let e = (-h / TAU).exp();
+    let k = (h - TAU + TAU * e) / h;
+    let mut d = 1.0;
+    for (n, &y) in y.iter().enumerate() {
+        let want = (1.0 - d) / 2.0;
+        assert!(
+            (y - want).abs() < 1e-13,
+            "b.y at n = {n}: {y}, the chords' {want}"
+        );
+        d *= (2.0 * e - 1.0 + k) / (1.0 + k);
+    }
+    // One pass is not there yet (it starts from the extrapolated lines).
+    let once = loop_run(h, Box::new(JacobiInterpolating::new(1)));
+    assert!((once[1] - y[1]).abs() > 1e-6, "{} {}", once[1], y[1]);
+}
+
+#[test]
+fn a_feedback_loop_converges_at_second_order_closer_than_extrapolated() {
+    let (h, half) = (0.01, 0.005);
+    let corrected = |h| loop_gap(h, Builtin::JacobiInterpolating.build());
+    let extrapolated = |h| loop_gap(h, Builtin::JacobiExtrapolating.build());
+    let ratio = corrected(h) / corrected(half);
+    // Measured: 4.31; the extrapolated 3.97.
+    assert!((3.5..4.5).contains(&ratio), "ratio per halving {ratio}");
+    // Measured: 3.56e-4 against 6.02e-4 (converged correctors: 3.07e-4).
+    let (c, x) = (corrected(h), extrapolated(h));
+    assert!(c < 0.65 * x, "corrected {c}, extrapolated {x}");
 }
