@@ -388,6 +388,41 @@ fn the_default_algorithm_gives_the_references_trials_and_stops() {
     }
 }
 
+/// Jacobi with interpolation at the default step: as many trials as the
+/// monolithic reference, and over trial 1 (while both runs get the same
+/// commands) the load within 1 µm of the reference's: a Jacobi master
+/// passes the values of a step's end only after every FMU has stepped;
+/// the predictor pass and the rollback give them to the corrector, which
+/// follows the same lines as gauss-seidel-interpolating.
+///
+/// Measured: 3 trials, trial-1 gap 0.04 µm (jacobi-extrapolating: 2
+/// trials, 147 µm). The stops are 4.3 / 15.5 / 95.6 µm off: the third
+/// trial brakes one controller sample (1 ms at ~0.1 m/s) from the
+/// reference's, a decision on quantised counts that a few µm at the stops
+/// before it tip; at 0.5 ms they are 0.3 / 0.2 / 0.6 µm. So the stops are
+/// not asserted here.
+#[test]
+fn jacobi_with_interpolation_gives_the_references_trials_and_trial_one() {
+    if !packaged() {
+        return;
+    }
+    let config = Config::default();
+    let r = reference::run(&config).unwrap();
+    let algorithm = pneutronic::Algorithm::JacobiInterpolating;
+    let c = cosim::run_with(&config, DEFAULT_STEP, algorithm).unwrap();
+    assert_eq!(
+        c.run.trials, r.trials,
+        "{} trials, reference {}",
+        c.run.trials, r.trials
+    );
+    let first = first_trial(&c.run, &r, DEFAULT_STEP).expect("both runs have a first trial");
+    assert!(
+        first.trajectory_gap_m <= 1e-6,
+        "trial 1: the load is {} m from the reference's at some point",
+        first.trajectory_gap_m
+    );
+}
+
 /// The criterion: "The co-simulation's final load position is within 5 µm
 /// of the monolithic reference at the default step, and the gap shrinks
 /// when the step halves."
@@ -428,15 +463,19 @@ fn the_final_position_meets_the_criterion() {
 
 /// The interpolating Gauss-Seidel against the reference at a tolerance
 /// where the reference agrees with itself (1e-9): the controller's braking
-/// timer is stepped to (an early step end), and a valve section's bend
-/// inside a step is followed by the two tangents, so the trial-1 gap
+/// timer is stepped to (an early step end), inputs follow quadratics from
+/// the sources' output derivatives, and a valve section's bend inside a
+/// step is followed by each end's Taylor polynomial, so the trial-1 gap
 /// (up to the braking command, both runs under the same commands) is
-/// second order: quartering the step divides it by at least 3.5² (measured
-/// 0.646 -> 0.014 µm from 1/4 to 1/16 ms), and at the default step it is
-/// within the issue's 10 µm (measured 8.4 µm, and 3 trials as the
-/// reference over the whole run).
+/// within 0.1 µm at the default step (measured 0.039 µm; 8.4 µm with the
+/// end tangents alone), shrinks by more than 3.5x when the step is
+/// quartered (measured 0.0043 µm), and is within 0.01 µm at h/16
+/// (measured 0.0009 µm, near the solvers' own agreement). It does not
+/// shrink from 1 ms to 0.5 ms (0.036 µm): both grids end a step 0.4 ms
+/// after a valve section opens from zero, and that piece's error sets
+/// both gaps.
 #[test]
-fn the_interpolating_gauss_seidel_converges_to_second_order_over_the_first_trial() {
+fn the_interpolating_gauss_seidel_follows_the_reference_over_the_first_trial() {
     if !packaged() {
         return;
     }
@@ -456,12 +495,13 @@ fn the_interpolating_gauss_seidel_converges_to_second_order_over_the_first_trial
     };
     let at_default = gap(DEFAULT_STEP);
     assert!(
-        at_default <= 10e-6,
+        at_default <= 0.1e-6,
         "trial-1 gap {at_default} m at h = {DEFAULT_STEP}"
     );
     let (quarter, sixteenth) = (gap(DEFAULT_STEP / 4.0), gap(DEFAULT_STEP / 16.0));
     assert!(
-        quarter >= 3.5 * 3.5 * sixteenth,
-        "trial-1 gap {quarter} m at h/4, {sixteenth} m at h/16: not second order"
+        3.5 * quarter <= at_default,
+        "trial-1 gap {quarter} m at h/4 against {at_default} m at h"
     );
+    assert!(sixteenth <= 0.01e-6, "trial-1 gap {sixteenth} m at h/16");
 }

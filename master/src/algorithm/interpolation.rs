@@ -104,6 +104,18 @@ pub struct InputSlopes {
     /// start and at the end of the step.
     start_jerk: Vec<f64>,
     end_jerk: Vec<f64>,
+    /// The Real pool a predictor pass reached at the step's end.
+    predicted: Vec<f64>,
+}
+
+/// Where the values at a step's end come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum EndsFrom {
+    /// The pools: a Gauss-Seidel sweep, the sources before the receiver
+    /// already at the end.
+    Sweep,
+    /// A predictor pass: every source.
+    Predicted,
 }
 
 impl InputSlopes {
@@ -199,6 +211,7 @@ impl InputSlopes {
             curved: vec![false; reals],
             start_jerk: vec![0.0; reals],
             end_jerk: vec![0.0; reals],
+            predicted: Vec::new(),
         }
     }
 
@@ -329,17 +342,11 @@ impl InputSlopes {
     }
 
     /// After a step: read the output derivatives of the sources that give
-    /// them, at the step's end (see [`Self::end_slope`]).
+    /// them, at the step's end (see [`Self::end_slope`]; orders 2 and 3 too
+    /// where [`Self::with_curvatures`] asked for them).
     pub fn read_end_slopes<S: Simulator>(&mut self, c: &mut Coupling<'_, S>) -> Result<(), Error> {
-        for s in &mut self.sources {
-            c.simulator(s.instance).get_real_output_derivatives(
-                &s.vrs,
-                &s.orders,
-                &mut s.values,
-            )?;
-            for (&slot, &d) in s.slots.iter().zip(&s.values) {
-                self.end_slope[slot] = d;
-            }
+        for k in 0..self.sources.len() {
+            self.read_end_of(c, k)?;
         }
         Ok(())
     }
@@ -352,31 +359,34 @@ impl InputSlopes {
         c: &mut Coupling<'_, S>,
         i: usize,
     ) -> Result<(), Error> {
-        if let Some(s) = self.sources.iter_mut().find(|s| s.instance == i) {
-            c.simulator(i)
-                .get_real_output_derivatives(&s.vrs, &s.orders, &mut s.values)?;
+        match self.sources.iter().position(|s| s.instance == i) {
+            Some(k) => self.read_end_of(c, k),
+            None => Ok(()),
+        }
+    }
+
+    /// The step-end derivatives of source `k` (of [`Self::sources`]).
+    fn read_end_of<S: Simulator>(
+        &mut self,
+        c: &mut Coupling<'_, S>,
+        k: usize,
+    ) -> Result<(), Error> {
+        let s = &mut self.sources[k];
+        let sim = c.simulator(s.instance);
+        sim.get_real_output_derivatives(&s.vrs, &s.orders, &mut s.values)?;
+        for (&slot, &d) in s.slots.iter().zip(&s.values) {
+            self.end_slope[slot] = d;
+        }
+        if s.second {
+            sim.get_real_output_derivatives(&s.vrs, &s.second_orders, &mut s.values)?;
             for (&slot, &d) in s.slots.iter().zip(&s.values) {
-                self.end_slope[slot] = d;
+                self.end_curvature[slot] = d;
             }
-            if s.second {
-                c.simulator(i).get_real_output_derivatives(
-                    &s.vrs,
-                    &s.second_orders,
-                    &mut s.values,
-                )?;
-                for (&slot, &d) in s.slots.iter().zip(&s.values) {
-                    self.end_curvature[slot] = d;
-                }
-            }
-            if s.third {
-                c.simulator(i).get_real_output_derivatives(
-                    &s.vrs,
-                    &s.third_orders,
-                    &mut s.values,
-                )?;
-                for (&slot, &d) in s.slots.iter().zip(&s.values) {
-                    self.end_jerk[slot] = d;
-                }
+        }
+        if s.third {
+            sim.get_real_output_derivatives(&s.vrs, &s.third_orders, &mut s.values)?;
+            for (&slot, &d) in s.slots.iter().zip(&s.values) {
+                self.end_jerk[slot] = d;
             }
         }
         Ok(())
@@ -404,13 +414,72 @@ impl InputSlopes {
         t: f64,
         h: f64,
     ) -> Result<(), Error> {
+        self.step_between(c, i, t, h, EndsFrom::Sweep)
+    }
+
+    /// After a predictor pass (every instance stepped to `t + h` from the
+    /// values at `t`): remember the connected Reals it reached and read the
+    /// sources' output derivatives there, the far ends of the lines
+    /// [`Self::step_corrector`] gives the receivers. The pools may then be
+    /// set back to the values at `t`.
+    pub fn read_predicted<S: Simulator>(&mut self, c: &mut Coupling<'_, S>) -> Result<(), Error> {
+        self.predicted.clear();
+        self.predicted.extend_from_slice(&c.pools().real);
+        self.read_end_slopes(c)
+    }
+
+    /// Step instance `i` from `t` by `h` in a Jacobi corrector pass: as
+    /// [`Self::step_gauss_seidel`], with every source counted as stepped
+    /// and its value at `t + h` the predictor's ([`Self::read_predicted`]),
+    /// not the pools' (which hold the values at `t`, for the inputs that
+    /// are not interpolated).
+    pub fn step_corrector<S: Simulator>(
+        &mut self,
+        c: &mut Coupling<'_, S>,
+        i: usize,
+        t: f64,
+        h: f64,
+    ) -> Result<(), Error> {
+        self.step_between(c, i, t, h, EndsFrom::Predicted)
+    }
+
+    /// Instance `i`'s outputs jumped at the start of the step just begun
+    /// (it ended its last step at an event and its new step began with
+    /// it): the lines from it start at the values now in the pools, not
+    /// those [`Self::begin`] found before the jump.
+    pub fn restart_source<S: Simulator>(&mut self, c: &Coupling<'_, S>, i: usize) {
+        let now = &c.exchange.pools.real;
+        for r in &self.receivers {
+            for s in r.slopes.iter().filter(|s| s.source == i) {
+                self.start[s.slot] = now[s.slot];
+            }
+        }
+    }
+
+    /// Does instance `i` get any slope (else its inputs over a step are
+    /// the values at the step's start, whatever the algorithm)?
+    pub fn receives(&self, i: usize) -> bool {
+        !self.receivers[i].slopes.is_empty()
+    }
+
+    fn step_between<S: Simulator>(
+        &mut self,
+        c: &mut Coupling<'_, S>,
+        i: usize,
+        t: f64,
+        h: f64,
+        far: EndsFrom,
+    ) -> Result<(), Error> {
         if self.receivers[i].slopes.is_empty() {
             c.write_inputs(i)?;
             return c.do_step(i, t, h);
         }
         let position = &self.position;
-        let stepped = |src: usize| position[src] < position[i];
-        let now = &c.exchange.pools.real;
+        let stepped = |src: usize| far == EndsFrom::Predicted || position[src] < position[i];
+        let now = match far {
+            EndsFrom::Sweep => &c.exchange.pools.real,
+            EndsFrom::Predicted => &self.predicted,
+        };
         let mut cuts: Vec<f64> = Vec::new();
         let mut bends: Vec<Option<f64>> = Vec::with_capacity(self.receivers[i].slopes.len());
         for s in &self.receivers[i].slopes {
@@ -449,7 +518,10 @@ impl InputSlopes {
         let mut a = 0.0;
         for (n, &b) in cuts.iter().enumerate() {
             let last = n + 1 == cuts.len();
-            let now = &c.exchange.pools.real;
+            let now = match far {
+                EndsFrom::Sweep => &c.exchange.pools.real,
+                EndsFrom::Predicted => &self.predicted,
+            };
             let r = &mut self.receivers[i];
             let mut curved = false;
             for (((v, w), s), bend) in r
@@ -529,6 +601,11 @@ impl InputSlopes {
             sim.set_real_input_derivatives(&r.vrs, &r.orders, &r.values)?;
             if curved {
                 sim.set_real_input_derivatives(&r.vrs, &r.second_orders, &r.curvatures)?;
+            }
+            if n == 0 && last {
+                // A whole step: h itself, not the rounded (t + h) - t.
+                c.do_step(i, t, h)?;
+                break;
             }
             let from = t + a;
             let to = if last { t + h } else { t + b };
