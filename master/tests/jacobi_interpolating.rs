@@ -286,3 +286,26 @@ fn a_feedback_loop_converges_at_second_order_closer_than_extrapolated() {
     let (c, x) = (corrected(h), extrapolated(h));
     assert!(c < 0.65 * x, "corrected {c}, extrapolated {x}");
 }
+
+#[test]
+fn receivers_that_take_lines_only_get_no_second_derivatives() {
+    // The in-process lag refuses order 2 of fmi2SetRealInputDerivatives
+    // (fmi2Error, which would end the run), and its source gives output
+    // derivatives, from which the interpolating schemes build quadratics
+    // for receivers that take them. Here they must fall back to lines and
+    // still follow the loop's solution closer than the same scheme
+    // without slopes (held inputs) does.
+    let h = 0.01;
+    for (algorithm, held) in [
+        (Builtin::GaussSeidelInterpolating, Builtin::GaussSeidel),
+        (Builtin::JacobiInterpolating, Builtin::JacobiFeedthrough),
+    ] {
+        let (gap, held_gap) = (loop_gap(h, algorithm.build()), loop_gap(h, held.build()));
+        assert!(
+            gap < 0.5 * held_gap,
+            "{}: gap {gap}, {} {held_gap}",
+            algorithm.name(),
+            held.name()
+        );
+    }
+}

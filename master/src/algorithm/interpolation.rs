@@ -52,6 +52,10 @@ struct Receiver {
     /// only where a source's curvature is followed.
     second_orders: Vec<i32>,
     curvatures: Vec<f64>,
+    /// Does it take second derivatives (`fmi2SetRealInputDerivatives`
+    /// order 2)? Else its inputs follow lines only: the chord, or the
+    /// end tangents at a bend.
+    quadratic: bool,
 }
 
 /// The output derivatives one source gives, and its call's buffers.
@@ -133,6 +137,9 @@ impl InputSlopes {
         let derivatives: Vec<bool> = (0..n)
             .map(|i| c.simulator(i).capabilities().max_output_derivative_order >= 1)
             .collect();
+        for (i, r) in receivers.iter_mut().enumerate() {
+            r.quadratic = c.simulator(i).capabilities().max_input_derivative_order >= 2;
+        }
         for conn in graph
             .connections
             .iter()
@@ -474,6 +481,7 @@ impl InputSlopes {
             c.write_inputs(i)?;
             return c.do_step(i, t, h);
         }
+        let quadratic = self.receivers[i].quadratic;
         let position = &self.position;
         let stepped = |src: usize| far == EndsFrom::Predicted || position[src] < position[i];
         let now = match far {
@@ -487,7 +495,7 @@ impl InputSlopes {
                 let (u0, u1) = (self.start[s.slot], now[s.slot]);
                 let (d0, d1) = (self.extrapolated[s.slot], self.end_slope[s.slot]);
                 bend(u0, u1, d0, d1, h).map(|k| {
-                    if self.curved[s.slot] {
+                    if quadratic && self.curved[s.slot] {
                         let (c0, c1) = (self.start_curvature[s.slot], self.end_curvature[s.slot]);
                         let (j0, j1) = (self.start_jerk[s.slot], self.end_jerk[s.slot]);
                         let ends = Ends {
@@ -540,12 +548,14 @@ impl InputSlopes {
                 let (value, slope, curvature) = match *bend {
                     Some(k) => {
                         let (d0, d1) = (self.extrapolated[s.slot], self.end_slope[s.slot]);
-                        let (c0, c1) = if self.curved[s.slot] {
-                            (self.start_curvature[s.slot], self.end_curvature[s.slot])
+                        let ((c0, c1), (j0, j1)) = if quadratic && self.curved[s.slot] {
+                            (
+                                (self.start_curvature[s.slot], self.end_curvature[s.slot]),
+                                (self.start_jerk[s.slot], self.end_jerk[s.slot]),
+                            )
                         } else {
-                            (0.0, 0.0)
+                            ((0.0, 0.0), (0.0, 0.0))
                         };
-                        let (j0, j1) = (self.start_jerk[s.slot], self.end_jerk[s.slot]);
                         // The receiver takes quadratics: on each piece, the
                         // one of the cubic's integral over it (see
                         // [`integral_curvature`]), anchored at the piece's
@@ -568,7 +578,8 @@ impl InputSlopes {
                             )
                         }
                     }
-                    None if stepped(s.source)
+                    None if quadratic
+                        && stepped(s.source)
                         && self.derived[s.slot]
                         && agrees(u0, u1, self.extrapolated[s.slot], self.end_slope[s.slot], h) =>
                     {

@@ -73,6 +73,28 @@ impl Fmu {
         }
     }
 
+    /// The highest order of `fmi2SetRealInputDerivatives` the FMU takes:
+    /// 0 without `canInterpolateInputs`. FMI 2.0 declares no such order,
+    /// and an FMU may refuse any order above 1 (with fmi2Error, which ends
+    /// the run), so 1 unless the FMU is one of ours (`generationTool`
+    /// "pneutronic ..."), whose export takes 2 (the quadratics of
+    /// `gauss-seidel-interpolating`).
+    pub fn max_input_derivative_order(&self) -> u32 {
+        if !self.co_simulation.can_interpolate_inputs {
+            return 0;
+        }
+        let ours = self
+            .description
+            .generation_tool
+            .as_deref()
+            .is_some_and(|tool| tool.starts_with("pneutronic "));
+        if ours {
+            2
+        } else {
+            1
+        }
+    }
+
     /// Import the FMU at `path` (see the module docs). The error names the
     /// file and what is wrong with it.
     pub fn open(path: &Path) -> Result<Self, Error> {

@@ -19,6 +19,7 @@ impl Simulator for Instance {
             can_handle_variable_step: cs.can_handle_variable_communication_step_size,
             can_interpolate_inputs: cs.can_interpolate_inputs,
             max_output_derivative_order: cs.max_output_derivative_order,
+            max_input_derivative_order: self.fmu().max_input_derivative_order(),
             continuous_states: self.fmu().continuous_states(),
         }
     }

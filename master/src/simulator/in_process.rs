@@ -283,6 +283,8 @@ impl Simulator for InProcess {
             can_handle_variable_step: true,
             can_interpolate_inputs: self.slopes.is_some(),
             max_output_derivative_order: self.derivative.is_some() as u32,
+            // Its slopes are lines: order 1 only (see set_real_input_derivatives).
+            max_input_derivative_order: self.slopes.is_some() as u32,
             continuous_states: self.continuous_states,
         }
     }

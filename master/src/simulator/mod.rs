@@ -29,6 +29,10 @@ pub struct Capabilities {
     pub can_interpolate_inputs: bool,
     /// `maxOutputDerivativeOrder`.
     pub max_output_derivative_order: u32,
+    /// The highest order [`Simulator::set_real_input_derivatives`] takes
+    /// (0: none; FMI 2.0 declares none, see
+    /// [`crate::import::Fmu::max_input_derivative_order`]).
+    pub max_input_derivative_order: u32,
     /// How many continuous states the simulator integrates, where it says
     /// (an FMU's `<ModelStructure><Derivatives>`, or 0 for one that offers
     /// `<ModelExchange>` and lists no derivatives); `None`: unknown. A
