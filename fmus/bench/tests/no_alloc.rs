@@ -103,6 +103,30 @@ fn steady_stepping_allocates_nothing() {
         "piezo, at rest"
     );
 
+    // The controller between two phase changes (a change logs a message):
+    // the slide moving out, y set at every sample instant (which runs the
+    // provisional sample), the outputs read, and the step that commits it.
+    let mut bec = fmu_bench::started::<controller::Controller>();
+    let (y, u) = (
+        fmu_bench::vr::<controller::Controller>("y"),
+        ["u1", "u2", "u3", "u_a"].map(fmu_bench::vr::<controller::Controller>),
+    );
+    let h = fmu_bench::step_size();
+    let mut outputs = [0.0; 4];
+    let mut sample = |bec: &mut Instance<controller::Controller>, k: u64| {
+        let t = k as f64 * h;
+        assert_eq!(bec.set_real(&[y], &[0.2 + 0.02 * t]), fmi2Status::OK);
+        assert_eq!(bec.get_real(&u, &mut outputs), fmi2Status::OK);
+        assert_eq!(bec.do_step(t, h), fmi2Status::OK);
+    };
+    (0..100).for_each(|k| sample(&mut bec, k));
+    let (phase, count) = (bec.model().phase, bec.model().y_q);
+    let before = allocations();
+    (100..600).for_each(|k| sample(&mut bec, k));
+    assert_eq!(allocations() - before, 0, "controller, slide moving");
+    assert_eq!(bec.model().phase, phase, "no phase change in the window");
+    assert!(bec.model().y_q > count + 0.005, "the counts moved");
+
     // The output derivatives the interpolating algorithms read at every
     // communication point, driven.
     assert_eq!(

@@ -9,12 +9,14 @@
 //! - [`piezo_pi`]: the PI loop on the amplifier input;
 //! - [`retract`]: the retract's braking point, learned so trials start at y_r;
 //! - [`standstill`]: rest and stall detection from the quantised position;
-//! - [`quantiser`]: the transducer Tp.
+//! - [`quantiser`]: the transducer Tp;
+//! - [`recent_counts`]: the counts of the last samples (speed estimates).
 
 pub mod braking_start;
 pub mod learning;
 pub mod piezo_pi;
 pub mod quantiser;
+pub mod recent_counts;
 pub mod retract;
 pub mod signals;
 pub mod standstill;

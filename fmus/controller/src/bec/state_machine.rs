@@ -22,6 +22,7 @@ use super::braking_start;
 use super::learning::{Learning, LearningGains, Rule};
 use super::piezo_pi::{PiGains, PiezoPi};
 use super::quantiser;
+use super::recent_counts::RecentCounts;
 use super::retract::{Braking, Retract, ACCEL_SPAN, SPEED_SPAN};
 use super::signals::{table1, Phase, Signals};
 use super::standstill::{Direction, Progress, Standstill};
@@ -408,7 +409,7 @@ pub struct Bec {
     /// The count of the sample before (speed estimate for the switch).
     prev_count: i64,
     /// The counts of the last samples, newest last (speed estimates).
-    history: Vec<i64>,
+    history: RecentCounts,
     /// The retract's braking point, learned (see [`super::retract`]).
     retract: Retract,
     /// The last update clamped y_f to its lower bound, y_r + one count.
@@ -532,9 +533,6 @@ impl Bec {
         self.prev_count = self.count;
         self.count = quantiser::count(y, self.settings.resolution);
         self.history.push(self.count);
-        if self.history.len() > ACCEL_SPAN + 1 {
-            self.history.remove(0);
-        }
         if self.phase.is_terminal() {
             return notes;
         }
