@@ -403,7 +403,8 @@ impl InputSlopes {
     /// sources earlier in the order are at `t + h`, and
     /// [`Self::read_source_end`] has read their output derivatives there).
     /// An input from such a source follows the chord between its two
-    /// values ([`smooth`] where the source gives output derivatives),
+    /// values ([`smooth`] where the source gives output derivatives and
+    /// the receiver takes second derivatives),
     /// except where the source's derivatives at the two ends say the
     /// signal bends inside the step (see [`bend`]): then it follows the
     /// Taylor polynomial of each end on its side (the tangents; quadratics

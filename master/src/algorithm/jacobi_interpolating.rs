@@ -8,10 +8,12 @@
 //!    `t + h`); the connected Reals and the sources' output derivatives at
 //!    `t + h` are kept.
 //! 2. Corrector: those instances are set back to `t` and step again, each
-//!    continuous input following the chord between its values at `t` and
-//!    the predictor's at `t + h`, or the two end tangents where the
-//!    source's derivatives show a bend inside the step (a valve's section
-//!    opening from zero; see [`InputSlopes::step_corrector`]). No instance
+//!    continuous input following the lines of
+//!    [`super::GaussSeidelInterpolating`] between its values at `t` and
+//!    the predictor's at `t + h` (the chord, or the quadratic from the
+//!    source's output derivatives; each end's polynomial where they show a
+//!    bend inside the step, a valve's section opening from zero; see
+//!    [`InputSlopes::step_corrector`]). No instance
 //!    waits for another within the pass. Then feedthrough is passed at
 //!    `t + h` as [`super::JacobiFeedthrough`] does. With `correctors > 1`
 //!    the corrector is repeated from its own end values (waveform
