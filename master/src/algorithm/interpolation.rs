@@ -75,6 +75,56 @@ struct Source {
     third_orders: Vec<i32>,
 }
 
+impl Receiver {
+    /// Set the inputs of its instance `i`: an interpolated one at its
+    /// slot's value in `at`, every other as [`Coupling::write_inputs`]
+    /// would, and the first derivatives in `values`.
+    fn write<S: Simulator>(
+        &self,
+        c: &mut Coupling<'_, S>,
+        i: usize,
+        at: &[f64],
+    ) -> Result<(), Error> {
+        let sim = &mut c.simulators[i];
+        c.exchange.write_inputs_with(i, sim, |pools, k, slot| {
+            if self.interpolated.get(k).copied().unwrap_or(false) {
+                at[slot]
+            } else {
+                pools.real[slot]
+            }
+        })?;
+        sim.set_real_input_derivatives(&self.vrs, &self.orders, &self.values)
+    }
+}
+
+impl Source {
+    /// Read its output derivatives now into the slots of `slope` and,
+    /// where it gives them, `curvature` and `jerk` (orders 2 and 3).
+    fn read<S: Simulator>(
+        &mut self,
+        c: &mut Coupling<'_, S>,
+        slope: &mut [f64],
+        curvature: &mut [f64],
+        jerk: &mut [f64],
+    ) -> Result<(), Error> {
+        let sim = c.simulator(self.instance);
+        for (orders, to, wanted) in [
+            (&self.orders, slope, true),
+            (&self.second_orders, curvature, self.second),
+            (&self.third_orders, jerk, self.third),
+        ] {
+            if !wanted {
+                continue;
+            }
+            sim.get_real_output_derivatives(&self.vrs, orders, &mut self.values)?;
+            for (&slot, &d) in self.slots.iter().zip(&self.values) {
+                to[slot] = d;
+            }
+        }
+        Ok(())
+    }
+}
+
 /// What an interpolating algorithm keeps from step to step.
 #[derive(Debug, Clone, Default)]
 pub struct InputSlopes {
@@ -296,34 +346,12 @@ impl InputSlopes {
             None => self.extrapolated.fill(0.0),
         }
         for s in &mut self.sources {
-            c.simulator(s.instance).get_real_output_derivatives(
-                &s.vrs,
-                &s.orders,
-                &mut s.values,
+            s.read(
+                c,
+                &mut self.extrapolated,
+                &mut self.start_curvature,
+                &mut self.start_jerk,
             )?;
-            for (&slot, &d) in s.slots.iter().zip(&s.values) {
-                self.extrapolated[slot] = d;
-            }
-            if s.second {
-                c.simulator(s.instance).get_real_output_derivatives(
-                    &s.vrs,
-                    &s.second_orders,
-                    &mut s.values,
-                )?;
-                for (&slot, &d) in s.slots.iter().zip(&s.values) {
-                    self.start_curvature[slot] = d;
-                }
-            }
-            if s.third {
-                c.simulator(s.instance).get_real_output_derivatives(
-                    &s.vrs,
-                    &s.third_orders,
-                    &mut s.values,
-                )?;
-                for (&slot, &d) in s.slots.iter().zip(&s.values) {
-                    self.start_jerk[slot] = d;
-                }
-            }
         }
         self.previous_step = Some(h);
         Ok(())
@@ -378,25 +406,12 @@ impl InputSlopes {
         c: &mut Coupling<'_, S>,
         k: usize,
     ) -> Result<(), Error> {
-        let s = &mut self.sources[k];
-        let sim = c.simulator(s.instance);
-        sim.get_real_output_derivatives(&s.vrs, &s.orders, &mut s.values)?;
-        for (&slot, &d) in s.slots.iter().zip(&s.values) {
-            self.end_slope[slot] = d;
-        }
-        if s.second {
-            sim.get_real_output_derivatives(&s.vrs, &s.second_orders, &mut s.values)?;
-            for (&slot, &d) in s.slots.iter().zip(&s.values) {
-                self.end_curvature[slot] = d;
-            }
-        }
-        if s.third {
-            sim.get_real_output_derivatives(&s.vrs, &s.third_orders, &mut s.values)?;
-            for (&slot, &d) in s.slots.iter().zip(&s.values) {
-                self.end_jerk[slot] = d;
-            }
-        }
-        Ok(())
+        self.sources[k].read(
+            c,
+            &mut self.end_slope,
+            &mut self.end_curvature,
+            &mut self.end_jerk,
+        )
     }
 
     /// Step instance `i` from `t` by `h` in a Gauss-Seidel sweep (the
@@ -601,18 +616,13 @@ impl InputSlopes {
                 *w = s.factor * curvature;
                 curved |= curvature != 0.0;
             }
-            let (piece, interpolated) = (&self.piece_value, &r.interpolated);
-            let sim = &mut c.simulators[i];
-            c.exchange.write_inputs_with(i, sim, |pools, k, slot| {
-                if interpolated.get(k).copied().unwrap_or(false) {
-                    piece[slot]
-                } else {
-                    pools.real[slot]
-                }
-            })?;
-            sim.set_real_input_derivatives(&r.vrs, &r.orders, &r.values)?;
+            r.write(c, i, &self.piece_value)?;
             if curved {
-                sim.set_real_input_derivatives(&r.vrs, &r.second_orders, &r.curvatures)?;
+                c.simulators[i].set_real_input_derivatives(
+                    &r.vrs,
+                    &r.second_orders,
+                    &r.curvatures,
+                )?;
             }
             if n == 0 && last {
                 // A whole step: h itself, not the rounded (t + h) - t.
@@ -670,16 +680,7 @@ impl InputSlopes {
                 s.factor * slope
             };
         }
-        let (start, interpolated) = (&self.start, &r.interpolated);
-        let sim = &mut c.simulators[i];
-        c.exchange.write_inputs_with(i, sim, |pools, k, slot| {
-            if interpolated.get(k).copied().unwrap_or(false) {
-                start[slot]
-            } else {
-                pools.real[slot]
-            }
-        })?;
-        sim.set_real_input_derivatives(&r.vrs, &r.orders, &r.values)
+        r.write(c, i, &self.start)
     }
 }
 
