@@ -6,12 +6,10 @@
 //! so the lag's output is the closed form at every communication point;
 //! the chord across the bend (any step that straddles T_K) is not.
 
+mod common;
+
 use pneutronic::algorithm::Builtin;
-use pneutronic::execution::Execution;
-use pneutronic::fmi2::model_description::VariableKind;
 use pneutronic::graph::Graph;
-use pneutronic::observer::sampler::Sampler;
-use pneutronic::observer::trace::TraceObserver;
 use pneutronic::simulator::in_process::InProcess;
 
 const TAU: f64 = 0.1;
@@ -47,16 +45,17 @@ fn the_receiver_follows_the_two_tangents_of_a_bend() {
     let probe = lag.probe();
     let mut graph = Graph::chain(&["ramp", "lag"]);
     graph.connect_real(0, 0, 1, 0);
-    let mut sims = [Some(ramp()), Some(lag)];
-    let algorithm = Builtin::GaussSeidelInterpolating.build();
-    let execution = Execution::new(graph, 0.0, STOP, H, algorithm).unwrap();
-    let mut sampler = Sampler::new(2);
-    sampler.add(1, VariableKind::Real, 1);
-    let mut trace = TraceObserver::new(vec!["lag.y".into()], sampler);
-    let end = execution.run(|i, _| Ok(sims[i].take().unwrap()), &mut [&mut trace]);
+    let (end, trace) = common::run_in_process(
+        graph,
+        vec![ramp(), lag],
+        STOP,
+        H,
+        Builtin::GaussSeidelInterpolating.build(),
+        (1, 1, "lag.y"),
+    );
     assert!(end.error.is_none(), "{:?}", end.error);
-    let y = trace.trace.column("lag.y").unwrap();
-    for (&t, &y) in trace.trace.time.iter().zip(y) {
+    let y = trace.column("lag.y").unwrap();
+    for (&t, &y) in trace.time.iter().zip(y) {
         let want = closed_form(t);
         assert!(
             (y - want).abs() < 1e-12,

@@ -9,12 +9,12 @@
 //! Gauss-Seidel, any third-party host) gets the switch at the first
 //! communication point after T_E, as before.
 
+mod common;
+
 use pneutronic::algorithm::Builtin;
-use pneutronic::execution::{End, Execution};
-use pneutronic::fmi2::model_description::VariableKind;
+use pneutronic::execution::End;
 use pneutronic::graph::Graph;
-use pneutronic::observer::sampler::Sampler;
-use pneutronic::observer::trace::{Trace, TraceObserver};
+use pneutronic::observer::trace::Trace;
 use pneutronic::simulator::in_process::{InProcess, Probe};
 
 const TAU: f64 = 0.1;
@@ -48,15 +48,17 @@ fn run(source: InProcess, algorithm: Builtin, source_first: bool) -> Outcome {
     if !source_first {
         graph.order = vec![1, 0];
     }
-    let mut sims = [Some(source), Some(lag)];
-    let execution = Execution::new(graph, 0.0, STOP, H, algorithm.build()).unwrap();
-    let mut sampler = Sampler::new(2);
-    sampler.add(1, VariableKind::Real, 1);
-    let mut trace = TraceObserver::new(vec!["lag.y".into()], sampler);
-    let end = execution.run(|i, _| Ok(sims[i].take().unwrap()), &mut [&mut trace]);
+    let (end, trace) = common::run_in_process(
+        graph,
+        vec![source, lag],
+        STOP,
+        H,
+        algorithm.build(),
+        (1, 1, "lag.y"),
+    );
     Outcome {
         end,
-        trace: trace.trace,
+        trace,
         source: probes.0,
         lag: probes.1,
     }

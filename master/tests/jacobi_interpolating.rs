@@ -6,12 +6,12 @@
 //! along the chord of the source's values at both ends, or the two end
 //! tangents where the source bends inside the step.
 
+mod common;
+
 use pneutronic::algorithm::{Algorithm, Builtin, JacobiInterpolating};
-use pneutronic::execution::{End, Execution};
-use pneutronic::fmi2::model_description::VariableKind;
+use pneutronic::execution::End;
 use pneutronic::graph::Graph;
-use pneutronic::observer::sampler::Sampler;
-use pneutronic::observer::trace::{Trace, TraceObserver};
+use pneutronic::observer::trace::Trace;
 use pneutronic::simulator::in_process::InProcess;
 
 const TAU: f64 = 0.1;
@@ -50,13 +50,14 @@ fn ramp(at: f64, derivative: bool) -> InProcess {
 fn run(source: InProcess, lag: InProcess, algorithm: Builtin) -> (End, Trace) {
     let mut graph = Graph::chain(&["ramp", "lag"]);
     graph.connect_real(0, 0, 1, 0);
-    let mut sims = [Some(source), Some(lag)];
-    let execution = Execution::new(graph, 0.0, STOP, H, algorithm.build()).unwrap();
-    let mut sampler = Sampler::new(2);
-    sampler.add(1, VariableKind::Real, 1);
-    let mut trace = TraceObserver::new(vec!["lag.y".into()], sampler);
-    let end = execution.run(|i, _| Ok(sims[i].take().unwrap()), &mut [&mut trace]);
-    (end, trace.trace)
+    common::run_in_process(
+        graph,
+        vec![source, lag],
+        STOP,
+        H,
+        algorithm.build(),
+        (1, 1, "lag.y"),
+    )
 }
 
 fn lag_y(trace: &Trace) -> impl Iterator<Item = (f64, f64)> + '_ {
@@ -228,14 +229,10 @@ fn loop_run(h: f64, algorithm: Box<dyn Algorithm<InProcess>>) -> Vec<f64> {
     let mut graph = Graph::chain(&["a", "b"]);
     graph.connect_real(0, 1, 1, 0);
     graph.connect_real(1, 1, 0, 0);
-    let mut sims = [Some(lag("a", 1.0)), Some(lag("b", 0.0))];
-    let execution = Execution::new(graph, 0.0, 0.5, h, algorithm).unwrap();
-    let mut sampler = Sampler::new(2);
-    sampler.add(1, VariableKind::Real, 1);
-    let mut trace = TraceObserver::new(vec!["b.y".into()], sampler);
-    let end = execution.run(|i, _| Ok(sims[i].take().unwrap()), &mut [&mut trace]);
+    let sims = vec![lag("a", 1.0), lag("b", 0.0)];
+    let (end, trace) = common::run_in_process(graph, sims, 0.5, h, algorithm, (1, 1, "b.y"));
     assert!(end.error.is_none(), "{:?}", end.error);
-    trace.trace.column("b.y").unwrap().to_vec()
+    trace.column("b.y").unwrap().to_vec()
 }
 
 /// The largest gap of b.y to the loop's solution, (1 - exp(-2t/τ))/2.

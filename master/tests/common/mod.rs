@@ -232,3 +232,36 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     std::fs::write(&p, text).unwrap();
     p
 }
+
+/// Run a system of in-process simulators (`graph`'s instances, in its
+/// order) from 0 to `stop` by `h` with `algorithm`, recording Real `vr`
+/// of instance `instance` as the column `column`: the end and the trace.
+pub fn run_in_process(
+    graph: pneutronic::graph::Graph,
+    simulators: Vec<pneutronic::simulator::in_process::InProcess>,
+    stop: f64,
+    h: f64,
+    algorithm: Box<
+        dyn pneutronic::algorithm::Algorithm<pneutronic::simulator::in_process::InProcess>,
+    >,
+    (instance, vr, column): (usize, u32, &str),
+) -> (
+    pneutronic::execution::End,
+    pneutronic::observer::trace::Trace,
+) {
+    use pneutronic::fmi2::model_description::VariableKind;
+    use pneutronic::observer::sampler::Sampler;
+    use pneutronic::observer::trace::TraceObserver;
+    let mut simulators: Vec<_> = simulators.into_iter().map(Some).collect();
+    let n = simulators.len();
+    let execution = pneutronic::execution::Execution::new(graph, 0.0, stop, h, algorithm)
+        .expect("a valid system");
+    let mut sampler = Sampler::new(n);
+    sampler.add(instance, VariableKind::Real, vr);
+    let mut trace = TraceObserver::new(vec![column.to_string()], sampler);
+    let end = execution.run(
+        |i, _| Ok(simulators[i].take().expect("each instance once")),
+        &mut [&mut trace],
+    );
+    (end, trace.trace)
+}
