@@ -41,17 +41,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             tolerance,
             ..Config::default()
         })?;
-        let stops: Vec<String> = r
-            .trials_detail
-            .iter()
-            .map(|t| format!("{:.4}", t.y_stop_true_m * 1e3))
-            .collect();
         println!(
             "  rtol {tolerance:e}: final {:.4} mm, {} trials, done {}, stops [mm] {}",
             r.final_m * 1e3,
             r.trials,
             r.done,
-            stops.join(" ")
+            r.stops_mm()
         );
     }
     Ok(())

@@ -63,16 +63,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..Config::default()
     };
     let r = run(&config)?;
-    let stops: Vec<String> = r
-        .trials_detail
-        .iter()
-        .map(|t| format!("{:.4}", t.y_stop_true_m * 1e3))
-        .collect();
     println!(
         "reference rtol {:e}: {} trials, stops [mm] {}",
         config.tolerance,
         r.trials,
-        stops.join(" ")
+        r.stops_mm()
     );
     println!(
         "{:<28} {:>6} {:>6} {:>11} {:>6} {:>8} {:>12} {:>8} {:>7}  stop gaps [µm]",

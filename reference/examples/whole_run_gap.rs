@@ -55,14 +55,6 @@ fn when(t: Option<f64>) -> String {
     t.map_or("never".into(), |t| format!("{t:.4} s"))
 }
 
-fn stops(r: &Run) -> String {
-    r.trials_detail
-        .iter()
-        .map(|t| format!("{:.4}", t.y_stop_true_m * 1e3))
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
 fn number(s: &str) -> Result<f64, String> {
     s.parse().map_err(|_| format!("'{s}' is not a number"))
 }
@@ -82,7 +74,7 @@ fn reference(tolerances: &[f64]) -> Result<(), Box<dyn std::error::Error>> {
         print!(
             "reference rtol {tolerance:e}: {} trials, stops [mm] {}, final {:.5} mm, wall {:.2} s",
             r.trials,
-            stops(r),
+            r.stops_mm(),
             r.final_m * 1e3,
             r.wall_time_s
         );
@@ -109,7 +101,7 @@ fn cosim(ref_tol: f64, h: f64, pairs: &[String]) -> Result<(), Box<dyn std::erro
     println!(
         "reference rtol {ref_tol:e}: {} trials, stops [mm] {}",
         r.trials,
-        stops(&r)
+        r.stops_mm()
     );
     println!(
         "{:>8} {:>10} {:>7} {:>14} {:>15} {:>12} {:>12} {:>10} {:>8}",

@@ -53,6 +53,16 @@ impl Run {
             trace: time.iter().copied().zip(y_load.iter().copied()).collect(),
         }
     }
+
+    /// Each trial's true stop position in mm (4 decimals), space-separated:
+    /// how the examples print them.
+    pub fn stops_mm(&self) -> String {
+        self.trials_detail
+            .iter()
+            .map(|t| format!("{:.4}", t.y_stop_true_m * 1e3))
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
 }
 
 /// The reference's rows, column by column (see the module docs).
