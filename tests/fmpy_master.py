@@ -342,6 +342,12 @@ class Slopes:
                     k = curved_bend(u0, u1, d0, d1, c0, c1, h, k)
                     if self.jerked(a):
                         k = cubic_bend(u0, u1, d0, d1, c0, c1, self.jerk[key], self.end_jerk[key], h, k)
+                elif k is None and self.curved(a) and not (min(d0, d1) <= (u1 - u0) / h <= max(d0, d1)):
+                    # The tangents miss a bend the signal curves into: the
+                    # Taylor polynomials of the two ends may still meet.
+                    c0, c1 = self.curvature[key], self.end_curvature[key]
+                    j0, j1 = (self.jerk[key], self.end_jerk[key]) if self.jerked(a) else (0.0, 0.0)
+                    k = taylor_bend(u0, u1, d0, d1, c0, c1, j0, j1, h)
             bends.append(k)
         found = sorted(k for k in bends if k is not None)
         cuts = []
@@ -424,6 +430,33 @@ def bend(u0: float, u1: float, d0: float, d1: float, h: float):
     if not between or d0 * d1 < 0.0 or abs(d1 - d0) <= abs(m):
         return None
     s = (u1 - u0 - d1 * h) / (d0 - d1)
+    return s if 1e-9 * h < s < h * (1.0 - 1e-9) else None
+
+
+def taylor_bend(u0, u1, d0, d1, c0, c1, j0, j1, h: float):
+    """Where the cubic Taylor polynomials of the two ends cross when the
+    chord's slope is outside the two derivatives (a section that accelerates
+    into its full stop): None if the derivatives change sign or the end
+    polynomial and the start polynomial pass on the same side of the other
+    end's value (a jump); else bisection on their difference to 1e-12 h."""
+    if d0 * d1 < 0.0:
+        return None
+
+    def gap(s):
+        r = h - s
+        return (u1 - d1 * r + 0.5 * c1 * r * r - j1 * r * r * r / 6.0) - (u0 + d0 * s + 0.5 * c0 * s * s + j0 * s * s * s / 6.0)
+
+    g0, gh = gap(0.0), gap(h)
+    if not g0 * gh < 0.0:
+        return None
+    lo, hi = 0.0, h
+    while hi - lo > 1e-12 * h:
+        mid = 0.5 * (lo + hi)
+        if gap(mid) * g0 > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    s = 0.5 * (lo + hi)
     return s if 1e-9 * h < s < h * (1.0 - 1e-9) else None
 
 

@@ -389,18 +389,22 @@ fn the_default_algorithm_gives_the_references_trials_and_stops() {
 }
 
 /// Jacobi with interpolation at the default step: as many trials as the
-/// monolithic reference, and over trial 1 (while both runs get the same
-/// commands) the load within 1 µm of the reference's: a Jacobi master
-/// passes the values of a step's end only after every FMU has stepped;
-/// the predictor pass and the rollback give them to the corrector, which
-/// follows the same lines as gauss-seidel-interpolating.
+/// monolithic reference, over trial 1 (while both runs get the same
+/// commands) the load within 1 µm of the reference's, and every trial's
+/// stop within 50 µm of the reference's (the issue's bound for a Jacobi
+/// master): a Jacobi master passes the values of a step's end only after
+/// every FMU has stepped; the predictor pass and the rollback give them to
+/// the corrector, which follows the same lines as
+/// gauss-seidel-interpolating.
 ///
 /// Measured: 3 trials, trial-1 gap 0.04 µm (jacobi-extrapolating: 2
-/// trials, 147 µm). The stops are 4.3 / 15.5 / 95.6 µm off: the third
-/// trial brakes one controller sample (1 ms at ~0.1 m/s) from the
-/// reference's, a decision on quantised counts that a few µm at the stops
-/// before it tip; at 0.5 ms they are 0.3 / 0.2 / 0.6 µm. So the stops are
-/// not asserted here.
+/// trials, 147 µm), stops 0.4 / 13.7 / 44.9 µm off. The margin on the
+/// third is small, and it is not a coupling error of that trial: the
+/// restart of trials 2 and 3 is decided on quantised counts of the ringing
+/// load (a few µm of phase error at 1 ms), which moves the learned braking
+/// start by a count (10 µm in trial 2). Before the sections that
+/// accelerate into their full opening were followed as a bend (see
+/// `interpolation::taylor_bend`) the stops were 4.3 / 15.5 / 95.6 µm.
 #[test]
 fn jacobi_with_interpolation_gives_the_references_trials_and_trial_one() {
     if !packaged() {
@@ -421,6 +425,15 @@ fn jacobi_with_interpolation_gives_the_references_trials_and_trial_one() {
         "trial 1: the load is {} m from the reference's at some point",
         first.trajectory_gap_m
     );
+    let stops = pneutronic_reference::convergence::stop_gaps(&c.run, &r);
+    assert_eq!(stops.len() as i64, r.trials, "stops {stops:?}");
+    for (k, gap) in stops.iter().enumerate() {
+        assert!(
+            *gap <= 50e-6,
+            "trial {}: the stop is {gap} m from the reference's (stops {stops:?})",
+            k + 1
+        );
+    }
 }
 
 /// The criterion: "The co-simulation's final load position is within 5 µm

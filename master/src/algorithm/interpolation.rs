@@ -510,24 +510,26 @@ impl InputSlopes {
             let b = if stepped(s.source) && self.derived[s.slot] {
                 let (u0, u1) = (self.start[s.slot], now[s.slot]);
                 let (d0, d1) = (self.extrapolated[s.slot], self.end_slope[s.slot]);
-                bend(u0, u1, d0, d1, h).map(|k| {
-                    if quadratic && self.curved[s.slot] {
-                        let (c0, c1) = (self.start_curvature[s.slot], self.end_curvature[s.slot]);
-                        let (j0, j1) = (self.start_jerk[s.slot], self.end_jerk[s.slot]);
-                        let ends = Ends {
-                            u0,
-                            u1,
-                            d0,
-                            d1,
-                            c0,
-                            c1,
-                        };
-                        let q = curved_bend(ends, h, k);
-                        cubic_bend(ends, j0, j1, h, q)
-                    } else {
-                        k
-                    }
-                })
+                let curved = quadratic && self.curved[s.slot];
+                let (c0, c1) = (self.start_curvature[s.slot], self.end_curvature[s.slot]);
+                let (j0, j1) = (self.start_jerk[s.slot], self.end_jerk[s.slot]);
+                let ends = Ends {
+                    u0,
+                    u1,
+                    d0,
+                    d1,
+                    c0,
+                    c1,
+                };
+                match bend(u0, u1, d0, d1, h) {
+                    Some(k) if curved => Some(cubic_bend(ends, j0, j1, h, curved_bend(ends, h, k))),
+                    Some(k) => Some(k),
+                    // The tangents miss a bend the signal curves into (a
+                    // section that accelerates until it is fully open):
+                    // the Taylor polynomials of the two ends still meet.
+                    None if curved && !agrees(u0, u1, d0, d1, h) => taylor_bend(ends, j0, j1, h),
+                    None => None,
+                }
             } else {
                 None
             };
@@ -704,6 +706,46 @@ pub fn bend(u0: f64, u1: f64, d0: f64, d1: f64, h: f64) -> Option<f64> {
     (s > 1e-9 * h && s < h * (1.0 - 1e-9)).then_some(s)
 }
 
+/// Where a signal that curves into a bend meets the Taylor polynomials of
+/// its two ends (values, derivatives `e`, third derivatives `j0`, `j1`),
+/// for a step of `h` where [`bend`]'s test with the tangents fails: a
+/// section that accelerates while it opens runs above its start tangent,
+/// so its chord is steeper than both end derivatives (the one at the full
+/// stop is zero) and the tangents meet outside the step, while the two
+/// cubics cross inside it. A bend is taken where the chord's slope is
+/// outside the two derivatives (else the signal is smooth, see [`agrees`]),
+/// the derivatives keep their sign, and the two polynomials cross between
+/// the step's ends: the end polynomial passes on one side of the start
+/// value and the start polynomial on the other side of the end value. A
+/// jump (the cylinder's acceleration when the brake bites) leaves both on
+/// the same side and keeps the chord. Bisection on their difference, the
+/// crossing nearest the start where there are several.
+pub fn taylor_bend(e: Ends, j0: f64, j1: f64, h: f64) -> Option<f64> {
+    if e.d0 * e.d1 < 0.0 {
+        return None;
+    }
+    let gap = |s: f64| {
+        let r = h - s;
+        (e.u1 - e.d1 * r + 0.5 * e.c1 * r * r - j1 * r * r * r / 6.0)
+            - (e.u0 + e.d0 * s + 0.5 * e.c0 * s * s + j0 * s * s * s / 6.0)
+    };
+    let (g0, gh) = (gap(0.0), gap(h));
+    if !(g0 * gh < 0.0) {
+        return None;
+    }
+    let (mut lo, mut hi) = (0.0, h);
+    while hi - lo > 1e-12 * h {
+        let mid = 0.5 * (lo + hi);
+        if gap(mid) * g0 > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let s = 0.5 * (lo + hi);
+    (s > 1e-9 * h && s < h * (1.0 - 1e-9)).then_some(s)
+}
+
 /// `u(s) = value + slope·s + curvature·s²/2`, `s` from a step's start.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Quadratic {
@@ -845,7 +887,68 @@ pub fn cubic_bend(e: Ends, j0: f64, j1: f64, h: f64, q: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::{agrees, bend, cubic_bend, curved_bend, integral_curvature, smooth, Ends};
+    use super::{
+        agrees, bend, cubic_bend, curved_bend, integral_curvature, smooth, taylor_bend, Ends,
+    };
+
+    /// A supply section accelerating open until it is full inside a 1 ms
+    /// step, as the 5/3 valve's spool does when it returns to the centre
+    /// (values of the paper run at t = 0.203 s): the chord is steeper than
+    /// both end derivatives, so the tangents meet outside the step and
+    /// [`bend`] misses the kink, while the two ends' cubics cross at it.
+    #[test]
+    fn a_section_accelerating_into_its_stop_bends_where_it_gets_there() {
+        let (u0, d0, c0, j0) = (5.065e-6, 6.934e-3, 1.221, 14.56);
+        let full = 1.256_637e-5;
+        let h = 1e-3;
+        let rising = |s: f64| u0 + d0 * s + 0.5 * c0 * s * s + j0 * s * s * s / 6.0;
+        // The true kink: where the cubic reaches the full section.
+        let (mut lo, mut hi) = (0.0, h);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if rising(mid) < full {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let kink = 0.5 * (lo + hi);
+        assert!(kink > 0.5 * h && kink < h, "kink at {kink}");
+        let e = Ends {
+            u0,
+            u1: full,
+            d0,
+            d1: 0.0,
+            c0,
+            c1: 0.0,
+        };
+        assert_eq!(bend(u0, full, d0, 0.0, h), None);
+        assert!(!agrees(u0, full, d0, 0.0, h));
+        let s = taylor_bend(e, j0, 0.0, h).expect("a bend");
+        assert!((s - kink).abs() < 1e-9 * h, "{s} against {kink}");
+    }
+
+    /// A jump (the cylinder's acceleration when the brake bites) is no
+    /// bend: both ends' polynomials pass on the same side of the other
+    /// end's value, and the input keeps the chord.
+    #[test]
+    fn a_jump_is_not_taken_for_a_bend() {
+        let h = 1e-3;
+        let e = Ends {
+            u0: 0.0,
+            u1: -20.0,
+            d0: 50.0,
+            d1: 10.0,
+            c0: 0.0,
+            c1: 0.0,
+        };
+        assert!(!agrees(e.u0, e.u1, e.d0, e.d1, h));
+        assert_eq!(taylor_bend(e, 0.0, 0.0, h), None);
+        // Derivatives of opposite signs: the pieces could leave the range
+        // between the two values.
+        let turning = Ends { d1: -10.0, ..e };
+        assert_eq!(taylor_bend(turning, 0.0, 0.0, h), None);
+    }
 
     #[test]
     fn the_integral_quadratic_keeps_the_cubic_integral() {
