@@ -730,7 +730,9 @@ pub fn taylor_bend(e: Ends, j0: f64, j1: f64, h: f64) -> Option<f64> {
             - (e.u0 + e.d0 * s + 0.5 * e.c0 * s * s + j0 * s * s * s / 6.0)
     };
     let (g0, gh) = (gap(0.0), gap(h));
-    if !(g0 * gh < 0.0) {
+    // On opposite sides (false for a NaN too).
+    let crossing = g0 * gh < 0.0;
+    if !crossing {
         return None;
     }
     let (mut lo, mut hi) = (0.0, h);
