@@ -20,7 +20,7 @@ use flush_timer::FlushTimer;
 const BUFFER: usize = 256 * 1024;
 
 /// results.csv, row by row. Rows reach the file at least every 250 ms
-/// ([`flush_timer`]) and at every [`Self::flush`]: a run that dies keeps
+/// (`flush_timer`) and at every [`Self::flush`]: a run that dies keeps
 /// (almost) every row; an error flushes at once.
 pub struct CsvWriter {
     path: PathBuf,

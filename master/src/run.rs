@@ -49,7 +49,7 @@ pub struct RunOptions {
     pub algorithm: Option<Algorithm>,
     /// Error control of `adaptive`: the accepted coupling error (relative
     /// to each coupled value's largest magnitude) and the smallest substep
-    /// [s]; `None`: [`crate::algorithm::AdaptiveSettings::default`]. Given
+    /// \[s\]; `None`: [`crate::algorithm::AdaptiveSettings::default`]. Given
     /// with another algorithm, the run is refused.
     pub coupling_tolerance: Option<f64>,
     pub min_substep: Option<f64>,

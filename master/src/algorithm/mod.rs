@@ -59,7 +59,7 @@ pub trait Algorithm<S: Simulator> {
 }
 
 /// doStep calls of one instance and the wall time inside them, in ticks
-/// of [`crate::clock`] (turned into time when the run ends).
+/// of the master's clock (`clock.rs`, turned into time when the run ends).
 #[derive(Debug, Default, Clone, Copy)]
 pub struct StepStats {
     pub calls: u64,

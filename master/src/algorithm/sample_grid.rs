@@ -17,7 +17,7 @@ pub struct SampleGrid {
 }
 
 impl SampleGrid {
-    /// A grid of the given periods [s], each finite and > 0.
+    /// A grid of the given periods \[s\], each finite and > 0.
     pub fn new(periods: impl IntoIterator<Item = f64>) -> Self {
         let mut grid = Self::default();
         for p in periods {

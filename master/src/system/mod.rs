@@ -1,7 +1,7 @@
 //! What to simulate: instances of FMUs, connections between their
 //! variables, parameter values and the default experiment. Read from SSP
-//! 1.0 files ([`ssd`]), written back to them ([`write`]); the paper's
-//! system is embedded ([`positioning`]).
+//! 1.0 files ([`ssd`]), written back to them ([`mod@write`]); the paper's
+//! system is embedded ([`POSITIONING_SSD`], [`SystemDescription::positioning`]).
 
 pub mod annotation;
 pub mod ssd;
