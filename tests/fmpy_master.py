@@ -438,7 +438,8 @@ def taylor_bend(u0, u1, d0, d1, c0, c1, j0, j1, h: float):
     chord's slope is outside the two derivatives (a section that accelerates
     into its full stop): None if the derivatives change sign or the end
     polynomial and the start polynomial pass on the same side of the other
-    end's value (a jump); else bisection on their difference to 1e-12 h."""
+    end's value (a jump); else bisection on their difference to 1e-12 h
+    (one of the crossings, as the master's taylor_bend)."""
     if d0 * d1 < 0.0:
         return None
 

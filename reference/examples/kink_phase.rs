@@ -13,7 +13,7 @@
 //!
 //! `REF_TOL` (default 1e-9) is the reference's rtol, `FMU_TOLERANCE` the
 //! FMUs' (default: the system's). At the defaults, gaps below a few nm are
-//! the reference's own error; at 1e-11 both the floor is about 0.1 nm.
+//! the reference's own error; with both at 1e-11 the floor is about 0.1 nm.
 
 use pneutronic::Algorithm;
 use pneutronic_reference::compare::first_trial;

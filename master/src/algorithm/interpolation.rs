@@ -718,8 +718,8 @@ pub fn bend(u0: f64, u1: f64, d0: f64, d1: f64, h: f64) -> Option<f64> {
 /// the step's ends: the end polynomial passes on one side of the start
 /// value and the start polynomial on the other side of the end value. A
 /// jump (the cylinder's acceleration when the brake bites) leaves both on
-/// the same side and keeps the chord. Bisection on their difference, the
-/// crossing nearest the start where there are several.
+/// the same side and keeps the chord. Bisection on their difference (one
+/// of the crossings, where the cubics cross more than once).
 pub fn taylor_bend(e: Ends, j0: f64, j1: f64, h: f64) -> Option<f64> {
     if e.d0 * e.d1 < 0.0 {
         return None;
