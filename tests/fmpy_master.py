@@ -433,6 +433,13 @@ def bend(u0: float, u1: float, d0: float, d1: float, h: float):
     return s if 1e-9 * h < s < h * (1.0 - 1e-9) else None
 
 
+def taylor_gap(u0, u1, d0, d1, c0, c1, j0, j1, h: float, s: float) -> float:
+    """The end's cubic Taylor polynomial less the start's at s from the
+    step's start: where it is zero the two meet."""
+    r = h - s
+    return (u1 - d1 * r + 0.5 * c1 * r * r - j1 * r * r * r / 6.0) - (u0 + d0 * s + 0.5 * c0 * s * s + j0 * s * s * s / 6.0)
+
+
 def taylor_bend(u0, u1, d0, d1, c0, c1, j0, j1, h: float):
     """Where the cubic Taylor polynomials of the two ends cross when the
     chord's slope is outside the two derivatives (a section that accelerates
@@ -444,8 +451,7 @@ def taylor_bend(u0, u1, d0, d1, c0, c1, j0, j1, h: float):
         return None
 
     def gap(s):
-        r = h - s
-        return (u1 - d1 * r + 0.5 * c1 * r * r - j1 * r * r * r / 6.0) - (u0 + d0 * s + 0.5 * c0 * s * s + j0 * s * s * s / 6.0)
+        return taylor_gap(u0, u1, d0, d1, c0, c1, j0, j1, h, s)
 
     g0, gh = gap(0.0), gap(h)
     if not g0 * gh < 0.0:
@@ -488,8 +494,7 @@ def cubic_bend(u0, u1, d0, d1, c0, c1, j0, j1, h: float, q: float) -> float:
     quadratics' meeting point q, q itself if it leaves the step or does not
     settle in 20 iterations."""
     def gap(s):
-        r = h - s
-        return (u1 - d1 * r + 0.5 * c1 * r * r - j1 * r * r * r / 6.0) - (u0 + d0 * s + 0.5 * c0 * s * s + j0 * s * s * s / 6.0)
+        return taylor_gap(u0, u1, d0, d1, c0, c1, j0, j1, h, s)
 
     def rate(s):
         r = h - s

@@ -706,6 +706,15 @@ pub fn bend(u0: f64, u1: f64, d0: f64, d1: f64, h: f64) -> Option<f64> {
     (s > 1e-9 * h && s < h * (1.0 - 1e-9)).then_some(s)
 }
 
+/// The end's cubic Taylor polynomial less the start's at `s` from the
+/// step's start (values, derivatives `e`, third derivatives `j0`, `j1`, a
+/// step of `h`): where it is zero the two meet.
+fn taylor_gap(e: Ends, j0: f64, j1: f64, h: f64, s: f64) -> f64 {
+    let r = h - s;
+    (e.u1 - e.d1 * r + 0.5 * e.c1 * r * r - j1 * r * r * r / 6.0)
+        - (e.u0 + e.d0 * s + 0.5 * e.c0 * s * s + j0 * s * s * s / 6.0)
+}
+
 /// Where a signal that curves into a bend meets the Taylor polynomials of
 /// its two ends (values, derivatives `e`, third derivatives `j0`, `j1`),
 /// for a step of `h` where [`bend`]'s test with the tangents fails: a
@@ -724,11 +733,7 @@ pub fn taylor_bend(e: Ends, j0: f64, j1: f64, h: f64) -> Option<f64> {
     if e.d0 * e.d1 < 0.0 {
         return None;
     }
-    let gap = |s: f64| {
-        let r = h - s;
-        (e.u1 - e.d1 * r + 0.5 * e.c1 * r * r - j1 * r * r * r / 6.0)
-            - (e.u0 + e.d0 * s + 0.5 * e.c0 * s * s + j0 * s * s * s / 6.0)
-    };
+    let gap = |s: f64| taylor_gap(e, j0, j1, h, s);
     let (g0, gh) = (gap(0.0), gap(h));
     // On opposite sides (false for a NaN too).
     let crossing = g0 * gh < 0.0;
@@ -860,11 +865,7 @@ pub fn integral_curvature(curvature: f64, jerk: f64, length: f64) -> f64 {
 /// their difference from `q`, the quadratics' meeting point
 /// ([`curved_bend`]); `q` where it leaves the step or does not settle.
 pub fn cubic_bend(e: Ends, j0: f64, j1: f64, h: f64, q: f64) -> f64 {
-    let gap = |s: f64| {
-        let r = h - s;
-        (e.u1 - e.d1 * r + 0.5 * e.c1 * r * r - j1 * r * r * r / 6.0)
-            - (e.u0 + e.d0 * s + 0.5 * e.c0 * s * s + j0 * s * s * s / 6.0)
-    };
+    let gap = |s: f64| taylor_gap(e, j0, j1, h, s);
     let rate = |s: f64| {
         let r = h - s;
         (e.d1 - e.c1 * r + 0.5 * j1 * r * r) - (e.d0 + e.c0 * s + 0.5 * j0 * s * s)
