@@ -7,7 +7,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{failed, legend, register_font, DrawResult, FONT, SIZE};
+use super::{failed, legend, log_tick_label, register_font, DrawResult, FONT, SIZE};
 use pneutronic::Error;
 
 /// One point: algorithm, communication step [s], gap [m].
@@ -23,17 +23,6 @@ const COLOURS: [RGBColor; 7] = [
     RGBColor(90, 90, 90),
     RGBColor(23, 190, 207),
 ];
-
-/// A gap label on the log axis: whole µm from 1 up, else as many decimals
-/// as the power of ten needs (0.1, 0.01, ...), not "0".
-fn gap_label(y: f64) -> String {
-    if y >= 1.0 {
-        format!("{y:.0}")
-    } else {
-        let decimals = (-y.log10()).ceil().max(1.0) as usize;
-        format!("{y:.decimals$}")
-    }
-}
 
 /// Draw `points` (gaps that are not > 0 cannot be shown on a log axis and
 /// are left out) into `path`, titled with `what` the gap is.
@@ -71,10 +60,9 @@ pub fn draw(points: &[Point], what: &str, path: &Path) -> Result<(), Error> {
             .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
         c.configure_mesh()
             .x_labels(12)
-            // Each step studied is named below (a log axis would label
-            // only the powers of ten).
+            // The steps are named below, not by the axis.
             .x_label_formatter(&|_| String::new())
-            .y_label_formatter(&|y| gap_label(*y))
+            .y_label_formatter(&|y| log_tick_label(*y))
             .x_desc("communication step h [ms]")
             .y_desc("gap to the monolithic reference [µm]")
             .label_style((FONT, 16))
@@ -112,18 +100,4 @@ pub fn draw(points: &[Point], what: &str, path: &Path) -> Result<(), Error> {
         Ok(())
     };
     draw().map_err(|e| failed(path, e))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::gap_label;
-
-    #[test]
-    fn gaps_below_a_micrometre_keep_their_digits() {
-        assert_eq!(gap_label(1000.0), "1000");
-        assert_eq!(gap_label(1.0), "1");
-        assert_eq!(gap_label(0.1), "0.1");
-        assert_eq!(gap_label(0.01), "0.01");
-        assert_eq!(gap_label(0.001), "0.001");
-    }
 }

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{failed, legend, range, DrawResult, FONT, SIZE};
+use super::{failed, legend, log_tick_label, range, DrawResult, FONT, SIZE};
 use crate::positioning::Positioning;
 use crate::PaperSystem;
 use pneutronic::Error;
@@ -116,7 +116,7 @@ pub fn trials(paper: &PaperSystem, p: &Positioning, path: &Path) -> Result<(), E
             .x_labels(tr.len() + 1)
             .x_label_formatter(&trial_label)
             .y_labels(5)
-            .y_label_formatter(&error_label)
+            .y_label_formatter(&|v| log_tick_label(*v))
             .label_style((FONT, 16))
             .axis_desc_style((FONT, 18))
             .draw()?;
@@ -174,28 +174,5 @@ fn trial_label(v: &f64) -> String {
         format!("{}", v.round())
     } else {
         String::new()
-    }
-}
-
-/// Tick label of the log error axis: three significant decimals at most,
-/// without trailing zeros (a tick at 3·0.1 is "0.3", not
-/// "0.30000000000000004").
-fn error_label(v: &f64) -> String {
-    let text = format!("{v:.3}");
-    let text = text.trim_end_matches('0').trim_end_matches('.');
-    text.to_string()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::error_label;
-
-    #[test]
-    fn error_ticks_read_as_the_decimals_they_are() {
-        assert_eq!(error_label(&(3.0 * 0.1)), "0.3");
-        assert_eq!(error_label(&(6.0 * 0.1)), "0.6");
-        assert_eq!(error_label(&2.0), "2");
-        assert_eq!(error_label(&100.0), "100");
-        assert_eq!(error_label(&0.05), "0.05");
     }
 }

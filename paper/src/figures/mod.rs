@@ -52,6 +52,18 @@ pub(crate) fn failed(path: &Path, e: impl std::fmt::Display) -> Error {
     )
 }
 
+/// A tick label of a log axis (ticks at 1..9 times a power of ten): whole
+/// numbers from 1 up, else as many decimals as the power of ten needs
+/// (0.3, 0.01), neither "0" nor "0.30000000000000004".
+pub(crate) fn log_tick_label(v: f64) -> String {
+    if v >= 1.0 {
+        format!("{v:.0}")
+    } else {
+        let decimals = (-v.log10()).ceil().max(1.0) as usize;
+        format!("{v:.decimals$}")
+    }
+}
+
 pub(crate) type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
 /// The legend every figure draws: framed, on a light background.
@@ -143,4 +155,27 @@ pub fn draw_all(
         out.push(e);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::log_tick_label;
+
+    #[test]
+    fn gaps_below_a_micrometre_keep_their_digits() {
+        assert_eq!(log_tick_label(1000.0), "1000");
+        assert_eq!(log_tick_label(1.0), "1");
+        assert_eq!(log_tick_label(0.1), "0.1");
+        assert_eq!(log_tick_label(0.01), "0.01");
+        assert_eq!(log_tick_label(0.001), "0.001");
+    }
+
+    #[test]
+    fn error_ticks_read_as_the_decimals_they_are() {
+        assert_eq!(log_tick_label(3.0 * 0.1), "0.3");
+        assert_eq!(log_tick_label(6.0 * 0.1), "0.6");
+        assert_eq!(log_tick_label(2.0), "2");
+        assert_eq!(log_tick_label(100.0), "100");
+        assert_eq!(log_tick_label(0.05), "0.05");
+    }
 }
